@@ -1,0 +1,23 @@
+"""frames: homogeneous transforms of the seed chapter, rotations and named frame trees.
+
+Conventions: metres and radians; column vectors, ``p_A = T_A_B @ p_B``; the seed's
+row-vector matrices are the transposes (``M_seed == T.T``, see :mod:`frames.textbook`);
+quaternions ``(x, y, z, w)``; UR pose vectors ``[x, y, z, rx, ry, rz]``.
+"""
+from . import rotations, textbook, transforms
+from .errors import (CycleError, DuplicateFrameError, FrameError, FrameFileError, InvalidTransformError,
+                     UnknownFrameError, UnknownJointError)
+from .rotations import (matrix_to_pose, matrix_to_quat, matrix_to_rotvec, matrix_to_rpy, pose_error,
+                        pose_to_matrix, quat_to_matrix, rotvec_to_matrix, rpy_to_matrix)
+from .transforms import (align_z, apply, axis_angle, blocks, coordinate_change, invert, rot_x, rot_y, rot_z,
+                         rotation_about_line, scaling, translation)
+from .tree import FrameTree
+
+__all__ = [
+    "FrameTree", "FrameError", "UnknownFrameError", "UnknownJointError", "DuplicateFrameError", "CycleError",
+    "InvalidTransformError", "FrameFileError", "transforms", "rotations", "textbook",
+    "translation", "scaling", "rot_x", "rot_y", "rot_z", "axis_angle", "rotation_about_line", "align_z",
+    "coordinate_change", "invert", "apply", "blocks", "rotvec_to_matrix", "matrix_to_rotvec", "quat_to_matrix",
+    "matrix_to_quat", "rpy_to_matrix", "matrix_to_rpy", "pose_to_matrix", "matrix_to_pose", "pose_error",
+]
+__version__ = "0.1.0"

@@ -1,0 +1,213 @@
+"""Rotation representations: rotation vectors, quaternions (x, y, z, w), RPY, UR pose vectors.
+
+All functions are batched over leading dimensions. Matrices may be given as
+``(..., 3, 3)`` or ``(..., 4, 4)`` (the rotation block is used). Converting a
+reflection (det −1, a left-handed frame) to a rotation representation raises
+:class:`~frames.errors.InvalidTransformError`: no rotation describes it.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from ._checks import ORTHONORMAL_TOL, as_array, orthonormal_error
+from .errors import InvalidTransformError
+from .transforms import identity, skew
+
+__all__ = [
+    "rotvec_to_matrix", "matrix_to_rotvec", "quat_to_matrix", "matrix_to_quat",
+    "rpy_to_matrix", "matrix_to_rpy", "pose_to_matrix", "matrix_to_pose", "pose_error",
+    "quat_to_rotvec", "rotvec_to_quat", "rotation_angle",
+]
+
+_SMALL = 1e-4  # below this angle the Taylor series are exact to double precision
+
+
+def _rotation_block(R, what: str) -> np.ndarray:
+    R = np.asarray(R, dtype=np.float64)
+    if R.shape[-2:] == (4, 4):
+        R = R[..., :3, :3]
+    R = as_array(R, (3, 3), what)
+    err = orthonormal_error(R)
+    if np.any(err > ORTHONORMAL_TOL):
+        raise InvalidTransformError(
+            f"{what}: not a rotation matrix (max |RᵀR − I| = {float(np.max(err)):.3g}, tolerance {ORTHONORMAL_TOL:g})")
+    if np.any(np.linalg.det(R) < 0):
+        raise InvalidTransformError(
+            f"{what}: is a reflection (det = −1, a left-handed frame); no rotation vector, "
+            "quaternion or RPY describes it")
+    return R
+
+
+def _sinc_terms(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``sinθ/θ`` and ``(1 − cosθ)/θ²``, with series near 0."""
+    small = theta < _SMALL
+    t = np.where(small, 1.0, theta)
+    t2 = theta * theta
+    a = np.where(small, 1.0 - t2 / 6.0 + t2 * t2 / 120.0, np.sin(t) / t)
+    b = np.where(small, 0.5 - t2 / 24.0 + t2 * t2 / 720.0, (1.0 - np.cos(t)) / (t * t))
+    return a, b
+
+
+def rotvec_to_matrix(rotvec) -> np.ndarray:
+    """Rotation vector (axis × angle) to a 3×3 matrix: ``I + (sinθ/θ)K + ((1−cosθ)/θ²)K²``.
+
+    This is the seed's 7.2.3 ``M = Â + cosθ(I − Â) + sinθ·A*`` with ``K = θ·A*``.
+    """
+    v = as_array(rotvec, (3,), "rotation vector")
+    theta = np.linalg.norm(v, axis=-1)
+    a, b = _sinc_terms(theta)
+    K = skew(v)
+    return np.eye(3) + a[..., None, None] * K + b[..., None, None] * (K @ K)
+
+
+def matrix_to_quat(R) -> np.ndarray:
+    """Rotation matrix to a unit quaternion ``(x, y, z, w)`` with ``w ≥ 0``.
+
+    Shepperd's method: the largest of ``w, x, y, z`` is taken from the diagonal,
+    the rest from off-diagonal sums, so it is accurate at every angle including π.
+    """
+    R = _rotation_block(R, "matrix_to_quat")
+    return _matrix_to_quat(R)
+
+
+def _matrix_to_quat(R: np.ndarray) -> np.ndarray:
+    m00, m11, m22 = R[..., 0, 0], R[..., 1, 1], R[..., 2, 2]
+    tr = m00 + m11 + m22
+    cand = np.stack([tr, m00, m11, m22], -1)
+    k = np.argmax(cand, axis=-1)
+    q = np.empty(R.shape[:-2] + (4,))
+    d21, d02, d10 = R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]
+    s01, s02, s12 = R[..., 0, 1] + R[..., 1, 0], R[..., 0, 2] + R[..., 2, 0], R[..., 1, 2] + R[..., 2, 1]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rw = np.sqrt(np.maximum(1.0 + tr, 0.0)) * 2    # 4w
+        rx = np.sqrt(np.maximum(1.0 + m00 - m11 - m22, 0.0)) * 2
+        ry = np.sqrt(np.maximum(1.0 - m00 + m11 - m22, 0.0)) * 2
+        rz = np.sqrt(np.maximum(1.0 - m00 - m11 + m22, 0.0)) * 2
+        options = [
+            np.stack([d21 / rw, d02 / rw, d10 / rw, rw / 4], -1),
+            np.stack([rx / 4, s01 / rx, s02 / rx, d21 / rx], -1),
+            np.stack([s01 / ry, ry / 4, s12 / ry, d02 / ry], -1),
+            np.stack([s02 / rz, s12 / rz, rz / 4, d10 / rz], -1),
+        ]
+    for i, opt in enumerate(options):
+        sel = k == i
+        q[sel] = opt[sel]
+    q *= np.where(q[..., 3:] < 0, -1.0, 1.0)
+    return q / np.linalg.norm(q, axis=-1, keepdims=True)
+
+
+def _unit_quat(quat) -> np.ndarray:
+    q = as_array(quat, (4,), "quaternion (x, y, z, w)")
+    n = np.linalg.norm(q, axis=-1, keepdims=True)
+    if np.any(n < 1e-12):
+        raise InvalidTransformError("quaternion: zero norm, expected (x, y, z, w) with |q| = 1")
+    return q / n
+
+
+def quat_to_matrix(quat) -> np.ndarray:
+    """Quaternion ``(x, y, z, w)`` (normalized here) to a 3×3 rotation matrix."""
+    q = _unit_quat(quat)
+    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
+        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
+        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
+    ], -2)
+
+
+def quat_to_rotvec(quat) -> np.ndarray:
+    """Quaternion ``(x, y, z, w)`` to a rotation vector with angle in ``[0, π]``."""
+    return _quat_to_rotvec(_unit_quat(quat))
+
+
+def _quat_to_rotvec(q: np.ndarray) -> np.ndarray:
+    q = q * np.where(q[..., 3:] < 0, -1.0, 1.0)
+    v, w = q[..., :3], q[..., 3]
+    s = np.linalg.norm(v, axis=-1)
+    theta = 2.0 * np.arctan2(s, w)
+    small = s < 1e-8
+    # θ/s → 2/w·(1 + s²/(3w²)) as s → 0
+    factor = np.where(small, 2.0 / np.where(w == 0, 1.0, w) * (1 - s * s / 3.0), theta / np.where(small, 1.0, s))
+    return v * factor[..., None]
+
+
+def rotvec_to_quat(rotvec) -> np.ndarray:
+    """Rotation vector to quaternion ``(x, y, z, w)``, ``w ≥ 0``."""
+    v = as_array(rotvec, (3,), "rotation vector")
+    theta = np.linalg.norm(v, axis=-1)
+    small = theta < _SMALL
+    t = np.where(small, 1.0, theta)
+    half = np.where(small, 0.5 - theta * theta / 48.0, np.sin(t / 2) / t)
+    q = np.concatenate([v * half[..., None], np.cos(theta / 2)[..., None]], -1)
+    return q * np.where(q[..., 3:] < 0, -1.0, 1.0)
+
+
+def matrix_to_rotvec(R) -> np.ndarray:
+    """Rotation matrix to rotation vector ``axis × angle``, angle in ``[0, π]``.
+
+    At exactly π both ``±axis·π`` describe the same rotation; the one returned
+    comes from the quaternion with ``w = 0`` chosen by Shepperd's method.
+    Compare poses by matrix (:func:`pose_error`), never by raw rotation vector.
+    """
+    return _quat_to_rotvec(_matrix_to_quat(_rotation_block(R, "matrix_to_rotvec")))
+
+
+def rpy_to_matrix(rpy) -> np.ndarray:
+    """Roll, pitch, yaw to ``R = Rz(yaw)·Ry(pitch)·Rx(roll)`` (UR's and ROS's convention)."""
+    a = as_array(rpy, (3,), "rpy")
+    cr, cp, cy = np.cos(a[..., 0]), np.cos(a[..., 1]), np.cos(a[..., 2])
+    sr, sp, sy = np.sin(a[..., 0]), np.sin(a[..., 1]), np.sin(a[..., 2])
+    return np.stack([
+        np.stack([cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr], -1),
+        np.stack([sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr], -1),
+        np.stack([-sp, cp * sr, cp * cr], -1),
+    ], -2)
+
+
+def matrix_to_rpy(R) -> np.ndarray:
+    """Rotation matrix to ``(roll, pitch, yaw)``, pitch in ``[−π/2, π/2]``.
+
+    At gimbal lock (pitch = ±π/2) roll is set to 0 and yaw carries the rest.
+    """
+    R = _rotation_block(R, "matrix_to_rpy")
+    pitch = np.arctan2(-R[..., 2, 0], np.hypot(R[..., 0, 0], R[..., 1, 0]))
+    lock = np.hypot(R[..., 0, 0], R[..., 1, 0]) < 1e-12
+    roll = np.where(lock, 0.0, np.arctan2(R[..., 2, 1], R[..., 2, 2]))
+    yaw = np.where(lock, np.arctan2(-R[..., 0, 1], R[..., 1, 1]), np.arctan2(R[..., 1, 0], R[..., 0, 0]))
+    return np.stack([roll, pitch, yaw], -1)
+
+
+def pose_to_matrix(pose) -> np.ndarray:
+    """UR pose vector ``[x, y, z, rx, ry, rz]`` (position + rotation vector) to a 4×4."""
+    p = as_array(pose, (6,), "UR pose [x, y, z, rx, ry, rz]")
+    T = identity(p.shape[:-1])
+    T[..., :3, :3] = rotvec_to_matrix(p[..., 3:])
+    T[..., :3, 3] = p[..., :3]
+    return T
+
+
+def matrix_to_pose(T) -> np.ndarray:
+    """4×4 to a UR pose vector ``[x, y, z, rx, ry, rz]`` (angle in ``[0, π]``)."""
+    T = as_array(T, (4, 4), "matrix_to_pose")
+    return np.concatenate([T[..., :3, 3], matrix_to_rotvec(T)], -1)
+
+
+def rotation_angle(R) -> np.ndarray:
+    """Angle in ``[0, π]`` of rotation matrices, accurate at 0 and π (atan2 of sin and cos parts)."""
+    R = np.asarray(R, dtype=np.float64)
+    v = np.stack([R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]], -1)
+    s = 0.5 * np.linalg.norm(v, axis=-1)
+    c = 0.5 * (R[..., 0, 0] + R[..., 1, 1] + R[..., 2, 2] - 1.0)
+    return np.arctan2(s, c)
+
+
+def pose_error(T_a, T_b) -> tuple[np.ndarray, np.ndarray]:
+    """Distance between poses: position error (m) and rotation angle (rad) of ``R_aᵀ R_b``.
+
+    Compares matrices, so the two spellings of a rotation vector at π agree.
+    """
+    T_a = as_array(T_a, (4, 4), "pose_error T_a")
+    T_b = as_array(T_b, (4, 4), "pose_error T_b")
+    dp = np.linalg.norm(T_a[..., :3, 3] - T_b[..., :3, 3], axis=-1)
+    rel = np.swapaxes(T_a[..., :3, :3], -1, -2) @ T_b[..., :3, :3]
+    return dp, rotation_angle(rel)

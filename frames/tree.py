@@ -1,0 +1,423 @@
+"""FrameTree: named frames, each posed in its parent, looked up with tf2's meaning.
+
+``lookup(target, source)`` returns ``T_target_source``: it maps coordinates in
+``source`` to coordinates in ``target`` (the pose of ``source`` in ``target``).
+Each edge parent→child is ``pose @ joint.transform(q)`` (the joint is optional).
+
+Poses relative to the root are cached; an edit invalidates only the subtree
+below the edited frame, so an unchanged lookup is two dictionary reads and one
+4×4 product. One lock guards the structure and the cache: readers never see a
+torn or stale result while another thread edits.
+"""
+from __future__ import annotations
+
+import threading
+from collections.abc import Iterator, Mapping
+from typing import Any, Protocol
+
+import numpy as np
+
+from ._checks import ORTHONORMAL_TOL, as_array, check_rigid
+from .errors import CycleError, DuplicateFrameError, FrameError, InvalidTransformError, UnknownFrameError, UnknownJointError
+from .transforms import _apply_unchecked
+
+__all__ = ["FrameTree", "JointLike"]
+
+_EYE4 = np.eye(4)
+_EYE4.flags.writeable = False
+
+
+class JointLike(Protocol):
+    """What an edge needs of a joint: a name and a batched ``transform(q)``."""
+
+    name: str
+
+    def transform(self, q: Any) -> np.ndarray: ...
+
+
+def rigid_inverse(T: np.ndarray) -> np.ndarray:
+    """``[Rᵀ, −Rᵀt]`` for rigid ``(..., 4, 4)`` (no checks; every edge here is rigid)."""
+    out = np.zeros_like(T)
+    Rt = np.swapaxes(T[..., :3, :3], -1, -2)
+    out[..., :3, :3] = Rt
+    out[..., :3, 3] = -(Rt @ T[..., :3, 3:4])[..., 0]
+    out[..., 3, 3] = 1.0
+    return out
+
+
+def _check_pose(pose, name: str) -> np.ndarray:
+    # Fast path for a single 4×4 (the common case when building large trees).
+    a = np.array(pose, dtype=np.float64)
+    if a.shape != (4, 4):
+        return check_rigid(a, f"pose of frame {name!r}")
+    R = a[:3, :3]
+    err = float(np.abs(R.T @ R - np.eye(3)).max())
+    if not err <= ORTHONORMAL_TOL or a[3, 0] != 0 or a[3, 1] != 0 or a[3, 2] != 0 or a[3, 3] != 1 \
+            or not np.isfinite(a[:3, 3]).all():
+        check_rigid(a, f"pose of frame {name!r}")  # raises with the precise reason
+        raise InvalidTransformError(f"pose of frame {name!r}: last row must be exactly [0, 0, 0, 1]")
+    a.flags.writeable = False
+    return a
+
+
+def _pose_from_axes(name: str, origin, axes) -> np.ndarray:
+    """7.3: a frame given by its origin and unit axes u'x, u'y, u'z in parent coordinates."""
+    if axes is None or len(axes) != 3:
+        raise InvalidTransformError(f"frame {name!r}: axes must be (x_axis, y_axis, z_axis)")
+    T = np.eye(4)
+    for i, ax in enumerate(axes):
+        v = as_array(ax, (3,), f"frame {name!r} axis {'xyz'[i]}")
+        if v.ndim != 1:
+            raise InvalidTransformError(f"frame {name!r}: axis {'xyz'[i]} must be one 3-vector")
+        n = float(np.linalg.norm(v))
+        if n < 1e-12:
+            raise InvalidTransformError(f"frame {name!r}: axis {'xyz'[i]} has zero length")
+        if abs(n - 1.0) > ORTHONORMAL_TOL:
+            raise InvalidTransformError(
+                f"frame {name!r}: axis {'xyz'[i]} = {v.tolist()} has length {n:.12g}, expected a unit vector")
+        T[:3, i] = v
+    T[:3, 3] = [0, 0, 0] if origin is None else as_array(origin, (3,), f"frame {name!r} origin")
+    return _check_pose(T, name)
+
+
+class FrameTree:
+    """A tree of named frames rooted at ``root``.
+
+    Parameters
+    ----------
+    root : str
+        Name of the root frame (``"world"`` by default).
+    """
+
+    def __init__(self, root: str = "world") -> None:
+        if not isinstance(root, str) or not root:
+            raise FrameError(f"root name must be a non-empty string, got {root!r}")
+        self.root = root
+        self._parent: dict[str, str | None] = {root: None}
+        self._children: dict[str, list[str]] = {root: []}
+        self._pose: dict[str, np.ndarray] = {root: _EYE4}
+        self._joint: dict[str, JointLike | None] = {root: None}
+        self._joint_frames: dict[str, list[str]] = {}  # joint name -> frames whose edge uses it
+        self._values: dict[str, Any] = {}               # stored joint values (default 0)
+        self._cache: dict[str, np.ndarray] = {root: _EYE4}      # T_root_frame
+        self._cache_inv: dict[str, np.ndarray] = {root: _EYE4}  # T_frame_root
+        self._lock = threading.RLock()
+
+    # ----------------------------------------------------------------- structure
+    def _need(self, name: str) -> None:
+        if name not in self._parent:
+            raise UnknownFrameError(name, self._parent)
+
+    def add_frame(self, name: str, parent: str, pose=None, *, origin=None, axes=None,
+                  joint: JointLike | None = None) -> None:
+        """Add frame ``name`` under ``parent``.
+
+        Give its pose in the parent as a 4×4 ``pose``, or as ``origin`` and
+        ``axes=(x_axis, y_axis, z_axis)``: unit vectors in parent coordinates
+        (seed 7.3's u'x, u'y, u'z; a left-handed set is allowed). With a
+        ``joint`` the edge is ``pose @ joint.transform(q)``.
+        """
+        if not isinstance(name, str) or not name:
+            raise FrameError(f"frame name must be a non-empty string, got {name!r}")
+        if pose is not None and (origin is not None or axes is not None):
+            raise FrameError(f"frame {name!r}: give either pose or origin/axes, not both")
+        if pose is None:
+            P = _EYE4 if origin is None and axes is None else _pose_from_axes(
+                name, origin, axes if axes is not None else ((1, 0, 0), (0, 1, 0), (0, 0, 1)))
+        else:
+            P = _check_pose(pose, name)
+            if P.ndim != 2:
+                raise InvalidTransformError(f"pose of frame {name!r}: expected one 4×4, got shape {P.shape}")
+        if joint is not None and not callable(getattr(joint, "transform", None)):
+            raise FrameError(f"frame {name!r}: joint {joint!r} has no transform(q) method")
+        with self._lock:
+            if name in self._parent:
+                raise DuplicateFrameError(f"frame {name!r} already exists (parent {self._parent[name]!r})")
+            self._need(parent)
+            self._parent[name] = parent
+            self._children[name] = []
+            self._children[parent].append(name)
+            self._pose[name] = P
+            self._joint[name] = joint
+            if joint is not None:
+                self._joint_frames.setdefault(joint.name, []).append(name)
+
+    def set_pose(self, name: str, pose) -> None:
+        """Replace the fixed pose of ``name`` in its parent; only its subtree is recomputed."""
+        P = _check_pose(pose, name)
+        with self._lock:
+            self._need(name)
+            if name == self.root:
+                raise FrameError(f"the root frame {name!r} has no pose to set")
+            self._pose[name] = P
+            self._invalidate(name)
+
+    def set_joints(self, values: Mapping[str, Any]) -> None:
+        """Store joint values used by lookups that pass no ``joints`` (default 0)."""
+        with self._lock:
+            for j in values:
+                if j not in self._joint_frames:
+                    raise UnknownJointError(j, self._joint_frames)
+            for j, v in values.items():
+                v = np.asarray(v, dtype=np.float64)
+                if not np.all(np.isfinite(v)):
+                    raise InvalidTransformError(f"joint {j!r}: value {v.tolist()} is not finite")
+                self._values[j] = v
+                for f in self._joint_frames[j]:
+                    self._invalidate(f)
+
+    @property
+    def joint_values(self) -> dict[str, Any]:
+        """Stored joint values (joints never set are 0)."""
+        with self._lock:
+            return {j: self._values.get(j, 0.0) for j in self._joint_frames}
+
+    def remove(self, name: str, recursive: bool = False) -> None:
+        """Remove ``name``; with children, only when ``recursive`` (the subtree goes too)."""
+        with self._lock:
+            self._need(name)
+            if name == self.root:
+                raise FrameError(f"cannot remove the root frame {name!r}")
+            if self._children[name] and not recursive:
+                raise FrameError(f"frame {name!r} has children {self._children[name]}; "
+                                 "pass recursive=True to remove the subtree")
+            self._invalidate(name)
+            self._children[self._parent[name]].remove(name)
+            stack = [name]
+            while stack:
+                n = stack.pop()
+                stack.extend(self._children.pop(n))
+                j = self._joint.pop(n)
+                if j is not None:
+                    fr = self._joint_frames[j.name]
+                    fr.remove(n)
+                    if not fr:
+                        del self._joint_frames[j.name]
+                        self._values.pop(j.name, None)
+                del self._parent[n], self._pose[n]
+
+    def reparent(self, name: str, new_parent: str, keep_world_pose: bool = False) -> None:
+        """Move ``name`` (with its subtree) under ``new_parent``; refuses cycles.
+
+        By default the pose relative to the parent is kept; with
+        ``keep_world_pose`` the pose is recomputed so the frame stays put in the root.
+        """
+        with self._lock:
+            self._need(name)
+            self._need(new_parent)
+            if name == self.root:
+                raise CycleError(f"cannot reparent the root frame {name!r}")
+            a = new_parent
+            while a is not None:
+                if a == name:
+                    raise CycleError(f"reparenting {name!r} under {new_parent!r} would make a cycle "
+                                     f"({new_parent!r} is {name!r} or below it)")
+                a = self._parent[a]
+            if keep_world_pose:
+                edge = self._root_pose(new_parent, inverse=True) @ self._root_pose(name)
+                j = self._joint[name]
+                if j is not None:
+                    edge = edge @ rigid_inverse(self._joint_transform(j, self._values))
+                self._pose[name] = _check_pose(edge, name)
+            self._invalidate(name)
+            self._children[self._parent[name]].remove(name)
+            self._children[new_parent].append(name)
+            self._parent[name] = new_parent
+
+    def parent(self, name: str) -> str | None:
+        """Name of the parent frame (``None`` for the root)."""
+        self._need(name)
+        return self._parent[name]
+
+    def children(self, name: str) -> list[str]:
+        """Names of the direct children, in insertion order."""
+        self._need(name)
+        return list(self._children[name])
+
+    def pose(self, name: str) -> np.ndarray:
+        """The fixed pose of ``name`` in its parent (before its joint)."""
+        self._need(name)
+        return self._pose[name].copy()
+
+    def joint(self, name: str) -> JointLike | None:
+        """The joint on the edge into ``name``, if any."""
+        self._need(name)
+        return self._joint[name]
+
+    def ancestors(self, name: str) -> list[str]:
+        """``name`` and its ancestors up to the root."""
+        self._need(name)
+        out = []
+        a: str | None = name
+        while a is not None:
+            out.append(a)
+            a = self._parent[a]
+        return out
+
+    def path(self, source: str, target: str) -> list[str]:
+        """Frames from ``source`` up to the common ancestor and down to ``target``."""
+        up, down = self._split_path(source, target)
+        return up + down[::-1][1:]
+
+    def _split_path(self, source: str, target: str) -> tuple[list[str], list[str]]:
+        # up: source .. lca ; down: target .. lca
+        a, b = self.ancestors(source), self.ancestors(target)
+        sb = set(b)
+        up = []
+        for n in a:
+            up.append(n)
+            if n in sb:
+                break
+        lca = up[-1]
+        down = b[: b.index(lca) + 1]
+        return up, down
+
+    @property
+    def names(self) -> list[str]:
+        """All frame names, root first, in insertion order."""
+        return list(self._parent)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._parent
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(list(self._parent))
+
+    def __len__(self) -> int:
+        return len(self._parent)
+
+    def __repr__(self) -> str:
+        return f"FrameTree(root={self.root!r}, frames={len(self)}, joints={len(self._joint_frames)})"
+
+    @property
+    def joints(self) -> dict[str, JointLike]:
+        """Joint name → joint object, in the order their frames were added."""
+        out: dict[str, JointLike] = {}
+        for n, j in self._joint.items():
+            if j is not None and j.name not in out:
+                out[j.name] = j
+        return out
+
+    # ------------------------------------------------------------------ caching
+    def _invalidate(self, name: str) -> None:
+        # A cached frame has all its ancestors cached, so descent stops at uncached frames.
+        stack = [name]
+        cache, inv, children = self._cache, self._cache_inv, self._children
+        while stack:
+            n = stack.pop()
+            if cache.pop(n, None) is not None:
+                inv.pop(n, None)
+                stack.extend(children[n])
+
+    def _joint_transform(self, joint: JointLike, values: Mapping[str, Any]) -> np.ndarray:
+        mimic = getattr(joint, "mimic", None)
+        if mimic is not None:
+            src, mult, off = mimic
+            q = mult * np.asarray(values.get(src, self._values.get(src, 0.0))) + off
+        else:
+            q = values.get(joint.name, self._values.get(joint.name, 0.0))
+        return joint.transform(q)
+
+    def _edge(self, name: str, values: Mapping[str, Any]) -> np.ndarray:
+        j = self._joint[name]
+        if j is None:
+            return self._pose[name]
+        return self._pose[name] @ self._joint_transform(j, values)
+
+    def _root_pose(self, name: str, inverse: bool = False) -> np.ndarray:
+        """Cached ``T_root_name`` (or its inverse), filling the cache along the way."""
+        cache = self._cache
+        T = cache.get(name)
+        if T is None:
+            chain = []
+            a = name
+            while a not in cache:
+                chain.append(a)
+                a = self._parent[a]
+            T = cache[a]
+            for n in reversed(chain):
+                T = T @ self._edge(n, self._values)
+                if T.ndim != 2:
+                    raise FrameError(f"stored joint values are batched (shape {T.shape[:-2]}); "
+                                     "pass batched values through lookup(joints=...) instead")
+                T.flags.writeable = False
+                cache[n] = T
+        if not inverse:
+            return T
+        Ti = self._cache_inv.get(name)
+        if Ti is None:
+            Ti = rigid_inverse(T)
+            Ti.flags.writeable = False
+            self._cache_inv[name] = Ti
+        return Ti
+
+    def _chain(self, frames_up: list[str], values: Mapping[str, Any]) -> np.ndarray:
+        # frames_up: a frame .. the ancestor below which to multiply (exclusive).
+        T: np.ndarray = _EYE4
+        for n in reversed(frames_up[:-1]):
+            T = T @ self._edge(n, values)
+        return T
+
+    # ------------------------------------------------------------------ lookups
+    def lookup(self, target: str, source: str, joints: Mapping[str, Any] | None = None) -> np.ndarray:
+        """``T_target_source``: the pose of ``source`` in ``target`` (tf2's meaning).
+
+        ``p_target = lookup(target, source) @ p_source``. ``joints`` maps joint
+        names to values (scalars or arrays, broadcast together): the result is
+        then shaped ``batch + (4, 4)``. Joints not named keep their stored values.
+        """
+        with self._lock:
+            if target not in self._parent:
+                raise UnknownFrameError(target, self._parent)
+            if source not in self._parent:
+                raise UnknownFrameError(source, self._parent)
+            if not joints:
+                return self._root_pose(target, inverse=True) @ self._root_pose(source)
+            for j in joints:
+                if j not in self._joint_frames:
+                    raise UnknownJointError(j, self._joint_frames)
+            values = {j: np.asarray(v, dtype=np.float64) for j, v in joints.items()}
+            up, down = self._split_path(source, target)
+            T_lca_src = self._chain(up, values)
+            T_lca_tgt = self._chain(down, values)
+        return rigid_inverse(T_lca_tgt) @ T_lca_src
+
+    def transform_points(self, points, source: str, target: str,
+                         joints: Mapping[str, Any] | None = None) -> np.ndarray:
+        """Map points ``(..., 3)`` given in ``source`` into ``target`` coordinates."""
+        p = as_array(points, (3,), f"points in frame {source!r}")
+        return _apply_unchecked(self.lookup(target, source, joints), p)
+
+    # -------------------------------------------------------------- persistence
+    def to_dict(self) -> dict:
+        """A JSON-ready description (frame order, poses, joints, stored joint values)."""
+        from .tree_io import tree_to_dict
+        with self._lock:
+            return tree_to_dict(self)
+
+    @classmethod
+    def from_dict(cls, d: Mapping) -> "FrameTree":
+        """Rebuild a tree from :meth:`to_dict` output; all-or-nothing."""
+        from .tree_io import tree_from_dict
+        return tree_from_dict(cls, d)
+
+    def save(self, path) -> None:
+        """Write JSON atomically (temporary file, then rename)."""
+        from .tree_io import save_json
+        save_json(self.to_dict(), path)
+
+    @classmethod
+    def load(cls, path) -> "FrameTree":
+        """Read a tree written by :meth:`save`; a corrupt file raises FrameFileError."""
+        from .tree_io import load_json
+        return cls.from_dict(load_json(path))
+
+    def to_dot(self) -> str:
+        """Graphviz text: one node a frame, one edge parent → child, labelled with its joint."""
+        from .tree_io import tree_to_dot
+        with self._lock:
+            return tree_to_dot(self)
+
+    def copy(self) -> "FrameTree":
+        """An independent copy (joint objects are shared; they are immutable)."""
+        return type(self).from_dict(self.to_dict())
