@@ -244,10 +244,21 @@ def apply(T, points) -> np.ndarray:
     return _apply_unchecked(T, p)
 
 
+_CHUNK = 8192
+
+
 def _apply_unchecked(T: np.ndarray, p: np.ndarray) -> np.ndarray:
     R, t = T[..., :3, :3], T[..., :3, 3]
     if T.ndim == 2:
-        out = p @ R.T + t  # one BLAS call for any number of points
+        # One transform, many points: BLAS on cache-sized chunks written into one output.
+        flat = p.reshape(-1, 3)
+        out = np.empty_like(flat)
+        Rt = np.ascontiguousarray(R.T)
+        for i in range(0, len(flat), _CHUNK):
+            o = out[i:i + _CHUNK]
+            np.matmul(flat[i:i + _CHUNK], Rt, out=o)
+            o += t
+        out = out.reshape(p.shape)
     else:
         out = np.einsum("...ij,...j->...i", R, p) + t
     bottom = T[..., 3, :]

@@ -1,0 +1,34 @@
+"""Run the benchmarks: ``python -m bench [frames] [kinematics] [workspace] [--quick]``."""
+from __future__ import annotations
+
+import importlib
+import os
+import platform
+import sys
+
+SUITES = {"frames": "bench.frames_bench", "kinematics": "bench.kinematics_bench",
+          "workspace": "bench.workspace_bench"}
+
+
+def main(argv: list[str]) -> int:
+    quick = "--quick" in argv
+    chosen = [a for a in argv if not a.startswith("-")] or list(SUITES)
+    for name in chosen:
+        if name not in SUITES:
+            print(f"unknown benchmark {name!r}; choose from {', '.join(SUITES)}", file=sys.stderr)
+            return 2
+    import numpy as np
+    print(f"python {platform.python_version()}, numpy {np.__version__}, {os.cpu_count()} cores, "
+          f"OPENBLAS_CORETYPE={os.environ.get('OPENBLAS_CORETYPE', 'unset')}")
+    for name in chosen:
+        try:
+            mod = importlib.import_module(SUITES[name])
+        except ModuleNotFoundError as exc:
+            print(f"\n{name}: not available ({exc})")
+            continue
+        mod.run(quick=quick)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
