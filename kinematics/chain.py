@@ -1,0 +1,198 @@
+"""A chain of frames compiled once into fixed matrices and joint axes, then evaluated in batches.
+
+Every joint edge ``P·J(v)`` is rewritten with the seed's 7.2.2 idea: turn the
+joint axis onto z (``A_V``), so ``J(v) = B·Z(v)·B⁻¹`` with ``Z`` a rotation
+about z (revolute) or a shift along z (prismatic), and ``B = T(point)·A_Vᵀ``.
+Consecutive fixed matrices are multiplied out, so the path from one frame to
+another becomes ``C0·Z1(v1)·C1 ··· Zm(vm)·Cm``. Going *up* an edge uses its
+inverse ``B·Z(−v)·B⁻¹·P⁻¹``, so any two frames of a tree give one chain.
+
+Joint values are ``v = multiplier·q[index] + offset`` (mimic joints share an index).
+Batches are evaluated in structure-of-arrays form (rows of the 4×4 by
+configurations) on chunks small enough to stay in cache.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from frames.transforms import align_z
+from frames.tree import rigid_inverse
+
+from .joints import Prismatic, Revolute
+
+CHUNK = 2048  # configurations per chunk: ~12·2048 doubles per temporary, well inside L2
+
+
+def _axis_frame(joint) -> np.ndarray:
+    """``B``: a frame on the joint axis whose z is the axis (7.2.2's ``A_V`` transposed)."""
+    B = np.eye(4)
+    B[:3, :3] = align_z(joint.axis)[:3, :3].T
+    if isinstance(joint, Revolute):
+        # Put the origin at the foot of the perpendicular from 0: any point on the axis works.
+        p = joint.point
+        B[:3, 3] = p - np.dot(p, joint.axis) * joint.axis
+    return B
+
+
+@dataclass
+class Chain:
+    """Compiled ``C0·Z1·C1 ··· Zm·Cm``; see the module docstring."""
+
+    consts: np.ndarray      # (m+1, 4, 4)
+    revolute: np.ndarray    # (m,) bool; False means prismatic
+    index: np.ndarray       # (m,) int: which entry of q drives each joint
+    mult: np.ndarray        # (m,)
+    offset: np.ndarray      # (m,)
+    dof: int
+
+    # ------------------------------------------------------------- building
+    @classmethod
+    def from_edges(cls, items: list, dof: int) -> "Chain":
+        """``items``: ``("const", 4×4)`` and ``("joint", joint, index, mult, offset)`` in order."""
+        consts, rev, idx, mult, off = [], [], [], [], []
+        C = np.eye(4)
+        for it in items:
+            if it[0] == "const":
+                C = C @ it[1]
+                continue
+            _, joint, i, m, o = it
+            B = _axis_frame(joint)
+            consts.append(C @ B)
+            C = rigid_inverse(B)
+            rev.append(isinstance(joint, Revolute))
+            idx.append(i)
+            mult.append(m)
+            off.append(o)
+        consts.append(C)
+        ch = cls(np.array(consts), np.array(rev, bool), np.array(idx, int), np.array(mult, float),
+                 np.array(off, float), dof)
+        ch._prepare_single()
+        return ch
+
+    def _prepare_single(self) -> None:
+        # For one configuration: Zk(v)·Ck = K0 + a·Ka + b·Kb with (a, b) = (cos v, sin v) or (v, 0).
+        m = len(self.revolute)
+        C = self.consts[1:]
+        K0, Ka, Kb = C.copy(), np.zeros((m, 4, 4)), np.zeros((m, 4, 4))
+        r = self.revolute
+        K0[r, 0:2] = 0.0
+        Ka[r, 0], Ka[r, 1] = C[r, 0], C[r, 1]
+        Kb[r, 0], Kb[r, 1] = -C[r, 1], C[r, 0]
+        p = ~r
+        Ka[p, 2] = C[p, 3]  # Tz(v)·C adds v·(row 3 of C) to row 2
+        self._K = (K0, Ka, Kb)
+
+    @property
+    def size(self) -> int:
+        return len(self.revolute)
+
+    def values(self, q: np.ndarray) -> np.ndarray:
+        """Chain joint values ``(..., m)`` from robot joint values ``(..., dof)``."""
+        return q[..., self.index] * self.mult + self.offset
+
+    # ----------------------------------------------------------- evaluation
+    def fk_single(self, q: np.ndarray) -> np.ndarray:
+        """One configuration ``(dof,)`` → ``(4, 4)`` (few numpy calls: the latency path)."""
+        v = q[self.index] * self.mult + self.offset
+        a = np.where(self.revolute, np.cos(v), v)
+        b = np.where(self.revolute, np.sin(v), 0.0)
+        K0, Ka, Kb = self._K
+        L = K0 + a[:, None, None] * Ka + b[:, None, None] * Kb
+        T = self.consts[0]
+        for k in range(len(L)):
+            T = T @ L[k]
+        return T
+
+    def fk(self, q: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """Batched forward kinematics: ``q (n, dof)`` → ``(n, 4, 4)``, chunked."""
+        n = q.shape[0]
+        if out is None:
+            out = np.empty((n, 4, 4))
+        for s in range(0, n, CHUNK):
+            e = min(n, s + CHUNK)
+            acc = self._run(q[s:e], None)
+            out[s:e, :3, :] = acc.transpose(2, 0, 1)
+            out[s:e, 3, :3] = 0.0
+            out[s:e, 3, 3] = 1.0
+        return out
+
+    def jacobian(self, q: np.ndarray, out: np.ndarray | None = None, pose_out: np.ndarray | None = None):
+        """Geometric Jacobian ``(n, 6, dof)`` (linear rows first) in the chain's first frame."""
+        n = q.shape[0]
+        if out is None:
+            out = np.empty((n, 6, self.dof))
+        m = self.size
+        for s in range(0, n, CHUNK):
+            e = min(n, s + CHUNK)
+            axes = np.empty((m, 2, 3, e - s))  # per joint: z axis and origin, in SoA form
+            acc = self._run(q[s:e], axes)
+            p = acc[:, 3]
+            z, o = axes[:, 0], axes[:, 1]
+            lin = np.where(self.revolute[:, None, None], np.cross(z, p[None] - o, axis=1), z)
+            ang = np.where(self.revolute[:, None, None], z, 0.0)
+            cols = np.concatenate([lin, ang], axis=1) * self.mult[:, None, None]  # (m, 6, nc)
+            J = np.zeros((self.dof, 6, e - s))
+            np.add.at(J, self.index, cols)  # mimic joints add into their source column
+            out[s:e] = J.transpose(2, 1, 0)
+            if pose_out is not None:
+                pose_out[s:e, :3, :] = acc.transpose(2, 0, 1)
+                pose_out[s:e, 3] = (0.0, 0.0, 0.0, 1.0)
+        return out
+
+    def _run(self, q: np.ndarray, axes: np.ndarray | None) -> np.ndarray:
+        """Evaluate one chunk; returns rows 0..2 of the result as ``(3, 4, nc)``."""
+        nc = q.shape[0]
+        v = (q[:, self.index] * self.mult + self.offset).T  # (m, nc)
+        rev = self.revolute
+        cos = np.cos(v[rev]) if rev.any() else None
+        sin = np.sin(v[rev]) if rev.any() else None
+        acc = np.empty((3, 4, nc))
+        acc[...] = self.consts[0][:3, :, None]
+        buf = np.empty_like(acc)
+        tmp = np.empty((3, 2, nc))
+        r = 0
+        for k in range(self.size):
+            if axes is not None:
+                axes[k, 0] = acc[:, 2]
+                axes[k, 1] = acc[:, 3]
+            if rev[k]:
+                c, s = cos[r], sin[r]
+                r += 1
+                x, y = acc[:, 0], acc[:, 1]
+                np.multiply(x, c, out=tmp[:, 0])
+                tmp[:, 0] += y * s
+                np.multiply(y, c, out=tmp[:, 1])
+                tmp[:, 1] -= x * s
+                acc[:, :2] = tmp
+            else:
+                acc[:, 3] += acc[:, 2] * v[k]
+            np.matmul(self.consts[k + 1].T, acc, out=buf)
+            acc, buf = buf, acc
+        return acc
+
+
+def chain_items(tree, source: str, target: str, index_of) -> list:
+    """Edges from ``source`` to ``target`` as items for :meth:`Chain.from_edges`.
+
+    ``index_of(joint)`` returns ``(index, multiplier, offset)`` for a joint.
+    """
+    up, down = tree._split_path(source, target)
+    items: list = []
+    for name in up[:-1]:  # going up: inverse edges, source first
+        P, j = tree._pose[name], tree._joint[name]
+        if j is not None and getattr(j, "dof", 1) > 0:
+            i, m, o = index_of(j)
+            items.append(("joint", j, i, -m, -o))
+        items.append(("const", rigid_inverse(P)))
+    for name in reversed(down[:-1]):  # going down from the common ancestor
+        P, j = tree._pose[name], tree._joint[name]
+        items.append(("const", P))
+        if j is not None and getattr(j, "dof", 1) > 0:
+            i, m, o = index_of(j)
+            items.append(("joint", j, i, m, o))
+    return items
+
+
+__all__ = ["Chain", "chain_items", "CHUNK", "Prismatic", "Revolute"]

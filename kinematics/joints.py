@@ -1,0 +1,162 @@
+"""Joints on the edges of a frame tree: revolute (about any line), prismatic, fixed, mimic.
+
+A revolute joint turns by the seed's simple algorithm (7.2.3): about the line
+through ``point`` along unit ``axis``, ``R(θ) = T(P)·M(θ)·T(−P)`` with
+``M = Â + cosθ(I − Â) + sinθ·A*`` (the chapter's ``T·Mᵀ·T⁻¹`` in row form).
+``transform(q)`` is batched: ``q`` of shape ``(...)`` gives ``(..., 4, 4)``.
+A joint with ``mimic=(source, multiplier, offset)`` takes the value
+``multiplier·q[source] + offset`` and adds no degree of freedom.
+"""
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from frames._checks import as_array, unit
+from frames.transforms import skew
+from frames.tree_io import register_joint_loader
+
+from .errors import KinematicsError
+
+__all__ = ["Joint", "Revolute", "Prismatic", "Fixed", "joint_from_dict"]
+
+
+def _limits(limits, name: str) -> tuple[float, float] | None:
+    if limits is None:
+        return None
+    lo, hi = (float(x) for x in limits)
+    if not (np.isfinite(lo) or np.isinf(lo)) or np.isnan(lo) or np.isnan(hi) or lo > hi:
+        raise KinematicsError(f"joint {name!r}: limits {limits!r} must be (lower, upper) with lower <= upper")
+    return lo, hi
+
+
+def _mimic(mimic, name: str) -> tuple[str, float, float] | None:
+    if mimic is None:
+        return None
+    src, mult, off = mimic
+    if not isinstance(src, str) or src == name:
+        raise KinematicsError(f"joint {name!r}: mimic source must be the name of another joint, got {src!r}")
+    return src, float(mult), float(off)
+
+
+class Joint:
+    """Common base: a name, optional limits ``(lower, upper)`` and optional mimic."""
+
+    kind = "joint"
+    dof = 1
+
+    def __init__(self, name: str, limits=None, mimic=None) -> None:
+        if not isinstance(name, str) or not name:
+            raise KinematicsError(f"joint name must be a non-empty string, got {name!r}")
+        self.name = name
+        self.limits = _limits(limits, name)
+        self.mimic = _mimic(mimic, name)
+
+    def transform(self, q) -> np.ndarray:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def to_dict(self) -> dict[str, Any]:
+        d: dict[str, Any] = {"type": self.kind, "module": __name__, "name": self.name}
+        if self.limits is not None:
+            d["limits"] = list(self.limits)
+        if self.mimic is not None:
+            d["mimic"] = list(self.mimic)
+        return d
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.name!r})"
+
+
+class Revolute(Joint):
+    """Rotation about the line through ``point`` along ``axis`` (normalized).
+
+    Without ``limits`` the joint is continuous.
+    """
+
+    kind = "revolute"
+
+    def __init__(self, name: str, axis, point=(0.0, 0.0, 0.0), limits=None, mimic=None) -> None:
+        super().__init__(name, limits, mimic)
+        self.axis = unit(np.asarray(axis, dtype=np.float64), f"joint {name!r} axis")
+        self.point = as_array(point, (3,), f"joint {name!r} point").copy()
+        if self.axis.shape != (3,) or self.point.shape != (3,):
+            raise KinematicsError(f"joint {name!r}: axis and point must each be one 3-vector")
+        a = self.axis
+        self._hat = np.outer(a, a)               # Â
+        self._rest = np.eye(3) - self._hat       # I − Â
+        self._star = skew(a)                     # A*
+
+    def transform(self, q) -> np.ndarray:
+        q = np.asarray(q, dtype=np.float64)
+        c = np.cos(q)[..., None, None]
+        s = np.sin(q)[..., None, None]
+        M = self._hat + c * self._rest + s * self._star
+        T = np.zeros(q.shape + (4, 4))
+        T[..., :3, :3] = M
+        T[..., :3, 3] = self.point - M @ self.point
+        T[..., 3, 3] = 1.0
+        return T
+
+    def to_dict(self) -> dict[str, Any]:
+        d = super().to_dict()
+        d["axis"] = self.axis.tolist()
+        d["point"] = self.point.tolist()
+        return d
+
+
+class Prismatic(Joint):
+    """Translation by ``q`` along the unit ``axis``."""
+
+    kind = "prismatic"
+
+    def __init__(self, name: str, axis, limits=None, mimic=None) -> None:
+        super().__init__(name, limits, mimic)
+        self.axis = unit(np.asarray(axis, dtype=np.float64), f"joint {name!r} axis")
+        if self.axis.shape != (3,):
+            raise KinematicsError(f"joint {name!r}: axis must be one 3-vector")
+
+    def transform(self, q) -> np.ndarray:
+        q = np.asarray(q, dtype=np.float64)
+        T = np.zeros(q.shape + (4, 4))
+        T[..., [0, 1, 2, 3], [0, 1, 2, 3]] = 1.0
+        T[..., :3, 3] = q[..., None] * self.axis
+        return T
+
+    def to_dict(self) -> dict[str, Any]:
+        d = super().to_dict()
+        d["axis"] = self.axis.tolist()
+        return d
+
+
+class Fixed(Joint):
+    """A joint that does not move (URDF ``fixed``): the identity, no degree of freedom."""
+
+    kind = "fixed"
+    dof = 0
+
+    def __init__(self, name: str) -> None:
+        super().__init__(name)
+
+    def transform(self, q=0.0) -> np.ndarray:
+        q = np.asarray(q, dtype=np.float64)
+        T = np.zeros(q.shape + (4, 4))
+        T[..., [0, 1, 2, 3], [0, 1, 2, 3]] = 1.0
+        return T
+
+
+def joint_from_dict(d: Mapping) -> Joint:
+    """Rebuild a joint from :meth:`Joint.to_dict` output."""
+    kind = d.get("type")
+    if kind == "revolute":
+        return Revolute(d["name"], d["axis"], d.get("point", (0, 0, 0)), d.get("limits"), d.get("mimic"))
+    if kind == "prismatic":
+        return Prismatic(d["name"], d["axis"], d.get("limits"), d.get("mimic"))
+    if kind == "fixed":
+        return Fixed(d["name"])
+    raise KinematicsError(f"unknown joint type {kind!r}")
+
+
+for _k in ("revolute", "prismatic", "fixed"):
+    register_joint_loader(_k, joint_from_dict)
