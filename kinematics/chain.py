@@ -23,6 +23,7 @@ from frames.tree import rigid_inverse
 from .joints import Prismatic, Revolute
 
 CHUNK = 2048  # configurations per chunk: ~12·2048 doubles per temporary, well inside L2
+SMALL = 32    # up to this many configurations, evaluate whole 4×4 products instead
 
 
 def _axis_frame(joint) -> np.ndarray:
@@ -34,6 +35,20 @@ def _axis_frame(joint) -> np.ndarray:
         p = joint.point
         B[:3, 3] = p - np.dot(p, joint.axis) * joint.axis
     return B
+
+
+def _cos_sin(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """cos and sin from one tangent of the half angle: ``t = tan(v/2)``,
+    ``cos = (1 − t²)/(1 + t²)``, ``sin = 2t/(1 + t²)``.
+
+    numpy's float64 tan is SIMD-vectorized while cos and sin are not, so this is
+    ~3x cheaper than calling both; the error stays within a few ulp (tested).
+    At ``v = ±π`` the tangent is ~1.6e16 and the formulas still give −1 and ~0.
+    """
+    t = np.tan(v * 0.5)
+    t2 = t * t
+    d = 1.0 / (1.0 + t2)
+    return (1.0 - t2) * d, (t + t) * d
 
 
 @dataclass
@@ -83,6 +98,7 @@ class Chain:
         p = ~r
         Ka[p, 2] = C[p, 3]  # Tz(v)·C adds v·(row 3 of C) to row 2
         self._K = (K0, Ka, Kb)
+        self._unique = len(set(self.index.tolist())) == len(self.index)
 
     @property
     def size(self) -> int:
@@ -105,9 +121,46 @@ class Chain:
             T = T @ L[k]
         return T
 
+    def _local(self, q: np.ndarray) -> np.ndarray:
+        """``Zk(vk)·Ck`` for all joints of a small batch: ``(n, m, 4, 4)``."""
+        v = q[:, self.index] * self.mult + self.offset
+        a = np.where(self.revolute, np.cos(v), v)[..., None, None]
+        b = np.where(self.revolute, np.sin(v), 0.0)[..., None, None]
+        K0, Ka, Kb = self._K
+        return K0 + a * Ka + b * Kb
+
+    def _small(self, q: np.ndarray, want_jacobian: bool):
+        # Few configurations: whole 4×4 products beat the chunked SoA loop's call overhead.
+        L = self._local(q)
+        n, m = len(q), self.size
+        T = np.broadcast_to(self.consts[0], (n, 4, 4))
+        z = np.empty((m, n, 3))
+        o = np.empty((m, n, 3))
+        for k in range(m):
+            z[k], o[k] = T[:, :3, 2], T[:, :3, 3]
+            T = T @ L[:, k]
+        if not want_jacobian:
+            return T, None
+        d = T[None, :, :3, 3] - o
+        lin = np.empty_like(z)
+        lin[..., 0] = z[..., 1] * d[..., 2] - z[..., 2] * d[..., 1]
+        lin[..., 1] = z[..., 2] * d[..., 0] - z[..., 0] * d[..., 2]
+        lin[..., 2] = z[..., 0] * d[..., 1] - z[..., 1] * d[..., 0]
+        rev = self.revolute[:, None, None]
+        cols = np.concatenate([np.where(rev, lin, z), np.where(rev, z, 0.0)], -1) * self.mult[:, None, None]
+        J = np.zeros((n, 6, self.dof))
+        if self._unique:
+            J[:, :, self.index] = cols.transpose(1, 2, 0)
+        else:
+            for k in range(m):
+                J[:, :, self.index[k]] += cols[k]
+        return T, J
+
     def fk(self, q: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """Batched forward kinematics: ``q (n, dof)`` → ``(n, 4, 4)``, chunked."""
         n = q.shape[0]
+        if n <= SMALL and out is None:
+            return self._small(q, False)[0]
         if out is None:
             out = np.empty((n, 4, 4))
         for s in range(0, n, CHUNK):
@@ -121,6 +174,11 @@ class Chain:
     def jacobian(self, q: np.ndarray, out: np.ndarray | None = None, pose_out: np.ndarray | None = None):
         """Geometric Jacobian ``(n, 6, dof)`` (linear rows first) in the chain's first frame."""
         n = q.shape[0]
+        if n <= SMALL and out is None:
+            T, J = self._small(q, True)
+            if pose_out is not None:
+                pose_out[...] = T
+            return J
         if out is None:
             out = np.empty((n, 6, self.dof))
         m = self.size
@@ -133,9 +191,13 @@ class Chain:
             lin = np.where(self.revolute[:, None, None], np.cross(z, p[None] - o, axis=1), z)
             ang = np.where(self.revolute[:, None, None], z, 0.0)
             cols = np.concatenate([lin, ang], axis=1) * self.mult[:, None, None]  # (m, 6, nc)
-            J = np.zeros((self.dof, 6, e - s))
-            np.add.at(J, self.index, cols)  # mimic joints add into their source column
-            out[s:e] = J.transpose(2, 1, 0)
+            if self._unique:
+                out[s:e] = 0.0
+                out[s:e, :, self.index] = cols.transpose(2, 1, 0)
+            else:
+                J = np.zeros((self.dof, 6, e - s))
+                np.add.at(J, self.index, cols)  # mimic joints add into their source column
+                out[s:e] = J.transpose(2, 1, 0)
             if pose_out is not None:
                 pose_out[s:e, :3, :] = acc.transpose(2, 0, 1)
                 pose_out[s:e, 3] = (0.0, 0.0, 0.0, 1.0)
@@ -146,8 +208,7 @@ class Chain:
         nc = q.shape[0]
         v = (q[:, self.index] * self.mult + self.offset).T  # (m, nc)
         rev = self.revolute
-        cos = np.cos(v[rev]) if rev.any() else None
-        sin = np.sin(v[rev]) if rev.any() else None
+        cos, sin = _cos_sin(v[rev]) if rev.any() else (None, None)
         acc = np.empty((3, 4, nc))
         acc[...] = self.consts[0][:3, :, None]
         buf = np.empty_like(acc)

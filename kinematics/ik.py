@@ -1,0 +1,164 @@
+"""Numerical inverse kinematics for any robot: batched Levenberg–Marquardt with limits and restarts.
+
+The error of a pose is ``e = [p* − p, log(R*·Rᵀ)]`` in the base frame, which
+the geometric Jacobian maps from joint velocities to first order. Each step
+solves ``(JᵀJ + λ·diag(JᵀJ) + μI)·Δq = Jᵀe`` for every target at once; λ
+shrinks after an improving step and grows after a failing one (the step is
+then rejected). Steps are projected onto the joint limits. Targets that have
+not converged after ``max_iter`` steps restart from random configurations
+within the limits, up to ``restarts`` times.
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+
+from frames._checks import as_array
+from frames.rotations import _matrix_to_quat, _quat_to_rotvec
+
+__all__ = ["IKResult", "solve", "newton_refine"]
+
+
+class IKResult(NamedTuple):
+    q: np.ndarray             #: (..., dof) best joint values found
+    success: np.ndarray       #: (...) bool: both errors within tolerance
+    position_error: np.ndarray  #: (...) metres
+    rotation_error: np.ndarray  #: (...) radians
+    iterations: np.ndarray    #: (...) steps taken (over all restarts)
+
+
+def _error(T: np.ndarray, target: np.ndarray) -> np.ndarray:
+    """``(n, 6)``: position error, then the rotation vector of ``R*·Rᵀ``."""
+    e = np.empty(T.shape[:-2] + (6,))
+    e[..., :3] = target[..., :3, 3] - T[..., :3, 3]
+    dR = target[..., :3, :3] @ np.swapaxes(T[..., :3, :3], -1, -2)
+    v = 0.5 * np.stack([dR[..., 2, 1] - dR[..., 1, 2], dR[..., 0, 2] - dR[..., 2, 0],
+                        dR[..., 1, 0] - dR[..., 0, 1]], -1)       # sinθ · axis
+    s = np.linalg.norm(v, axis=-1)
+    c = 0.5 * (dR[..., 0, 0] + dR[..., 1, 1] + dR[..., 2, 2] - 1.0)
+    theta = np.arctan2(s, c)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        f = np.where(s > 1e-12, theta / s, 1.0 + s * s / 6.0)
+    e[..., 3:] = v * f[..., None]
+    far = (c < -0.99) & (s < 0.1)  # near π the axis from sinθ is inaccurate: use the quaternion
+    if far.any():
+        e[far, 3:] = _quat_to_rotvec(_matrix_to_quat(dR[far]))
+    return e
+
+
+def _sample(robot, n: int, rng) -> np.ndarray:
+    lo = np.where(np.isfinite(robot.limits[:, 0]), robot.limits[:, 0], -np.pi)
+    hi = np.where(np.isfinite(robot.limits[:, 1]), robot.limits[:, 1], np.pi)
+    return rng.uniform(lo, hi, size=(n, robot.dof))
+
+
+def newton_refine(robot, q: np.ndarray, target: np.ndarray, frame: str | None = None,
+                  iterations: int = 8) -> np.ndarray:
+    """A few undamped Gauss–Newton steps (for seeds already close to a solution)."""
+    ch = robot.chain(frame)
+    q = q.copy()
+    T = np.empty((len(q), 4, 4))
+    for _ in range(iterations):
+        J = ch.jacobian(q, pose_out=T)
+        e = _error(T, target)
+        q += np.linalg.lstsq_batched(J, e) if hasattr(np.linalg, "lstsq_batched") else _pinv_step(J, e)
+    return q
+
+
+def _pinv_step(J: np.ndarray, e: np.ndarray, mu: float = 1e-12) -> np.ndarray:
+    JT = np.swapaxes(J, -1, -2)
+    A = JT @ J + mu * np.eye(J.shape[-1])
+    return np.linalg.solve(A, (JT @ e[..., None]))[..., 0]
+
+
+def solve(robot, T_target, q0=None, *, frame: str | None = None, tol_position: float = 1e-10,
+          tol_rotation: float = 1e-10, max_iter: int = 60, restarts: int = 20, seed: int = 0,
+          respect_limits: bool = True, seeds: int | None = None, lam0: float = 1e-2,
+          factor: float = 3.0) -> IKResult:
+    """Joint values putting ``frame`` (default the tool) at ``T_target (..., 4, 4)`` in the base.
+
+    Parameters
+    ----------
+    q0 : array_like (..., dof), optional
+        Start configuration(s); the middle of the limits when omitted.
+    respect_limits : bool
+        Keep every iterate inside the joint limits (default). A solution is only
+        reported successful when it satisfies them.
+    seeds : int, optional
+        Starts run side by side per target (the first is ``q0``, the others
+        random); a target stops as soon as one of its starts converges.
+        Default: 8 for a handful of targets, 1 for large batches.
+    restarts : int
+        Rounds of fresh random starts for targets not yet solved.
+    """
+    target = as_array(T_target, (4, 4), "IK target")
+    shape = target.shape[:-2]
+    tg = target.reshape(-1, 4, 4)
+    n, dof = len(tg), robot.dof
+    k = seeds if seeds is not None else (8 if n <= 4 else 1)
+    lo, hi = robot.limits[:, 0], robot.limits[:, 1]
+    rng = np.random.default_rng(seed)
+    mid = np.where(np.isfinite(lo + hi), (lo + hi) / 2, 0.0)
+    start = np.broadcast_to(mid, (n, dof)) if q0 is None else \
+        np.broadcast_to(robot.check_q(q0), shape + (dof,)).reshape(n, dof)
+    if respect_limits:
+        start = np.clip(start, lo, hi)  # the starting guess only; user targets are never altered
+    ch = robot.chain(frame)
+
+    best_q = start.copy()
+    best_cost = np.full(n, np.inf)
+    solved = np.zeros(n, bool)
+    iters = np.zeros(n, int)
+    for attempt in range(restarts + 1):
+        todo = np.flatnonzero(~solved)
+        if not len(todo):
+            break
+        group = np.repeat(todo, k)                 # target of each run
+        q = _sample(robot, len(group), rng)
+        if attempt == 0:
+            q[::k] = start[todo]
+        T = np.empty((len(group), 4, 4))
+        J = ch.jacobian(q, pose_out=T)
+        e = _error(T, tg[group])
+        cost = np.einsum("ij,ij->i", e, e)
+        lam = np.full(len(group), lam0)
+        I = np.eye(dof)
+        for _ in range(max_iter):
+            JT = np.swapaxes(J, -1, -2)
+            A = JT @ J
+            diag = np.einsum("...ii->...i", A)
+            A = A + (lam[:, None] * diag + 1e-12)[:, :, None] * I
+            qn = q + np.linalg.solve(A, JT @ e[..., None])[..., 0]
+            if respect_limits:
+                qn = np.clip(qn, lo, hi)
+            Tn = np.empty_like(T)
+            Jn = ch.jacobian(qn, pose_out=Tn)
+            en = _error(Tn, tg[group])
+            cn = np.einsum("ij,ij->i", en, en)
+            better = cn < cost
+            q[better], J[better], e[better], cost[better] = qn[better], Jn[better], en[better], cn[better]
+            lam = np.where(better, np.maximum(lam / factor, 1e-9), lam * factor)
+            np.add.at(iters, group, 1)
+            conv = (np.linalg.norm(e[:, :3], axis=1) <= tol_position) & \
+                   (np.linalg.norm(e[:, 3:], axis=1) <= tol_rotation)
+            # Keep the best run per target; a converged run solves its target.
+            order = np.lexsort((cost, ~conv, group))
+            first = order[np.r_[True, group[order][1:] != group[order][:-1]]]
+            g = group[first]
+            upd = cost[first] < best_cost[g]
+            best_q[g[upd]], best_cost[g[upd]] = q[first[upd]], cost[first[upd]]
+            solved[g[conv[first]]] = True
+            keep = ~solved[group] & (lam < 1e6)
+            if not keep.all():
+                group, q, J, e, cost, lam, T = group[keep], q[keep], J[keep], e[keep], cost[keep], lam[keep], T[keep]
+            if not len(group):
+                break
+    Tb = ch.fk(best_q)
+    eb = _error(Tb, tg)
+    pe, re = np.linalg.norm(eb[:, :3], axis=1), np.linalg.norm(eb[:, 3:], axis=1)
+    ok = (pe <= tol_position) & (re <= tol_rotation)
+    if respect_limits:
+        ok &= np.all((best_q >= lo) & (best_q <= hi), axis=1)
+    return IKResult(best_q.reshape(shape + (dof,)), ok.reshape(shape), pe.reshape(shape), re.reshape(shape),
+                    iters.reshape(shape))
