@@ -56,15 +56,18 @@ def _solve_nominal(rows: np.ndarray, T: np.ndarray, q6_ref: np.ndarray) -> tuple
     for i, sgn1 in enumerate((1.0, -1.0)):
         t1 = psi + sgn1 * phi + np.pi / 2
         s1, c1 = np.sin(t1), np.cos(t1)
-        c5 = (p[:, 0] * s1 - p[:, 1] * c1 - d4) / d6
-        ok5 = ok1 & (np.abs(c5) <= 1 + 1e-12)
-        t5a = np.arccos(np.clip(c5, -1, 1))
+        c5p = (p[:, 0] * s1 - p[:, 1] * c1 - d4) / d6   # cos θ5 from the position
+        ok5 = ok1 & (np.abs(c5p) <= 1 + 1e-9)
+        # The rotation gives cos θ5 and |sin θ5| directly; atan2 of both stays exact near θ5 = 0,
+        # where arccos of the position formula loses half the digits.
+        num = -(R[:, 0, 1] * s1 - R[:, 1, 1] * c1)
+        den = R[:, 0, 0] * s1 - R[:, 1, 0] * c1
+        c5 = R[:, 0, 2] * s1 - R[:, 1, 2] * c1
+        t5a = np.arctan2(np.hypot(num, den), c5)
         for j, sgn5 in enumerate((1.0, -1.0)):
             t5 = sgn5 * t5a
             s5 = np.sin(t5)
             sing = np.abs(s5) < 1e-12  # wrist singular: θ6 is free, keep the reference
-            num = -(R[:, 0, 1] * s1 - R[:, 1, 1] * c1)
-            den = R[:, 0, 0] * s1 - R[:, 1, 0] * c1
             sg = np.where(s5 < 0, -1.0, 1.0)
             t6 = np.where(sing, q6_ref, np.arctan2(sg * num, sg * den))
             # T14 = T01⁻¹ · T06 · T56⁻¹ · T45⁻¹, written out for the planar problem.

@@ -1,0 +1,159 @@
+"""FK against UR's published DH tables, hand-worked values and an independent DH product."""
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from frames.rotations import matrix_to_rotvec, pose_to_matrix
+from kinematics import Prismatic, Revolute, Robot, ur
+from kinematics.errors import JointValueError
+from frames import FrameTree
+
+# UR's article: d1, a2, a3, d4, d5, d6 (copied in shared/reference/ur-dh.md)
+PUBLISHED = {
+    "ur3": (0.1519, -0.24365, -0.21325, 0.11235, 0.08535, 0.0819),
+    "ur5": (0.089159, -0.425, -0.39225, 0.10915, 0.09465, 0.0823),
+    "ur10": (0.1273, -0.612, -0.5723, 0.163941, 0.1157, 0.0922),
+    "ur3e": (0.15185, -0.24355, -0.2132, 0.13105, 0.08535, 0.0921),
+    "ur5e": (0.1625, -0.425, -0.3922, 0.1333, 0.0997, 0.0996),
+    "ur10e": (0.1807, -0.6127, -0.57155, 0.17415, 0.11985, 0.11655),
+    "ur16e": (0.1807, -0.4784, -0.36, 0.17415, 0.11985, 0.11655),
+    "ur20": (0.2363, -0.862, -0.7287, 0.201, 0.1593, 0.1543),
+    "ur30": (0.2363, -0.637, -0.5037, 0.201, 0.1593, 0.1543),
+}
+ALPHA = (np.pi / 2, 0, 0, np.pi / 2, -np.pi / 2, 0)
+
+
+def dh_std(d, a, alpha, theta):
+    # Rz(θ)·Tz(d)·Tx(a)·Rx(α) multiplied out by hand.
+    ct, st, ca, sa = np.cos(theta), np.sin(theta), np.cos(alpha), np.sin(alpha)
+    return np.array([[ct, -st * ca, st * sa, a * ct], [st, ct * ca, -ct * sa, a * st], [0, sa, ca, d], [0, 0, 0, 1]])
+
+
+def reference_fk(name, q):
+    d1, a2, a3, d4, d5, d6 = PUBLISHED[name]
+    rows = [(d1, 0), (0, a2), (0, a3), (d4, 0), (d5, 0), (d6, 0)]
+    T = np.eye(4)
+    for (d, a), al, th in zip(rows, ALPHA, q):
+        T = T @ dh_std(d, a, al, th)
+    return T
+
+
+def test_ur5e_zero_pose_published_value():
+    T = ur.model("ur5e").fk(np.zeros(6))
+    np.testing.assert_allclose(T[:3, 3], [-0.8172, -0.2329, 0.0628], atol=1e-12)
+    np.testing.assert_allclose(matrix_to_rotvec(T), [np.pi / 2, 0, 0], atol=1e-12)
+
+
+@pytest.mark.parametrize("name", list(PUBLISHED))
+def test_every_model_zero_pose_closed_form(name):
+    d1, a2, a3, d4, d5, d6 = PUBLISHED[name]
+    T = ur.model(name).fk(np.zeros(6))
+    np.testing.assert_allclose(T[:3, 3], [a2 + a3, -(d4 + d6), d1 - d5], atol=1e-12)
+
+
+def test_hand_worked_ur5e_configurations():
+    r = ur.model("ur5e")
+    d1, a2, a3, d4, d5, d6 = PUBLISHED["ur5e"]
+    # Upright arm: shoulder −π/2 turns the upper arm up; wrist 1 −π/2 adds another −π/2 about the
+    # same (parallel) axis, so the d5 link that hung down at q = 0 now points up.
+    T = r.fk([0, -np.pi / 2, 0, -np.pi / 2, 0, 0])
+    np.testing.assert_allclose(T[:3, 3], [0, -(d4 + d6), d1 - a2 - a3 + d5], atol=1e-12)
+    # Base turned by π/2 rotates the zero-pose position about z.
+    T = r.fk([np.pi / 2, 0, 0, 0, 0, 0])
+    np.testing.assert_allclose(T[:3, 3], [d4 + d6, a2 + a3, d1 - d5], atol=1e-12)
+
+
+@pytest.mark.parametrize("name", list(PUBLISHED))
+def test_random_configurations_match_dh_product(name, rng):
+    r = ur.model(name)
+    q = rng.uniform(-2 * np.pi, 2 * np.pi, size=(50, 6))
+    ref = np.stack([reference_fk(name, x) for x in q])
+    np.testing.assert_allclose(r.fk(q), ref, atol=1e-13)
+    np.testing.assert_allclose(r.fk(q[7]), ref[7], atol=1e-13)
+    assert r.fk(q.reshape(5, 10, 6)).shape == (5, 10, 4, 4)
+
+
+def test_frames_of_the_catalog():
+    r = ur.model("ur5e")
+    q = np.array([0.3, -1.0, 1.2, -0.4, 0.9, 2.0])
+    # base_link is base turned by π about z.
+    Tb = r.fk(q, frame="tool0", base="base_link")
+    Rz = np.diag([-1.0, -1.0, 1.0, 1.0])
+    np.testing.assert_allclose(Tb, Rz @ r.fk(q), atol=1e-14)
+    # flange: tool0 = flange · rpy(π/2, 0, π/2); the flange's x is tool0's z (UR's ROS description).
+    Tf = r.fk(q, frame="flange")
+    np.testing.assert_allclose(Tf[:3, 0], r.fk(q)[:3, 2], atol=1e-14)
+    np.testing.assert_allclose(Tf[:3, 3], r.fk(q)[:3, 3], atol=1e-14)
+    np.testing.assert_allclose(r.fk(q, frame="link6"), r.fk(q), atol=1e-15)
+
+
+def test_tcp_offset():
+    off = [0.0, 0.0, 0.15, 0.0, 0.0, 0.0]
+    r = ur.model("ur5e", tcp_offset=off)
+    assert r.tool == "tcp"
+    T0 = ur.model("ur5e").fk(np.zeros(6))
+    np.testing.assert_allclose(r.fk(np.zeros(6)), T0 @ pose_to_matrix(off), atol=1e-15)
+
+
+def test_joint_value_errors():
+    r = ur.model("ur5e")
+    with pytest.raises(JointValueError, match=r"shape \(5,\), expected \(\.\.\., 6\)"):
+        r.fk(np.zeros(5))
+    with pytest.raises(JointValueError, match="NaN"):
+        r.fk([0, 0, np.nan, 0, 0, 0])
+    with pytest.raises(KeyError, match="ur5f"):
+        ur.model("ur5f")
+    assert r.within_limits(np.zeros(6)) and not r.within_limits([7, 0, 0, 0, 0, 0])
+    # fk evaluates out-of-limit values as given: nothing is clipped.
+    np.testing.assert_allclose(r.fk([7, 0, 0, 0, 0, 0]), reference_fk("ur5e", [7, 0, 0, 0, 0, 0]), atol=1e-13)
+
+
+def test_modified_dh_against_hand_product(rng):
+    rows = [(0.3, 0.0, 0.0, 0.1), (0.0, 0.2, np.pi / 2, -0.3), (0.1, 0.4, -np.pi / 2, 0.0)]
+    r = Robot.from_dh(rows, modified=True)
+
+    def T(al, a, th, d):  # Craig: Rx(α)·Tx(a)·Rz(θ)·Tz(d), written out
+        ct, st, ca, sa = np.cos(th), np.sin(th), np.cos(al), np.sin(al)
+        return np.array([[ct, -st, 0, a], [st * ca, ct * ca, -sa, -sa * d], [st * sa, ct * sa, ca, ca * d], [0, 0, 0, 1]])
+
+    for q in rng.uniform(-3, 3, size=(10, 3)):
+        ref = np.eye(4)
+        for (d, a, al, off), th in zip(rows, q):
+            ref = ref @ T(al, a, th + off, d)
+        np.testing.assert_allclose(r.fk(q), ref, atol=1e-14)
+
+
+def test_branches_prismatic_and_mimic():
+    # A gripper: a prismatic finger and a mimic finger moving opposite.
+    t = FrameTree("base")
+    t.add_frame("palm", "base", pose_to_matrix([0, 0, 0.1, 0, 0, 0]))
+    t.add_frame("left", "palm", joint=Prismatic("finger", [0, 1, 0], limits=(0, 0.04)))
+    t.add_frame("right", "palm", joint=Prismatic("finger_mimic", [0, 1, 0], mimic=("finger", -1.0, 0.0)))
+    t.add_frame("spin", "palm", joint=Revolute("wrist", [0, 0, 1], point=[0.1, 0, 0]))
+    r = Robot(t, "base", "left")
+    assert r.joint_names == ["finger", "wrist"]
+    q = np.array([[0.02, 0.0], [0.03, np.pi]])
+    np.testing.assert_allclose(r.fk(q)[:, :3, 3], [[0, 0.02, 0.1], [0, 0.03, 0.1]], atol=1e-15)
+    np.testing.assert_allclose(r.fk(q, frame="right")[:, :3, 3], [[0, -0.02, 0.1], [0, -0.03, 0.1]], atol=1e-15)
+    # Rotation by π about the vertical line through x = 0.1 sends the origin to x = 0.2.
+    np.testing.assert_allclose(r.fk(q, frame="spin")[1, :3, 3], [0.2, 0, 0.1], atol=1e-15)
+    # Between two branches: left finger seen from the right finger.
+    np.testing.assert_allclose(r.fk(q, frame="left", base="right")[:, :3, 3], [[0, 0.04, 0], [0, 0.06, 0]],
+                               atol=1e-15)
+    # The same through the generic tree lookup.
+    np.testing.assert_allclose(t.lookup("right", "left", joints={"finger": q[:, 0], "wrist": q[:, 1]}),
+                               r.fk(q, frame="left", base="right"), atol=1e-15)
+
+
+def test_large_batch_chunked(rng):
+    r = ur.model("ur10e")
+    q = rng.uniform(-3, 3, size=(20000, 6))
+    T = r.fk(q)
+    idx = rng.integers(0, 20000, size=20)
+    np.testing.assert_allclose(T[idx], np.stack([reference_fk("ur10e", q[i]) for i in idx]), atol=1e-13)
+
+
+@settings(max_examples=30)
+@given(st.lists(st.floats(-7, 7, allow_nan=False), min_size=6, max_size=6))
+def test_fk_against_dh_property(q):
+    np.testing.assert_allclose(ur.model("ur3e").fk(q), reference_fk("ur3e", q), atol=1e-13)

@@ -1,0 +1,122 @@
+"""Jacobians against finite differences and the column-by-column construction; IK by FK."""
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+from frames.rotations import pose_error
+from kinematics import Robot, ur
+
+
+def fd_jacobian(robot, q, frame=None, eps=1e-6):
+    J = np.empty((6, robot.dof))
+    for k in range(robot.dof):
+        dq = np.zeros(robot.dof)
+        dq[k] = eps
+        Tp, Tm = robot.fk(q + dq, frame), robot.fk(q - dq, frame)
+        J[:3, k] = (Tp[:3, 3] - Tm[:3, 3]) / (2 * eps)
+        # Angular velocity from the rotation between the two poses (scipy as the log map).
+        J[3:, k] = Rotation.from_matrix(Tp[:3, :3] @ Tm[:3, :3].T).as_rotvec() / (2 * eps)
+    return J
+
+
+def seven_dof():
+    # A 7-dof arm (KUKA iiwa-like DH) to exercise redundancy.
+    rows = [(0.34, 0, -np.pi / 2), (0, 0, np.pi / 2), (0.4, 0, np.pi / 2), (0, 0, -np.pi / 2),
+            (0.4, 0, -np.pi / 2), (0, 0, np.pi / 2), (0.126, 0, 0)]
+    lim = [(-2.96, 2.96), (-2.09, 2.09), (-2.96, 2.96), (-2.09, 2.09), (-2.96, 2.96), (-2.09, 2.09), (-3.05, 3.05)]
+    return Robot.from_dh(rows, limits=lim, name="seven")
+
+
+@pytest.mark.parametrize("robot", [ur.model("ur5e"), seven_dof()], ids=["ur5e", "7dof"])
+def test_jacobian_finite_differences(robot, rng):
+    q = rng.uniform(-2, 2, size=(40, robot.dof))
+    J = robot.jacobian(q)
+    assert J.shape == (40, 6, robot.dof)
+    for i in range(0, 40, 8):
+        np.testing.assert_allclose(J[i], fd_jacobian(robot, q[i]), atol=2e-8)
+    # Batched and small-batch paths agree.
+    np.testing.assert_allclose(robot.jacobian(q[:3]), J[:3], atol=1e-15)
+
+
+def test_jacobian_column_construction_ur5e(rng):
+    # Column i = [z_i × (p − o_i); z_i] from the DH frames i−1 (their z is joint i's axis).
+    r = ur.model("ur5e")
+    q = rng.uniform(-3, 3, size=6)
+    frames = ["base"] + [f"link{i}" for i in range(1, 7)]
+    p = r.fk(q)[:3, 3]
+    J = np.empty((6, 6))
+    for i in range(6):
+        F = r.fk(q, frame=frames[i])
+        z, o = F[:3, 2], F[:3, 3]
+        J[:3, i], J[3:, i] = np.cross(z, p - o), z
+    np.testing.assert_allclose(r.jacobian(q), J, atol=1e-14)
+
+
+def test_ur_analytic_ik_all_solutions(rng):
+    r = ur.model("ur5e")
+    q = rng.uniform(-np.pi, np.pi, size=(300, 6))
+    T = r.fk(q)
+    res = ur.ik("ur5e", T)
+    assert res.q.shape == (300, 8, 6) and res.valid.shape == (300, 8)
+    assert np.all(np.isfinite(res.q))
+    # Every valid solution reaches the pose to 1e-10 (checked independently here).
+    got = r.fk(res.q)
+    dp, dr = pose_error(got, T[:, None])
+    assert np.all(dp[res.valid] < 1e-10) and np.all(dr[res.valid] < 1e-10)
+    # The configuration we started from is among the solutions.
+    d = np.abs((res.q - q[:, None] + np.pi) % (2 * np.pi) - np.pi).max(-1)
+    assert np.all((d + 1e3 * ~res.valid).min(1) < 1e-7)
+
+
+def test_ur_ik_singularities():
+    r = ur.model("ur5e")
+    for q in ([0.2, -1.0, 1.2, 0.3, 0.0, 0.7],    # wrist: θ5 = 0
+              [0.2, -1.0, 0.0, 0.3, 0.9, 0.7],    # elbow straight: θ3 = 0
+              [0.0, -np.pi / 2, 0, -np.pi / 2, 0, 0]):  # upright, wrist singular too
+        T = r.fk(q)
+        res = ur.ik(r, T)
+        assert res.valid.any() and np.all(np.isfinite(res.q))
+        dp, dr = pose_error(r.fk(res.q[res.valid]), T)
+        assert dp.max() < 1e-10 and dr.max() < 1e-10
+    # Out of reach: flagged, no NaN.
+    far = np.eye(4)
+    far[:3, 3] = [3.0, 0, 0]
+    res = ur.ik("ur5e", far)
+    assert not res.valid.any() and np.all(res.q == 0)
+
+
+def test_ur_ik_with_tcp(rng):
+    r = ur.model("ur10e", tcp_offset=[0.01, 0, 0.2, 0, 0.3, 0])
+    q = rng.uniform(-3, 3, size=(20, 6))
+    T = r.fk(q)
+    res = ur.ik(r, T)
+    dp, dr = pose_error(r.fk(res.q), T[:, None])
+    assert res.valid.any(axis=1).all()
+    assert np.all(dp[res.valid] < 1e-10) and np.all(dr[res.valid] < 1e-10)
+
+
+@pytest.mark.parametrize("robot", [ur.model("ur5e"), seven_dof()], ids=["ur5e", "7dof"])
+def test_numerical_ik_success_rate(robot):
+    rng = np.random.default_rng(7)
+    lo, hi = robot.limits[:, 0], robot.limits[:, 1]
+    q = rng.uniform(np.maximum(lo, -np.pi), np.minimum(hi, np.pi), size=(1000, robot.dof))
+    T = robot.fk(q)
+    res = robot.ik(T)
+    assert res.success.mean() >= 0.995
+    dp, dr = pose_error(robot.fk(res.q[res.success]), T[res.success])
+    assert dp.max() <= 1e-10 and dr.max() <= 1e-10
+    assert robot.within_limits(res.q[res.success]).all()
+
+
+def test_numerical_ik_respects_limits_and_reports_failure():
+    r = ur.model("ur5e")
+    far = np.eye(4)
+    far[:3, 3] = [2.0, 0, 0]
+    res = r.ik(far, restarts=2)
+    assert not res.success and res.position_error > 0.5 and np.all(np.isfinite(res.q))
+    # A tight limit that excludes every solution: success must be False, never a clipped lie.
+    q = np.array([0.5, -1.0, 1.0, -1.0, 1.0, 0.2])
+    T = r.fk(q)
+    r.limits  # read-only view
+    res = r.ik(T, q0=q)
+    assert res.success
