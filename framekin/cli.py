@@ -1,0 +1,133 @@
+"""``framekin``: models, fk, ik, lookup, render, demo. Errors are one line and exit code 2."""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+import numpy as np
+
+
+def _robot(name: str, tcp=None):
+    from kinematics import ur
+    return ur.model(name, tcp_offset=tcp)
+
+
+def cmd_models(a) -> int:
+    from kinematics import ur
+    for m in ur.models():
+        d1, a2, a3, d4, d5, d6 = ur.DH_TABLES[m]
+        print(f"{m:<6} d1={d1:<9} a2={a2:<9} a3={a3:<9} d4={d4:<9} d5={d5:<8} d6={d6}")
+    return 0
+
+
+def cmd_fk(a) -> int:
+    from frames.rotations import matrix_to_pose
+    r = _robot(a.model, a.tcp)
+    T = r.fk(np.array(a.q, float), frame=a.frame)
+    pose = matrix_to_pose(T)
+    if a.json:
+        print(json.dumps({"model": r.name, "frame": a.frame or r.tool, "q": a.q, "matrix": T.tolist(),
+                          "pose": pose.tolist()}))
+    else:
+        with np.printoptions(precision=6, suppress=True):
+            print(T)
+            print("pose [x y z rx ry rz]:", pose)
+    return 0
+
+
+def cmd_ik(a) -> int:
+    from frames.rotations import pose_to_matrix
+    from kinematics import ur
+    r = _robot(a.model, a.tcp)
+    res = ur.ik(r, pose_to_matrix(np.array(a.pose, float)))
+    sols = res.q[res.valid]
+    if a.json:
+        print(json.dumps({"model": r.name, "solutions": sols.tolist()}))
+    else:
+        if not len(sols):
+            print("no solution: the pose is out of reach")
+            return 1
+        with np.printoptions(precision=6, suppress=True):
+            for s in sols:
+                print(s)
+    return 0
+
+
+def cmd_lookup(a) -> int:
+    from frames import FrameTree
+    t = FrameTree.load(a.tree)
+    T = t.lookup(a.target, a.source)
+    if a.json:
+        print(json.dumps(T.tolist()))
+    else:
+        with np.printoptions(precision=6, suppress=True):
+            print(T)
+    return 0
+
+
+def cmd_render(a) -> int:
+    from frames.plot import plot_robot, plot_tree, screenshot
+    if a.what.endswith(".json"):
+        from frames import FrameTree
+        pl = plot_tree(FrameTree.load(a.what), off_screen=True)
+    else:
+        r = _robot(a.what, None)
+        pl = plot_robot(r, np.array(a.q, float) if a.q else None, off_screen=True)
+    pl.camera_position = "iso"
+    screenshot(pl, a.output)
+    print(f"wrote {a.output}")
+    return 0
+
+
+def cmd_demo(a) -> int:
+    from .demo import run
+    return run(a.out)
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="framekin", description="Frame trees and robot kinematics.")
+    sub = p.add_subparsers(dest="cmd", required=True)
+    sub.add_parser("models", help="list the built-in UR arms").set_defaults(fn=cmd_models)
+    f = sub.add_parser("fk", help="forward kinematics: framekin fk ur5e q1 .. q6")
+    f.add_argument("model")
+    f.add_argument("q", nargs=6, type=float)
+    f.add_argument("--frame")
+    f.add_argument("--tcp", nargs=6, type=float, help="TCP offset as a UR pose vector")
+    f.add_argument("--json", action="store_true")
+    f.set_defaults(fn=cmd_fk)
+    i = sub.add_parser("ik", help="all analytic IK solutions: framekin ik ur5e x y z rx ry rz")
+    i.add_argument("model")
+    i.add_argument("pose", nargs=6, type=float)
+    i.add_argument("--tcp", nargs=6, type=float)
+    i.add_argument("--json", action="store_true")
+    i.set_defaults(fn=cmd_ik)
+    lk = sub.add_parser("lookup", help="T_target_source from a saved tree: framekin lookup tree.json target source")
+    lk.add_argument("tree")
+    lk.add_argument("target")
+    lk.add_argument("source")
+    lk.add_argument("--json", action="store_true")
+    lk.set_defaults(fn=cmd_lookup)
+    rd = sub.add_parser("render", help="PNG of an arm (framekin render ur5e q1..q6 -o arm.png) or a tree.json")
+    rd.add_argument("what")
+    rd.add_argument("q", nargs="*", type=float)
+    rd.add_argument("-o", "--output", default="render.png")
+    rd.set_defaults(fn=cmd_render)
+    d = sub.add_parser("demo", help="the README's main job")
+    d.add_argument("--out", default="out")
+    d.set_defaults(fn=cmd_demo)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        return int(args.fn(args) or 0)
+    except (Exception, KeyboardInterrupt) as exc:  # one clear line, never a traceback
+        msg = str(exc) or type(exc).__name__
+        print(f"framekin {args.cmd}: error: {msg}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,57 @@
+"""The README's main job: a UR5e, FK, frame lookups, IK back, and pictures written to PNG."""
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from frames import FrameTree, rot_x, translation
+from frames.rotations import matrix_to_pose, pose_error
+from kinematics import ur
+
+
+def run(out: str = "out") -> int:
+    np.set_printoptions(precision=4, suppress=True)
+    os.makedirs(out, exist_ok=True)
+    robot = ur.model("ur5e")
+    home = np.array([0.0, -np.pi / 2, np.pi / 2, -np.pi / 2, -np.pi / 2, 0.0])
+    print(f"{robot}: joints {robot.joint_names}")
+    print("FK at q = 0 (UR publishes (-0.8172, -0.2329, 0.0628), rotvec (pi/2, 0, 0)):")
+    print("  pose =", matrix_to_pose(robot.fk(np.zeros(6))))
+    T = robot.fk(home)
+    print("FK at home", home.round(4), "->\n", T)
+
+    # A world with the robot on a table and a camera bolted to the flange.
+    world = FrameTree("world")
+    world.add_frame("table", "world", translation([0.5, 0.0, 0.75]))
+    world.add_frame("base", "table", np.eye(4))
+    world.add_frame("tool0", "base", T)
+    world.add_frame("camera", "tool0", translation([0.0, 0.05, 0.03]) @ rot_x(-np.pi / 2))
+    world.add_frame("mirror", "world", origin=[0, 0, 0], axes=([1, 0, 0], [0, 1, 0], [0, 0, -1]))  # left-handed
+    print("camera in world:\n", world.lookup("world", "camera"))
+    p = world.transform_points([0.0, 0.0, 1.0], "camera", "world")
+    print("a point 1 m in front of the camera, in world:", p)
+    print("the same point in the left-handed mirror frame:", world.transform_points(p, "world", "mirror"))
+
+    sols = ur.ik(robot, T)
+    print(f"analytic IK: {int(sols.valid.sum())} of 8 solutions reach the pose")
+    num = robot.ik(T, q0=home + 0.1)
+    dp, dr = pose_error(robot.fk(num.q), T)
+    print(f"numerical IK from a nearby start: success={bool(num.success)}, q={num.q.round(6)}, "
+          f"error {float(dp):.1e} m / {float(dr):.1e} rad")
+
+    try:
+        from frames.plot import plot_robot, plot_tree, screenshot
+        pl = plot_robot(robot, home, ghosts=[np.zeros(6)], off_screen=True, window_size=(900, 700))
+        pl.camera_position = "iso"
+        screenshot(pl, os.path.join(out, "ur5e.png"))
+        pl.close()
+        pl = plot_tree(world, off_screen=True, window_size=(900, 700))
+        pl.camera_position = "iso"
+        screenshot(pl, os.path.join(out, "world.png"))
+        pl.close()
+        print(f"pictures: {out}/ur5e.png, {out}/world.png")
+    except Exception as exc:  # the numbers above are the main job; say why there is no picture
+        print(f"no pictures: {exc}")
+        return 1
+    return 0

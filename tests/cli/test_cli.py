@@ -1,0 +1,45 @@
+"""The command line: published UR values through fk/ik, lookups from files, one-line errors."""
+import json
+import subprocess
+import sys
+
+import numpy as np
+
+from framekin.cli import main
+from frames import FrameTree, translation
+
+
+def test_fk_json_matches_published_value(capsys):
+    assert main(["fk", "ur5e", "0", "0", "0", "0", "0", "0", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    np.testing.assert_allclose(d["pose"], [-0.8172, -0.2329, 0.0628, np.pi / 2, 0, 0], atol=1e-12)
+
+
+def test_ik_round_trip(capsys):
+    q = [0.3, -1.2, 1.4, -0.8, 1.1, 0.4]
+    assert main(["fk", "ur10e", *map(str, q), "--json"]) == 0
+    pose = json.loads(capsys.readouterr().out)["pose"]
+    assert main(["ik", "ur10e", *map(repr, pose), "--json"]) == 0
+    sols = np.array(json.loads(capsys.readouterr().out)["solutions"])
+    assert np.abs(sols - q).max(axis=1).min() < 1e-8
+
+
+def test_lookup_from_file(tmp_path, capsys):
+    t = FrameTree()
+    t.add_frame("a", "world", translation([1, 2, 3]))
+    t.save(tmp_path / "t.json")
+    assert main(["lookup", str(tmp_path / "t.json"), "world", "a", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)[0][3] == 1.0
+
+
+def test_errors_are_one_line(capsys, tmp_path):
+    assert main(["fk", "ur5f", "0", "0", "0", "0", "0", "0"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "unknown UR model 'ur5f'" in err and "ur5e" in err
+    assert main(["lookup", str(tmp_path / "missing.json"), "a", "b"]) == 2
+    assert "cannot read" in capsys.readouterr().err
+
+
+def test_python_dash_m_entry_point():
+    out = subprocess.run([sys.executable, "-m", "framekin", "models"], capture_output=True, text=True, check=True)
+    assert "ur5e" in out.stdout and "0.1625" in out.stdout

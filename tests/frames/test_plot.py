@@ -1,0 +1,64 @@
+"""Pictures: checked by their pixels, not just by the file existing."""
+import numpy as np
+import pytest
+
+pv = pytest.importorskip("pyvista", reason="the viz extra is installed by .ci/run; this guards bare installs")
+
+from frames import FrameTree, translation  # noqa: E402
+from frames.plot import AXIS_COLORS, check_opengl, plot_robot, plot_tree, screenshot, world_to_pixel  # noqa: E402
+from kinematics import ur  # noqa: E402
+
+
+def _colour_near(img, rc, rgb, radius=3, margin=40):
+    # Shading darkens the tubes, so ask for the axis' channel to dominate, not for the exact colour.
+    r, c = rc
+    patch = img[max(r - radius, 0): r + radius + 1, max(c - radius, 0): c + radius + 1].reshape(-1, 3).astype(int)
+    k = int(np.argmax(rgb))
+    others = np.delete(patch, k, axis=1).max(1)
+    return bool(np.any(patch[:, k] > others + margin))
+
+
+def test_opengl_is_found():
+    assert check_opengl()
+
+
+def test_triad_colours_at_projected_pixels(tmp_path):
+    t = FrameTree()
+    t.add_frame("f", "world", translation([0.2, -0.1, 0.3]))
+    pl = plot_tree(t, frames=["f"], scale=1.0, labels=False, off_screen=True, window_size=(400, 300))
+    pl.camera_position = [(4, 3, 5), (0.2, -0.1, 0.3), (0, 0, 1)]
+    img = screenshot(pl, tmp_path / "f.png")
+    assert img.shape == (300, 400, 3)
+    assert (tmp_path / "f.png").stat().st_size > 1000
+    assert img.std() > 5  # not blank
+    o = np.array([0.2, -0.1, 0.3])
+    for i in range(3):
+        # Half way along axis i of the frame must show that axis' colour.
+        px = world_to_pixel(pl, o + 0.5 * np.eye(3)[i])
+        assert _colour_near(img, px, AXIS_COLORS[i]), (i, px, img[px])
+    pl.close()
+
+
+def test_left_handed_frame_looks_different(tmp_path):
+    imgs = []
+    for axes in (([1, 0, 0], [0, 1, 0], [0, 0, 1]), ([1, 0, 0], [0, 1, 0], [0, 0, -1])):
+        t = FrameTree()
+        t.add_frame("f", "world", origin=[0, 0, 0], axes=axes)
+        pl = plot_tree(t, frames=["f"], scale=1.0, labels=False, off_screen=True, window_size=(300, 300))
+        pl.camera_position = [(3, 2, 4), (0, 0, 0), (0, 0, 1)]
+        imgs.append(screenshot(pl, tmp_path / "x.png").astype(int))
+        pl.close()
+    assert np.abs(imgs[0] - imgs[1]).sum(-1).astype(bool).mean() > 0.005
+
+
+def test_robot_picture(tmp_path):
+    r = ur.model("ur5e")
+    q = np.array([0, -np.pi / 2, np.pi / 2, -np.pi / 2, -np.pi / 2, 0])
+    pl = plot_robot(r, q, ghosts=[np.zeros(6)], path=np.linspace(np.zeros(6), q, 20), off_screen=True,
+                    window_size=(320, 240))
+    pl.camera_position = "iso"
+    img = screenshot(pl, tmp_path / "arm.png")
+    assert img.shape == (240, 320, 3) and img.std() > 5
+    # The link colour appears (orange tubes).
+    assert np.any(np.abs(img.astype(int) - (240, 160, 48)).sum(-1) < 90)
+    pl.close()
