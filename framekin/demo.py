@@ -24,10 +24,10 @@ def run(out: str = "out") -> int:
     # A world with the robot on a table and a camera bolted to the flange.
     world = FrameTree("world")
     world.add_frame("table", "world", translation([0.5, 0.0, 0.75]))
-    world.add_frame("base", "table", np.eye(4))
+    world.add_frame("base", "table", translation([0.1, 0.1, 0.0]))
     world.add_frame("tool0", "base", T)
     world.add_frame("camera", "tool0", translation([0.0, 0.05, 0.03]) @ rot_x(-np.pi / 2))
-    world.add_frame("mirror", "world", origin=[0, 0, 0], axes=([1, 0, 0], [0, 1, 0], [0, 0, -1]))  # left-handed
+    world.add_frame("mirror", "world", origin=[0, -0.6, 0], axes=([1, 0, 0], [0, 1, 0], [0, 0, -1]))  # left-handed
     print("camera in world:\n", world.lookup("world", "camera"))
     p = world.transform_points([0.0, 0.0, 1.0], "camera", "world")
     print("a point 1 m in front of the camera, in world:", p)

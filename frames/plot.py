@@ -1,7 +1,7 @@
 """pyvista pictures of frame trees and arms (extra ``viz``: ``pip install "framekin[viz]"``).
 
 Frames are drawn as axis triads (x red, y green, z blue), left-handed frames
-with a white ring at the origin, names as labels, thin grey lines from each
+with a magenta ring at the origin, names as labels, thin grey lines from each
 parent origin to its child. Off screen, a missing OpenGL library would make
 VTK crash the whole process, so :func:`check_opengl` looks for one first and
 raises :class:`RenderingUnavailable` with the packages to install.
@@ -67,7 +67,7 @@ def _add_triad(pl, T: np.ndarray, scale: float, name: str | None, label: bool, l
                             resolution=16), color=AXIS_COLORS[i])
     if np.linalg.det(T[:3, :3]) < 0:  # left-handed: mark it so it cannot be mistaken
         pl.add_mesh(pv.Disc(center=o, inner=0.18 * scale, outer=0.3 * scale, normal=T[:3, 2], c_res=32),
-                    color="white")
+                    color="magenta")
     if label and name:
         pl.add_point_labels(np.array([o]), [name], font_size=12, point_size=1, shape_opacity=0.3,
                             always_visible=True)
