@@ -98,7 +98,11 @@ class Chain:
         p = ~r
         Ka[p, 2] = C[p, 3]  # Tz(v)·C adds v·(row 3 of C) to row 2
         self._K = (K0, Ka, Kb)
+        self._Kflat = np.stack([K0.reshape(m, 16), Ka.reshape(m, 16), Kb.reshape(m, 16)], 1)  # (m, 3, 16)
         self._unique = len(set(self.index.tolist())) == len(self.index)
+        self._all_revolute = bool(self.revolute.all())
+        self._identity_map = (m == self.dof and np.array_equal(self.index, np.arange(m))
+                              and np.all(self.mult == 1) and np.all(self.offset == 0))
 
     @property
     def size(self) -> int:
@@ -112,14 +116,23 @@ class Chain:
     def fk_single(self, q: np.ndarray) -> np.ndarray:
         """One configuration ``(dof,)`` → ``(4, 4)`` (few numpy calls: the latency path)."""
         v = q[self.index] * self.mult + self.offset
-        a = np.where(self.revolute, np.cos(v), v)
-        b = np.where(self.revolute, np.sin(v), 0.0)
-        K0, Ka, Kb = self._K
-        L = K0 + a[:, None, None] * Ka + b[:, None, None] * Kb
+        coef = np.empty((len(v), 3))  # local: fk_single may run in several threads at once
+        coef[:, 0] = 1.0
+        if self._all_revolute:
+            coef[:, 1] = np.cos(v)
+            coef[:, 2] = np.sin(v)
+        else:
+            coef[:, 1] = np.where(self.revolute, np.cos(v), v)
+            coef[:, 2] = np.where(self.revolute, np.sin(v), 0.0)
+        L = np.matmul(coef[:, None, :], self._Kflat)[:, 0].reshape(-1, 4, 4)  # Σ coef·K, all joints at once
         T = self.consts[0]
-        for k in range(len(L)):
-            T = T @ L[k]
-        return T
+        m = len(L)
+        if m >= 2:  # pair neighbours in one batched product: fewer small numpy calls
+            P = L[0:m - 1:2] @ L[1:m:2]
+            for k in range(len(P)):
+                T = T @ P[k]
+            return T @ L[-1] if m % 2 else T
+        return T @ L[0] if m else T.copy()
 
     def _local(self, q: np.ndarray) -> np.ndarray:
         """``Zk(vk)·Ck`` for all joints of a small batch: ``(n, m, 4, 4)``."""
@@ -166,10 +179,27 @@ class Chain:
         for s in range(0, n, CHUNK):
             e = min(n, s + CHUNK)
             acc = self._run(q[s:e], None)
-            out[s:e, :3, :] = acc.transpose(2, 0, 1)
+            out[s:e, :3, :] = acc.transpose(2, 1, 0)
             out[s:e, 3, :3] = 0.0
             out[s:e, 3, 3] = 1.0
         return out
+
+    def residual(self, q: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Position error (m) and rotation angle (rad) between FK of ``q (n, dof)`` and
+        ``target (n, 4, 4)``, without building the 4×4 results.
+
+        The angle is ``2·asin(‖R − R*‖_F / √8)``: exact, and accurate for tiny angles
+        (unlike the trace formula, which loses half the digits there).
+        """
+        n = q.shape[0]
+        dp, dr = np.empty(n), np.empty(n)
+        for s in range(0, n, CHUNK):
+            e = min(n, s + CHUNK)
+            d = self._run(q[s:e], None)
+            d -= target[s:e, :3, :].transpose(2, 1, 0)
+            dp[s:e] = np.sqrt(np.einsum("in,in->n", d[3], d[3]))
+            dr[s:e] = np.sqrt(np.einsum("jin,jin->n", d[:3], d[:3]))
+        return dp, 2.0 * np.arcsin(np.minimum(dr / np.sqrt(8.0), 1.0))
 
     def jacobian(self, q: np.ndarray, out: np.ndarray | None = None, pose_out: np.ndarray | None = None):
         """Geometric Jacobian ``(n, 6, dof)`` (linear rows first) in the chain's first frame."""
@@ -186,7 +216,7 @@ class Chain:
             e = min(n, s + CHUNK)
             axes = np.empty((m, 2, 3, e - s))  # per joint: z axis and origin, in SoA form
             acc = self._run(q[s:e], axes)
-            p = acc[:, 3]
+            p = acc[3]
             z, o = axes[:, 0], axes[:, 1]
             lin = np.where(self.revolute[:, None, None], np.cross(z, p[None] - o, axis=1), z)
             ang = np.where(self.revolute[:, None, None], z, 0.0)
@@ -199,37 +229,46 @@ class Chain:
                 np.add.at(J, self.index, cols)  # mimic joints add into their source column
                 out[s:e] = J.transpose(2, 1, 0)
             if pose_out is not None:
-                pose_out[s:e, :3, :] = acc.transpose(2, 0, 1)
+                pose_out[s:e, :3, :] = acc.transpose(2, 1, 0)
                 pose_out[s:e, 3] = (0.0, 0.0, 0.0, 1.0)
         return out
 
     def _run(self, q: np.ndarray, axes: np.ndarray | None) -> np.ndarray:
-        """Evaluate one chunk; returns rows 0..2 of the result as ``(3, 4, nc)``."""
+        """Evaluate one chunk; returns rows 0..2 of the result as ``(4, 3, nc)``: column, row, config.
+
+        Columns first makes each column a contiguous block, so the rotation about z
+        mixes two blocks and the product with a fixed matrix is one BLAS call
+        ``(4×4)·(4 × 3nc)``.
+        """
         nc = q.shape[0]
-        v = (q[:, self.index] * self.mult + self.offset).T  # (m, nc)
+        qT = np.ascontiguousarray(q.T)
+        v = qT if self._identity_map else qT[self.index] * self.mult[:, None] + self.offset[:, None]
         rev = self.revolute
-        cos, sin = _cos_sin(v[rev]) if rev.any() else (None, None)
-        acc = np.empty((3, 4, nc))
-        acc[...] = self.consts[0][:3, :, None]
+        cos, sin = (_cos_sin(v if self._all_revolute else v[rev])) if rev.any() else (None, None)
+        acc = np.empty((4, 3, nc))
+        acc[...] = self.consts[0][:3, :].T[:, :, None]
         buf = np.empty_like(acc)
-        tmp = np.empty((3, 2, nc))
+        t1 = np.empty((3, nc))
+        t2 = np.empty((3, nc))
         r = 0
         for k in range(self.size):
             if axes is not None:
-                axes[k, 0] = acc[:, 2]
-                axes[k, 1] = acc[:, 3]
+                axes[k, 0] = acc[2]
+                axes[k, 1] = acc[3]
+            x, y = acc[0], acc[1]
             if rev[k]:
                 c, s = cos[r], sin[r]
                 r += 1
-                x, y = acc[:, 0], acc[:, 1]
-                np.multiply(x, c, out=tmp[:, 0])
-                tmp[:, 0] += y * s
-                np.multiply(y, c, out=tmp[:, 1])
-                tmp[:, 1] -= x * s
-                acc[:, :2] = tmp
+                np.multiply(x, c, out=t1)
+                np.multiply(y, s, out=t2)
+                t1 += t2
+                np.multiply(y, c, out=y)
+                np.multiply(x, s, out=t2)
+                y -= t2
+                x[...] = t1
             else:
-                acc[:, 3] += acc[:, 2] * v[k]
-            np.matmul(self.consts[k + 1].T, acc, out=buf)
+                acc[3] += acc[2] * v[k]
+            np.matmul(self.consts[k + 1].T, acc.reshape(4, 3 * nc), out=buf.reshape(4, 3 * nc))
             acc, buf = buf, acc
         return acc
 

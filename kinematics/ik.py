@@ -62,7 +62,7 @@ def newton_refine(robot, q: np.ndarray, target: np.ndarray, frame: str | None = 
     for _ in range(iterations):
         J = ch.jacobian(q, pose_out=T)
         e = _error(T, target)
-        q += np.linalg.lstsq_batched(J, e) if hasattr(np.linalg, "lstsq_batched") else _pinv_step(J, e)
+        q += _pinv_step(J, e)
     return q
 
 

@@ -17,7 +17,6 @@ from typing import NamedTuple
 import numpy as np
 
 from frames._checks import as_array
-from frames.rotations import pose_error
 
 from .errors import KinematicsError
 
@@ -29,8 +28,12 @@ class URIKResult(NamedTuple):
     valid: np.ndarray  #: (..., 8) bool
 
 
+_CHUNK = 512  # poses per chunk (8 branches each)
+
+
 def _wrap(a: np.ndarray) -> np.ndarray:
-    return np.where(a <= -np.pi, a + 2 * np.pi, np.where(a > np.pi, a - 2 * np.pi, a))
+    """Angles into [−π, π]."""
+    return a - (2 * np.pi) * np.round(a / (2 * np.pi))
 
 
 def _nominal(rows: np.ndarray) -> bool:
@@ -41,77 +44,52 @@ def _nominal(rows: np.ndarray) -> bool:
 
 
 def _solve_nominal(rows: np.ndarray, T: np.ndarray, q6_ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Candidates ``(n, 8, 6)`` and a mask of branches where the formulas are defined."""
+    """Candidates ``(n, 8, 6)`` and a mask of branches where the formulas are defined.
+
+    Branch axes are broadcast: θ1 over axis 1, θ5 over axis 2, θ3 over axis 3.
+    Joints 2–4 come from ``T14 = T01⁻¹·T06·(T45·T56)⁻¹`` multiplied out by hand:
+    ``p14 = R01ᵀ(p05 + d5(s6·x6 + c6·y6) − d1·z0)`` and the first column of ``R14``
+    is ``R01ᵀ(c5(c6·x6 − s6·y6) − s5·z6)``.
+    """
     d1, d4, d5, d6 = rows[0, 0], rows[3, 0], rows[4, 0], rows[5, 0]
     a2, a3 = rows[1, 1], rows[2, 1]
     n = T.shape[0]
-    R, p = T[:, :3, :3], T[:, :3, 3]
-    p05 = p - d6 * R[:, :, 2]
-    r = np.hypot(p05[:, 0], p05[:, 1])
+    X, Y, Z, p = (T[:, :3, i, None, None, None] for i in range(4))   # (n, 3, 1, 1, 1) columns
+    x6 = [X[:, k] for k in range(3)]
+    y6 = [Y[:, k] for k in range(3)]
+    z6 = [Z[:, k] for k in range(3)]
+    p05 = [p[:, k] - d6 * z6[k] for k in range(3)]
+    r = np.hypot(p05[0], p05[1])
     ok1 = r >= abs(d4) * (1 - 1e-14)
     phi = np.arccos(np.clip(d4 / np.where(r > 0, r, 1.0), -1, 1))
-    psi = np.arctan2(p05[:, 1], p05[:, 0])
-    q = np.zeros((n, 2, 2, 2, 6))  # [shoulder][wrist][elbow]
-    ok = np.zeros((n, 2, 2, 2), bool)
-    for i, sgn1 in enumerate((1.0, -1.0)):
-        t1 = psi + sgn1 * phi + np.pi / 2
-        s1, c1 = np.sin(t1), np.cos(t1)
-        c5p = (p[:, 0] * s1 - p[:, 1] * c1 - d4) / d6   # cos θ5 from the position
-        ok5 = ok1 & (np.abs(c5p) <= 1 + 1e-9)
-        # The rotation gives cos θ5 and |sin θ5| directly; atan2 of both stays exact near θ5 = 0,
-        # where arccos of the position formula loses half the digits.
-        num = -(R[:, 0, 1] * s1 - R[:, 1, 1] * c1)
-        den = R[:, 0, 0] * s1 - R[:, 1, 0] * c1
-        c5 = R[:, 0, 2] * s1 - R[:, 1, 2] * c1
-        t5a = np.arctan2(np.hypot(num, den), c5)
-        for j, sgn5 in enumerate((1.0, -1.0)):
-            t5 = sgn5 * t5a
-            s5 = np.sin(t5)
-            sing = np.abs(s5) < 1e-12  # wrist singular: θ6 is free, keep the reference
-            sg = np.where(s5 < 0, -1.0, 1.0)
-            t6 = np.where(sing, q6_ref, np.arctan2(sg * num, sg * den))
-            # T14 = T01⁻¹ · T06 · T56⁻¹ · T45⁻¹, written out for the planar problem.
-            T14 = _t14(T, t1, t5, t6, d1, d5, d6)
-            px, py = T14[:, 0, 3], T14[:, 1, 3]
-            c3 = (px * px + py * py - a2 * a2 - a3 * a3) / (2 * a2 * a3)
-            ok3 = ok5 & (np.abs(c3) <= 1 + 1e-12)
-            t3a = np.arccos(np.clip(c3, -1, 1))
-            for k, sgn3 in enumerate((1.0, -1.0)):
-                t3 = sgn3 * t3a
-                t2 = np.arctan2(py, px) - np.arctan2(a3 * np.sin(t3), a2 + a3 * np.cos(t3))
-                t234 = np.arctan2(T14[:, 1, 0], T14[:, 0, 0])
-                t4 = t234 - t2 - t3
-                q[:, i, j, k] = np.stack([t1, t2, t3, t4, t5, t6], -1)
-                ok[:, i, j, k] = ok3
-    return _wrap(q.reshape(n, 8, 6)), ok.reshape(n, 8)
-
-
-def _dh(d, a, alpha, theta) -> np.ndarray:
-    ct, st = np.cos(theta), np.sin(theta)
-    ca, sa = np.cos(alpha), np.sin(alpha)
-    n = np.shape(theta)[0]
-    T = np.zeros((n, 4, 4))
-    T[:, 0] = np.stack([ct, -st * ca, st * sa, a * ct], -1)
-    T[:, 1] = np.stack([st, ct * ca, -ct * sa, a * st], -1)
-    T[:, 2, 1], T[:, 2, 2], T[:, 2, 3] = sa, ca, d
-    T[:, 3, 3] = 1.0
-    return T
-
-
-def _inv(T: np.ndarray) -> np.ndarray:
-    out = np.zeros_like(T)
-    Rt = np.swapaxes(T[:, :3, :3], -1, -2)
-    out[:, :3, :3] = Rt
-    out[:, :3, 3] = -(Rt @ T[:, :3, 3:])[..., 0]
-    out[:, 3, 3] = 1
-    return out
-
-
-def _t14(T, t1, t5, t6, d1, d5, d6):
-    T01 = _dh(d1, 0.0, np.pi / 2, t1)
-    T45 = _dh(d5, 0.0, -np.pi / 2, t5)
-    T56 = _dh(d6, 0.0, 0.0, t6)
-    return _inv(T01) @ T @ _inv(T56) @ _inv(T45)
+    t1 = np.arctan2(p05[1], p05[0]) + np.array([1.0, -1.0])[:, None, None] * phi + np.pi / 2  # (n, 2, 1, 1)
+    s1, c1 = np.sin(t1), np.cos(t1)
+    c5p = (p[:, 0] * s1 - p[:, 1] * c1 - d4) / d6            # cos θ5 from the position
+    ok5 = ok1 & (np.abs(c5p) <= 1 + 1e-9)
+    # The rotation gives cos θ5 and |sin θ5| directly; atan2 of both stays exact near θ5 = 0,
+    # where arccos of the position formula loses half the digits.
+    num = -(y6[0] * s1 - y6[1] * c1)
+    den = x6[0] * s1 - x6[1] * c1
+    c5 = z6[0] * s1 - z6[1] * c1
+    t5 = np.arctan2(np.hypot(num, den), c5) * np.array([1.0, -1.0])[:, None]          # (n, 2, 2, 1)
+    s5, c5 = np.sin(t5), np.cos(t5)
+    sg = np.where(s5 < 0, -1.0, 1.0)
+    sing = np.abs(s5) < 1e-12  # wrist singular: θ6 is free, keep the reference
+    t6 = np.where(sing, q6_ref[:, None, None, None], np.arctan2(sg * num, sg * den))
+    s6, c6 = np.sin(t6), np.cos(t6)
+    pp = [p05[k] + d5 * (s6 * x6[k] + c6 * y6[k]) for k in range(3)]
+    w0 = [c5 * (c6 * x6[k] - s6 * y6[k]) - s5 * z6[k] for k in range(3)]
+    px = c1 * pp[0] + s1 * pp[1]
+    py = pp[2] - d1
+    t234 = np.arctan2(w0[2], c1 * w0[0] + s1 * w0[1])
+    c3 = (px * px + py * py - a2 * a2 - a3 * a3) / (2 * a2 * a3)
+    ok3 = ok5 & (np.abs(c3) <= 1 + 1e-12)
+    t3 = np.arccos(np.clip(c3, -1, 1)) * np.array([1.0, -1.0])                           # (n, 2, 2, 2)
+    t2 = np.arctan2(py, px) - np.arctan2(a3 * np.sin(t3), a2 + a3 * np.cos(t3))
+    t4 = t234 - t2 - t3
+    shape = (n, 2, 2, 2)
+    q = np.stack([np.broadcast_to(t, shape) for t in (t1, t2, t3, t4, t5, t6)], -1)
+    return _wrap(q.reshape(n, 8, 6)), np.broadcast_to(ok3, shape).reshape(n, 8)
 
 
 def ik_all(name_or_model, T, q_ref=None, tol: float = 1e-10) -> URIKResult:
@@ -142,15 +120,19 @@ def ik_all(name_or_model, T, q_ref=None, tol: float = 1e-10) -> URIKResult:
         np.asarray(q_ref, float)[..., 5], shape).reshape(-1)
     nominal = _nominal(rows)
     base_rows = rows if nominal else ur.dh_params(robot.ur_model)
-    q, ok = _solve_nominal(base_rows, Tf, q6)
-    flatq = q.reshape(-1, 6)
-    target = np.repeat(Tf, 8, axis=0)
-    if not nominal:
-        from .ik import newton_refine
-        flatq = newton_refine(robot, flatq, target, frame="tool0", iterations=8)
-        flatq = _wrap(flatq)
-    got = robot.fk(flatq, frame="tool0")
-    dp, dr = pose_error(got, target)
-    valid = ok.reshape(-1) & (dp <= tol) & (dr <= tol)
-    flatq = np.where(valid[:, None], flatq, 0.0)
-    return URIKResult(flatq.reshape(shape + (8, 6)), valid.reshape(shape + (8,)))
+    ch = robot.chain("tool0")
+    q = np.empty((len(Tf), 8, 6))
+    valid = np.empty((len(Tf), 8), bool)
+    for s in range(0, len(Tf), _CHUNK):  # chunks keep the ~40 temporaries per branch in cache
+        e = min(len(Tf), s + _CHUNK)
+        qc, ok = _solve_nominal(base_rows, Tf[s:e], q6[s:e])
+        flatq = qc.reshape(-1, 6)
+        target = np.repeat(Tf[s:e], 8, axis=0)
+        if not nominal:
+            from .ik import newton_refine
+            flatq = _wrap(newton_refine(robot, flatq, target, frame="tool0", iterations=8))
+        dp, dr = ch.residual(flatq, target)
+        v = ok.reshape(-1) & (dp <= tol) & (dr <= tol)
+        q[s:e] = np.where(v[:, None], flatq, 0.0).reshape(-1, 8, 6)
+        valid[s:e] = v.reshape(-1, 8)
+    return URIKResult(q.reshape(shape + (8, 6)), valid.reshape(shape + (8,)))

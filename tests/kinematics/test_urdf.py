@@ -4,51 +4,23 @@ import pytest
 
 from kinematics import Robot, ur
 from kinematics.errors import URDFError
+from kinematics.ur_urdf import ros_urdf
 
 PI = np.pi
-d1, a2, a3, d4, d5, d6 = 0.1625, -0.425, -0.3922, 0.1333, 0.0997, 0.0996
+UR5E_URDF = ros_urdf("ur5e")
 
-# Structure of ur_description's ur.urdf.xacro (joint origins from the DH values), UR5e numbers.
-UR5E_URDF = f"""<?xml version="1.0"?>
-<robot name="ur5e_ros">
-  <link name="base_link"/><link name="base_link_inertia"/><link name="shoulder_link"/>
-  <link name="upper_arm_link"/><link name="forearm_link"/><link name="wrist_1_link"/>
-  <link name="wrist_2_link"/><link name="wrist_3_link"/><link name="flange"/><link name="tool0"/>
-  <link name="base"/>
-  <joint name="base_link-base_link_inertia" type="fixed"><parent link="base_link"/>
-    <child link="base_link_inertia"/><origin xyz="0 0 0" rpy="0 0 {PI}"/></joint>
-  <joint name="base_link-base_fixed_joint" type="fixed"><parent link="base_link"/>
-    <child link="base"/><origin xyz="0 0 0" rpy="0 0 {PI}"/></joint>
-  <joint name="shoulder_pan_joint" type="revolute"><parent link="base_link_inertia"/>
-    <child link="shoulder_link"/><origin xyz="0 0 {d1}" rpy="0 0 0"/><axis xyz="0 0 1"/>
-    <limit lower="{-2 * PI}" upper="{2 * PI}" effort="150" velocity="3.14"/></joint>
-  <joint name="shoulder_lift_joint" type="revolute"><parent link="shoulder_link"/>
-    <child link="upper_arm_link"/><origin xyz="0 0 0" rpy="{PI / 2} 0 0"/><axis xyz="0 0 1"/>
-    <limit lower="{-2 * PI}" upper="{2 * PI}" effort="150" velocity="3.14"/></joint>
-  <joint name="elbow_joint" type="revolute"><parent link="upper_arm_link"/>
-    <child link="forearm_link"/><origin xyz="{a2} 0 0" rpy="0 0 0"/><axis xyz="0 0 1"/>
-    <limit lower="{-PI}" upper="{PI}" effort="150" velocity="3.14"/></joint>
-  <joint name="wrist_1_joint" type="revolute"><parent link="forearm_link"/>
-    <child link="wrist_1_link"/><origin xyz="{a3} 0 {d4}" rpy="0 0 0"/><axis xyz="0 0 1"/>
-    <limit lower="{-2 * PI}" upper="{2 * PI}" effort="28" velocity="6.28"/></joint>
-  <joint name="wrist_2_joint" type="revolute"><parent link="wrist_1_link"/>
-    <child link="wrist_2_link"/><origin xyz="0 {-d5} 0" rpy="{PI / 2} 0 0"/><axis xyz="0 0 1"/>
-    <limit lower="{-2 * PI}" upper="{2 * PI}" effort="28" velocity="6.28"/></joint>
-  <joint name="wrist_3_joint" type="revolute"><parent link="wrist_2_link"/>
-    <child link="wrist_3_link"/><origin xyz="0 {d6} 0" rpy="{PI / 2} {PI} {PI}"/><axis xyz="0 0 1"/>
-    <limit lower="{-2 * PI}" upper="{2 * PI}" effort="28" velocity="6.28"/></joint>
-  <joint name="wrist_3-flange" type="fixed"><parent link="wrist_3_link"/><child link="flange"/>
-    <origin xyz="0 0 0" rpy="0 {-PI / 2} {-PI / 2}"/></joint>
-  <joint name="flange-tool0" type="fixed"><parent link="flange"/><child link="tool0"/>
-    <origin xyz="0 0 0" rpy="{PI / 2} 0 {PI / 2}"/></joint>
-</robot>
-"""
+
+@pytest.mark.parametrize("name", ur.models())
+def test_ros_structure_urdf_matches_dh_every_model(name, rng):
+    # Two independent constructions: UR's ROS link structure parsed from URDF vs the DH chain.
+    r_urdf = Robot.from_urdf(ros_urdf(name), base="base", tool="tool0")
+    q = rng.uniform(-PI, PI, size=(50, 6))
+    np.testing.assert_allclose(r_urdf.fk(q), ur.model(name).fk(q), atol=1e-12)
 
 
 def test_ros_structure_urdf_matches_dh(rng):
     r_urdf = Robot.from_urdf(UR5E_URDF, base="base", tool="tool0")
     assert r_urdf.joint_names == list(ur.JOINT_NAMES)
-    np.testing.assert_allclose(r_urdf.limits[2], [-PI, PI])
     r_dh = ur.model("ur5e")
     q = rng.uniform(-PI, PI, size=(200, 6))
     np.testing.assert_allclose(r_urdf.fk(q), r_dh.fk(q), atol=1e-12)

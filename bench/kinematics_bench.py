@@ -1,0 +1,127 @@
+"""FK, Jacobian and IK of a UR5 side by side: framekin, pinocchio, roboticstoolbox, pytransform3d, numpy floor.
+
+All libraries load the same arm: UR5 from UR's DH table, written as URDF in the
+structure of UR's ROS description (``kinematics.ur_urdf.ros_urdf``).
+"""
+from __future__ import annotations
+
+import os
+import tempfile
+
+import numpy as np
+
+from kinematics import Robot, ur
+from kinematics.ur_urdf import ros_urdf
+
+from ._timing import best_s, median_us, optional, row
+
+
+def run(quick: bool = False) -> None:
+    text = ros_urdf("ur5")
+    ours = ur.model("ur5")
+    ours_urdf = Robot.from_urdf(text, base="base_link", tool="tool0")
+    rng = np.random.default_rng(0)
+    N = 100_000 if quick else 1_000_000
+    qb = rng.uniform(-np.pi, np.pi, size=(N, 6))
+    q1 = qb[0].copy()
+    print(f"\nkinematics: UR5, batched N = {N:,}; single calls are medians")
+    row("", "single FK µs", "batch FK M/s", "Jacobian µs", "batch J M/s")
+
+    floor = best_s(lambda: (np.cos(qb), np.sin(qb)), 3)
+    row("numpy floor (np.cos + np.sin of q)", "", f"{N / floor / 1e6:.2f}")
+    fk_b = best_s(lambda: ours.fk(qb), 3)
+    nj = min(N, 200_000)
+    j_b = best_s(lambda: ours.jacobian(qb[:nj]), 3)
+    row("framekin (DH catalog)", f"{median_us(lambda: ours.fk(q1)):.1f}", f"{N / fk_b / 1e6:.2f}",
+        f"{median_us(lambda: ours.jacobian(q1)):.1f}", f"{nj / j_b / 1e6:.2f}")
+    fk_u = best_s(lambda: ours_urdf.fk(qb), 3)
+    row("framekin (same arm from URDF)", f"{median_us(lambda: ours_urdf.fk(q1)):.1f}", f"{N / fk_u / 1e6:.2f}")
+    print(f"  framekin batched FK = {floor / fk_b * 100:.0f}% of the numpy floor")
+
+    pin = optional("pinocchio")
+    if pin is None:
+        row("pinocchio", "not installed")
+    else:
+        m = pin.buildModelFromXML(text)
+        d = m.createData()
+        fid = m.getFrameId("tool0")
+
+        def pin_fk(q):
+            pin.forwardKinematics(m, d, q)
+            pin.updateFramePlacement(m, d, fid)
+            return d.oMf[fid]
+
+        def pin_j(q):
+            return pin.computeFrameJacobian(m, d, q, fid, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+
+        n_loop = 20_000
+        loop = best_s(lambda: [pin_fk(q) for q in qb[:n_loop]], 2)
+        jl = best_s(lambda: [pin_j(q) for q in qb[:n_loop]], 2)
+        row("pinocchio (C++, Python loop for batches)", f"{median_us(lambda: pin_fk(q1)):.2f}",
+            f"{n_loop / loop / 1e6:.2f}", f"{median_us(lambda: pin_j(q1)):.2f}", f"{n_loop / jl / 1e6:.2f}")
+        # Same numbers? (tool0 in base_link)
+        err = np.abs(pin_fk(q1).homogeneous - ours.fk(q1, base="base_link")).max()
+        print(f"  pinocchio vs framekin tool0 pose: max difference {err:.1e}")
+
+    rtb = optional("roboticstoolbox")
+    if rtb is None:
+        row("roboticstoolbox", "not installed")
+    else:
+        with tempfile.NamedTemporaryFile("w", suffix=".urdf", delete=False) as fh:
+            fh.write(text)
+        try:
+            r = rtb.Robot.URDF(fh.name)
+        finally:
+            os.unlink(fh.name)
+        ets = r.ets(end="tool0")
+        nb = min(N, 100_000)
+        b = best_s(lambda: ets.fkine(qb[:nb]), 2)
+        jb = best_s(lambda: [ets.jacob0(q) for q in qb[:20_000]], 2)
+        row("roboticstoolbox ETS (C extension)", f"{median_us(lambda: ets.fkine(q1)):.2f}", f"{nb / b / 1e6:.2f}",
+            f"{median_us(lambda: ets.jacob0(q1)):.2f}", f"{20_000 / jb / 1e6:.2f}")
+        err = np.abs(np.asarray(ets.fkine(q1)) - ours.fk(q1, base="base_link")).max()
+        print(f"  roboticstoolbox vs framekin tool0 pose: max difference {err:.1e}")
+
+    ptm_mod = optional("pytransform3d.urdf")
+    if ptm_mod is None:
+        row("pytransform3d", "not installed")
+    else:
+        tm = ptm_mod.UrdfTransformManager()
+        tm.load_urdf(text)
+        names = list(ur.JOINT_NAMES)
+
+        def ptm_fk(q):
+            for n, v in zip(names, q):
+                tm.set_joint(n, v)
+            return tm.get_transform("tool0", "base_link")
+
+        row("pytransform3d UrdfTransformManager", f"{median_us(lambda: ptm_fk(q1), 300):.1f}")
+
+    print("\n  inverse kinematics (UR5)")
+    row("", "per pose µs", "poses/s", "success")
+    T = ours.fk(qb[:100_000])
+    a = best_s(lambda: ur.ik(ours, T), 2)
+    sol = ur.ik(ours, T)
+    row("framekin ur.ik analytic, all 8, batched", f"{a / len(T) * 1e6:.2f}", f"{len(T) / a:,.0f}",
+        f"{sol.valid.any(-1).mean() * 100:.1f}%")
+    n_ik = 200 if not quick else 50
+    Ts = ours.fk(qb[:n_ik])
+    it = iter(range(10 ** 9))
+    res = [ours.ik(Ts[i]) for i in range(n_ik)]
+    med = median_us(lambda: ours.ik(Ts[next(it) % n_ik]), n_ik)
+    row("framekin robot.ik numerical (LM), single", f"{med:.0f}", f"{1e6 / med:,.0f}",
+        f"{np.mean([r.success for r in res]) * 100:.1f}%")
+    b_ik = best_s(lambda: ours.ik(ours.fk(qb[:1000])), 1)
+    rb = ours.ik(ours.fk(qb[:1000]))
+    row("framekin robot.ik numerical, batch of 1000", f"{b_ik / 1000 * 1e6:.0f}", f"{1000 / b_ik:,.0f}",
+        f"{rb.success.mean() * 100:.1f}%")
+    if rtb is not None:
+        from spatialmath import SE3
+        targets = [SE3(np.asarray(ets.fkine(q))) for q in qb[:n_ik]]
+        it2 = iter(range(10 ** 9))
+        def _ok(sol):
+            return bool(sol.success) if hasattr(sol, "success") else bool(sol[1])
+
+        ok = [_ok(ets.ik_LM(t.A, tol=1e-10)) for t in targets]
+        med = median_us(lambda: ets.ik_LM(targets[next(it2) % n_ik].A, tol=1e-10), n_ik)
+        row("roboticstoolbox ik_LM (C++)", f"{med:.0f}", f"{1e6 / med:,.0f}", f"{np.mean(ok) * 100:.1f}%")
