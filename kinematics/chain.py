@@ -146,7 +146,8 @@ class Chain:
         # Few configurations: whole 4×4 products beat the chunked SoA loop's call overhead.
         L = self._local(q)
         n, m = len(q), self.size
-        T = np.broadcast_to(self.consts[0], (n, 4, 4))
+        T = np.empty((n, 4, 4))
+        T[:] = self.consts[0]
         z = np.empty((m, n, 3))
         o = np.empty((m, n, 3))
         for k in range(m):

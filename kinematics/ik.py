@@ -28,18 +28,20 @@ class IKResult(NamedTuple):
     iterations: np.ndarray    #: (...) steps taken (over all restarts)
 
 
+_I = ([2, 0, 1], [1, 2, 0])
+_J = ([1, 2, 0], [2, 0, 1])
+
+
 def _error(T: np.ndarray, target: np.ndarray) -> np.ndarray:
-    """``(n, 6)``: position error, then the rotation vector of ``R*·Rᵀ``."""
+    """``(n, 6)``: position error, then the rotation vector of ``R*·Rᵀ`` (few numpy calls: hot loop)."""
     e = np.empty(T.shape[:-2] + (6,))
     e[..., :3] = target[..., :3, 3] - T[..., :3, 3]
     dR = target[..., :3, :3] @ np.swapaxes(T[..., :3, :3], -1, -2)
-    v = 0.5 * np.stack([dR[..., 2, 1] - dR[..., 1, 2], dR[..., 0, 2] - dR[..., 2, 0],
-                        dR[..., 1, 0] - dR[..., 0, 1]], -1)       # sinθ · axis
-    s = np.linalg.norm(v, axis=-1)
-    c = 0.5 * (dR[..., 0, 0] + dR[..., 1, 1] + dR[..., 2, 2] - 1.0)
+    v = 0.5 * (dR[..., _I[0], _I[1]] - dR[..., _J[0], _J[1]])      # sinθ · axis
+    s = np.sqrt(np.einsum("...i,...i->...", v, v))
+    c = 0.5 * (np.einsum("...ii->...", dR) - 1.0)
     theta = np.arctan2(s, c)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        f = np.where(s > 1e-12, theta / s, 1.0 + s * s / 6.0)
+    f = np.where(s > 1e-12, theta / np.maximum(s, 1e-300), 1.0 + s * s / 6.0)
     e[..., 3:] = v * f[..., None]
     far = (c < -0.99) & (s < 0.1)  # near π the axis from sinθ is inaccurate: use the quaternion
     if far.any():
@@ -70,6 +72,16 @@ def _pinv_step(J: np.ndarray, e: np.ndarray, mu: float = 1e-12) -> np.ndarray:
     JT = np.swapaxes(J, -1, -2)
     A = JT @ J + mu * np.eye(J.shape[-1])
     return np.linalg.solve(A, (JT @ e[..., None]))[..., 0]
+
+
+def _keep_best(group, q, cost, conv, best_q, best_cost, solved) -> None:
+    """Per target keep the best run (a converged one first); mark converged targets solved."""
+    order = np.lexsort((cost, ~conv, group))
+    first = order[np.r_[True, group[order][1:] != group[order][:-1]]]
+    g = group[first]
+    upd = (cost[first] < best_cost[g]) | conv[first]
+    best_q[g[upd]], best_cost[g[upd]] = q[first[upd]], cost[first[upd]]
+    solved[g[conv[first]]] = True
 
 
 def solve(robot, T_target, q0=None, *, frame: str | None = None, tol_position: float = 1e-10,
@@ -124,6 +136,7 @@ def solve(robot, T_target, q0=None, *, frame: str | None = None, tol_position: f
         cost = np.einsum("ij,ij->i", e, e)
         lam = np.full(len(group), lam0)
         I = np.eye(dof)
+        steps = 0
         for _ in range(max_iter):
             JT = np.swapaxes(J, -1, -2)
             A = JT @ J
@@ -137,23 +150,26 @@ def solve(robot, T_target, q0=None, *, frame: str | None = None, tol_position: f
             en = _error(Tn, tg[group])
             cn = np.einsum("ij,ij->i", en, en)
             better = cn < cost
-            q[better], J[better], e[better], cost[better] = qn[better], Jn[better], en[better], cn[better]
+            if better.all():
+                q, J, e, cost = qn, Jn, en, cn
+            else:
+                q[better], J[better], e[better], cost[better] = qn[better], Jn[better], en[better], cn[better]
             lam = np.where(better, np.maximum(lam / factor, 1e-9), lam * factor)
-            np.add.at(iters, group, 1)
-            conv = (np.linalg.norm(e[:, :3], axis=1) <= tol_position) & \
-                   (np.linalg.norm(e[:, 3:], axis=1) <= tol_rotation)
-            # Keep the best run per target; a converged run solves its target.
-            order = np.lexsort((cost, ~conv, group))
-            first = order[np.r_[True, group[order][1:] != group[order][:-1]]]
-            g = group[first]
-            upd = cost[first] < best_cost[g]
-            best_q[g[upd]], best_cost[g[upd]] = q[first[upd]], cost[first[upd]]
-            solved[g[conv[first]]] = True
-            keep = ~solved[group] & (lam < 1e6)
-            if not keep.all():
+            steps += 1
+            conv = (np.einsum("ij,ij->i", e[:, :3], e[:, :3]) <= tol_position ** 2) & \
+                   (np.einsum("ij,ij->i", e[:, 3:], e[:, 3:]) <= tol_rotation ** 2)
+            stuck = lam >= 1e6
+            if conv.any() or stuck.any():
+                iters += np.bincount(group, weights=np.full(len(group), steps), minlength=n).astype(int)
+                steps = 0
+                _keep_best(group, q, cost, conv, best_q, best_cost, solved)
+                keep = ~solved[group] & ~stuck
                 group, q, J, e, cost, lam, T = group[keep], q[keep], J[keep], e[keep], cost[keep], lam[keep], T[keep]
-            if not len(group):
-                break
+                if not len(group):
+                    break
+        if len(group):  # runs that used up max_iter: record their best before restarting
+            iters += np.bincount(group, weights=np.full(len(group), steps), minlength=n).astype(int)
+            _keep_best(group, q, cost, np.zeros(len(group), bool), best_q, best_cost, solved)
     Tb = ch.fk(best_q)
     eb = _error(Tb, tg)
     pe, re = np.linalg.norm(eb[:, :3], axis=1), np.linalg.norm(eb[:, 3:], axis=1)
