@@ -1,0 +1,127 @@
+"""The monitor loop of :meth:`drivers.ur.URDriver.monitor` and reading its files back."""
+from __future__ import annotations
+
+import csv
+import os
+import time
+
+import numpy as np
+
+from .errors import DriverConnectionError, DriverDataError
+from .ur import COLUMNS, MonitorSummary
+
+__all__ = ["run_monitor", "read_monitor", "summarize"]
+
+
+def _open(out) -> tuple[str, str]:
+    """The CSV path rows stream into, and the final path (NPZ is written from it at the end)."""
+    if out is None:
+        out = f"monitor-{time.strftime('%Y%m%d-%H%M%S')}.csv"
+    out = os.fspath(out)
+    if out.endswith(".npz"):
+        return out[:-4] + ".partial.csv", out
+    return out, out
+
+
+def run_monitor(driver, duration: float, rate: float, out, max_retries: int, backoff, stale_after: float):
+    csv_path, final = _open(out)
+    summary = MonitorSummary(path=final)
+    period = 1.0 / rate
+    fh = open(csv_path, "w", newline="", encoding="utf-8")
+    w = csv.writer(fh)
+    w.writerow(COLUMNS)
+    fh.flush()
+    nan_row = [float("nan")] * (len(COLUMNS) - 3)
+    last_ts, last_change = None, time.monotonic()
+    t0 = time.monotonic()
+    next_t = t0
+    try:
+        while time.monotonic() - t0 < duration:
+            now = time.monotonic()
+            try:
+                r = driver.receive
+                connected = bool(r.isConnected()) if hasattr(r, "isConnected") else True
+                ts = float(r.getTimestamp())
+                if ts != last_ts:
+                    last_ts, last_change = ts, now
+                stale = now - last_change > stale_after
+                if not connected or stale:
+                    why = "disconnected" if not connected else f"stale: timestamp {ts} unchanged for {now - last_change:.2f} s"
+                    w.writerow([now - t0, f"gap ({why})", ts, *nan_row])
+                    fh.flush()
+                    summary.gaps += 1
+                    _reconnect(driver, max_retries, backoff, summary)
+                    last_change = time.monotonic()
+                    continue
+                c = driver.compare()
+                w.writerow([now - t0, "ok", *c.row()])
+                summary.rows += 1
+            except DriverDataError as exc:
+                w.writerow([now - t0, f"rejected ({exc})", float("nan"), *nan_row])
+                summary.rejected += 1
+            except DriverConnectionError:
+                w.writerow([now - t0, "gap (connection error)", float("nan"), *nan_row])
+                fh.flush()
+                summary.gaps += 1
+                _reconnect(driver, max_retries, backoff, summary)
+                continue
+            fh.flush()  # every row reaches the disk before the next reading
+            next_t += period
+            time.sleep(max(0.0, next_t - time.monotonic()))
+    finally:
+        fh.close()
+        data = read_monitor(csv_path)
+        summarize(data, summary)
+        if final != csv_path:
+            np.savez(final, **data)
+            os.unlink(csv_path)
+    return summary
+
+
+def _reconnect(driver, max_retries: int, backoff, summary: MonitorSummary) -> None:
+    delay, cap = backoff
+    last = None
+    for attempt in range(max_retries):
+        time.sleep(delay)
+        try:
+            driver.reconnect()
+            summary.reconnects += 1
+            return
+        except DriverConnectionError as exc:
+            last = exc
+            delay = min(cap, delay * 2)
+    summary.notes.append(f"gave up after {max_retries} reconnect attempts: {last}")
+    raise DriverConnectionError(f"lost {driver.host}:{driver.port} and {max_retries} reconnect attempts failed "
+                                f"({last}); the rows measured so far are in {summary.path}")
+
+
+def read_monitor(path) -> dict[str, np.ndarray]:
+    """Columns of a monitor file (CSV or NPZ) as arrays; ``status`` as strings."""
+    path = os.fspath(path)
+    if path.endswith(".npz"):
+        with np.load(path) as z:
+            return {k: z[k] for k in z.files}
+    with open(path, newline="", encoding="utf-8") as fh:
+        rows = list(csv.reader(fh))
+    head, body = rows[0], rows[1:]
+    out: dict[str, np.ndarray] = {}
+    for i, name in enumerate(head):
+        col = [r[i] for r in body]
+        out[name] = np.array(col, dtype=str) if name == "status" else np.array(col, dtype=float)
+    return out
+
+
+def summarize(data: dict, summary: MonitorSummary | None = None) -> MonitorSummary:
+    """Max, mean and 95th percentile of the errors of the ``ok`` rows."""
+    s = summary or MonitorSummary()
+    ok = np.char.startswith(np.asarray(data.get("status", []), dtype=str), "ok") if len(data.get("status", [])) \
+        else np.zeros(0, bool)
+    for key in ("position_error", "rotation_error"):
+        v = np.asarray(data.get(key, []), float)[ok] if ok.size else np.zeros(0)
+        if v.size:
+            setattr(s, f"{key}_max", float(v.max()))
+            setattr(s, f"{key}_mean", float(v.mean()))
+            setattr(s, f"{key}_p95", float(np.percentile(v, 95)))
+    if summary is None:
+        s.rows = int(ok.sum())
+    return s

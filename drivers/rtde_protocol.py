@@ -1,0 +1,78 @@
+"""The parts of Universal Robots' RTDE protocol (version 2) that the emulator speaks.
+
+Every message is big-endian: ``uint16 size`` (including this 3-byte header),
+``uint8 type``, then the payload. Types: ``V`` request protocol version,
+``v`` controller version, ``O`` set up outputs, ``I`` set up inputs, ``S``
+start, ``P`` pause, ``U`` data package, ``M`` text message.
+"""
+from __future__ import annotations
+
+import struct
+
+V, v, O, I, S, P, U, M = (ord(c) for c in "VvOISPUM")
+
+# RTDE type name -> struct format of one field
+TYPE_FORMATS = {
+    "VECTOR6D": "6d", "VECTOR3D": "3d", "VECTOR6INT32": "6i", "VECTOR6UINT32": "6I", "DOUBLE": "d",
+    "UINT64": "Q", "UINT32": "I", "INT32": "i", "BOOL": "?", "UINT8": "B",
+}
+
+# The controller's output variables (RTDE guide), name -> type.
+OUTPUTS = {
+    "timestamp": "DOUBLE", "target_q": "VECTOR6D", "target_qd": "VECTOR6D", "target_qdd": "VECTOR6D",
+    "target_current": "VECTOR6D", "target_moment": "VECTOR6D", "actual_q": "VECTOR6D", "actual_qd": "VECTOR6D",
+    "actual_current": "VECTOR6D", "joint_control_output": "VECTOR6D", "actual_TCP_pose": "VECTOR6D",
+    "actual_TCP_speed": "VECTOR6D", "actual_TCP_force": "VECTOR6D", "target_TCP_pose": "VECTOR6D",
+    "target_TCP_speed": "VECTOR6D", "actual_digital_input_bits": "UINT64", "joint_temperatures": "VECTOR6D",
+    "actual_execution_time": "DOUBLE", "robot_mode": "INT32", "joint_mode": "VECTOR6INT32",
+    "safety_mode": "INT32", "safety_status": "INT32", "actual_tool_accelerometer": "VECTOR3D",
+    "speed_scaling": "DOUBLE", "target_speed_fraction": "DOUBLE", "actual_momentum": "DOUBLE",
+    "actual_main_voltage": "DOUBLE", "actual_robot_voltage": "DOUBLE", "actual_robot_current": "DOUBLE",
+    "actual_joint_voltage": "VECTOR6D", "actual_digital_output_bits": "UINT64", "runtime_state": "UINT32",
+    "robot_status_bits": "UINT32", "safety_status_bits": "UINT32", "standard_analog_input0": "DOUBLE",
+    "standard_analog_input1": "DOUBLE", "standard_analog_output0": "DOUBLE", "standard_analog_output1": "DOUBLE",
+    "payload": "DOUBLE", "payload_cog": "VECTOR3D", "payload_inertia": "VECTOR6D", "ft_raw_wrench": "VECTOR6D",
+    "tcp_offset": "VECTOR6D", "speed_scaling_combined": "DOUBLE",
+}
+for _i in range(48):
+    OUTPUTS[f"output_int_register_{_i}"] = "INT32"
+    OUTPUTS[f"output_double_register_{_i}"] = "DOUBLE"
+    OUTPUTS[f"output_bit_register_{64 + _i}"] = "BOOL"
+OUTPUTS["output_bit_registers0_to_31"] = "UINT32"
+OUTPUTS["output_bit_registers32_to_63"] = "UINT32"
+
+
+def pack(kind: int, payload: bytes = b"") -> bytes:
+    """One message: header (size, type) + payload."""
+    return struct.pack(">HB", 3 + len(payload), kind) + payload
+
+
+def read_message(sock) -> tuple[int, bytes] | None:
+    """Read one whole message; ``None`` when the peer closed the connection."""
+    head = _read_exact(sock, 3)
+    if head is None:
+        return None
+    size, kind = struct.unpack(">HB", head)
+    if size < 3:
+        raise ValueError(f"RTDE message with impossible size {size}")
+    body = _read_exact(sock, size - 3)
+    if body is None:
+        return None
+    return kind, body
+
+
+def _read_exact(sock, n: int) -> bytes | None:
+    buf = b""
+    while len(buf) < n:
+        chunk = sock.recv(n - len(buf))
+        if not chunk:
+            return None
+        buf += chunk
+    return buf
+
+
+def field_bytes(rtde_type: str, value) -> bytes:
+    fmt = TYPE_FORMATS[rtde_type]
+    if fmt[0].isdigit():
+        return struct.pack(">" + fmt, *value)
+    return struct.pack(">" + fmt, value)
