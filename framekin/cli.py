@@ -80,6 +80,26 @@ def cmd_render(a) -> int:
     return 0
 
 
+def cmd_sim(a) -> int:
+    from drivers.rtde_sim import RTDESimulator
+    sim = RTDESimulator(a.model, host=a.host, port=a.port, trajectory=a.trajectory, calibration=a.calibration,
+                        noise=a.noise, drop_after=a.drop_after, stall_after=a.stall_after)
+    sim.start()
+    print(f"RTDE emulator of a {sim.robot.name} on {a.host}:{a.port}; Ctrl-C stops it", flush=True)
+    try:
+        sim.serve_forever()
+    except KeyboardInterrupt:
+        pass
+    return 0
+
+
+def cmd_monitor_plot(a) -> int:
+    from drivers.plot import plot_monitor
+    plot_monitor(a.file, a.output)
+    print(f"wrote {a.output}")
+    return 0
+
+
 def cmd_demo(a) -> int:
     from .demo import run
     return run(a.out)
@@ -113,6 +133,20 @@ def parser() -> argparse.ArgumentParser:
     rd.add_argument("q", nargs="*", type=float)
     rd.add_argument("-o", "--output", default="render.png")
     rd.set_defaults(fn=cmd_render)
+    sm = sub.add_parser("sim", help="run a loopback RTDE emulator: framekin sim ur5e --host 127.0.0.1")
+    sm.add_argument("model")
+    sm.add_argument("--host", default="127.0.0.1")
+    sm.add_argument("--port", type=int, default=30004)
+    sm.add_argument("--trajectory", help="CSV or NPZ of joint values to play back")
+    sm.add_argument("--calibration", help="a calibration.conf for the virtual arm")
+    sm.add_argument("--noise", type=float, default=0.0, help="std of joint measurement noise (rad)")
+    sm.add_argument("--drop-after", type=int, help="close the connection after N packages")
+    sm.add_argument("--stall-after", type=int, help="stop sending after N packages")
+    sm.set_defaults(fn=cmd_sim)
+    mp = sub.add_parser("plot-monitor", help="PNG of position/rotation error over time from a monitor file")
+    mp.add_argument("file")
+    mp.add_argument("-o", "--output", default="monitor.png")
+    mp.set_defaults(fn=cmd_monitor_plot)
     d = sub.add_parser("demo", help="the README's main job")
     d.add_argument("--out", default="out")
     d.set_defaults(fn=cmd_demo)

@@ -1,0 +1,170 @@
+"""URDriver against mocked ur_rtde interfaces: every method and fault, values checked by hand."""
+import socket
+import sys
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from drivers.errors import DriverConnectionError, DriverDataError, MissingDependencyError
+from drivers.monitor import read_monitor
+from drivers.ur import URDriver, probe
+from frames.rotations import matrix_to_pose
+from kinematics import ur
+
+Q = np.array([0.1, -1.2, 1.3, -0.4, 0.5, 0.6])
+
+
+class FakeReceive:
+    """Plays ur_rtde's RTDEReceiveInterface: getters return the last values, isConnected may drop."""
+
+    def __init__(self, q=Q, pose=None, connected=None, reconnect_ok=True):
+        self.q = list(q)
+        self.pose = list(matrix_to_pose(ur.model("ur5e").fk(q))) if pose is None else list(pose)
+        self.t = 0.0
+        self.connected = connected or (lambda t: True)
+        self.reconnect_ok = reconnect_ok
+        self.reconnects = 0
+
+    def getTimestamp(self):
+        if self.connected(self.t):
+            self.t += 0.008
+        return self.t
+
+    def getActualQ(self):
+        return self.q
+
+    def getActualTCPPose(self):
+        return self.pose
+
+    def isConnected(self):
+        return self.connected(self.t)
+
+    def reconnect(self):
+        self.reconnects += 1
+        if self.reconnect_ok:
+            self.connected = lambda t: True
+        return self.reconnect_ok
+
+
+class FakeControl:
+    def __init__(self):
+        self.calls = []
+
+    def getForwardKinematics(self, q=(), tcp_offset=()):
+        self.calls.append((list(q), list(tcp_offset)))
+        return [0.1, 0.2, 0.3, 0.0, 0.0, 0.0]
+
+
+def driver(**kw):
+    return URDriver("192.0.2.1", "ur5e", receive=kw.pop("receive", FakeReceive()), **kw)
+
+
+def test_compare_hand_values():
+    d = driver()
+    c = d.compare()
+    assert c.position_error < 1e-15 and c.rotation_error < 1e-12
+    np.testing.assert_array_equal(c.q, Q)
+    # The controller reports a TCP 3 mm off along x: the error must be exactly that.
+    pose = np.array(FakeReceive().pose)
+    pose[0] += 0.003
+    c = driver(receive=FakeReceive(pose=pose)).compare()
+    assert abs(c.position_error - 0.003) < 1e-12 and c.rotation_error < 1e-12
+
+
+def test_compare_rotation_vector_at_pi_other_spelling():
+    # A pose whose rotation is π: the controller may print either ±axis·π; errors compare matrices.
+    q = np.array([0.0, -np.pi / 2, 0.0, -np.pi / 2, 0.0, 0.0])
+    T = ur.model("ur5e").fk(q)
+    pose = matrix_to_pose(T)
+    flipped = pose.copy()
+    if abs(np.linalg.norm(pose[3:]) - np.pi) < 1e-9:
+        flipped[3:] = -pose[3:]
+    c = driver(receive=FakeReceive(q=q, pose=flipped)).compare()
+    assert c.rotation_error < 1e-9
+
+
+@pytest.mark.parametrize("q, msg", [([0.1] * 5, "expected 6 values"), ([0, 0, float("nan"), 0, 0, 0], "NaN"),
+                                    (["a"] * 6, "not numbers")])
+def test_garbage_rejected(q, msg):
+    with pytest.raises(DriverDataError, match=msg):
+        driver(receive=FakeReceive(q=q, pose=[0] * 6)).read_joints()
+
+
+def test_robot_fk_passes_both_arguments():
+    ctl = FakeControl()
+    d = driver(control=ctl, tcp_offset=[0, 0, 0.1, 0, 0, 0])
+    np.testing.assert_array_equal(d.robot_fk(Q), [0.1, 0.2, 0.3, 0, 0, 0])
+    assert ctl.calls == [(Q.tolist(), [0, 0, 0.1, 0, 0, 0])]
+    assert d.robot.tool == "tcp"
+
+
+def test_missing_ur_rtde(monkeypatch):
+    monkeypatch.setitem(sys.modules, "rtde_receive", None)
+    with pytest.raises(MissingDependencyError, match=r'pip install "framekin\[ur\]"'):
+        URDriver("127.0.0.1").read_joints()
+
+
+def test_monitor_survives_a_drop(tmp_path):
+    # Disconnected between t = 0.05 and a reconnect; rows before and after are kept.
+    rec = FakeReceive(connected=lambda t: not (0.05 < t < 1.0))
+    d = driver(receive=rec)
+    d.reconnect = lambda: rec.reconnect() or None
+    s = d.monitor(0.4, rate=50, out=tmp_path / "m.csv", backoff=(0.01, 0.02))
+    data = read_monitor(tmp_path / "m.csv")
+    assert s.gaps >= 1 and s.reconnects >= 1 and s.rows >= 5
+    assert any(st.startswith("gap") for st in data["status"])
+    assert (data["status"] == "ok").sum() == s.rows
+    assert s.position_error_max < 1e-12
+
+
+def test_monitor_gives_up_with_rows_on_disk(tmp_path):
+    rec = FakeReceive(connected=lambda t: t < 0.05, reconnect_ok=False)
+    d = driver(receive=rec)
+
+    def failing():
+        raise DriverConnectionError("still down")
+
+    d.reconnect = failing
+    with pytest.raises(DriverConnectionError, match="reconnect attempts failed"):
+        d.monitor(5.0, rate=100, out=tmp_path / "m.npz", max_retries=3, backoff=(0.01, 0.02))
+    data = read_monitor(tmp_path / "m.npz")  # written even though the run failed
+    assert (data["status"] == "ok").sum() >= 3
+
+
+def test_monitor_rejects_garbage_rows(tmp_path):
+    rec = FakeReceive()
+    calls = {"n": 0}
+    good = rec.getActualQ
+
+    def sometimes_bad():
+        calls["n"] += 1
+        return [float("nan")] * 6 if calls["n"] % 3 == 0 else good()
+
+    rec.getActualQ = sometimes_bad
+    s = driver(receive=rec).monitor(0.2, rate=100, out=tmp_path / "m.csv")
+    data = read_monitor(tmp_path / "m.csv")
+    assert s.rejected >= 2 and s.rows >= 5
+    assert all("NaN" in st for st in data["status"] if st.startswith("rejected"))
+
+
+def test_probe_nothing_listening():
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    with pytest.raises(DriverConnectionError, match=f"nothing is listening at 127.0.0.1:{port}"):
+        probe("127.0.0.1", port, timeout=1.0)
+
+
+def test_probe_silent_host_times_out():
+    srv = socket.socket()
+    srv.bind(("127.0.0.1", 0))
+    srv.listen(1)
+    port = srv.getsockname()[1]
+    t0 = time.monotonic()
+    with pytest.raises(DriverConnectionError, match="did not answer the RTDE handshake within 0.5 s"):
+        probe("127.0.0.1", port, timeout=0.5)
+    assert time.monotonic() - t0 < 3
+    srv.close()
