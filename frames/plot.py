@@ -17,7 +17,7 @@ import numpy as np
 
 from .errors import FrameError
 
-__all__ = ["RenderingUnavailable", "check_opengl", "plot_tree", "plot_robot", "screenshot", "world_to_pixel",
+__all__ = ["RenderingUnavailable", "check_opengl", "plot_tree", "plot_robot", "screenshot", "world_to_pixel", "animate",
            "AXIS_COLORS"]
 
 AXIS_COLORS = ((230, 40, 40), (40, 200, 40), (40, 80, 240))  # x red, y green, z blue (RGB)
@@ -157,3 +157,43 @@ def screenshot(plotter, path, camera=None) -> np.ndarray:
         plotter.camera_position = camera
     img = plotter.screenshot(os.fspath(path), return_img=True)
     return np.asarray(img)
+
+
+def animate(robot, trajectory, path, fps: float = 20.0, window_size=(640, 480), camera="iso",
+            trail: bool = True) -> int:
+    """Write a joint trajectory ``(n, dof)`` as an animation; returns the number of frames.
+
+    ``.gif`` is written with Pillow (a pyvista dependency); ``.mp4`` needs
+    imageio with imageio-ffmpeg (``pip install imageio imageio-ffmpeg``).
+    """
+    traj = robot.check_q(trajectory)
+    if traj.ndim != 2 or len(traj) < 1:
+        raise FrameError(f"animate: trajectory must be (n, {robot.dof}), got shape {traj.shape}")
+    path = os.fspath(path)
+    images = []
+    # One fixed camera for all frames: fit it to the whole motion first.
+    pl0 = plot_robot(robot, traj[0], ghosts=[traj[-1]], path=traj, labels=False, off_screen=True,
+                     window_size=window_size)
+    pl0.camera_position = camera
+    cam = pl0.camera_position
+    pl0.close()
+    for k in range(len(traj)):
+        pl = plot_robot(robot, traj[k], path=traj[: k + 1] if trail and k else None, labels=False,
+                        off_screen=True, window_size=window_size)
+        pl.camera_position = cam
+        images.append(np.asarray(pl.screenshot(return_img=True)))
+        pl.close()
+    if path.endswith(".mp4"):
+        try:
+            import imageio.v2 as imageio
+            with imageio.get_writer(path, fps=fps) as w:
+                for im in images:
+                    w.append_data(im)
+        except ImportError:
+            raise RenderingUnavailable("MP4 needs imageio and imageio-ffmpeg: pip install imageio imageio-ffmpeg; "
+                                       "or write a .gif") from None
+    else:
+        from PIL import Image
+        frames = [Image.fromarray(im) for im in images]
+        frames[0].save(path, save_all=True, append_images=frames[1:], duration=int(round(1000 / fps)), loop=0)
+    return len(images)

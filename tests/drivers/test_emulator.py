@@ -120,3 +120,18 @@ def test_emulator_protocol_and_faults_with_a_raw_client():
     sim.stop()
     time.sleep(0.05)
     assert threading.active_count() <= before
+
+
+def test_trajectory_file_and_noise(tmp_path):
+    q = np.array([[0.1 * i, -1.0, 1.0, 0.0, 0.5, 0.0] for i in range(5)])
+    p = tmp_path / "traj.csv"
+    p.write_text("q1,q2,q3,q4,q5,q6\n" + "\n".join(",".join(map(str, row)) for row in q) + "\n")
+    sim = RTDESimulator("ur5e", trajectory=p, trajectory_rate=10.0, noise=1e-3, seed=1)
+    np.testing.assert_array_equal(sim.joints_at(0.25), q[2])  # 10 rows per second
+    np.testing.assert_array_equal(sim.joints_at(0.55), q[0])  # loops
+    vals = sim._values(["actual_q"], 0.0)
+    assert 0 < np.abs(vals["actual_q"] - q[0]).max() < 1e-2  # measurement noise on actual_q only
+    dp, _ = pose_error(pose_to_matrix(vals["actual_TCP_pose"]), ur.model("ur5e").fk(q[0]))
+    assert dp < 1e-12
+    np.savez(tmp_path / "traj.npz", q=q)
+    assert np.array_equal(RTDESimulator("ur5e", trajectory=tmp_path / "traj.npz").trajectory, q)

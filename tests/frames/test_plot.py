@@ -62,3 +62,42 @@ def test_robot_picture(tmp_path):
     # The link colour appears (orange tubes).
     assert np.any(np.abs(img.astype(int) - (240, 160, 48)).sum(-1) < 90)
     pl.close()
+
+
+def test_animation_frame_count(tmp_path):
+    from PIL import Image
+    from frames.plot import animate
+    r = ur.model("ur3e")
+    traj = np.linspace(np.zeros(6), [0.5, -1.0, 1.0, 0.0, 0.5, 0.0], 5)
+    n = animate(r, traj, tmp_path / "a.gif", window_size=(160, 120))
+    assert n == 5
+    im = Image.open(tmp_path / "a.gif")
+    assert im.n_frames == 5 and im.size == (160, 120)
+    im.seek(0)
+    first = np.asarray(im.convert("RGB")).astype(int)
+    im.seek(4)
+    last = np.asarray(im.convert("RGB")).astype(int)
+    assert np.abs(first - last).sum() > 0  # the arm moved
+
+
+def test_no_opengl_is_a_clear_error(monkeypatch):
+    import ctypes.util
+    from frames.plot import RenderingUnavailable
+    monkeypatch.setattr(ctypes.util, "find_library", lambda name: None)
+    with pytest.raises(RenderingUnavailable, match="apt-get install libegl1 libgl1-mesa-dri"):
+        plot_tree(FrameTree(), off_screen=True)
+
+
+def test_monitor_plot(tmp_path):
+    from drivers.monitor import read_monitor
+    from drivers.plot import plot_monitor
+    from drivers.ur import COLUMNS
+    rows = [[i * 0.1, "ok" if i != 5 else "gap (disconnected)", i * 0.1] + [0.0] * 18 + [1e-3 * i, 2e-3]
+            for i in range(10)]
+    p = tmp_path / "m.csv"
+    p.write_text(",".join(COLUMNS) + "\n" + "\n".join(",".join(map(str, r)) for r in rows) + "\n")
+    assert len(read_monitor(p)["time"]) == 10
+    img = plot_monitor(p, tmp_path / "m.png", window_size=(400, 300))
+    assert img.shape == (300, 400, 3) and (tmp_path / "m.png").stat().st_size > 1000
+    # The error line is drawn blue, the gap marker red.
+    assert np.any((img[..., 2] > 150) & (img[..., 0] < 80)) and np.any((img[..., 0] > 150) & (img[..., 2] < 80))

@@ -157,3 +157,40 @@ def test_large_batch_chunked(rng):
 @given(st.lists(st.floats(-7, 7, allow_nan=False), min_size=6, max_size=6))
 def test_fk_against_dh_property(q):
     np.testing.assert_allclose(ur.model("ur3e").fk(q), reference_fk("ur3e", q), atol=1e-13)
+
+
+def test_fk_all_matches_fk_per_frame(rng):
+    r = ur.model("ur5e", tcp_offset=[0, 0, 0.1, 0, 0, 0])
+    q = rng.uniform(-3, 3, size=(4, 6))
+    allp = r.fk_all(q)
+    assert set(allp) == set(r.tree.names)
+    np.testing.assert_allclose(allp["tcp"], r.fk(q), atol=1e-15)
+    np.testing.assert_allclose(allp["link3"][1], reference_fk_partial("ur5e", q[1], 3), atol=1e-13)
+    np.testing.assert_allclose(allp["base_link"][:, :3, 3], 0, atol=1e-15)
+
+
+def reference_fk_partial(name, q, k):
+    d1, a2, a3, d4, d5, d6 = PUBLISHED[name]
+    rows = [(d1, 0), (0, a2), (0, a3), (d4, 0), (d5, 0), (d6, 0)][:k]
+    T = np.eye(4)
+    for (d, a), al, th in zip(rows, ALPHA, q):
+        T = T @ dh_std(d, a, al, th)
+    return T
+
+
+def test_tree_with_joints_saved_and_loaded(tmp_path, rng):
+    r = ur.model("ur5e")
+    t = FrameTree("base")
+    t.add_frame("a", "base", pose_to_matrix([0.1, 0, 0.2, 0, 0.3, 0]), joint=Revolute("j1", [0, 1, 1], [0.1, 0, 0],
+                                                                                     limits=(-1, 1)))
+    t.add_frame("b", "a", joint=Prismatic("j2", [1, 0, 0], limits=(0, 0.5)))
+    t.add_frame("c", "a", joint=Prismatic("j3", [1, 0, 0], mimic=("j2", -2.0, 0.01)))
+    r.tree.save(tmp_path / "ur.json")
+    t.save(tmp_path / "t.json")
+    back = FrameTree.load(tmp_path / "t.json")
+    rb, rt = Robot(back, "base", "c"), Robot(t, "base", "c")
+    q = rng.uniform(-1, 1, size=(20, 2))
+    assert np.array_equal(rb.fk(q), rt.fk(q))  # bit-identical
+    assert back.joint("a").limits == (-1.0, 1.0) and back.joint("c").mimic == ("j2", -2.0, 0.01)
+    ur_back = Robot(FrameTree.load(tmp_path / "ur.json"), "base", "tool0")
+    assert np.array_equal(ur_back.fk(q.repeat(3, 1)), r.fk(q.repeat(3, 1)))
