@@ -100,6 +100,38 @@ def cmd_monitor_plot(a) -> int:
     return 0
 
 
+def cmd_workspace(a) -> int:
+    from kinematics import workspace as ws
+    r = _robot(a.model, None)
+    if a.dask:
+        m = ws.reachability(r, samples=int(a.samples), voxel=a.voxel, seed=a.seed, chunk=a.chunk, use_dask=True)
+        try:
+            from dask.diagnostics import ProgressBar
+            with ProgressBar(out=sys.stderr) if sys.stderr.isatty() else _null():
+                m = m.compute()
+        except ImportError:
+            m = m.compute()
+    else:
+        m = ws.reachability(r, samples=int(a.samples), voxel=a.voxel, seed=a.seed, chunk=a.chunk)
+    m.save(a.output)
+    occupied = int((m.counts > 0).sum())
+    print(f"{r.name}: {int(a.samples):,} samples, {occupied:,} of {m.counts.size:,} voxels of {a.voxel} m reached, "
+          f"best manipulability {m.best.max():.4g}; wrote {a.output}")
+    if a.png:
+        pl = m.plot(a.png)
+        pl.close()
+        print(f"wrote {a.png}")
+    return 0
+
+
+class _null:
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+
 def cmd_demo(a) -> int:
     from .demo import run
     return run(a.out)
@@ -147,6 +179,16 @@ def parser() -> argparse.ArgumentParser:
     mp.add_argument("file")
     mp.add_argument("-o", "--output", default="monitor.png")
     mp.set_defaults(fn=cmd_monitor_plot)
+    w = sub.add_parser("workspace", help="voxel reachability map: framekin workspace ur5e --samples 1e7 -o ws.npz")
+    w.add_argument("model")
+    w.add_argument("--samples", type=float, default=1e6)
+    w.add_argument("--voxel", type=float, default=0.05)
+    w.add_argument("--seed", type=int, default=0)
+    w.add_argument("--chunk", type=int, default=100_000)
+    w.add_argument("--dask", action="store_true", help="run the chunks as dask tasks (local, or an active cluster)")
+    w.add_argument("--png", help="also write a picture of the map")
+    w.add_argument("-o", "--output", default="workspace.npz")
+    w.set_defaults(fn=cmd_workspace)
     d = sub.add_parser("demo", help="the README's main job")
     d.add_argument("--out", default="out")
     d.set_defaults(fn=cmd_demo)

@@ -197,3 +197,21 @@ def animate(robot, trajectory, path, fps: float = 20.0, window_size=(640, 480), 
         frames = [Image.fromarray(im) for im in images]
         frames[0].save(path, save_all=True, append_images=frames[1:], duration=int(round(1000 / fps)), loop=0)
     return len(images)
+
+
+def plot_points(points, scalars=None, path=None, label: str = "value", plotter=None, point_size: float = 6.0,
+                off_screen: bool | None = None, window_size=(900, 700)):
+    """Points coloured by ``scalars`` (e.g. a reachability map); ``path`` writes a PNG."""
+    pv = _pyvista()
+    pl = _plotter(plotter, True if path is not None else off_screen, window_size)
+    cloud = pv.PolyData(np.asarray(points, float))
+    if scalars is not None:
+        cloud[label] = np.asarray(scalars, float)
+        pl.add_mesh(cloud, scalars=label, point_size=point_size, render_points_as_spheres=True, cmap="viridis")
+    else:
+        pl.add_mesh(cloud, point_size=point_size, render_points_as_spheres=True)
+    pl.add_axes()
+    if path is not None:
+        pl.camera_position = "iso"
+        screenshot(pl, path)
+    return pl

@@ -109,6 +109,18 @@ class FrameTree:
         self._cache_inv: dict[str, np.ndarray] = {root: _EYE4}  # T_frame_root
         self._lock = threading.RLock()
 
+    def __getstate__(self) -> dict:
+        # Pickling (e.g. to send a robot to dask workers): no lock, no cache.
+        d = self.__dict__.copy()
+        del d["_lock"]
+        d["_cache"] = {self.root: _EYE4}
+        d["_cache_inv"] = {self.root: _EYE4}
+        return d
+
+    def __setstate__(self, d: dict) -> None:
+        self.__dict__.update(d)
+        self._lock = threading.RLock()
+
     # ----------------------------------------------------------------- structure
     def _need(self, name: str) -> None:
         if name not in self._parent:

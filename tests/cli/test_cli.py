@@ -43,3 +43,18 @@ def test_errors_are_one_line(capsys, tmp_path):
 def test_python_dash_m_entry_point():
     out = subprocess.run([sys.executable, "-m", "framekin", "models"], capture_output=True, text=True, check=True)
     assert "ur5e" in out.stdout and "0.1625" in out.stdout
+
+
+def test_workspace_command(tmp_path, capsys):
+    from kinematics.workspace import ReachabilityMap
+    out = tmp_path / "ws.npz"
+    assert main(["workspace", "ur3e", "--samples", "20000", "--voxel", "0.1", "--chunk", "5000", "-o", str(out)]) == 0
+    m = ReachabilityMap.load(out)
+    assert m.counts.sum() + m.outside == 20000
+    assert "voxels of 0.1 m reached" in capsys.readouterr().out
+
+
+def test_render_command(tmp_path):
+    out = tmp_path / "arm.png"
+    assert main(["render", "ur5e", "0", "-1.57", "1.57", "0", "0", "0", "-o", str(out)]) == 0
+    assert out.stat().st_size > 1000

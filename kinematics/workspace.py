@@ -1,0 +1,245 @@
+"""Workspace analysis at scale: joint sampling, manipulability, voxel reachability maps, batch jobs.
+
+Everything streams in chunks, so 1e7 samples never sit in memory at once.
+The same functions take a chunked ``dask.array`` instead of a numpy array
+(extra ``dask``; imported only then): each chunk becomes a task, the
+reachability map is reduced per chunk and the partial maps combined, and the
+result stays lazy until computed — locally or on a ``dask.distributed``
+cluster. Sample chunk ``i`` is drawn from ``default_rng([seed, i])``, so the
+numpy and dask paths give identical maps for the same seed and chunking.
+"""
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass
+
+import numpy as np
+
+from frames.rotations import matrix_to_pose
+
+from .errors import KinematicsError
+
+__all__ = ["sample_joints", "grid_joints", "manipulability", "ReachabilityMap", "reachability", "label", "ik_batch",
+           "default_bounds"]
+
+CHUNK = 100_000
+
+
+def _span(robot) -> tuple[np.ndarray, np.ndarray]:
+    lo = np.where(np.isfinite(robot.limits[:, 0]), robot.limits[:, 0], -np.pi)
+    hi = np.where(np.isfinite(robot.limits[:, 1]), robot.limits[:, 1], np.pi)
+    return lo, hi
+
+
+def sample_joints(robot, n: int, seed: int = 0, chunk_index: int = 0) -> np.ndarray:
+    """``n`` configurations uniform within the limits (continuous joints: ±π), from ``rng([seed, chunk_index])``."""
+    lo, hi = _span(robot)
+    return np.random.default_rng([seed, chunk_index]).uniform(lo, hi, size=(n, robot.dof))
+
+
+def grid_joints(robot, steps) -> np.ndarray:
+    """A regular grid over the limits: ``steps`` values per joint (an int or one per joint)."""
+    lo, hi = _span(robot)
+    steps = np.broadcast_to(np.asarray(steps, int), (robot.dof,))
+    axes = [np.linspace(a, b, int(k)) for a, b, k in zip(lo, hi, steps)]
+    return np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, robot.dof)
+
+
+def manipulability(J: np.ndarray) -> np.ndarray:
+    """Yoshikawa's measure ``√det(J·Jᵀ)`` of Jacobians ``(..., m, n)``: the product of J's singular values.
+
+    ``|det J|`` when square; for an arm with fewer joints than rows (``n < m``) the
+    smaller Gram matrix ``JᵀJ`` is used, since ``J·Jᵀ`` is then singular by construction.
+    """
+    m, n = J.shape[-2:]
+    if m == n:
+        return np.abs(np.linalg.det(J))
+    G = J @ np.swapaxes(J, -1, -2) if m < n else np.swapaxes(J, -1, -2) @ J
+    return np.sqrt(np.maximum(np.linalg.det(G), 0.0))
+
+
+def default_bounds(robot) -> tuple[np.ndarray, np.ndarray]:
+    """A cube around the base that holds every reachable tool position (sum of link offsets)."""
+    ch = robot.chain()
+    reach = float(np.sum(np.linalg.norm(ch.consts[:, :3, 3], axis=1)))
+    return np.full(3, -reach), np.full(3, reach)
+
+
+@dataclass
+class ReachabilityMap:
+    """Counts of samples and best manipulability per voxel of a box ``[lower, upper)``."""
+
+    lower: np.ndarray
+    voxel: float
+    counts: np.ndarray        # (nx, ny, nz) int64
+    best: np.ndarray          # (nx, ny, nz) float64, 0 where empty
+    outside: int = 0          # samples whose tool fell outside the box (counted, never clipped)
+
+    @classmethod
+    def empty(cls, lower, upper, voxel: float) -> "ReachabilityMap":
+        lower, upper = np.asarray(lower, float), np.asarray(upper, float)
+        if voxel <= 0 or not np.all(upper > lower):
+            raise KinematicsError(f"reachability map: voxel {voxel} must be > 0 and bounds {lower}..{upper} non-empty")
+        shape = tuple(int(math.ceil(x)) for x in (upper - lower) / voxel)
+        return cls(lower, float(voxel), np.zeros(shape, np.int64), np.zeros(shape), 0)
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        return self.counts.shape
+
+    def add(self, points: np.ndarray, w: np.ndarray) -> "ReachabilityMap":
+        """Accumulate tool positions ``(n, 3)`` with manipulability ``w (n,)`` (in place)."""
+        idx = np.floor((points - self.lower) / self.voxel).astype(np.int64)
+        inside = np.all((idx >= 0) & (idx < self.shape), axis=1)
+        self.outside += int((~inside).sum())
+        flat = np.ravel_multi_index(idx[inside].T, self.shape)
+        self.counts.reshape(-1)[:] += np.bincount(flat, minlength=self.counts.size)
+        np.maximum.at(self.best.reshape(-1), flat, w[inside])
+        return self
+
+    def merge(self, other: "ReachabilityMap") -> "ReachabilityMap":
+        """Combine two maps of the same grid (order-free: exact)."""
+        if other.shape != self.shape or not np.array_equal(other.lower, self.lower) or other.voxel != self.voxel:
+            raise KinematicsError("reachability maps on different grids cannot be merged")
+        return ReachabilityMap(self.lower, self.voxel, self.counts + other.counts,
+                               np.maximum(self.best, other.best), self.outside + other.outside)
+
+    def centers(self) -> np.ndarray:
+        """Centres ``(k, 3)`` of the occupied voxels."""
+        idx = np.argwhere(self.counts > 0)
+        return self.lower + (idx + 0.5) * self.voxel
+
+    def save(self, path) -> None:
+        np.savez_compressed(path, lower=self.lower, voxel=self.voxel, counts=self.counts, best=self.best,
+                            outside=self.outside)
+
+    @classmethod
+    def load(cls, path) -> "ReachabilityMap":
+        with np.load(path) as z:
+            return cls(z["lower"], float(z["voxel"]), z["counts"], z["best"], int(z["outside"]))
+
+    def plot(self, path=None, **kw):
+        """Occupied voxels as points coloured by best manipulability (pyvista)."""
+        from frames.plot import plot_points
+        idx = np.argwhere(self.counts > 0)
+        return plot_points(self.centers(), self.best[tuple(idx.T)], path, label="manipulability", **kw)
+
+
+def _chunk_map(robot, q: np.ndarray, lower, upper, voxel: float) -> ReachabilityMap:
+    T = np.empty((len(q), 4, 4))
+    J = robot.chain().jacobian(q, pose_out=T)
+    return ReachabilityMap.empty(lower, upper, voxel).add(T[:, :3, 3], manipulability(J))
+
+
+def _sampled_chunk_map(robot, i: int, n: int, seed: int, lower, upper, voxel: float) -> ReachabilityMap:
+    return _chunk_map(robot, sample_joints(robot, n, seed, i), lower, upper, voxel)
+
+
+def _is_dask(x) -> bool:
+    return type(x).__module__.startswith("dask")
+
+
+def _progress(total: int, enabled: bool | None):
+    if enabled is None:
+        enabled = sys.stderr.isatty()
+    if not enabled:
+        return None
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        return None
+    return tqdm(total=total, unit="samples", unit_scale=True, file=sys.stderr)
+
+
+def reachability(robot, samples: int | None = None, voxel: float = 0.05, bounds=None, seed: int = 0,
+                 chunk: int = CHUNK, q=None, use_dask: bool = False, progress: bool | None = None):
+    """A voxel reachability map of the tool: counts and best manipulability per voxel.
+
+    Give ``samples`` (uniform joint samples, chunk ``i`` from ``rng([seed, i])``) or
+    ``q`` (a numpy or dask array ``(n, dof)``). With a dask array, or with
+    ``use_dask=True`` for sampling, the result is a lazy ``dask.delayed`` object:
+    call ``.compute()`` (on a ``distributed.Client`` if one is active).
+    """
+    lower, upper = default_bounds(robot) if bounds is None else (np.asarray(bounds[0], float),
+                                                                 np.asarray(bounds[1], float))
+    if q is None:
+        if samples is None:
+            raise KinematicsError("reachability: give samples=N or q=array")
+        sizes = [min(chunk, samples - s) for s in range(0, int(samples), chunk)]
+        if use_dask:
+            import dask
+            parts = [dask.delayed(_sampled_chunk_map)(robot, i, n, seed, lower, upper, voxel)
+                     for i, n in enumerate(sizes)]
+            return _tree_merge(parts)
+        out = ReachabilityMap.empty(lower, upper, voxel)
+        bar = _progress(int(samples), progress)
+        for i, n in enumerate(sizes):
+            out = out.merge(_sampled_chunk_map(robot, i, n, seed, lower, upper, voxel))
+            if bar is not None:
+                bar.update(n)
+        if bar is not None:
+            bar.close()
+        return out
+    if _is_dask(q):
+        import dask
+        blocks = q.rechunk({1: q.shape[1]}).to_delayed().ravel()
+        parts = [dask.delayed(_chunk_map)(robot, b, lower, upper, voxel) for b in blocks]
+        return _tree_merge(parts)
+    q = robot.check_q(q).reshape(-1, robot.dof)
+    out = ReachabilityMap.empty(lower, upper, voxel)
+    for s in range(0, len(q), chunk):
+        out = out.merge(_chunk_map(robot, q[s:s + chunk], lower, upper, voxel))
+    return out
+
+
+def _merge2(a: ReachabilityMap, b: ReachabilityMap) -> ReachabilityMap:
+    return a.merge(b)
+
+
+def _tree_merge(parts: list):
+    import dask
+    while len(parts) > 1:  # pairwise: log-depth reduction, partial maps combined on the workers
+        parts = [dask.delayed(_merge2)(parts[i], parts[i + 1]) if i + 1 < len(parts) else parts[i]
+                 for i in range(0, len(parts), 2)]
+    return parts[0]
+
+
+def label(robot, q_log, frame: str | None = None, as_pose: bool = True):
+    """TCP poses of a recorded joint log ``(n, dof)``: UR pose vectors ``(n, 6)`` (or 4×4s).
+
+    A dask array gives a lazy dask array with the same chunks.
+    """
+    def f(block):
+        T = robot.fk(block, frame=frame)
+        return matrix_to_pose(T) if as_pose else T
+
+    if _is_dask(q_log):
+        q_log = q_log.rechunk({1: q_log.shape[1]})
+        if as_pose:
+            return q_log.map_blocks(f, chunks=(q_log.chunks[0], (6,)), dtype=float)
+        return q_log.map_blocks(f, chunks=(q_log.chunks[0], (4,), (4,)), new_axis=2, dtype=float)
+    q = robot.check_q(q_log)
+    out = np.empty(q.shape[:-1] + ((6,) if as_pose else (4, 4)))
+    flat_q = q.reshape(-1, robot.dof)
+    flat_o = out.reshape((-1, 6) if as_pose else (-1, 4, 4))
+    for s in range(0, len(flat_q), CHUNK):
+        flat_o[s:s + CHUNK] = f(flat_q[s:s + CHUNK])
+    return out
+
+
+def ik_batch(robot, targets, **options):
+    """Numerical IK of many targets ``(n, 4, 4)``; returns ``(q (n, dof), success (n,))``.
+
+    A dask array of targets is solved chunk by chunk, lazily.
+    """
+    def solve(block):
+        r = robot.ik(block, **options)
+        return np.concatenate([r.q, r.success[:, None].astype(float)], axis=1)
+
+    if _is_dask(targets):
+        targets = targets.rechunk({1: 4, 2: 4})
+        res = targets.map_blocks(solve, drop_axis=2, chunks=(targets.chunks[0], (robot.dof + 1,)), dtype=float)
+        return res[:, :-1], res[:, -1] > 0.5
+    r = robot.ik(targets, **options)
+    return r.q, r.success
