@@ -37,6 +37,11 @@ def _axis_frame(joint) -> np.ndarray:
     return B
 
 
+_LEVI_CIVITA = np.zeros((3, 3, 3))
+_LEVI_CIVITA[0, 1, 2] = _LEVI_CIVITA[1, 2, 0] = _LEVI_CIVITA[2, 0, 1] = 1.0
+_LEVI_CIVITA[0, 2, 1] = _LEVI_CIVITA[2, 1, 0] = _LEVI_CIVITA[1, 0, 2] = -1.0
+
+
 def _cos_sin(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """cos and sin from one tangent of the half angle: ``t = tan(v/2)``,
     ``cos = (1 − t²)/(1 + t²)``, ``sin = 2t/(1 + t²)``.
@@ -146,28 +151,31 @@ class Chain:
         # Few configurations: whole 4×4 products beat the chunked SoA loop's call overhead.
         L = self._local(q)
         n, m = len(q), self.size
-        T = np.empty((n, 4, 4))
-        T[:] = self.consts[0]
-        z = np.empty((m, n, 3))
-        o = np.empty((m, n, 3))
+        Ts = np.empty((m + 1, n, 4, 4))  # Ts[k]: the frame of joint k (its z is the axis)
+        Ts[0] = self.consts[0]
         for k in range(m):
-            z[k], o[k] = T[:, :3, 2], T[:, :3, 3]
-            T = T @ L[:, k]
+            np.matmul(Ts[k], L[:, k], out=Ts[k + 1])
+        T = Ts[m]
         if not want_jacobian:
             return T, None
-        d = T[None, :, :3, 3] - o
-        lin = np.empty_like(z)
-        lin[..., 0] = z[..., 1] * d[..., 2] - z[..., 2] * d[..., 1]
-        lin[..., 1] = z[..., 2] * d[..., 0] - z[..., 0] * d[..., 2]
-        lin[..., 2] = z[..., 0] * d[..., 1] - z[..., 1] * d[..., 0]
-        rev = self.revolute[:, None, None]
-        cols = np.concatenate([np.where(rev, lin, z), np.where(rev, z, 0.0)], -1) * self.mult[:, None, None]
-        J = np.zeros((n, 6, self.dof))
-        if self._unique:
-            J[:, :, self.index] = cols.transpose(1, 2, 0)
+        z = Ts[:m, :, :3, 2]                     # (m, n, 3)
+        d = T[None, :, :3, 3] - Ts[:m, :, :3, 3]
+        J = np.empty((n, 6, self.dof)) if self._unique and m == self.dof else np.zeros((n, 6, self.dof))
+        lin = np.einsum("ijk,mnj,mnk->nim", _LEVI_CIVITA, z, d)   # z × (p − o), (n, 3, m)
+        ang = z.transpose(1, 2, 0)
+        if not self._all_revolute:
+            p = ~self.revolute
+            lin[:, :, p] = ang[:, :, p]
+            ang = np.where(self.revolute, ang, 0.0)
+        if self._identity_map:
+            J[:, :3], J[:, 3:] = lin, ang
         else:
-            for k in range(m):
-                J[:, :, self.index[k]] += cols[k]
+            cols = np.concatenate([lin, ang], 1) * self.mult
+            if self._unique:
+                J[:, :, self.index] = cols
+            else:
+                for k in range(m):
+                    J[:, :, self.index[k]] += cols[:, :, k]
         return T, J
 
     def fk(self, q: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:

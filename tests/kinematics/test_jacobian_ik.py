@@ -120,3 +120,34 @@ def test_numerical_ik_respects_limits_and_reports_failure():
     r.limits  # read-only view
     res = r.ik(T, q0=q)
     assert res.success
+
+
+def test_jacobian_prismatic_mimic_branches(rng):
+    # Prismatic and mimic joints off the base's z, and a chain that goes up then down the tree.
+    from frames import FrameTree
+    from frames.rotations import pose_to_matrix
+    from kinematics import Prismatic, Revolute
+    t = FrameTree("base")
+    t.add_frame("a", "base", pose_to_matrix([0.1, 0.2, 0.3, 0.2, -0.1, 0.4]), joint=Revolute("j1", [0, 1, 1], [0.1, 0, 0]))
+    t.add_frame("b", "a", pose_to_matrix([0.3, 0, 0, 0, 0.5, 0]), joint=Prismatic("j2", [1, 0.5, 0]))
+    t.add_frame("c", "b", pose_to_matrix([0, 0.2, 0, 0.3, 0, 0]), joint=Revolute("j3", [1, 0, 0], mimic=("j1", -0.5, 0.1)))
+    t.add_frame("d", "a", pose_to_matrix([0, 0, 0.4, 0, 0, 0]), joint=Revolute("j4", [0, 0, 1], [0, 0.1, 0]))
+    r = Robot(t, "base", "c")
+    assert r.joint_names == ["j1", "j2", "j4"]
+    q = rng.uniform(-1, 1, size=(40, 3))
+    for frame, base in (("c", "base"), ("c", "d")):
+        J = r.jacobian(q, frame=frame, base=base)
+        for i in (0, 13, 39):
+            np.testing.assert_allclose(J[i], fd_jacobian_between(r, q[i], frame, base), atol=2e-8)
+        np.testing.assert_allclose(r.jacobian(q[:2], frame=frame, base=base), J[:2], atol=1e-14)
+
+
+def fd_jacobian_between(robot, q, frame, base, eps=1e-6):
+    J = np.empty((6, robot.dof))
+    for k in range(robot.dof):
+        dq = np.zeros(robot.dof)
+        dq[k] = eps
+        Tp, Tm = robot.fk(q + dq, frame, base), robot.fk(q - dq, frame, base)
+        J[:3, k] = (Tp[:3, 3] - Tm[:3, 3]) / (2 * eps)
+        J[3:, k] = Rotation.from_matrix(Tp[:3, :3] @ Tm[:3, :3].T).as_rotvec() / (2 * eps)
+    return J
