@@ -35,17 +35,17 @@ _J = ([1, 2, 0], [2, 0, 1])
 def _error(T: np.ndarray, target: np.ndarray) -> np.ndarray:
     """``(n, 6)``: position error, then the rotation vector of ``R*·Rᵀ`` (few numpy calls: hot loop)."""
     e = np.empty(T.shape[:-2] + (6,))
-    e[..., :3] = target[..., :3, 3] - T[..., :3, 3]
-    dR = target[..., :3, :3] @ np.swapaxes(T[..., :3, :3], -1, -2)
+    np.subtract(target[..., :3, 3], T[..., :3, 3], out=e[..., :3])
+    dR = np.einsum("...ik,...jk->...ij", target[..., :3, :3], T[..., :3, :3])
     v = 0.5 * (dR[..., _I[0], _I[1]] - dR[..., _J[0], _J[1]])      # sinθ · axis
     s = np.sqrt(np.einsum("...i,...i->...", v, v))
     c = 0.5 * (np.einsum("...ii->...", dR) - 1.0)
-    theta = np.arctan2(s, c)
-    f = np.where(s > 1e-12, theta / np.maximum(s, 1e-300), 1.0 + s * s / 6.0)
-    e[..., 3:] = v * f[..., None]
-    far = (c < -0.99) & (s < 0.1)  # near π the axis from sinθ is inaccurate: use the quaternion
-    if far.any():
-        e[far, 3:] = _quat_to_rotvec(_matrix_to_quat(dR[far]))
+    f = np.divide(np.arctan2(s, c), s, out=np.ones_like(s), where=s > 0)  # θ / sinθ (→ 1 as θ → 0)
+    np.multiply(v, f[..., None], out=e[..., 3:])
+    if c.min(initial=1.0) < -0.99:
+        far = (c < -0.99) & (s < 0.1)  # near π the axis from sinθ is inaccurate: use the quaternion
+        if far.any():
+            e[far, 3:] = _quat_to_rotvec(_matrix_to_quat(dR[far]))
     return e
 
 
@@ -86,8 +86,8 @@ def _keep_best(group, q, cost, conv, best_q, best_cost, solved) -> None:
 
 def solve(robot, T_target, q0=None, *, frame: str | None = None, tol_position: float = 1e-10,
           tol_rotation: float = 1e-10, max_iter: int = 60, restarts: int = 20, seed: int = 0,
-          respect_limits: bool = True, seeds: int | None = None, lam0: float = 1e-2,
-          factor: float = 3.0) -> IKResult:
+          respect_limits: bool = True, seeds: int | None = None, lam0: float = 0.1,
+          factor: float = 2.0) -> IKResult:
     """Joint values putting ``frame`` (default the tool) at ``T_target (..., 4, 4)`` in the base.
 
     Parameters
@@ -98,9 +98,9 @@ def solve(robot, T_target, q0=None, *, frame: str | None = None, tol_position: f
         Keep every iterate inside the joint limits (default). A solution is only
         reported successful when it satisfies them.
     seeds : int, optional
-        Starts run side by side per target (the first is ``q0``, the others
-        random); a target stops as soon as one of its starts converges.
-        Default: 8 for a handful of targets, 1 for large batches.
+        After the first attempt from ``q0``, each restart runs this many random
+        starts side by side per target; a target stops as soon as one converges.
+        Default: 4 for a handful of targets, 1 for large batches.
     restarts : int
         Rounds of fresh random starts for targets not yet solved.
     """
@@ -108,7 +108,7 @@ def solve(robot, T_target, q0=None, *, frame: str | None = None, tol_position: f
     shape = target.shape[:-2]
     tg = target.reshape(-1, 4, 4)
     n, dof = len(tg), robot.dof
-    k = seeds if seeds is not None else (8 if n <= 4 else 1)
+    k = seeds if seeds is not None else (4 if n <= 4 else 1)
     lo, hi = robot.limits[:, 0], robot.limits[:, 1]
     rng = np.random.default_rng(seed)
     mid = np.where(np.isfinite(lo + hi), (lo + hi) / 2, 0.0)
@@ -126,38 +126,39 @@ def solve(robot, T_target, q0=None, *, frame: str | None = None, tol_position: f
         todo = np.flatnonzero(~solved)
         if not len(todo):
             break
-        group = np.repeat(todo, k)                 # target of each run
-        q = _sample(robot, len(group), rng)
-        if attempt == 0:
-            q[::k] = start[todo]
+        kk = 1 if attempt == 0 else k             # first q0 alone (usually enough), then k random starts
+        group = np.repeat(todo, kk)                # target of each run
+        q = start[todo].copy() if attempt == 0 else _sample(robot, len(group), rng)
         T = np.empty((len(group), 4, 4))
         J = ch.jacobian(q, pose_out=T)
-        e = _error(T, tg[group])
+        tgg = tg[group]
+        e = _error(T, tgg)
         cost = np.einsum("ij,ij->i", e, e)
         lam = np.full(len(group), lam0)
-        I = np.eye(dof)
+        tol2 = np.array([tol_position ** 2, tol_rotation ** 2])
         steps = 0
+        # The loop is written for few numpy calls: with one target it is call overhead, not arithmetic.
         for _ in range(max_iter):
-            JT = np.swapaxes(J, -1, -2)
-            A = JT @ J
-            diag = np.einsum("...ii->...i", A)
-            A = A + (lam[:, None] * diag + 1e-12)[:, :, None] * I
-            qn = q + np.linalg.solve(A, JT @ e[..., None])[..., 0]
+            A = np.einsum("nki,nkj->nij", J, J)
+            A.reshape(len(A), -1)[:, ::dof + 1] *= (1.0 + lam)[:, None]  # LM: scale the diagonal by 1 + λ
+            A.reshape(len(A), -1)[:, ::dof + 1] += 1e-12
+            qn = q + np.linalg.solve(A, np.einsum("nki,nk->ni", J, e)[..., None])[..., 0]
             if respect_limits:
-                qn = np.clip(qn, lo, hi)
+                np.minimum(np.maximum(qn, lo, out=qn), hi, out=qn)
             Tn = np.empty_like(T)
             Jn = ch.jacobian(qn, pose_out=Tn)
-            en = _error(Tn, tg[group])
+            en = _error(Tn, tgg)
             cn = np.einsum("ij,ij->i", en, en)
             better = cn < cost
             if better.all():
                 q, J, e, cost = qn, Jn, en, cn
+                lam = np.maximum(lam / factor, 1e-9)
             else:
                 q[better], J[better], e[better], cost[better] = qn[better], Jn[better], en[better], cn[better]
-            lam = np.where(better, np.maximum(lam / factor, 1e-9), lam * factor)
+                lam = np.where(better, np.maximum(lam / factor, 1e-9), lam * factor)
             steps += 1
-            conv = (np.einsum("ij,ij->i", e[:, :3], e[:, :3]) <= tol_position ** 2) & \
-                   (np.einsum("ij,ij->i", e[:, 3:], e[:, 3:]) <= tol_rotation ** 2)
+            sq = np.einsum("nij,nij->ni", e.reshape(-1, 2, 3), e.reshape(-1, 2, 3))
+            conv = (sq <= tol2).all(1)
             stuck = lam >= 1e6
             if conv.any() or stuck.any():
                 iters += np.bincount(group, weights=np.full(len(group), steps), minlength=n).astype(int)
@@ -165,6 +166,7 @@ def solve(robot, T_target, q0=None, *, frame: str | None = None, tol_position: f
                 _keep_best(group, q, cost, conv, best_q, best_cost, solved)
                 keep = ~solved[group] & ~stuck
                 group, q, J, e, cost, lam, T = group[keep], q[keep], J[keep], e[keep], cost[keep], lam[keep], T[keep]
+                tgg = tgg[keep]
                 if not len(group):
                     break
         if len(group):  # runs that used up max_iter: record their best before restarting
