@@ -65,3 +65,13 @@ def check_rigid(T, what: str = "pose", allow_reflection: bool = True) -> np.ndar
         if np.any(d < 0):
             raise InvalidTransformError(f"{what}: is a reflection (det = −1), expected a proper rotation")
     return T
+
+
+def read_text(path, error: type[Exception], what: str) -> str:
+    """The text of ``path``, or ``error`` saying which ``what`` file could not be read and why."""
+    import os
+    try:
+        with open(path, encoding="utf-8") as fh:
+            return fh.read()
+    except OSError as exc:
+        raise error(f"cannot read {what} file {os.fspath(path)!r}: {exc.strerror}") from None

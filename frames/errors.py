@@ -9,17 +9,25 @@ class FrameError(Exception):
     """Base class of every framekin error."""
 
 
-class UnknownFrameError(FrameError, KeyError):
-    """A frame name that is not in the tree; the message lists the closest names."""
+class _UnknownName(FrameError, KeyError):
+    """A name that is not there; the message lists the closest known names."""
+
+    kind = "name"
 
     def __init__(self, name: str, known: Iterable[str] = ()) -> None:
         self.name = name
         close = difflib.get_close_matches(str(name), list(known), n=3, cutoff=0.5)
         hint = f"; closest: {', '.join(repr(c) for c in close)}" if close else ""
-        super().__init__(f"unknown frame {name!r}{hint}")
+        super().__init__(f"unknown {self.kind} {name!r}{hint}")
 
     def __str__(self) -> str:  # KeyError would otherwise quote the message
         return str(self.args[0])
+
+
+class UnknownFrameError(_UnknownName):
+    """A frame name that is not in the tree; the message lists the closest names."""
+
+    kind = "frame"
 
 
 class DuplicateFrameError(FrameError, ValueError):
@@ -34,17 +42,10 @@ class InvalidTransformError(FrameError, ValueError):
     """A matrix, vector or angle that is malformed: shape, NaN, not orthonormal, zero length."""
 
 
-class UnknownJointError(FrameError, KeyError):
+class UnknownJointError(_UnknownName):
     """A joint name that no edge of the tree carries."""
 
-    def __init__(self, name: str, known: Iterable[str] = ()) -> None:
-        self.name = name
-        close = difflib.get_close_matches(str(name), list(known), n=3, cutoff=0.5)
-        hint = f"; closest: {', '.join(repr(c) for c in close)}" if close else ""
-        super().__init__(f"unknown joint {name!r}{hint}")
-
-    def __str__(self) -> str:
-        return str(self.args[0])
+    kind = "joint"
 
 
 class FrameFileError(FrameError, ValueError):

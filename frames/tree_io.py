@@ -15,6 +15,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from ._checks import read_text
 from .errors import FrameError, FrameFileError
 
 FORMAT = "framekin.FrameTree"
@@ -110,11 +111,7 @@ def save_json(d: dict, path) -> None:
 
 
 def load_json(path) -> dict:
-    try:
-        with open(path, encoding="utf-8") as fh:
-            text = fh.read()
-    except OSError as exc:
-        raise FrameFileError(f"cannot read tree file {os.fspath(path)!r}: {exc.strerror}") from None
+    text = read_text(path, FrameFileError, "tree")
     try:
         return json.loads(text)
     except json.JSONDecodeError as exc:

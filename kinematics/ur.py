@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from frames import FrameTree, rot_z
+from frames._checks import read_text
 from frames.rotations import pose_to_matrix, rpy_to_matrix
 from frames.tree import rigid_inverse
 
@@ -89,11 +90,7 @@ def read_calibration(path_or_text) -> Calibration:
     ``delta_a``, ``delta_d``, ``delta_alpha`` (six numbers each, in ``[...]``)."""
     text = str(path_or_text)
     if "\n" not in text and "[" not in text:
-        try:
-            with open(text, encoding="utf-8") as fh:
-                text = fh.read()
-        except OSError as exc:
-            raise KinematicsError(f"cannot read calibration file {path_or_text!r}: {exc.strerror}") from None
+        text = read_text(text, KinematicsError, "calibration")
     cp = configparser.ConfigParser(strict=False, interpolation=None)
     try:
         cp.read_string(text)

@@ -13,6 +13,7 @@ import xml.etree.ElementTree as ET
 import numpy as np
 
 from frames import FrameTree
+from frames._checks import read_text
 from frames.rotations import matrix_to_rpy, rpy_to_matrix
 
 from .errors import URDFError
@@ -36,11 +37,7 @@ def _floats(text: str | None, n: int, what: str, default) -> np.ndarray:
 def _read(path_or_text) -> ET.Element:
     text = os.fspath(path_or_text) if not isinstance(path_or_text, str) else path_or_text
     if "<" not in text:
-        try:
-            with open(text, encoding="utf-8") as fh:
-                text = fh.read()
-        except OSError as exc:
-            raise URDFError(f"cannot read URDF file {path_or_text!r}: {exc.strerror}") from None
+        text = read_text(text, URDFError, "URDF")
     try:
         root = ET.fromstring(text)
     except ET.ParseError as exc:
