@@ -46,6 +46,9 @@ def check_opengl() -> str:
         "Install one: apt-get install libegl1 libgl1-mesa-dri (Debian/Ubuntu)")
 
 
+_LAST: dict = {}  # the plotter made last, for screenshot(path)
+
+
 def _plotter(plotter=None, off_screen: bool | None = None, window_size=(1024, 768)):
     if plotter is not None:
         return plotter
@@ -54,7 +57,9 @@ def _plotter(plotter=None, off_screen: bool | None = None, window_size=(1024, 76
         off_screen = not os.environ.get("DISPLAY") or bool(os.environ.get("CI"))
     if off_screen:
         check_opengl()
-    return pv.Plotter(off_screen=off_screen, window_size=list(window_size))
+    pl = pv.Plotter(off_screen=off_screen, window_size=list(window_size))
+    _LAST["plotter"] = pl
+    return pl
 
 
 def _add_triad(pl, T: np.ndarray, scale: float, name: str | None, label: bool, line_width: float = 5.0):
@@ -151,11 +156,21 @@ def world_to_pixel(plotter, point) -> tuple[int, int]:
     return int(round(h - 1 - y)), int(round(x))
 
 
-def screenshot(plotter, path, camera=None) -> np.ndarray:
-    """Render off screen to PNG ``path``; returns the image ``(h, w, 3)``."""
+def screenshot(plotter_or_path, path=None, camera=None, plotter=None) -> np.ndarray:
+    """Render off screen to a PNG; returns the image ``(h, w, 3)``.
+
+    ``screenshot(plotter, "x.png")``, or ``screenshot("x.png")`` for the plotter
+    that framekin made last (``plot_tree``, ``plot_robot``, ...).
+    """
+    if path is None and isinstance(plotter_or_path, (str, os.PathLike)):
+        path, pl = plotter_or_path, plotter or _LAST.get("plotter")
+        if pl is None:
+            raise FrameError("screenshot(path): no plotter yet; draw something first (plot_tree, robot.plot)")
+    else:
+        pl = plotter_or_path
     if camera is not None:
-        plotter.camera_position = camera
-    img = plotter.screenshot(os.fspath(path), return_img=True)
+        pl.camera_position = camera
+    img = pl.screenshot(os.fspath(path), return_img=True)
     return np.asarray(img)
 
 

@@ -58,3 +58,38 @@ def test_render_command(tmp_path):
     out = tmp_path / "arm.png"
     assert main(["render", "ur5e", "0", "-1.57", "1.57", "0", "0", "0", "-o", str(out)]) == 0
     assert out.stat().st_size > 1000
+
+
+def test_demo_end_to_end(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "framekin", "demo", "--out", str(tmp_path)], capture_output=True,
+                         text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    assert "(-0.8172, -0.2329, 0.0628)" in out.stdout and "-0.8172 -0.2329  0.0628" in out.stdout
+    assert "8 of 8 solutions" in out.stdout and "success=True" in out.stdout
+    for name in ("ur5e.png", "world.png"):
+        assert (tmp_path / name).stat().st_size > 5000
+
+
+def test_packages_import_without_optional_dependencies():
+    code = (
+        "import sys\n"
+        "for m in ('pyvista', 'vtk', 'rtde_receive', 'rtde_control', 'dask', 'distributed'):\n"
+        "    sys.modules[m] = None\n"
+        "import frames, kinematics, drivers, framekin.cli\n"
+        "from kinematics import ur\n"
+        "ur.model('ur5e').fk([0] * 6)\n"
+        "from frames.plot import plot_tree, RenderingUnavailable\n"
+        "try:\n"
+        "    plot_tree(frames.FrameTree())\n"
+        "except RenderingUnavailable as e:\n"
+        "    print('viz:', e)\n"
+        "from drivers.ur import URDriver\n"
+        "try:\n"
+        "    URDriver('127.0.0.1').read_joints()\n"
+        "except ImportError as e:\n"
+        "    print('ur:', e)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert 'viz: pictures need pyvista: pip install "framekin[viz]"' in out.stdout
+    assert 'ur: reading a UR robot needs ur_rtde: pip install "framekin[ur]"' in out.stdout

@@ -101,3 +101,12 @@ def test_monitor_plot(tmp_path):
     assert img.shape == (300, 400, 3) and (tmp_path / "m.png").stat().st_size > 1000
     # The error line is drawn blue, the gap marker red.
     assert np.any((img[..., 2] > 150) & (img[..., 0] < 80)) and np.any((img[..., 0] > 150) & (img[..., 2] < 80))
+
+
+def test_screenshot_of_the_last_plotter(tmp_path):
+    from frames.plot import screenshot as shot
+    t = FrameTree()
+    t.add_frame("a", "world", translation([1, 0, 0]))
+    plot_tree(t, off_screen=True, window_size=(200, 150))
+    img = shot(tmp_path / "last.png")
+    assert img.shape == (150, 200, 3) and (tmp_path / "last.png").exists()
