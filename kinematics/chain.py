@@ -193,19 +193,23 @@ class Chain:
             out[s:e, 3, 3] = 1.0
         return out
 
-    def residual(self, q: np.ndarray, target: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def residual(self, q: np.ndarray, target: np.ndarray, repeat: int = 1) -> tuple[np.ndarray, np.ndarray]:
         """Position error (m) and rotation angle (rad) between FK of ``q (n, dof)`` and
-        ``target (n, 4, 4)``, without building the 4×4 results.
+        ``target``, without building the 4×4 results.
 
-        The angle is ``2·asin(‖R − R*‖_F / √8)``: exact, and accurate for tiny angles
-        (unlike the trace formula, which loses half the digits there).
+        ``target`` is ``(n // repeat, 4, 4)``: each target serves ``repeat`` consecutive
+        configurations (the 8 IK branches of one pose). The angle is
+        ``2·asin(‖R − R*‖_F / √8)``: exact, and accurate for tiny angles (unlike the
+        trace formula, which loses half the digits there).
         """
         n = q.shape[0]
         dp, dr = np.empty(n), np.empty(n)
-        for s in range(0, n, CHUNK):
-            e = min(n, s + CHUNK)
-            d = self._run(q[s:e], None)
-            d -= target[s:e, :3, :].transpose(2, 1, 0)
+        step = CHUNK - CHUNK % repeat
+        for s in range(0, n, step):
+            e = min(n, s + step)
+            d = self._run(q[s:e], None).reshape(4, 3, -1, repeat)
+            d -= target[s // repeat:e // repeat, :3, :].transpose(2, 1, 0)[..., None]
+            d = d.reshape(4, 3, -1)
             dp[s:e] = np.sqrt(np.einsum("in,in->n", d[3], d[3]))
             dr[s:e] = np.sqrt(np.einsum("jin,jin->n", d[:3], d[:3]))
         return dp, 2.0 * np.arcsin(np.minimum(dr / np.sqrt(8.0), 1.0))

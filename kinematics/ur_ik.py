@@ -28,7 +28,7 @@ class URIKResult(NamedTuple):
     valid: np.ndarray  #: (..., 8) bool
 
 
-_CHUNK = 512  # poses per chunk (8 branches each)
+_CHUNK = 1024  # poses per chunk (8 branches each): measured best on this machine
 
 
 def _wrap(a: np.ndarray) -> np.ndarray:
@@ -127,11 +127,10 @@ def ik_all(name_or_model, T, q_ref=None, tol: float = 1e-10) -> URIKResult:
         e = min(len(Tf), s + _CHUNK)
         qc, ok = _solve_nominal(base_rows, Tf[s:e], q6[s:e])
         flatq = qc.reshape(-1, 6)
-        target = np.repeat(Tf[s:e], 8, axis=0)
         if not nominal:
             from .ik import newton_refine
-            flatq = _wrap(newton_refine(robot, flatq, target, frame="tool0", iterations=8))
-        dp, dr = ch.residual(flatq, target)
+            flatq = _wrap(newton_refine(robot, flatq, np.repeat(Tf[s:e], 8, axis=0), frame="tool0", iterations=8))
+        dp, dr = ch.residual(flatq, Tf[s:e], repeat=8)
         v = ok.reshape(-1) & (dp <= tol) & (dr <= tol)
         q[s:e] = np.where(v[:, None], flatq, 0.0).reshape(-1, 8, 6)
         valid[s:e] = v.reshape(-1, 8)
