@@ -108,6 +108,7 @@ class FrameTree:
         self._cache: dict[str, np.ndarray] = {root: _EYE4}      # T_root_frame
         self._cache_inv: dict[str, np.ndarray] = {root: _EYE4}  # T_frame_root
         self._lock = threading.RLock()
+        self.version = 0  # bumped by every edit of structure or poses (compiled chains check it)
 
     def __getstate__(self) -> dict:
         # Pickling (e.g. to send a robot to dask workers): no lock, no cache.
@@ -159,6 +160,7 @@ class FrameTree:
             self._joint[name] = joint
             if joint is not None:
                 self._joint_frames.setdefault(joint.name, []).append(name)
+            self.version += 1
 
     def set_pose(self, name: str, pose) -> None:
         """Replace the fixed pose of ``name`` in its parent; only its subtree is recomputed."""
@@ -169,6 +171,7 @@ class FrameTree:
                 raise FrameError(f"the root frame {name!r} has no pose to set")
             self._pose[name] = P
             self._invalidate(name)
+            self.version += 1
 
     def set_joints(self, values: Mapping[str, Any]) -> None:
         """Store joint values used by lookups that pass no ``joints`` (default 0)."""
@@ -213,6 +216,7 @@ class FrameTree:
                         del self._joint_frames[j.name]
                         self._values.pop(j.name, None)
                 del self._parent[n], self._pose[n]
+            self.version += 1
 
     def reparent(self, name: str, new_parent: str, keep_world_pose: bool = False) -> None:
         """Move ``name`` (with its subtree) under ``new_parent``; refuses cycles.
@@ -241,6 +245,7 @@ class FrameTree:
             self._children[self._parent[name]].remove(name)
             self._children[new_parent].append(name)
             self._parent[name] = new_parent
+            self.version += 1
 
     def parent(self, name: str) -> str | None:
         """Name of the parent frame (``None`` for the root)."""

@@ -8,8 +8,9 @@ another becomes ``C0·Z1(v1)·C1 ··· Zm(vm)·Cm``. Going *up* an edge uses it
 inverse ``B·Z(−v)·B⁻¹·P⁻¹``, so any two frames of a tree give one chain.
 
 Joint values are ``v = multiplier·q[index] + offset`` (mimic joints share an index).
-Batches are evaluated in structure-of-arrays form (rows of the 4×4 by
-configurations) on chunks small enough to stay in cache.
+Batches are evaluated in structure-of-arrays form (column, row, configuration
+of the top 3×4 block) on chunks small enough to stay in cache; a handful of
+configurations takes whole 4×4 products instead, which costs fewer numpy calls.
 """
 from __future__ import annotations
 

@@ -61,6 +61,7 @@ class Robot:
         lim.flags.writeable = False
         self.limits: np.ndarray = lim
         self._chains: dict[tuple[str, str], Chain] = {}
+        self._tree_version = tree.version
 
     # ---------------------------------------------------------------- basics
     @property
@@ -86,6 +87,9 @@ class Robot:
     def chain(self, frame: str | None = None, base: str | None = None) -> Chain:
         """The compiled chain from ``base`` (default the robot's base) to ``frame`` (default tool)."""
         key = (base or self.base, frame or self.tool)
+        if self._tree_version != self.tree.version:  # the tree was edited: recompile
+            self._chains.clear()
+            self._tree_version = self.tree.version
         ch = self._chains.get(key)
         if ch is None:
             for f in key:
@@ -94,10 +98,6 @@ class Robot:
             ch = Chain.from_edges(chain_items(self.tree, key[0], key[1], self._index_of), self.dof)
             self._chains[key] = ch
         return ch
-
-    def invalidate(self) -> None:
-        """Forget compiled chains (call after editing the tree's poses)."""
-        self._chains.clear()
 
     def check_q(self, q) -> np.ndarray:
         """``q`` as float64 ``(..., dof)``; wrong shape or NaN raise :class:`JointValueError`."""

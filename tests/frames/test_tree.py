@@ -206,3 +206,15 @@ def test_threads_never_see_torn_or_stale(rng):
     for th in threads:
         th.join()
     assert not bad
+
+
+@settings(max_examples=20)
+@given(st.integers(0, 2**31 - 1))
+def test_lookup_composes_and_inverts(seed):
+    rng = np.random.default_rng(seed)
+    t, names = _random_tree(rng, 30)
+    a, b, c = (names[i] for i in rng.integers(len(names), size=3))
+    np.testing.assert_allclose(t.lookup(a, b) @ t.lookup(b, c), t.lookup(a, c), atol=1e-9)
+    np.testing.assert_allclose(t.lookup(a, b) @ t.lookup(b, a), np.eye(4), atol=1e-9)
+    p = rng.normal(size=(5, 3))
+    np.testing.assert_allclose(t.transform_points(t.transform_points(p, a, b), b, a), p, atol=1e-9)

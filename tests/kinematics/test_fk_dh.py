@@ -194,3 +194,20 @@ def test_tree_with_joints_saved_and_loaded(tmp_path, rng):
     assert back.joint("a").limits == (-1.0, 1.0) and back.joint("c").mimic == ("j2", -2.0, 0.01)
     ur_back = Robot(FrameTree.load(tmp_path / "ur.json"), "base", "tool0")
     assert np.array_equal(ur_back.fk(q.repeat(3, 1)), r.fk(q.repeat(3, 1)))
+
+
+def test_half_angle_cos_sin_within_a_few_ulp():
+    from kinematics.chain import _cos_sin
+    v = np.concatenate([np.random.default_rng(0).uniform(-100, 100, 200000),
+                        [0.0, 1e-300, -1e-12, np.pi, -np.pi, np.pi / 2, np.pi - 1e-9, 3 * np.pi, 2 * np.pi]])
+    c, s = _cos_sin(v)
+    assert np.abs(c - np.cos(v)).max() < 4.5e-16 and np.abs(s - np.sin(v)).max() < 4.5e-16
+    assert np.all(c ** 2 + s ** 2 - 1 < 1e-15)
+
+
+def test_editing_the_tree_recompiles_chains():
+    r = ur.model("ur5e")
+    before = r.fk(np.zeros(6))
+    r.tree.set_pose("tool0", pose_to_matrix([0, 0, 0.1, 0, 0, 0]))  # e.g. a tool mounted later
+    after = r.fk(np.zeros(6))
+    np.testing.assert_allclose(after, before @ pose_to_matrix([0, 0, 0.1, 0, 0, 0]), atol=1e-15)
