@@ -84,6 +84,38 @@ def _keep_best(group, q, cost, conv, best_q, best_cost, solved) -> None:
     solved[g[conv[first]]] = True
 
 
+def _lm_single(ch, target: np.ndarray, q: np.ndarray, lo, hi, tol2: tuple[float, float], max_iter: int,
+               lam0: float, factor: float, respect_limits: bool):
+    """The same LM for one target and one start, with plain-float bookkeeping (latency path)."""
+    tg = target[None]
+    T, Tn = np.empty((1, 4, 4)), np.empty((1, 4, 4))
+    J = ch.jacobian(q[None], pose_out=T)[0]
+    e = _error(T, tg)[0]
+    cost = float(e @ e)
+    lam, steps = lam0, 0
+    d = q.shape[0] + 1
+    for steps in range(1, max_iter + 1):
+        A = J.T @ J
+        A.flat[::d] *= 1.0 + lam
+        A.flat[::d] += 1e-12
+        qn = q + np.linalg.solve(A, J.T @ e)
+        if respect_limits:
+            np.minimum(np.maximum(qn, lo, out=qn), hi, out=qn)
+        Jn = ch.jacobian(qn[None], pose_out=Tn)[0]
+        en = _error(Tn, tg)[0]
+        cn = float(en @ en)
+        if cn < cost:
+            q, J, e, cost = qn, Jn, en, cn
+            lam = max(lam / factor, 1e-9)
+            if float(e[:3] @ e[:3]) <= tol2[0] and float(e[3:] @ e[3:]) <= tol2[1]:
+                return q, e, True, steps
+        else:
+            lam *= factor
+            if lam >= 1e6:
+                break
+    return q, e, False, steps
+
+
 def solve(robot, T_target, q0=None, *, frame: str | None = None, tol_position: float = 1e-10,
           tol_rotation: float = 1e-10, max_iter: int = 60, restarts: int = 20, seed: int = 0,
           respect_limits: bool = True, seeds: int | None = None, lam0: float = 0.1,
@@ -110,7 +142,6 @@ def solve(robot, T_target, q0=None, *, frame: str | None = None, tol_position: f
     n, dof = len(tg), robot.dof
     k = seeds if seeds is not None else (4 if n <= 4 else 1)
     lo, hi = robot.limits[:, 0], robot.limits[:, 1]
-    rng = np.random.default_rng(seed)
     mid = np.where(np.isfinite(lo + hi), (lo + hi) / 2, 0.0)
     start = np.broadcast_to(mid, (n, dof)) if q0 is None else \
         np.broadcast_to(robot.check_q(q0), shape + (dof,)).reshape(n, dof)
@@ -122,7 +153,16 @@ def solve(robot, T_target, q0=None, *, frame: str | None = None, tol_position: f
     best_cost = np.full(n, np.inf)
     solved = np.zeros(n, bool)
     iters = np.zeros(n, int)
-    for attempt in range(restarts + 1):
+    first = 0
+    if n == 1:  # one target: the first attempt runs the lean single-run loop
+        q1, e1, ok1, st1 = _lm_single(ch, tg[0], start[0].copy(), lo, hi, (tol_position ** 2, tol_rotation ** 2),
+                                      max_iter, lam0, factor, respect_limits)
+        if ok1:  # iterates stay within the limits, so this is a success as it stands
+            return IKResult(q1.reshape(shape + (dof,)), np.full(shape, True), np.full(shape, np.linalg.norm(e1[:3])),
+                            np.full(shape, np.linalg.norm(e1[3:])), np.full(shape, st1))
+        best_q[0], best_cost[0], iters[0], first = q1, float(e1 @ e1), st1, 1
+    rng = np.random.default_rng(seed)
+    for attempt in range(first, restarts + 1):
         todo = np.flatnonzero(~solved)
         if not len(todo):
             break
