@@ -103,14 +103,20 @@ def cmd_monitor_plot(a) -> int:
 def cmd_workspace(a) -> int:
     from kinematics import workspace as ws
     r = _robot(a.model, None)
-    if a.dask:
-        m = ws.reachability(r, samples=int(a.samples), voxel=a.voxel, seed=a.seed, chunk=a.chunk, use_dask=True)
-        try:
+    tty = sys.stderr.isatty()
+    if a.dask or a.scheduler:
+        lazy = ws.reachability(r, samples=int(a.samples), voxel=a.voxel, seed=a.seed, chunk=a.chunk, use_dask=True)
+        if a.scheduler:  # a dask.distributed cluster: dask's own progress bar on a terminal
+            from distributed import Client, progress
+            with Client(a.scheduler) as client:
+                fut = client.compute(lazy)
+                if tty:
+                    progress(fut)
+                m = fut.result()
+        else:
             from dask.diagnostics import ProgressBar
-            with ProgressBar(out=sys.stderr) if sys.stderr.isatty() else _null():
-                m = m.compute()
-        except ImportError:
-            m = m.compute()
+            with ProgressBar(out=sys.stderr) if tty else _null():
+                m = lazy.compute()
     else:
         m = ws.reachability(r, samples=int(a.samples), voxel=a.voxel, seed=a.seed, chunk=a.chunk)
     m.save(a.output)
@@ -118,8 +124,7 @@ def cmd_workspace(a) -> int:
     print(f"{r.name}: {int(a.samples):,} samples, {occupied:,} of {m.counts.size:,} voxels of {a.voxel} m reached, "
           f"best manipulability {m.best.max():.4g}; wrote {a.output}")
     if a.png:
-        pl = m.plot(a.png)
-        pl.close()
+        m.plot(a.png).close()
         print(f"wrote {a.png}")
     return 0
 
@@ -185,7 +190,8 @@ def parser() -> argparse.ArgumentParser:
     w.add_argument("--voxel", type=float, default=0.05)
     w.add_argument("--seed", type=int, default=0)
     w.add_argument("--chunk", type=int, default=100_000)
-    w.add_argument("--dask", action="store_true", help="run the chunks as dask tasks (local, or an active cluster)")
+    w.add_argument("--dask", action="store_true", help="run the chunks as dask tasks on this machine")
+    w.add_argument("--scheduler", help="address of a dask.distributed scheduler to run the chunks on")
     w.add_argument("--png", help="also write a picture of the map")
     w.add_argument("-o", "--output", default="workspace.npz")
     w.set_defaults(fn=cmd_workspace)

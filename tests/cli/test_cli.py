@@ -93,3 +93,15 @@ def test_packages_import_without_optional_dependencies():
     assert out.returncode == 0, out.stderr
     assert 'viz: pictures need pyvista: pip install "framekin[viz]"' in out.stdout
     assert 'ur: reading a UR robot needs ur_rtde: pip install "framekin[ur]"' in out.stdout
+
+
+def test_workspace_on_a_scheduler(tmp_path, capsys):
+    distributed = __import__("pytest").importorskip("distributed")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as c:
+        out = tmp_path / "ws.npz"
+        assert main(["workspace", "ur3e", "--samples", "8000", "--chunk", "2000", "--voxel", "0.1",
+                     "--scheduler", c.scheduler_address, "-o", str(out)]) == 0
+    from kinematics.workspace import ReachabilityMap, reachability
+    from kinematics import ur
+    ref = reachability(ur.model("ur3e"), samples=8000, chunk=2000, voxel=0.1)
+    assert (ReachabilityMap.load(out).counts == ref.counts).all()

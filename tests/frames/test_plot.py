@@ -110,3 +110,20 @@ def test_screenshot_of_the_last_plotter(tmp_path):
     plot_tree(t, off_screen=True, window_size=(200, 150))
     img = shot(tmp_path / "last.png")
     assert img.shape == (150, 200, 3) and (tmp_path / "last.png").exists()
+
+
+def test_own_plotter_and_map_picture(tmp_path):
+    from kinematics import workspace as ws
+    pl = pv.Plotter(off_screen=True, window_size=(300, 200))
+    pl.add_mesh(pv.Sphere(radius=0.05), color="black")
+    t = FrameTree()
+    t.add_frame("a", "world", translation([0.5, 0, 0]))
+    assert plot_tree(t, plotter=pl) is pl  # drawn into the user's plotter
+    assert screenshot(pl, tmp_path / "own.png").std() > 5
+    pl.close()
+    m = ws.reachability(ur.model("ur3e"), samples=5000, voxel=0.1)
+    pl = m.plot(tmp_path / "map.png", window_size=(300, 200))
+    pl.close()
+    from PIL import Image
+    im = np.asarray(Image.open(tmp_path / "map.png").convert("RGB")).astype(int)
+    assert im.shape == (200, 300, 3) and im.std() > 5
