@@ -203,12 +203,16 @@ class Chain:
         ``2·asin(‖R − R*‖_F / √8)``: exact, and accurate for tiny angles (unlike the
         trace formula, which loses half the digits there).
         """
-        n = q.shape[0]
+        return self.residual_T(np.ascontiguousarray(q.T), target, repeat)
+
+    def residual_T(self, qT: np.ndarray, target: np.ndarray, repeat: int = 1) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`residual` for joint-major values ``qT (dof, n)``."""
+        n = qT.shape[1]
         dp, dr = np.empty(n), np.empty(n)
         step = CHUNK - CHUNK % repeat
         for s in range(0, n, step):
             e = min(n, s + step)
-            d = self._run(q[s:e], None).reshape(4, 3, -1, repeat)
+            d = self._run_T(qT[:, s:e], None).reshape(4, 3, -1, repeat)
             d -= target[s // repeat:e // repeat, :3, :].transpose(2, 1, 0)[..., None]
             d = d.reshape(4, 3, -1)
             dp[s:e] = np.sqrt(np.einsum("in,in->n", d[3], d[3]))
@@ -254,13 +258,17 @@ class Chain:
         mixes two blocks and the product with a fixed matrix is one BLAS call
         ``(4×4)·(4 × 3nc)``.
         """
-        nc = q.shape[0]
-        qT = np.ascontiguousarray(q.T)
+        return self._run_T(np.ascontiguousarray(q.T), axes)
+
+    def _run_T(self, qT: np.ndarray, axes: np.ndarray | None) -> np.ndarray:
+        """:meth:`_run` for joint-major values ``qT (dof, nc)``."""
+        nc = qT.shape[1]
         v = qT if self._identity_map else qT[self.index] * self.mult[:, None] + self.offset[:, None]
         rev = self.revolute
         cos, sin = (_cos_sin(v if self._all_revolute else v[rev])) if rev.any() else (None, None)
         acc = np.empty((4, 3, nc))
-        acc[...] = self.consts[0][:3, :].T[:, :, None]
+        C0 = self.consts[0][:3, :].T  # its columns, (4, 3)
+        acc[...] = C0[:, :, None]
         buf = np.empty_like(acc)
         t1 = np.empty((3, nc))
         t2 = np.empty((3, nc))
@@ -270,7 +278,15 @@ class Chain:
                 axes[k, 0] = acc[2]
                 axes[k, 1] = acc[3]
             x, y = acc[0], acc[1]
-            if rev[k]:
+            if k == 0 and rev[0]:
+                # The first rotation acts on constant columns: outer products, no read of acc.
+                c, s = cos[0], sin[0]
+                r = 1
+                np.multiply.outer(C0[0], c, out=x)
+                x += np.multiply.outer(C0[1], s, out=t1)
+                np.multiply.outer(C0[1], c, out=y)
+                y -= np.multiply.outer(C0[0], s, out=t2)
+            elif rev[k]:
                 c, s = cos[r], sin[r]
                 r += 1
                 np.multiply(x, c, out=t1)

@@ -71,12 +71,18 @@ def _solve_nominal(rows: np.ndarray, T: np.ndarray, q6_ref: np.ndarray) -> tuple
     num = -(y6[0] * s1 - y6[1] * c1)
     den = x6[0] * s1 - x6[1] * c1
     c5 = z6[0] * s1 - z6[1] * c1
-    t5 = np.arctan2(np.hypot(num, den), c5) * np.array([1.0, -1.0])[:, None]          # (n, 2, 2, 1)
-    s5, c5 = np.sin(t5), np.cos(t5)
-    sg = np.where(s5 < 0, -1.0, 1.0)
-    sing = np.abs(s5) < 1e-12  # wrist singular: θ6 is free, keep the reference
-    t6 = np.where(sing, q6_ref[:, None, None, None], np.arctan2(sg * num, sg * den))
-    s6, c6 = np.sin(t6), np.cos(t6)
+    # sin and cos of θ5, θ6, θ3 come from the quantities that define them, not from sin()/cos() of
+    # the angles: the same numbers, and most of the trigonometry of the solver saved.
+    h = np.hypot(num, den)                                   # |sin θ5|
+    rr = np.hypot(h, c5)
+    sgn = np.array([1.0, -1.0])[:, None]                     # wrist flag over axis 2
+    t5 = np.arctan2(h, c5) * sgn                             # (n, 2, 2, 1)
+    s5, c5 = sgn * (h / rr), c5 / rr
+    sing = h < 1e-12 * rr  # wrist singular: θ6 is free, keep the reference
+    hs = np.where(sing, 1.0, h)
+    t6 = np.where(sing, q6_ref[:, None, None, None], np.arctan2(sgn * num, sgn * den))
+    s6 = np.where(sing, np.sin(q6_ref)[:, None, None, None], sgn * num / hs)
+    c6 = np.where(sing, np.cos(q6_ref)[:, None, None, None], sgn * den / hs)
     pp = [p05[k] + d5 * (s6 * x6[k] + c6 * y6[k]) for k in range(3)]
     w0 = [c5 * (c6 * x6[k] - s6 * y6[k]) - s5 * z6[k] for k in range(3)]
     px = c1 * pp[0] + s1 * pp[1]
@@ -84,12 +90,17 @@ def _solve_nominal(rows: np.ndarray, T: np.ndarray, q6_ref: np.ndarray) -> tuple
     t234 = np.arctan2(w0[2], c1 * w0[0] + s1 * w0[1])
     c3 = (px * px + py * py - a2 * a2 - a3 * a3) / (2 * a2 * a3)
     ok3 = ok5 & (np.abs(c3) <= 1 + 1e-12)
-    t3 = np.arccos(np.clip(c3, -1, 1)) * np.array([1.0, -1.0])                           # (n, 2, 2, 2)
-    t2 = np.arctan2(py, px) - np.arctan2(a3 * np.sin(t3), a2 + a3 * np.cos(t3))
+    c3 = np.clip(c3, -1, 1)
+    elbow = np.array([1.0, -1.0])                            # elbow flag over axis 3
+    t3 = np.arccos(c3) * elbow                               # (n, 2, 2, 2)
+    s3 = np.sqrt(1.0 - c3 * c3) * elbow
+    t2 = np.arctan2(py, px) - np.arctan2(a3 * s3, a2 + a3 * c3)
     t4 = t234 - t2 - t3
-    shape = (n, 2, 2, 2)
-    q = np.stack([np.broadcast_to(t, shape) for t in (t1, t2, t3, t4, t5, t6)], -1)
-    return _wrap(q.reshape(n, 8, 6)), np.broadcast_to(ok3, shape).reshape(n, 8)
+    # Joint-major output (6, n·8): what the FK check consumes; only angles that can leave
+    # [−π, π] are wrapped (t3, t5 come from arccos/atan2 and are inside already).
+    Q = np.empty((6, n, 2, 2, 2))
+    Q[0], Q[1], Q[2], Q[3], Q[4], Q[5] = _wrap(t1), _wrap(t2), t3, _wrap(t4), t5, _wrap(t6)
+    return Q.reshape(6, n * 8), np.broadcast_to(ok3, (n, 2, 2, 2)).reshape(n, 8)
 
 
 def ik_all(name_or_model, T, q_ref=None, tol: float = 1e-10) -> URIKResult:
@@ -121,17 +132,17 @@ def ik_all(name_or_model, T, q_ref=None, tol: float = 1e-10) -> URIKResult:
     nominal = _nominal(rows)
     base_rows = rows if nominal else ur.dh_params(robot.ur_model)
     ch = robot.chain("tool0")
-    q = np.empty((len(Tf), 8, 6))
+    q = np.zeros((len(Tf), 8, 6))
     valid = np.empty((len(Tf), 8), bool)
     for s in range(0, len(Tf), _CHUNK):  # chunks keep the ~40 temporaries per branch in cache
         e = min(len(Tf), s + _CHUNK)
-        qc, ok = _solve_nominal(base_rows, Tf[s:e], q6[s:e])
-        flatq = qc.reshape(-1, 6)
+        QT, ok = _solve_nominal(base_rows, Tf[s:e], q6[s:e])
         if not nominal:
             from .ik import newton_refine
-            flatq = _wrap(newton_refine(robot, flatq, np.repeat(Tf[s:e], 8, axis=0), frame="tool0", iterations=8))
-        dp, dr = ch.residual(flatq, Tf[s:e], repeat=8)
+            QT = np.ascontiguousarray(_wrap(newton_refine(robot, QT.T.copy(), np.repeat(Tf[s:e], 8, axis=0),
+                                                          frame="tool0", iterations=8)).T)
+        dp, dr = ch.residual_T(QT, Tf[s:e], repeat=8)
         v = ok.reshape(-1) & (dp <= tol) & (dr <= tol)
-        q[s:e] = np.where(v[:, None], flatq, 0.0).reshape(-1, 8, 6)
+        np.copyto(q[s:e].reshape(-1, 6).T, QT, where=v)  # one transposing write; invalid branches stay 0
         valid[s:e] = v.reshape(-1, 8)
     return URIKResult(q.reshape(shape + (8, 6)), valid.reshape(shape + (8,)))
