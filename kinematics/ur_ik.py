@@ -132,7 +132,7 @@ def ik_all(name_or_model, T, q_ref=None, tol: float = 1e-10) -> URIKResult:
     nominal = _nominal(rows)
     base_rows = rows if nominal else ur.dh_params(robot.ur_model)
     ch = robot.chain("tool0")
-    q = np.zeros((len(Tf), 8, 6))
+    q = np.empty((len(Tf), 8, 6))
     valid = np.empty((len(Tf), 8), bool)
     for s in range(0, len(Tf), _CHUNK):  # chunks keep the ~40 temporaries per branch in cache
         e = min(len(Tf), s + _CHUNK)
@@ -143,6 +143,9 @@ def ik_all(name_or_model, T, q_ref=None, tol: float = 1e-10) -> URIKResult:
                                                           frame="tool0", iterations=8)).T)
         dp, dr = ch.residual_T(QT, Tf[s:e], repeat=8)
         v = ok.reshape(-1) & (dp <= tol) & (dr <= tol)
-        np.copyto(q[s:e].reshape(-1, 6).T, QT, where=v)  # one transposing write; invalid branches stay 0
+        W = np.where(v, QT, 0.0)  # invalid branches read 0, never NaN
+        flat = q[s:e].reshape(-1, 6)
+        for j in range(6):  # six long strided writes beat one transposing copy (6-element inner loops)
+            flat[:, j] = W[j]
         valid[s:e] = v.reshape(-1, 8)
     return URIKResult(q.reshape(shape + (8, 6)), valid.reshape(shape + (8,)))
