@@ -46,7 +46,8 @@ def run(out: str = "out") -> int:
         pl.camera_position = "iso"
         screenshot(pl, os.path.join(out, "ur5e.png"))
         pl.close()
-        pl = plot_tree(world, off_screen=True, window_size=(900, 700))
+        pl = plot_tree(world, off_screen=True, window_size=(900, 700), scale=0.12)
+        plot_robot(robot, home, plotter=pl, labels=False, base_pose=world.lookup("world", "base"))
         pl.camera_position = "iso"
         screenshot(pl, os.path.join(out, "world.png"))
         pl.close()

@@ -106,18 +106,27 @@ def plot_tree(tree, joints: Mapping[str, Any] | None = None, frames: Iterable[st
 
 
 def plot_robot(robot, q=None, plotter=None, ghosts: Sequence | None = None, path=None, labels: bool = True,
-               off_screen: bool | None = None, window_size=(1024, 768), color: str = "#f0a030"):
+               off_screen: bool | None = None, window_size=(1024, 768), color: str = "#f0a030", base_pose=None):
     """Draw ``robot`` at ``q``: links as tubes between joint origins, joint axes as arrows,
     base and tool triads; ``ghosts`` (more configurations) drawn translucent; ``path``
-    (an ``(n, dof)`` trajectory) draws the tool path as a polyline."""
+    (an ``(n, dof)`` trajectory) draws the tool path as a polyline. ``base_pose`` places
+    the robot's base in the plotter's frame (e.g. ``world.lookup("world", "base")``)."""
     pv = _pyvista()
     q = np.zeros(robot.dof) if q is None else robot.check_q(q)
+    W = np.eye(4) if base_pose is None else np.asarray(base_pose, float)
+
+    class _Placed:  # the robot's poses, seen from the plotter's frame
+        @staticmethod
+        def fk(qq, frame=None, base=None):
+            return W @ robot.fk(qq, frame, base)
+
+    fk = _Placed.fk
     pl = _plotter(plotter, off_screen, window_size)
     chain_frames = _chain_frames(robot)
     all_q = [q] + [robot.check_q(g) for g in (ghosts or [])]
     reach = _scene_scale(np.array([robot.fk(q, f)[:3, 3] for f in chain_frames] + [[0, 0, 0]]))
     for k, qq in enumerate(all_q):
-        poses = [robot.fk(qq, f) for f in chain_frames]
+        poses = [fk(qq, f) for f in chain_frames]
         pts = np.array([P[:3, 3] for P in poses])
         opacity = 1.0 if k == 0 else 0.25
         for a, b in zip(pts[:-1], pts[1:]):
@@ -128,15 +137,15 @@ def plot_robot(robot, q=None, plotter=None, ghosts: Sequence | None = None, path
             for f, P in zip(chain_frames, poses):
                 j = robot.tree.joint(f)
                 if j is not None and hasattr(j, "axis"):
-                    T_prev = robot.fk(qq, robot.tree.parent(f)) @ robot.tree.pose(f)
+                    T_prev = fk(qq, robot.tree.parent(f)) @ robot.tree.pose(f)
                     axis = T_prev[:3, :3] @ j.axis
                     start = T_prev[:3, :3] @ getattr(j, "point", np.zeros(3)) + T_prev[:3, 3]
                     pl.add_mesh(pv.Arrow(start=start - axis * reach, direction=axis, scale=2.2 * reach,
                                          tip_radius=0.15, shaft_radius=0.05), color="#444444")
-    _add_triad(pl, robot.fk(q, robot.base), 1.5 * reach, robot.base, labels)
-    _add_triad(pl, robot.fk(q), 1.5 * reach, robot.tool, labels)
+    _add_triad(pl, fk(q, robot.base), 1.5 * reach, robot.base, labels)
+    _add_triad(pl, fk(q), 1.5 * reach, robot.tool, labels)
     if path is not None:
-        P = robot.fk(robot.check_q(path))[:, :3, 3]
+        P = fk(robot.check_q(path))[:, :3, 3]
         pl.add_mesh(pv.lines_from_points(P), color="#8030c0", line_width=3)
     return pl
 
