@@ -214,11 +214,16 @@ class URDriver:
         return self._vector(self.receive.getActualTCPPose(), 6, "actual_TCP_pose")
 
     def compare(self) -> Comparison:
-        """Read q and the TCP pose, predict the pose by FK, and report the difference."""
+        """Read q and the TCP pose (from one RTDE package), predict the pose by FK, and report the difference."""
         r = self.receive
-        ts = float(r.getTimestamp())
-        q = self.read_joints()
-        measured = self.read_tcp_pose()
+        for _ in range(3):
+            # q and the pose must come from the same RTDE package: a package landing between the
+            # two reads would pair joints and pose from different instants (millimetres when moving).
+            ts = float(r.getTimestamp())
+            q = self.read_joints()
+            measured = self.read_tcp_pose()
+            if float(r.getTimestamp()) == ts:
+                break
         T = self.robot.fk(q)
         dp, dr = pose_error(pose_to_matrix(measured), T)
         return Comparison(ts, q, measured, matrix_to_pose(T), float(dp), float(dr))

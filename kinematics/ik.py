@@ -125,7 +125,9 @@ def solve(robot, T_target, q0=None, *, frame: str | None = None, tol_position: f
     Parameters
     ----------
     q0 : array_like (..., dof), optional
-        Start configuration(s); the middle of the limits when omitted.
+        Start configuration(s); the middle of the limits when omitted. A start
+        outside the limits is moved onto them (it is only a guess; targets and
+        results are never clipped).
     respect_limits : bool
         Keep every iterate inside the joint limits (default). A solution is only
         reported successful when it satisfies them.

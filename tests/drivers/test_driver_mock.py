@@ -120,7 +120,7 @@ def test_monitor_survives_a_drop(tmp_path):
 
 
 def test_monitor_gives_up_with_rows_on_disk(tmp_path):
-    rec = FakeReceive(connected=lambda t: t < 0.05, reconnect_ok=False)
+    rec = FakeReceive(connected=lambda t: t < 0.2, reconnect_ok=False)  # the fake clock ticks per read
     d = driver(receive=rec)
 
     def failing():
@@ -168,3 +168,27 @@ def test_probe_silent_host_times_out():
         probe("127.0.0.1", port, timeout=0.5)
     assert time.monotonic() - t0 < 3
     srv.close()
+
+
+def test_compare_pairs_q_and_pose_from_one_package():
+    # The first q/pose pair is torn (a new package arrived between the reads); compare must re-read.
+    model = ur.model("ur5e")
+    q_new = Q + 0.05
+
+    class Torn(FakeReceive):
+        def __init__(self):
+            super().__init__()
+            self.calls = 0
+
+        def getTimestamp(self):
+            self.calls += 1
+            return 0.0 if self.calls == 1 else 0.008
+
+        def getActualQ(self):
+            return list(Q) if self.calls == 1 else list(q_new)
+
+        def getActualTCPPose(self):
+            return list(matrix_to_pose(model.fk(q_new)))
+
+    c = driver(receive=Torn()).compare()
+    assert c.position_error < 1e-12 and np.allclose(c.q, q_new)
