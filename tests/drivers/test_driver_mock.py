@@ -23,13 +23,15 @@ class FakeReceive:
         self.q = list(q)
         self.pose = list(matrix_to_pose(ur.model("ur5e").fk(q))) if pose is None else list(pose)
         self.t = 0.0
+        self.t0 = time.monotonic()
         self.connected = connected or (lambda t: True)
         self.reconnect_ok = reconnect_ok
         self.reconnects = 0
 
     def getTimestamp(self):
+        # A 125 Hz package clock on wall time, frozen while disconnected (as ur_rtde's getters are).
         if self.connected(self.t):
-            self.t += 0.008
+            self.t = (time.monotonic() - self.t0) // 0.008 * 0.008
         return self.t
 
     def getActualQ(self):
@@ -120,7 +122,7 @@ def test_monitor_survives_a_drop(tmp_path):
 
 
 def test_monitor_gives_up_with_rows_on_disk(tmp_path):
-    rec = FakeReceive(connected=lambda t: t < 0.2, reconnect_ok=False)  # the fake clock ticks per read
+    rec = FakeReceive(connected=lambda t: t < 0.05, reconnect_ok=False)
     d = driver(receive=rec)
 
     def failing():
