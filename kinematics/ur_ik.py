@@ -97,10 +97,47 @@ def _solve_nominal(rows: np.ndarray, T: np.ndarray, q6_ref: np.ndarray) -> tuple
     t2 = np.arctan2(py, px) - np.arctan2(a3 * s3, a2 + a3 * c3)
     t4 = t234 - t2 - t3
     # Joint-major output (6, n·8): what the FK check consumes; only angles that can leave
-    # [−π, π] are wrapped (t3, t5 come from arccos/atan2 and are inside already).
+    # [−π, π] are wrapped (t3, t5, t6 come from arccos/atan2 or the wrapped reference).
     Q = np.empty((6, n, 2, 2, 2))
-    Q[0], Q[1], Q[2], Q[3], Q[4], Q[5] = _wrap(t1), _wrap(t2), t3, _wrap(t4), t5, _wrap(t6)
+    Q[0], Q[1], Q[2], Q[3], Q[4], Q[5] = _wrap(t1), _wrap(t2), t3, _wrap(t4), t5, t6
     return Q.reshape(6, n * 8), np.broadcast_to(ok3, (n, 2, 2, 2)).reshape(n, 8)
+
+
+def fk_nominal(rows: np.ndarray, QT: np.ndarray) -> tuple[list, list]:
+    """Forward kinematics of the nominal UR DH chain, multiplied out by hand (joint-major ``QT (6, n)``).
+
+    ``T06 = T01·T14·T46`` with ``R01 = Rz(θ1)Rx(π/2)``, ``R14 = Rz(θ2+θ3+θ4)Rx(π/2)``,
+    ``p14 = (a2c2 + a3c23, a2s2 + a3s23, d4)``, ``R46 = Rz(θ5)Rx(−π/2)Rz(θ6)``,
+    ``p46 = (−d6s5, d6c5, d5)``. Returns the rows of ``R06`` and ``p06`` as lists of arrays.
+    It is a second, independent FK (the catalog model is the compiled chain), used to check
+    IK solutions with about half the arithmetic of the generic chain.
+    """
+    from .chain import _cos_sin
+    d1, d4, d5, d6 = rows[0, 0], rows[3, 0], rows[4, 0], rows[5, 0]
+    a2, a3 = rows[1, 1], rows[2, 1]
+    (c1, c2, c3, c4, c5, c6), (s1, s2, s3, s4, s5, s6) = _cos_sin(QT)
+    c23, s23 = c2 * c3 - s2 * s3, s2 * c3 + c2 * s3
+    c234, s234 = c23 * c4 - s23 * s4, s23 * c4 + c23 * s4
+    c5c6, c5s6 = c5 * c6, c5 * s6
+    R16 = [[c234 * c5c6 - s234 * s6, -c234 * c5s6 - s234 * c6, -c234 * s5],
+           [s234 * c5c6 + c234 * s6, -s234 * c5s6 + c234 * c6, -s234 * s5],
+           [s5 * c6, -s5 * s6, c5]]
+    d6s5 = d6 * s5
+    p16 = [a2 * c2 + a3 * c23 - d6s5 * c234 + d5 * s234, a2 * s2 + a3 * s23 - d6s5 * s234 - d5 * c234,
+           d4 + d6 * c5]
+    R06 = [[c1 * R16[0][j] + s1 * R16[2][j] for j in range(3)],
+           [s1 * R16[0][j] - c1 * R16[2][j] for j in range(3)],
+           R16[1]]
+    p06 = [c1 * p16[0] + s1 * p16[2], s1 * p16[0] - c1 * p16[2], d1 + p16[1]]
+    return R06, p06
+
+
+def _residual_nominal(rows: np.ndarray, QT: np.ndarray, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Position error and rotation angle of the 8 branches ``QT (6, n·8)`` against poses ``T (n, 4, 4)``."""
+    R, p = fk_nominal(rows, QT.reshape(6, -1, 8))
+    dp2 = sum((p[i] - T[:, i, 3, None]) ** 2 for i in range(3))
+    dr2 = sum((R[i][j] - T[:, i, j, None]) ** 2 for i in range(3) for j in range(3))
+    return np.sqrt(dp2).reshape(-1), 2.0 * np.arcsin(np.minimum(np.sqrt(dr2).reshape(-1) / np.sqrt(8.0), 1.0))
 
 
 def ik_all(name_or_model, T, q_ref=None, tol: float = 1e-10) -> URIKResult:
@@ -127,8 +164,8 @@ def ik_all(name_or_model, T, q_ref=None, tol: float = 1e-10) -> URIKResult:
     Tf = T.reshape(-1, 4, 4)
     if robot.tool != "tool0":
         Tf = Tf @ robot.fk(np.zeros(6), frame="tool0", base=robot.tool)  # T_base_tool0 = T_base_tcp · T_tcp_tool0
-    q6 = np.zeros(len(Tf)) if q_ref is None else np.broadcast_to(
-        np.asarray(q_ref, float)[..., 5], shape).reshape(-1)
+    q6 = np.zeros(len(Tf)) if q_ref is None else _wrap(np.broadcast_to(
+        np.asarray(q_ref, float)[..., 5], shape).reshape(-1))
     nominal = _nominal(rows)
     base_rows = rows if nominal else ur.dh_params(robot.ur_model)
     ch = robot.chain("tool0")
@@ -141,11 +178,11 @@ def ik_all(name_or_model, T, q_ref=None, tol: float = 1e-10) -> URIKResult:
             from .ik import newton_refine
             QT = np.ascontiguousarray(_wrap(newton_refine(robot, QT.T.copy(), np.repeat(Tf[s:e], 8, axis=0),
                                                           frame="tool0", iterations=8)).T)
-        dp, dr = ch.residual_T(QT, Tf[s:e], repeat=8)
+        dp, dr = _residual_nominal(base_rows, QT, Tf[s:e]) if nominal else ch.residual_T(QT, Tf[s:e], repeat=8)
         v = ok.reshape(-1) & (dp <= tol) & (dr <= tol)
-        W = np.where(v, QT, 0.0)  # invalid branches read 0, never NaN
         flat = q[s:e].reshape(-1, 6)
         for j in range(6):  # six long strided writes beat one transposing copy (6-element inner loops)
-            flat[:, j] = W[j]
+            flat[:, j] = QT[j]
+        flat[~v] = 0.0  # invalid branches read 0, never NaN
         valid[s:e] = v.reshape(-1, 8)
     return URIKResult(q.reshape(shape + (8, 6)), valid.reshape(shape + (8,)))

@@ -151,3 +151,15 @@ def fd_jacobian_between(robot, q, frame, base, eps=1e-6):
         J[:3, k] = (Tp[:3, 3] - Tm[:3, 3]) / (2 * eps)
         J[3:, k] = Rotation.from_matrix(Tp[:3, :3] @ Tm[:3, :3].T).as_rotvec() / (2 * eps)
     return J
+
+
+def test_hand_expanded_ur_fk_matches_the_chain(rng):
+    # The IK check uses a second FK, multiplied out by hand: it must equal the catalog model.
+    from kinematics.ur_ik import fk_nominal
+    for name in ur.models():
+        r = ur.model(name)
+        q = rng.uniform(-7, 7, size=(100, 6))
+        R, p = fk_nominal(r.ur_dh, np.ascontiguousarray(q.T))
+        T = r.fk(q)
+        np.testing.assert_allclose(np.stack([np.stack(row, -1) for row in R], -2), T[:, :3, :3], atol=1e-14)
+        np.testing.assert_allclose(np.stack(p, -1), T[:, :3, 3], atol=1e-14)
