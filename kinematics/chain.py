@@ -52,9 +52,12 @@ def _cos_sin(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     At ``v = ±π`` the tangent is ~1.6e16 and the formulas still give −1 and ~0.
     """
     t = np.tan(v * 0.5)
-    t2 = t * t
-    d = 1.0 / (1.0 + t2)
-    return (1.0 - t2) * d, (t + t) * d
+    w = t * t
+    w += 1.0
+    np.divide(2.0, w, out=w)  # 2/(1 + t²); then cos = 2/(1 + t²) − 1, sin = t·2/(1 + t²)
+    s = t * w
+    w -= 1.0
+    return w, s
 
 
 @dataclass
