@@ -115,12 +115,8 @@ def plot_robot(robot, q=None, plotter=None, ghosts: Sequence | None = None, path
     q = np.zeros(robot.dof) if q is None else robot.check_q(q)
     W = np.eye(4) if base_pose is None else np.asarray(base_pose, float)
 
-    class _Placed:  # the robot's poses, seen from the plotter's frame
-        @staticmethod
-        def fk(qq, frame=None, base=None):
-            return W @ robot.fk(qq, frame, base)
-
-    fk = _Placed.fk
+    def fk(qq, frame=None):  # the robot's poses, seen from the plotter's frame
+        return W @ robot.fk(qq, frame)
     pl = _plotter(plotter, off_screen, window_size)
     chain_frames = _chain_frames(robot)
     all_q = [q] + [robot.check_q(g) for g in (ghosts or [])]
