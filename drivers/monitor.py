@@ -81,7 +81,7 @@ def run_monitor(driver, duration: float, rate: float, out, max_retries: int, bac
 def _reconnect(driver, max_retries: int, backoff, summary: MonitorSummary) -> None:
     delay, cap = backoff
     last = None
-    for attempt in range(max_retries):
+    for _ in range(max_retries):
         time.sleep(delay)
         try:
             driver.reconnect()

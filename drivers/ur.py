@@ -12,12 +12,9 @@ protocol-version request) with a timeout, and only then hands over to ur_rtde.
 """
 from __future__ import annotations
 
-import csv
 import math
-import os
 import socket
 import struct
-import time
 from dataclasses import asdict, dataclass, field
 
 import numpy as np

@@ -130,7 +130,7 @@ def plot_robot(robot, q=None, plotter=None, ghosts: Sequence | None = None, path
                 pl.add_mesh(pv.Tube(pointa=a, pointb=b, radius=0.25 * reach, n_sides=20), color=color,
                             opacity=opacity, smooth_shading=True)
         if k == 0:
-            for f, P in zip(chain_frames, poses):
+            for f in chain_frames:
                 j = robot.tree.joint(f)
                 if j is not None and hasattr(j, "axis"):
                     T_prev = fk(qq, robot.tree.parent(f)) @ robot.tree.pose(f)

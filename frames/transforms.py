@@ -10,13 +10,13 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ._checks import as_angle, as_array, check_rigid, orthonormal_error, unit, ORTHONORMAL_TOL
+from ._checks import as_angle, as_array, orthonormal_error, unit, ORTHONORMAL_TOL
 from .errors import InvalidTransformError
 
 __all__ = [
     "identity", "translation", "scaling", "rot_x", "rot_y", "rot_z", "axis_angle",
     "rotation_about_line", "align_z", "coordinate_change", "invert", "apply", "blocks",
-    "Blocks", "compose", "skew", "rodrigues",
+    "Blocks", "skew", "rodrigues",
 ]
 
 
@@ -200,14 +200,6 @@ def coordinate_change(origin, x_axis, y_axis, z_axis) -> np.ndarray:
     return T
 
 
-def compose(*Ts: np.ndarray) -> np.ndarray:
-    """Product ``T1 @ T2 @ ...`` (batched by broadcasting)."""
-    out = Ts[0]
-    for T in Ts[1:]:
-        out = out @ T
-    return out
-
-
 def invert(T, rigid: bool | None = None) -> np.ndarray:
     """Inverse of ``(..., 4, 4)`` transforms.
 
@@ -283,8 +275,3 @@ def blocks(T) -> Blocks:
     """Split ``(..., 4, 4)`` into the seed's 7.2.4 functional blocks."""
     T = as_array(T, (4, 4), "blocks")
     return Blocks(T[..., :3, :3].copy(), T[..., :3, 3].copy(), T[..., 3, :3].copy(), T[..., 3, 3].copy())
-
-
-def validate_pose(T, what: str = "pose") -> np.ndarray:
-    """Check a rigid pose (orthonormal, det ±1) and return it as float64."""
-    return check_rigid(T, what)

@@ -316,7 +316,7 @@ class FrameTree:
     def joints(self) -> dict[str, JointLike]:
         """Joint name → joint object, in the order their frames were added."""
         out: dict[str, JointLike] = {}
-        for n, j in self._joint.items():
+        for j in self._joint.values():
             if j is not None and j.name not in out:
                 out[j.name] = j
         return out

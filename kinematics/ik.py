@@ -94,6 +94,8 @@ def _lm_single(ch, target: np.ndarray, q: np.ndarray, lo, hi, tol2: tuple[float,
     cost = float(e @ e)
     lam, steps = lam0, 0
     d = q.shape[0] + 1
+    if float(e[:3] @ e[:3]) <= tol2[0] and float(e[3:] @ e[3:]) <= tol2[1]:
+        return q, e, True, 0  # the start already solves it
     for steps in range(1, max_iter + 1):
         A = J.T @ J
         A.flat[::d] *= 1.0 + lam

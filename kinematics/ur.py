@@ -17,7 +17,6 @@ wrist 1, wrist 2, wrist 3.
 from __future__ import annotations
 
 import configparser
-import os
 import re
 from dataclasses import dataclass, field
 
@@ -141,8 +140,8 @@ def model(name: str, tcp_offset=None, calibration=None):
     rows = dh_params(key, cal)
     t = FrameTree("base")
     t.add_frame("base_link", "base", rot_z(np.pi))
-    robot = robot_from_dh(rows, base="base", link_names=[f"link{i}" for i in range(1, 7)],
-                          joint_names=list(JOINT_NAMES), limits=[(-LIMIT, LIMIT)] * 6, name=key, tree=t)
+    robot_from_dh(rows, base="base", link_names=[f"link{i}" for i in range(1, 7)],  # fills the tree t
+                  joint_names=list(JOINT_NAMES), limits=[(-LIMIT, LIMIT)] * 6, name=key, tree=t)
     t.add_frame("tool0", "link6")
     T_flange_tool0 = np.eye(4)
     T_flange_tool0[:3, :3] = rpy_to_matrix([np.pi / 2, 0, np.pi / 2])

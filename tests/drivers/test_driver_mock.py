@@ -1,7 +1,6 @@
 """URDriver against mocked ur_rtde interfaces: every method and fault, values checked by hand."""
 import socket
 import sys
-import threading
 import time
 
 import numpy as np

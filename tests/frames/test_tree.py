@@ -6,7 +6,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 from scipy.spatial.transform import Rotation
 
-from frames import FrameTree, rot_z, translation
+from frames import FrameTree, translation
 from frames.errors import (CycleError, DuplicateFrameError, FrameError, InvalidTransformError, UnknownFrameError,
                            UnknownJointError)
 

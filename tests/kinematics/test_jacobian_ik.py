@@ -114,12 +114,20 @@ def test_numerical_ik_respects_limits_and_reports_failure():
     far[:3, 3] = [2.0, 0, 0]
     res = r.ik(far, restarts=2)
     assert not res.success and res.position_error > 0.5 and np.all(np.isfinite(res.q))
-    # A tight limit that excludes every solution: success must be False, never a clipped lie.
+    # The start is a solution: no step at all.
     q = np.array([0.5, -1.0, 1.0, -1.0, 1.0, 0.2])
     T = r.fk(q)
-    r.limits  # read-only view
     res = r.ik(T, q0=q)
-    assert res.success
+    assert res.success and res.iterations == 0 and np.array_equal(res.q, q)
+    # Tight limits that exclude every solution of T: success must be False and the answer inside
+    # the limits — never a clipped lie.
+    rows = ur.dh_params("ur5e")[:, :3]
+    tight = Robot.from_dh(rows, limits=[(1.0, 1.2)] + [(-2 * np.pi, 2 * np.pi)] * 5)
+    sols = ur.ik("ur5e", T)
+    assert not np.any((sols.q[sols.valid, 0] >= 1.0) & (sols.q[sols.valid, 0] <= 1.2))
+    res = tight.ik(T, restarts=3)
+    assert not res.success
+    assert tight.within_limits(res.q)
 
 
 def test_jacobian_prismatic_mimic_branches(rng):
