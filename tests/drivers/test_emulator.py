@@ -135,3 +135,29 @@ def test_trajectory_file_and_noise(tmp_path):
     assert dp < 1e-12
     np.savez(tmp_path / "traj.npz", q=q)
     assert np.array_equal(RTDESimulator("ur5e", trajectory=tmp_path / "traj.npz").trajectory, q)
+
+
+def test_framekin_sim_command(tmp_path):
+    # The README's way: `framekin sim ur5e --host 127.0.0.N` in another process, then a driver.
+    import subprocess
+    import sys
+    from drivers.ur import probe
+    host = free_loopback_host()
+    proc = subprocess.Popen([sys.executable, "-m", "framekin", "sim", "ur5e", "--host", host],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 30
+        while True:
+            try:
+                probe(host, timeout=0.5)
+                break
+            except DriverConnectionError:
+                if time.monotonic() > deadline or proc.poll() is not None:
+                    raise
+                time.sleep(0.1)
+        with URDriver(host, "ur5e") as d:
+            assert d.compare().position_error < 1e-9
+    finally:
+        proc.terminate()
+        proc.wait(timeout=10)
+    assert "RTDE emulator of a ur5e" in proc.stdout.read()
