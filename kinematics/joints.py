@@ -136,7 +136,7 @@ class Fixed(Joint):
     kind = "fixed"
     dof = 0
 
-    def __init__(self, name: str) -> None:
+    def __init__(self, name: str = "fixed") -> None:
         super().__init__(name)
 
     def transform(self, q=0.0) -> np.ndarray:

@@ -211,3 +211,16 @@ def test_editing_the_tree_recompiles_chains():
     r.tree.set_pose("tool0", pose_to_matrix([0, 0, 0.1, 0, 0, 0]))  # e.g. a tool mounted later
     after = r.fk(np.zeros(6))
     np.testing.assert_allclose(after, before @ pose_to_matrix([0, 0, 0.1, 0, 0, 0]), atol=1e-15)
+
+
+def test_joint_transforms_batched_against_hand_values():
+    from kinematics import Fixed
+    j = Revolute("j", [0, 0, 2], point=[1, 0, 0])
+    T = j.transform(np.array([[0.0, np.pi / 2], [np.pi, -np.pi / 2]]))
+    assert T.shape == (2, 2, 4, 4)
+    # A quarter turn about the vertical line through (1, 0, 0) takes the origin to (1, -1, 0).
+    np.testing.assert_allclose(T[0, 1] @ [0, 0, 0, 1], [1, -1, 0, 1], atol=1e-15)
+    np.testing.assert_allclose(T[1, 0] @ [0, 0, 0, 1], [2, 0, 0, 1], atol=1e-15)
+    P = Prismatic("p", [0, 3, 4]).transform([0.5, 1.0])
+    np.testing.assert_allclose(P[:, :3, 3], [[0, 0.3, 0.4], [0, 0.6, 0.8]], atol=1e-15)
+    np.testing.assert_array_equal(Fixed().transform(np.zeros(3)), np.broadcast_to(np.eye(4), (3, 4, 4)))
