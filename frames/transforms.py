@@ -16,7 +16,7 @@ from .errors import InvalidTransformError
 __all__ = [
     "identity", "translation", "scaling", "rot_x", "rot_y", "rot_z", "axis_angle",
     "rotation_about_line", "align_z", "coordinate_change", "invert", "apply", "blocks",
-    "Blocks", "skew", "rodrigues",
+    "Blocks", "skew", "rodrigues", "rigid_inverse",
 ]
 
 
@@ -200,6 +200,16 @@ def coordinate_change(origin, x_axis, y_axis, z_axis) -> np.ndarray:
     return T
 
 
+def rigid_inverse(T: np.ndarray) -> np.ndarray:
+    """``[Rᵀ, −Rᵀt]`` for rigid ``(..., 4, 4)`` (no checks: for callers that know T is rigid)."""
+    out = np.zeros_like(T)
+    Rt = np.swapaxes(T[..., :3, :3], -1, -2)
+    out[..., :3, :3] = Rt
+    out[..., :3, 3] = -(Rt @ T[..., :3, 3:4])[..., 0]
+    out[..., 3, 3] = 1.0
+    return out
+
+
 def invert(T, rigid: bool | None = None) -> np.ndarray:
     """Inverse of ``(..., 4, 4)`` transforms.
 
@@ -213,12 +223,7 @@ def invert(T, rigid: bool | None = None) -> np.ndarray:
         rigid = bool(np.all(orthonormal_error(R) < ORTHONORMAL_TOL)) and bool(
             np.all(T[..., 3, :] == (0.0, 0.0, 0.0, 1.0)))
     if rigid:
-        Rt = np.swapaxes(T[..., :3, :3], -1, -2)
-        out = np.zeros_like(T)
-        out[..., :3, :3] = Rt
-        out[..., :3, 3] = -np.einsum("...ij,...j->...i", Rt, T[..., :3, 3])
-        out[..., 3, 3] = 1.0
-        return out
+        return rigid_inverse(T)
     det = np.linalg.det(T)
     if np.any(np.abs(det) < 1e-300):
         raise InvalidTransformError("invert: singular matrix (det = 0), expected an invertible transform")

@@ -20,7 +20,7 @@ import numpy as np
 
 from ._checks import ORTHONORMAL_TOL, as_array, check_rigid
 from .errors import CycleError, DuplicateFrameError, FrameError, InvalidTransformError, UnknownFrameError, UnknownJointError
-from .transforms import _apply_unchecked
+from .transforms import _apply_unchecked, rigid_inverse
 
 __all__ = ["FrameTree", "JointLike"]
 
@@ -34,16 +34,6 @@ class JointLike(Protocol):
     name: str
 
     def transform(self, q: Any) -> np.ndarray: ...
-
-
-def rigid_inverse(T: np.ndarray) -> np.ndarray:
-    """``[Rᵀ, −Rᵀt]`` for rigid ``(..., 4, 4)`` (no checks; every edge here is rigid)."""
-    out = np.zeros_like(T)
-    Rt = np.swapaxes(T[..., :3, :3], -1, -2)
-    out[..., :3, :3] = Rt
-    out[..., :3, 3] = -(Rt @ T[..., :3, 3:4])[..., 0]
-    out[..., 3, 3] = 1.0
-    return out
 
 
 def _check_pose(pose, name: str) -> np.ndarray:

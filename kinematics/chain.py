@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from frames.transforms import align_z
-from frames.tree import rigid_inverse
+from frames.transforms import rigid_inverse
 
 from .joints import Prismatic, Revolute
 

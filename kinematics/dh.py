@@ -15,7 +15,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from frames import FrameTree, rot_x, rot_z, translation
-from frames.tree import rigid_inverse
+from frames.transforms import rigid_inverse
 
 from .errors import KinematicsError
 from .joints import Revolute

@@ -50,9 +50,7 @@ def _error(T: np.ndarray, target: np.ndarray) -> np.ndarray:
 
 
 def _sample(robot, n: int, rng) -> np.ndarray:
-    lo = np.where(np.isfinite(robot.limits[:, 0]), robot.limits[:, 0], -np.pi)
-    hi = np.where(np.isfinite(robot.limits[:, 1]), robot.limits[:, 1], np.pi)
-    return rng.uniform(lo, hi, size=(n, robot.dof))
+    return rng.uniform(*robot.sampling_limits(), size=(n, robot.dof))
 
 
 def newton_refine(robot, q: np.ndarray, target: np.ndarray, frame: str | None = None,

@@ -27,7 +27,7 @@ def _limits(limits, name: str) -> tuple[float, float] | None:
     if limits is None:
         return None
     lo, hi = (float(x) for x in limits)
-    if not (np.isfinite(lo) or np.isinf(lo)) or np.isnan(lo) or np.isnan(hi) or lo > hi:
+    if np.isnan(lo) or np.isnan(hi) or lo > hi:
         raise KinematicsError(f"joint {name!r}: limits {limits!r} must be (lower, upper) with lower <= upper")
     return lo, hi
 

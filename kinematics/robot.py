@@ -116,6 +116,11 @@ class Robot:
             raise JointValueError(f"robot {self.name!r}: q contains NaN or infinity (first at index {tuple(bad)})")
         return a
 
+    def sampling_limits(self) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper bounds to sample joints from: the limits, ±π for continuous joints."""
+        lo, hi = self.limits[:, 0], self.limits[:, 1]
+        return np.where(np.isfinite(lo), lo, -np.pi), np.where(np.isfinite(hi), hi, np.pi)
+
     def within_limits(self, q, tol: float = 0.0) -> np.ndarray:
         """True where every joint of ``q (..., dof)`` lies within its limits (± ``tol``)."""
         q = self.check_q(q)

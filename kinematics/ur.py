@@ -25,7 +25,7 @@ import numpy as np
 from frames import FrameTree, rot_z
 from frames._checks import read_text
 from frames.rotations import pose_to_matrix, rpy_to_matrix
-from frames.tree import rigid_inverse
+from frames.transforms import rigid_inverse
 
 from .dh import robot_from_dh
 from .errors import KinematicsError, ModelError

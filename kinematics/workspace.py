@@ -26,21 +26,15 @@ __all__ = ["sample_joints", "grid_joints", "manipulability", "ReachabilityMap", 
 CHUNK = 100_000
 
 
-def _span(robot) -> tuple[np.ndarray, np.ndarray]:
-    lo = np.where(np.isfinite(robot.limits[:, 0]), robot.limits[:, 0], -np.pi)
-    hi = np.where(np.isfinite(robot.limits[:, 1]), robot.limits[:, 1], np.pi)
-    return lo, hi
-
-
 def sample_joints(robot, n: int, seed: int = 0, chunk_index: int = 0) -> np.ndarray:
     """``n`` configurations uniform within the limits (continuous joints: ±π), from ``rng([seed, chunk_index])``."""
-    lo, hi = _span(robot)
+    lo, hi = robot.sampling_limits()
     return np.random.default_rng([seed, chunk_index]).uniform(lo, hi, size=(n, robot.dof))
 
 
 def grid_joints(robot, steps) -> np.ndarray:
     """A regular grid over the limits: ``steps`` values per joint (an int or one per joint)."""
-    lo, hi = _span(robot)
+    lo, hi = robot.sampling_limits()
     steps = np.broadcast_to(np.asarray(steps, int), (robot.dof,))
     axes = [np.linspace(a, b, int(k)) for a, b, k in zip(lo, hi, steps)]
     return np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, robot.dof)
