@@ -1,19 +1,44 @@
 """Input checks used once at the public boundary (never inside hot loops)."""
 from __future__ import annotations
 
+import os
+import stat
+from typing import Any
+
 import numpy as np
+import numpy.typing as npt
 
 from .errors import InvalidTransformError
 
 ORTHONORMAL_TOL = 1e-9
+MAX_INPUT_BYTES = 256 * 2**20  # input files larger than this are refused before they are read
 
 
-def as_array(x, tail: tuple[int, ...], what: str) -> np.ndarray:
-    """Return ``x`` as float64 with trailing shape ``tail``; reject NaN/inf."""
+def as_float_array(x: Any, what: str, error: type[Exception] = InvalidTransformError) -> np.ndarray:
+    """``x`` as a float64 array; complex numbers, strings and non-numbers raise ``error``.
+
+    numpy would silently drop an imaginary part or parse ``"1.5"``; both are mistakes here.
+    """
+    if isinstance(x, np.ndarray) and x.dtype == np.float64:
+        return x
     try:
-        a = np.asarray(x, dtype=np.float64)
+        raw = np.asarray(x)
+    except (TypeError, ValueError) as exc:  # ragged nested lists
+        raise error(f"{what}: not an array of numbers ({exc})") from None
+    kind = raw.dtype.kind
+    if kind == "c":
+        raise error(f"{what}: complex values {raw.tolist()!r}, expected real numbers")
+    if kind in "USV":
+        raise error(f"{what}: {raw.tolist()!r} is text, expected numbers")
+    try:
+        return np.asarray(raw, dtype=np.float64)
     except (TypeError, ValueError) as exc:
-        raise InvalidTransformError(f"{what}: not numeric ({exc})") from None
+        raise error(f"{what}: not numeric ({exc})") from None
+
+
+def as_array(x: Any, tail: tuple[int, ...], what: str) -> np.ndarray:
+    """Return ``x`` as float64 with trailing shape ``tail``; reject NaN/inf."""
+    a = as_float_array(x, what)
     n = len(tail)
     if a.ndim < n or a.shape[a.ndim - n:] != tail:
         want = "(..., " + ", ".join(map(str, tail)) + ")"
@@ -23,43 +48,52 @@ def as_array(x, tail: tuple[int, ...], what: str) -> np.ndarray:
     return a
 
 
-def as_angle(x, what: str = "angle") -> np.ndarray:
-    """Return ``x`` as a float64 array of finite angles (any shape)."""
-    try:
-        a = np.asarray(x, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise InvalidTransformError(f"{what}: not numeric ({exc})") from None
+def as_finite_array(x: Any, what: str) -> np.ndarray:
+    """Return ``x`` as a float64 array of finite numbers (any shape): angles, scale factors."""
+    a = as_float_array(x, what)
     if not np.all(np.isfinite(a)):
         raise InvalidTransformError(f"{what}: contains NaN or infinity")
     return a
 
 
-def unit(v, what: str = "axis") -> np.ndarray:
+def scaled_norm(a: np.ndarray) -> np.ndarray:
+    """Euclidean norm over the last axis without overflow or underflow (scales by max |a| first).
+
+    ``np.linalg.norm`` squares the entries, so a vector of norm 1e200 gives inf and one of
+    norm 1e-200 gives 0.
+    """
+    m = np.max(np.abs(a), axis=-1, keepdims=True)
+    safe = np.where(m > 0, m, 1.0)
+    return (m * np.linalg.norm(a / safe, axis=-1, keepdims=True))[..., 0]
+
+
+def unit(v: Any, what: str = "axis") -> np.ndarray:
     """Normalize vectors ``(..., 3)``; a zero-length vector is an error."""
     a = as_array(v, (3,), what)
-    n = np.linalg.norm(a, axis=-1, keepdims=True)
-    if np.any(n < 1e-12):
+    m = np.max(np.abs(a), axis=-1, keepdims=True) if a.size else np.ones(a.shape[:-1] + (1,))
+    if np.any(m == 0):
         raise InvalidTransformError(f"{what}: zero-length vector {a.tolist()}, expected a direction")
-    return a / n
+    s = a / m  # scaled first: the norm of s is in [1, √3], so it neither overflows nor underflows
+    return s / np.linalg.norm(s, axis=-1, keepdims=True)
 
 
-def orthonormal_error(R: np.ndarray) -> np.ndarray:
+def orthonormal_error(R: npt.NDArray[np.float64]) -> np.ndarray:
     """Largest entry of ``|Rᵀ R − I|`` over the trailing 3×3 (batched)."""
     g = np.swapaxes(R, -1, -2) @ R
     return np.abs(g - np.eye(3)).max(axis=(-2, -1))
 
 
-def check_rigid(T, what: str = "pose", allow_reflection: bool = True) -> np.ndarray:
+def check_rigid(T: Any, what: str = "pose", allow_reflection: bool = True) -> np.ndarray:
     """Validate ``(..., 4, 4)`` rigid transforms: orthonormal 3×3, last row 0 0 0 1."""
     T = as_array(T, (4, 4), what)
+    bottom = np.abs(T[..., 3, :] - (0.0, 0.0, 0.0, 1.0)).max() if T.size else 0.0
+    if bottom > ORTHONORMAL_TOL:
+        raise InvalidTransformError(f"{what}: last row must be [0, 0, 0, 1] (off by {bottom:.3g})")
     err = orthonormal_error(T[..., :3, :3])
     worst = float(np.max(err)) if err.size else 0.0
     if worst > ORTHONORMAL_TOL:
         raise InvalidTransformError(
             f"{what}: rotation part is not orthonormal (max |RᵀR − I| = {worst:.3g}, tolerance {ORTHONORMAL_TOL:g})")
-    bottom = np.abs(T[..., 3, :] - (0.0, 0.0, 0.0, 1.0)).max() if T.size else 0.0
-    if bottom > ORTHONORMAL_TOL:
-        raise InvalidTransformError(f"{what}: last row must be [0, 0, 0, 1] (off by {bottom:.3g})")
     if not allow_reflection:
         d = np.linalg.det(T[..., :3, :3])
         if np.any(d < 0):
@@ -67,11 +101,34 @@ def check_rigid(T, what: str = "pose", allow_reflection: bool = True) -> np.ndar
     return T
 
 
-def read_text(path, error: type[Exception], what: str) -> str:
-    """The text of ``path``, or ``error`` saying which ``what`` file could not be read and why."""
-    import os
+def read_bytes(path: Any, error: type[Exception], what: str, limit: int = MAX_INPUT_BYTES) -> bytes:
+    """The bytes of a regular file ``path``, or ``error`` saying why it cannot be read.
+
+    Devices, pipes, folders and files over ``limit`` bytes are refused before any read
+    (reading ``/dev/zero`` would never end).
+    """
+    p = os.fspath(path)
     try:
-        with open(path, encoding="utf-8") as fh:
-            return fh.read()
+        st = os.stat(p)
     except OSError as exc:
-        raise error(f"cannot read {what} file {os.fspath(path)!r}: {exc.strerror}") from None
+        raise error(f"cannot read {what} file {p!r}: {exc.strerror}") from None
+    except (TypeError, ValueError) as exc:
+        raise error(f"{what} file name {p!r} is not a usable path ({exc})") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise error(f"{what} file {p!r} is not a regular file (a folder, device or pipe)")
+    if st.st_size > limit:
+        raise error(f"{what} file {p!r} is {st.st_size:,} bytes; the limit is {limit:,}")
+    try:
+        with open(p, "rb") as fh:
+            return fh.read(limit + 1)
+    except OSError as exc:
+        raise error(f"cannot read {what} file {p!r}: {exc.strerror}") from None
+
+
+def read_text(path: Any, error: type[Exception], what: str) -> str:
+    """The UTF-8 text of ``path``, or ``error`` saying which ``what`` file could not be read and why."""
+    data = read_bytes(path, error, what)
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise error(f"{what} file {os.fspath(path)!r} is not UTF-8 text (byte {exc.start}: {exc.reason})") from None

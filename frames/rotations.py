@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._checks import ORTHONORMAL_TOL, as_array, orthonormal_error
+from ._checks import ORTHONORMAL_TOL, as_array, orthonormal_error, scaled_norm
 from .errors import InvalidTransformError
 from .transforms import identity, skew
 
@@ -54,7 +54,27 @@ def rotvec_to_matrix(rotvec) -> np.ndarray:
     This is the seed's 7.2.3 ``M = Â + cosθ(I − Â) + sinθ·A*`` with ``K = θ·A*``.
     """
     v = as_array(rotvec, (3,), "rotation vector")
-    theta = np.linalg.norm(v, axis=-1)
+    flat = v.reshape(-1, 3)
+    out = np.empty((len(flat), 3, 3))
+    for s in range(0, len(flat), _CHUNK):  # chunks keep the temporaries small at any batch size
+        out[s:s + _CHUNK] = _rotvec_to_matrix(flat[s:s + _CHUNK])
+    return out.reshape(v.shape[:-1] + (3, 3))
+
+
+_CHUNK = 16384
+
+
+def _rotvec_to_matrix(v: np.ndarray) -> np.ndarray:
+    # The angle only matters modulo 2π; a huge vector keeps its direction and loses nothing here.
+    theta = scaled_norm(v)
+    big = theta > 1e6
+    if big.any():  # reduce the angle first so that θ² and K² stay finite
+        axis = v[big] / theta[big, None]
+        th = np.mod(theta[big], 2 * np.pi)
+        v = v.copy()
+        v[big] = axis * th[:, None]
+        theta = theta.copy()
+        theta[big] = th
     a, b = _sinc_terms(theta)
     K = skew(v)
     return np.eye(3) + a[..., None, None] * K + b[..., None, None] * (K @ K)
@@ -98,7 +118,7 @@ def _matrix_to_quat(R: np.ndarray) -> np.ndarray:
 
 def _unit_quat(quat) -> np.ndarray:
     q = as_array(quat, (4,), "quaternion (x, y, z, w)")
-    n = np.linalg.norm(q, axis=-1, keepdims=True)
+    n = scaled_norm(q)[..., None]
     if np.any(n < 1e-12):
         raise InvalidTransformError("quaternion: zero norm, expected (x, y, z, w) with |q| = 1")
     return q / n
@@ -134,7 +154,11 @@ def _quat_to_rotvec(q: np.ndarray) -> np.ndarray:
 def rotvec_to_quat(rotvec) -> np.ndarray:
     """Rotation vector to quaternion ``(x, y, z, w)``, ``w ≥ 0``."""
     v = as_array(rotvec, (3,), "rotation vector")
-    theta = np.linalg.norm(v, axis=-1)
+    theta = scaled_norm(v)
+    big = theta > 1e6
+    if np.any(big):  # the angle modulo 4π (a quaternion's period), direction kept
+        v = np.where(big[..., None], v / np.where(big, theta, 1.0)[..., None] * np.mod(theta, 4 * np.pi)[..., None], v)
+        theta = np.where(big, np.mod(theta, 4 * np.pi), theta)
     small = theta < _SMALL
     t = np.where(small, 1.0, theta)
     half = np.where(small, 0.5 - theta * theta / 48.0, np.sin(t / 2) / t)

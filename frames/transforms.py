@@ -10,7 +10,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ._checks import as_angle, as_array, orthonormal_error, unit, ORTHONORMAL_TOL
+from ._checks import ORTHONORMAL_TOL, as_array, as_finite_array, orthonormal_error, scaled_norm, unit
 from .errors import InvalidTransformError
 
 __all__ = [
@@ -52,7 +52,7 @@ def scaling(s, fixed_point=None) -> np.ndarray:
         Scale factors (a scalar scales uniformly). Zero would collapse space and is rejected.
     fixed_point : array_like, shape (..., 3), optional
     """
-    s = as_angle(s, "scale factors")
+    s = as_finite_array(s, "scale factors")
     if s.ndim == 0 or s.shape[-1] != 3:
         s = np.repeat(s[..., None], 3, axis=-1)
     if np.any(s == 0):
@@ -67,7 +67,7 @@ def scaling(s, fixed_point=None) -> np.ndarray:
 
 def _axis_rotation(angle, i: int, j: int) -> np.ndarray:
     # Rotation in the (i, j) plane, positive by the right-hand rule (seed 7.2.1 (3)).
-    a = as_angle(angle)
+    a = as_finite_array(angle, "angle")
     c, s = np.cos(a), np.sin(a)
     T = identity(a.shape)
     T[..., i, i] = c
@@ -124,7 +124,7 @@ def axis_angle(axis, angle, point=None) -> np.ndarray:
         A point on the axis (the origin when omitted).
     """
     a = unit(axis, "axis_angle axis")
-    th = as_angle(angle, "axis_angle angle")
+    th = as_finite_array(angle, "axis_angle angle")
     shape = np.broadcast_shapes(a.shape[:-1], th.shape)
     T = identity(shape)
     M = rodrigues(a, th)
@@ -140,7 +140,7 @@ def rotation_about_line(p1, p2, angle) -> np.ndarray:
     """Rotation about the line from ``p1`` to ``p2``, axis ``(P2 − P1)/|P2 − P1|`` (7.2.3)."""
     p1 = as_array(p1, (3,), "rotation_about_line p1")
     p2 = as_array(p2, (3,), "rotation_about_line p2")
-    if np.any(np.linalg.norm(p2 - p1, axis=-1) < 1e-12):
+    if np.any(np.all(p2 == p1, axis=-1)):
         raise InvalidTransformError(f"rotation_about_line: P1 == P2 == {p1.tolist()}, expected two distinct points")
     return axis_angle(p2 - p1, angle, point=p1)
 
@@ -153,10 +153,8 @@ def align_z(v) -> np.ndarray:
     formula divides by zero; any α then leaves V fixed, and α = 0 is used.
     Returned in column form (``align_z(v) @ v`` is ``|V|·ẑ``), i.e. ``Ry(β) @ Rx(α)``.
     """
-    v = as_array(v, (3,), "align_z vector")
-    n = np.linalg.norm(v, axis=-1)
-    if np.any(n < 1e-12):
-        raise InvalidTransformError(f"align_z: zero-length vector {v.tolist()}, expected a direction")
+    v = unit(v, "align_z vector")  # the angles depend on the direction only; scaling first avoids overflow
+    n = np.ones(v.shape[:-1])
     a, b, c = v[..., 0], v[..., 1], v[..., 2]
     r = np.hypot(b, c)
     along_x = r < 1e-15 * n

@@ -18,7 +18,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from ._checks import ORTHONORMAL_TOL, as_array, check_rigid
+from ._checks import ORTHONORMAL_TOL, as_array, as_finite_array, check_rigid
 from .errors import CycleError, DuplicateFrameError, FrameError, InvalidTransformError, UnknownFrameError, UnknownJointError
 from .transforms import _apply_unchecked, rigid_inverse
 
@@ -29,11 +29,23 @@ _EYE4.flags.writeable = False
 
 
 class JointLike(Protocol):
-    """What an edge needs of a joint: a name and a batched ``transform(q)``."""
+    """What a tree edge (and a compiled chain) uses of a joint.
+
+    ``name``; ``dof`` (0 for a fixed joint, 1 otherwise); ``mimic``: ``None`` or
+    ``(source_joint, multiplier, offset)``, the joint then takes
+    ``multiplier·q[source] + offset``; ``limits``: ``None`` or ``(lower, upper)``;
+    a batched ``transform(q)`` → ``(..., 4, 4)``; ``to_dict()`` for saving (its
+    ``"type"`` must be registered with :func:`frames.tree_io.register_joint_type`).
+    """
 
     name: str
+    dof: int
+    mimic: tuple[str, float, float] | None
+    limits: tuple[float, float] | None
 
     def transform(self, q: Any) -> np.ndarray: ...
+
+    def to_dict(self) -> dict[str, Any]: ...
 
 
 def _check_pose(pose, name: str) -> np.ndarray:
@@ -48,12 +60,20 @@ def _check_pose(pose, name: str) -> np.ndarray:
         d = abs(r0[i] * r0[j] + r1[i] * r1[j] + r2[i] * r2[j] - (1.0 if i == j else 0.0))
         if d > worst:
             worst = d
-    finite = math.isfinite(sum(r0) + sum(r1) + sum(r2))
+    finite = all(math.isfinite(x) for x in r0 + r1 + r2)  # entry by entry: a sum of finite values can overflow
     if not (worst <= ORTHONORMAL_TOL and finite and r3 == [0.0, 0.0, 0.0, 1.0]):
         check_rigid(a, f"pose of frame {name!r}")  # raises with the precise reason
         raise InvalidTransformError(f"pose of frame {name!r}: last row must be exactly [0, 0, 0, 1], got {r3}")
     a.flags.writeable = False
     return a
+
+
+def _check_joint(joint: Any, frame: str) -> None:
+    """A joint must provide the whole :class:`JointLike` protocol (checked once, when added)."""
+    missing = [a for a in ("name", "dof", "mimic", "limits", "transform") if not hasattr(joint, a)]
+    if missing or not callable(joint.transform):
+        raise FrameError(f"frame {frame!r}: joint {joint!r} lacks {missing or ['a callable transform']} "
+                         "(see frames.tree.JointLike)")
 
 
 def _pose_from_axes(name: str, origin, axes) -> np.ndarray:
@@ -113,7 +133,7 @@ class FrameTree:
         self._lock = threading.RLock()
 
     # ----------------------------------------------------------------- structure
-    def _need(self, name: str) -> None:
+    def _require_frame(self, name: str) -> None:
         if name not in self._parent:
             raise UnknownFrameError(name, self._parent)
 
@@ -137,12 +157,12 @@ class FrameTree:
             P = _check_pose(pose, name)
             if P.ndim != 2:
                 raise InvalidTransformError(f"pose of frame {name!r}: expected one 4×4, got shape {P.shape}")
-        if joint is not None and not callable(getattr(joint, "transform", None)):
-            raise FrameError(f"frame {name!r}: joint {joint!r} has no transform(q) method")
+        if joint is not None:
+            _check_joint(joint, name)
         with self._lock:
             if name in self._parent:
                 raise DuplicateFrameError(f"frame {name!r} already exists (parent {self._parent[name]!r})")
-            self._need(parent)
+            self._require_frame(parent)
             self._parent[name] = parent
             self._children[name] = []
             self._children[parent].append(name)
@@ -156,7 +176,7 @@ class FrameTree:
         """Replace the fixed pose of ``name`` in its parent; only its subtree is recomputed."""
         P = _check_pose(pose, name)
         with self._lock:
-            self._need(name)
+            self._require_frame(name)
             if name == self.root:
                 raise FrameError(f"the root frame {name!r} has no pose to set")
             self._pose[name] = P
@@ -166,16 +186,23 @@ class FrameTree:
     def set_joints(self, values: Mapping[str, Any]) -> None:
         """Store joint values used by lookups that pass no ``joints`` (default 0)."""
         with self._lock:
-            for j in values:
-                if j not in self._joint_frames:
-                    raise UnknownJointError(j, self._joint_frames)
-            for j, v in values.items():
-                v = np.asarray(v, dtype=np.float64)
-                if not np.all(np.isfinite(v)):
-                    raise InvalidTransformError(f"joint {j!r}: value {v.tolist()} is not finite")
+            checked = self._check_joint_values(values)  # all checked before any is stored
+            for j, v in checked.items():
                 self._values[j] = v
                 for f in self._joint_frames[j]:
                     self._invalidate(f)
+
+    def _check_joint_values(self, values: Mapping[str, Any]) -> dict[str, np.ndarray]:
+        """Joint name → float64 array; unknown joints and non-finite values raise."""
+        if not isinstance(values, Mapping):
+            raise FrameError(f"joint values must be a mapping joint name -> value, got {type(values).__name__}")
+        out = {}
+        for j, v in values.items():
+            if j not in self._joint_frames:
+                raise UnknownJointError(j, self._joint_frames)
+            a = as_finite_array(v, f"joint {j!r} value")
+            out[j] = a
+        return out
 
     @property
     def joint_values(self) -> dict[str, Any]:
@@ -186,7 +213,7 @@ class FrameTree:
     def remove(self, name: str, recursive: bool = False) -> None:
         """Remove ``name``; with children, only when ``recursive`` (the subtree goes too)."""
         with self._lock:
-            self._need(name)
+            self._require_frame(name)
             if name == self.root:
                 raise FrameError(f"cannot remove the root frame {name!r}")
             if self._children[name] and not recursive:
@@ -215,8 +242,8 @@ class FrameTree:
         ``keep_world_pose`` the pose is recomputed so the frame stays put in the root.
         """
         with self._lock:
-            self._need(name)
-            self._need(new_parent)
+            self._require_frame(name)
+            self._require_frame(new_parent)
             if name == self.root:
                 raise CycleError(f"cannot reparent the root frame {name!r}")
             a = new_parent
@@ -239,37 +266,43 @@ class FrameTree:
 
     def parent(self, name: str) -> str | None:
         """Name of the parent frame (``None`` for the root)."""
-        self._need(name)
-        return self._parent[name]
+        with self._lock:
+            self._require_frame(name)
+            return self._parent[name]
 
     def children(self, name: str) -> list[str]:
         """Names of the direct children, in insertion order."""
-        self._need(name)
-        return list(self._children[name])
+        with self._lock:
+            self._require_frame(name)
+            return list(self._children[name])
 
     def pose(self, name: str) -> np.ndarray:
         """The fixed pose of ``name`` in its parent (before its joint)."""
-        self._need(name)
-        return self._pose[name].copy()
+        with self._lock:
+            self._require_frame(name)
+            return self._pose[name].copy()
 
     def joint(self, name: str) -> JointLike | None:
         """The joint on the edge into ``name``, if any."""
-        self._need(name)
-        return self._joint[name]
+        with self._lock:
+            self._require_frame(name)
+            return self._joint[name]
 
     def ancestors(self, name: str) -> list[str]:
         """``name`` and its ancestors up to the root."""
-        self._need(name)
-        out = []
-        a: str | None = name
-        while a is not None:
-            out.append(a)
-            a = self._parent[a]
-        return out
+        with self._lock:
+            self._require_frame(name)
+            out = []
+            a: str | None = name
+            while a is not None:
+                out.append(a)
+                a = self._parent[a]
+            return out
 
     def path(self, source: str, target: str) -> list[str]:
         """Frames from ``source`` up to the common ancestor and down to ``target``."""
-        up, down = self._split_path(source, target)
+        with self._lock:
+            up, down = self._split_path(source, target)
         return up + down[::-1][1:]
 
     def _split_path(self, source: str, target: str) -> tuple[list[str], list[str]]:
@@ -285,19 +318,46 @@ class FrameTree:
         down = b[: b.index(lca) + 1]
         return up, down
 
+    def parent_first(self) -> list[str]:
+        """Every frame but the root, each after its parent, otherwise in insertion order.
+
+        Insertion order alone is not enough: after :meth:`reparent` a frame may come
+        before its new parent.
+        """
+        with self._lock:
+            done = {self.root}
+            waiting: dict[str, list[str]] = {}
+            out: list[str] = []
+            for n in self._parent:
+                if n == self.root:
+                    continue
+                p = self._parent[n]
+                if p not in done:
+                    waiting.setdefault(p, []).append(n)
+                    continue
+                stack = [n]
+                while stack:
+                    x = stack.pop()
+                    out.append(x)
+                    done.add(x)
+                    stack.extend(reversed(waiting.pop(x, [])))
+            return out
+
     @property
     def names(self) -> list[str]:
         """All frame names, root first, in insertion order."""
-        return list(self._parent)
+        with self._lock:
+            return list(self._parent)
 
     def __contains__(self, name: object) -> bool:
         return name in self._parent
 
     def __iter__(self) -> Iterator[str]:
-        return iter(list(self._parent))
+        return iter(self.names)  # a snapshot: edits while iterating do not disturb it
 
     def __len__(self) -> int:
-        return len(self._parent)
+        with self._lock:
+            return len(self._parent)
 
     def __repr__(self) -> str:
         return f"FrameTree(root={self.root!r}, frames={len(self)}, joints={len(self._joint_frames)})"
@@ -306,9 +366,10 @@ class FrameTree:
     def joints(self) -> dict[str, JointLike]:
         """Joint name → joint object, in the order their frames were added."""
         out: dict[str, JointLike] = {}
-        for j in self._joint.values():
-            if j is not None and j.name not in out:
-                out[j.name] = j
+        with self._lock:
+            for j in self._joint.values():
+                if j is not None and j.name not in out:
+                    out[j.name] = j
         return out
 
     # ------------------------------------------------------------------ caching
@@ -323,7 +384,7 @@ class FrameTree:
                 stack.extend(children[n])
 
     def _joint_transform(self, joint: JointLike, values: Mapping[str, Any]) -> np.ndarray:
-        mimic = getattr(joint, "mimic", None)
+        mimic = joint.mimic
         if mimic is not None:
             src, mult, off = mimic
             q = mult * np.asarray(values.get(src, self._values.get(src, 0.0))) + off
@@ -386,10 +447,7 @@ class FrameTree:
                 raise UnknownFrameError(source, self._parent)
             if not joints:
                 return self._root_pose(target, inverse=True) @ self._root_pose(source)
-            for j in joints:
-                if j not in self._joint_frames:
-                    raise UnknownJointError(j, self._joint_frames)
-            values = {j: np.asarray(v, dtype=np.float64) for j, v in joints.items()}
+            values = self._check_joint_values(joints)
             up, down = self._split_path(source, target)
             T_lca_src = self._chain(up, values)
             T_lca_tgt = self._chain(down, values)

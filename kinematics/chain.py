@@ -18,10 +18,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from frames.transforms import align_z
-from frames.transforms import rigid_inverse
+from frames.transforms import align_z, rigid_inverse
 
 from .joints import Prismatic, Revolute
+from .trig import half_angle_cos_sin
 
 CHUNK = 2048  # configurations per chunk: ~12·2048 doubles per temporary, well inside L2
 SMALL = 32    # up to this many configurations, evaluate whole 4×4 products instead
@@ -41,23 +41,6 @@ def _axis_frame(joint) -> np.ndarray:
 _LEVI_CIVITA = np.zeros((3, 3, 3))
 _LEVI_CIVITA[0, 1, 2] = _LEVI_CIVITA[1, 2, 0] = _LEVI_CIVITA[2, 0, 1] = 1.0
 _LEVI_CIVITA[0, 2, 1] = _LEVI_CIVITA[2, 1, 0] = _LEVI_CIVITA[1, 0, 2] = -1.0
-
-
-def _cos_sin(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """cos and sin from one tangent of the half angle: ``t = tan(v/2)``,
-    ``cos = (1 − t²)/(1 + t²)``, ``sin = 2t/(1 + t²)``.
-
-    numpy's float64 tan is SIMD-vectorized while cos and sin are not, so this is
-    ~3x cheaper than calling both; the error stays within a few ulp (tested).
-    At ``v = ±π`` the tangent is ~1.6e16 and the formulas still give −1 and ~0.
-    """
-    t = np.tan(v * 0.5)
-    w = t * t
-    w += 1.0
-    np.divide(2.0, w, out=w)  # 2/(1 + t²); then cos = 2/(1 + t²) − 1, sin = t·2/(1 + t²)
-    s = t * w
-    w -= 1.0
-    return w, s
 
 
 @dataclass
@@ -268,7 +251,7 @@ class Chain:
         nc = qT.shape[1]
         v = qT if self._identity_map else qT[self.index] * self.mult[:, None] + self.offset[:, None]
         rev = self.revolute
-        cos, sin = (_cos_sin(v if self._all_revolute else v[rev])) if rev.any() else (None, None)
+        cos, sin = (half_angle_cos_sin(v if self._all_revolute else v[rev])) if rev.any() else (None, None)
         acc = np.empty((4, 3, nc))
         C0 = self.consts[0][:3, :].T  # its columns, (4, 3)
         acc[...] = C0[:, :, None]
@@ -315,14 +298,14 @@ def chain_items(tree, source: str, target: str, index_of) -> list:
     items: list = []
     for name in up[:-1]:  # going up: inverse edges, source first
         P, j = tree._pose[name], tree._joint[name]
-        if j is not None and getattr(j, "dof", 1) > 0:
+        if j is not None and j.dof > 0:
             i, m, o = index_of(j)
             items.append(("joint", j, i, -m, -o))
         items.append(("const", rigid_inverse(P)))
     for name in reversed(down[:-1]):  # going down from the common ancestor
         P, j = tree._pose[name], tree._joint[name]
         items.append(("const", P))
-        if j is not None and getattr(j, "dof", 1) > 0:
+        if j is not None and j.dof > 0:
             i, m, o = index_of(j)
             items.append(("joint", j, i, m, o))
     return items

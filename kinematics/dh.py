@@ -10,17 +10,22 @@ in child coordinates, through the parent origin expressed there.
 """
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
 from frames import FrameTree, rot_x, rot_z, translation
+from frames._checks import as_float_array
 from frames.transforms import rigid_inverse
 
+from .description import RobotDescription
 from .errors import KinematicsError
 from .joints import Revolute
 
-__all__ = ["dh_matrix", "robot_from_dh"]
+__all__ = ["dh_matrix", "dh_description", "dh_row", "DH_KEYS"]
+
+DH_KEYS = ("d", "a", "alpha", "offset")
 
 
 def dh_matrix(d, a, alpha, theta, modified: bool = False) -> np.ndarray:
@@ -30,35 +35,52 @@ def dh_matrix(d, a, alpha, theta, modified: bool = False) -> np.ndarray:
     return rot_z(theta) @ translation([0.0, 0.0, d]) @ translation([a, 0.0, 0.0]) @ rot_x(alpha)
 
 
-def _row(r) -> tuple[float, float, float, float]:
-    if isinstance(r, dict):
-        return float(r.get("d", 0)), float(r.get("a", 0)), float(r.get("alpha", 0)), float(r.get("offset", 0))
-    r = [float(x) for x in r]
-    if len(r) not in (3, 4):
-        raise KinematicsError(f"DH row {r} must be (d, a, alpha[, offset]) or a dict with those keys")
-    return (r[0], r[1], r[2], r[3] if len(r) == 4 else 0.0)
+def dh_row(r: Any, i: int = 0) -> tuple[float, float, float, float]:
+    """One row ``(d, a, alpha, offset)`` from a sequence of 3–4 numbers or a mapping with those keys."""
+    what = f"DH row {i}"
+    if isinstance(r, Mapping):
+        unknown = [k for k in r if k not in DH_KEYS]
+        if unknown:
+            raise KinematicsError(f"{what}: unknown keys {unknown}; a row has {list(DH_KEYS)}")
+        vals = as_float_array([r.get(k, 0.0) for k in DH_KEYS], what, KinematicsError)
+    else:
+        if isinstance(r, (str, bytes)):
+            raise KinematicsError(f"{what}: {r!r} is text, expected (d, a, alpha[, offset]) numbers")
+        vals = as_float_array(r, what, KinematicsError)
+        if vals.shape not in ((3,), (4,)):
+            raise KinematicsError(f"{what}: {r!r} must be (d, a, alpha[, offset]) or a mapping with keys {DH_KEYS}")
+        vals = np.append(vals, 0.0) if len(vals) == 3 else vals
+    if not np.all(np.isfinite(vals)):
+        raise KinematicsError(f"{what}: {r!r} contains NaN or infinity")
+    d, a, al, off = (float(x) for x in vals)
+    return d, a, al, off
 
 
-def robot_from_dh(rows: Sequence, modified: bool = False, *, base: str = "base", link_names=None,
-                  joint_names=None, tool: str | None = None, tool_pose=None, limits=None, name: str = "dh_robot",
-                  tree: FrameTree | None = None):
-    """Build a serial robot from DH rows ``(d, a, alpha, theta_offset)``.
+def dh_description(rows: Sequence, modified: bool = False, *, base: str = "base", link_names=None,
+                   joint_names=None, tool: str | None = None, tool_pose=None, limits=None, name: str = "dh_robot",
+                   tree: FrameTree | None = None) -> RobotDescription:
+    """A serial robot from DH rows ``(d, a, alpha, theta_offset)``.
 
     Frames are ``base``, then one frame per row (``link_names``, default
     ``link1..linkN``: DH frame i), then optionally ``tool`` at ``tool_pose`` in the last.
+    ``limits``: one ``(lower, upper)`` or ``None`` per row. With ``tree`` the frames
+    are added to that tree (which must hold ``base``).
     """
-    from .robot import Robot
-
-    rows = [_row(r) for r in rows]
-    n = len(rows)
+    if isinstance(rows, (str, bytes)) or not isinstance(rows, (Sequence, np.ndarray)):
+        raise KinematicsError(f"DH rows must be a sequence of rows, got {type(rows).__name__}")
+    parsed = [dh_row(r, i) for i, r in enumerate(rows)]
+    n = len(parsed)
     link_names = list(link_names or [f"link{i + 1}" for i in range(n)])
     joint_names = list(joint_names or [f"joint{i + 1}" for i in range(n)])
     if len(link_names) != n or len(joint_names) != n:
-        raise KinematicsError(f"{n} DH rows need {n} link and joint names")
-    lims = limits if limits is not None else [None] * n
+        raise KinematicsError(f"{n} DH rows need {n} link and joint names, got {len(link_names)} and "
+                              f"{len(joint_names)}")
+    lims = list(limits) if limits is not None else [None] * n
+    if len(lims) != n:
+        raise KinematicsError(f"{n} DH rows need {n} limits (one (lower, upper) or None each), got {len(lims)}")
     t = tree if tree is not None else FrameTree(base)
     parent = base
-    for i, (d, a, alpha, off) in enumerate(rows):
+    for i, (d, a, alpha, off) in enumerate(parsed):
         if modified:
             # Rx(α)·Tx(a) fixed, then the joint about the new z through the origin, then Rz(off)·Tz(d).
             fixed = rot_x(alpha) @ translation([a, 0, 0]) @ rot_z(off) @ translation([0, 0, d])
@@ -77,4 +99,4 @@ def robot_from_dh(rows: Sequence, modified: bool = False, *, base: str = "base",
     if tool is not None:
         t.add_frame(tool, parent, np.eye(4) if tool_pose is None else tool_pose)
         tip = tool
-    return Robot(t, base, tip, joint_names, name=name)
+    return RobotDescription(t, base, tip, joint_names, name)

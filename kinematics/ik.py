@@ -53,16 +53,28 @@ def _sample(robot, n: int, rng) -> np.ndarray:
     return rng.uniform(*robot.sampling_limits(), size=(n, robot.dof))
 
 
-def newton_refine(robot, q: np.ndarray, target: np.ndarray, frame: str | None = None,
-                  iterations: int = 8) -> np.ndarray:
-    """A few undamped Gauss–Newton steps (for seeds already close to a solution)."""
-    ch = robot.chain(frame)
+def newton_refine(chain, q: np.ndarray, target: np.ndarray, tol: float = 1e-10,
+                  iterations: int = 30) -> np.ndarray:
+    """Gauss–Newton steps for seeds already close to a solution, each row until it converges.
+
+    ``chain`` is a compiled :class:`~kinematics.chain.Chain`; ``q (n, dof)``, ``target (n, 4, 4)``.
+    A row stops once both errors are within ``tol / 4`` or after ``iterations`` steps; rows
+    whose error grows are left as they were (they were no solution to begin with).
+    """
     q = q.copy()
+    active = np.arange(len(q))
     T = np.empty((len(q), 4, 4))
+    tol2 = (0.25 * tol) ** 2
     for _ in range(iterations):
-        J = ch.jacobian(q, pose_out=T)
-        e = _error(T, target)
-        q += _pinv_step(J, e)
+        if not len(active):
+            break
+        J = chain.jacobian(q[active], pose_out=T[:len(active)])
+        e = _error(T[:len(active)], target[active])
+        sq = np.einsum("nij,nij->ni", e.reshape(-1, 2, 3), e.reshape(-1, 2, 3))
+        going = ~(sq <= tol2).all(1) & (sq.sum(1) < 1.0)  # converged, or hopeless: stop
+        active, J, e = active[going], J[going], e[going]
+        if len(active):
+            q[active] += _pinv_step(J, e)
     return q
 
 

@@ -14,31 +14,36 @@ from typing import Any
 
 import numpy as np
 
-from frames._checks import as_array, unit
+from frames._checks import as_array, as_float_array, unit
 from frames.transforms import skew
-from frames.tree_io import register_joint_loader
+from frames.tree_io import register_joint_type
 
 from .errors import KinematicsError
 
-__all__ = ["Joint", "Revolute", "Prismatic", "Fixed", "joint_from_dict"]
+__all__ = ["Joint", "Revolute", "Prismatic", "Fixed", "joint_from_dict", "JOINT_TYPES", "register"]
 
 
-def _limits(limits, name: str) -> tuple[float, float] | None:
+def _limits(limits: Any, name: str) -> tuple[float, float] | None:
     if limits is None:
         return None
-    lo, hi = (float(x) for x in limits)
-    if np.isnan(lo) or np.isnan(hi) or lo > hi:
+    a = as_float_array(limits, f"joint {name!r} limits", KinematicsError)
+    if a.shape != (2,) or np.isnan(a).any() or a[0] > a[1]:
         raise KinematicsError(f"joint {name!r}: limits {limits!r} must be (lower, upper) with lower <= upper")
-    return lo, hi
+    return float(a[0]), float(a[1])
 
 
-def _mimic(mimic, name: str) -> tuple[str, float, float] | None:
+def _mimic(mimic: Any, name: str) -> tuple[str, float, float] | None:
     if mimic is None:
         return None
-    src, mult, off = mimic
-    if not isinstance(src, str) or src == name:
+    if isinstance(mimic, (str, bytes)) or len(mimic) != 3:
+        raise KinematicsError(f"joint {name!r}: mimic must be (source, multiplier, offset), got {mimic!r}")
+    src = mimic[0]
+    if not isinstance(src, str) or not src or src == name:
         raise KinematicsError(f"joint {name!r}: mimic source must be the name of another joint, got {src!r}")
-    return src, float(mult), float(off)
+    mo = as_float_array(mimic[1:], f"joint {name!r} mimic multiplier and offset", KinematicsError)
+    if not np.isfinite(mo).all():
+        raise KinematicsError(f"joint {name!r}: mimic multiplier and offset must be finite, got {mimic[1:]!r}")
+    return src, float(mo[0]), float(mo[1])
 
 
 class Joint:
@@ -58,7 +63,7 @@ class Joint:
         raise NotImplementedError
 
     def to_dict(self) -> dict[str, Any]:
-        d: dict[str, Any] = {"type": self.kind, "module": __name__, "name": self.name}
+        d: dict[str, Any] = {"type": self.kind, "name": self.name}
         if self.limits is not None:
             d["limits"] = list(self.limits)
         if self.mimic is not None:
@@ -79,7 +84,7 @@ class Revolute(Joint):
 
     def __init__(self, name: str, axis, point=(0.0, 0.0, 0.0), limits=None, mimic=None) -> None:
         super().__init__(name, limits, mimic)
-        self.axis = unit(np.asarray(axis, dtype=np.float64), f"joint {name!r} axis")
+        self.axis = unit(axis, f"joint {name!r} axis")
         self.point = as_array(point, (3,), f"joint {name!r} point").copy()
         if self.axis.shape != (3,) or self.point.shape != (3,):
             raise KinematicsError(f"joint {name!r}: axis and point must each be one 3-vector")
@@ -113,7 +118,7 @@ class Prismatic(Joint):
 
     def __init__(self, name: str, axis, limits=None, mimic=None) -> None:
         super().__init__(name, limits, mimic)
-        self.axis = unit(np.asarray(axis, dtype=np.float64), f"joint {name!r} axis")
+        self.axis = unit(axis, f"joint {name!r} axis")
         if self.axis.shape != (3,):
             raise KinematicsError(f"joint {name!r}: axis must be one 3-vector")
 
@@ -149,14 +154,26 @@ class Fixed(Joint):
 def joint_from_dict(d: Mapping) -> Joint:
     """Rebuild a joint from :meth:`Joint.to_dict` output."""
     kind = d.get("type")
-    if kind == "revolute":
-        return Revolute(d["name"], d["axis"], d.get("point", (0, 0, 0)), d.get("limits"), d.get("mimic"))
-    if kind == "prismatic":
-        return Prismatic(d["name"], d["axis"], d.get("limits"), d.get("mimic"))
-    if kind == "fixed":
+    cls = JOINT_TYPES.get(kind)  # type: ignore[arg-type]
+    if cls is None:
+        raise KinematicsError(f"unknown joint type {kind!r}; known: {sorted(JOINT_TYPES)}")
+    unknown = set(d) - {"type", "module", "name", "axis", "point", "limits", "mimic"}
+    if unknown:
+        raise KinematicsError(f"{kind} joint: unknown keys {sorted(unknown)}")
+    if cls is Fixed:
         return Fixed(d["name"])
-    raise KinematicsError(f"unknown joint type {kind!r}")
+    if cls is Prismatic:
+        return Prismatic(d["name"], d["axis"], d.get("limits"), d.get("mimic"))
+    return Revolute(d["name"], d["axis"], d.get("point", (0, 0, 0)), d.get("limits"), d.get("mimic"))
 
 
-for _k in ("revolute", "prismatic", "fixed"):
-    register_joint_loader(_k, joint_from_dict)
+JOINT_TYPES: dict[str, type[Joint]] = {"revolute": Revolute, "prismatic": Prismatic, "fixed": Fixed}
+
+
+def register() -> None:
+    """Register these joint types with frames' tree loader (also the ``framekin.joint_types`` entry point)."""
+    for kind in JOINT_TYPES:
+        register_joint_type(kind, joint_from_dict)
+
+
+register()

@@ -14,10 +14,30 @@ import numpy as np
 from frames import FrameTree
 from frames.errors import UnknownFrameError
 
+from frames._checks import as_float_array
+
 from .chain import Chain, chain_items
+from .description import RobotDescription
 from .errors import JointValueError, KinematicsError
 
 __all__ = ["Robot"]
+
+
+def _check_mimics(joints: Mapping, robot: str) -> None:
+    """Every mimic names an existing movable joint, and following mimics never loops."""
+    for name, j in joints.items():
+        seen = [name]
+        while j.mimic is not None:
+            src = j.mimic[0]
+            if src not in joints:
+                raise KinematicsError(f"robot {robot!r}: joint {seen[-1]!r} mimics unknown joint {src!r}; "
+                                      f"joints: {list(joints)}")
+            if joints[src].dof == 0:
+                raise KinematicsError(f"robot {robot!r}: joint {seen[-1]!r} mimics {src!r}, which is fixed")
+            if src in seen:
+                raise KinematicsError(f"robot {robot!r}: mimic joints form a cycle {' -> '.join(seen + [src])}")
+            seen.append(src)
+            j = joints[src]
 
 
 class Robot:
@@ -43,7 +63,8 @@ class Robot:
                 raise UnknownFrameError(f, tree.names)
         self.tree, self.base, self.tool, self.name = tree, base, tool, name
         joints = tree.joints
-        movable = [n for n, j in joints.items() if getattr(j, "dof", 1) > 0 and getattr(j, "mimic", None) is None]
+        _check_mimics(joints, name)
+        movable = [n for n, j in joints.items() if j.dof > 0 and j.mimic is None]
         if joint_names is None:
             joint_names = movable
         joint_names = list(joint_names)
@@ -62,6 +83,19 @@ class Robot:
         self.limits: np.ndarray = lim
         self._chains: dict[tuple[str, str], Chain] = {}
         self._tree_version = tree.version
+        self.notes: list[str] = []  # how a builder chose what its source did not say
+
+    @classmethod
+    def from_description(cls, d: RobotDescription, **kw) -> "Robot":
+        """Wrap a builder's :class:`RobotDescription`."""
+        r = cls(d.tree, d.base, d.tool, d.joint_names, name=d.name, **kw)
+        r.notes = list(d.notes)
+        return r
+
+    @property
+    def description(self) -> RobotDescription:
+        """This robot as plain data (the tree is shared, not copied)."""
+        return RobotDescription(self.tree, self.base, self.tool, list(self.joint_names), self.name, list(self.notes))
 
     # ---------------------------------------------------------------- basics
     @property
@@ -69,10 +103,11 @@ class Robot:
         return len(self.joint_names)
 
     def __repr__(self) -> str:
-        return f"Robot({self.name!r}, dof={self.dof}, base={self.base!r}, tool={self.tool!r})"
+        how = f"; {'; '.join(self.notes)}" if self.notes else ""
+        return f"{type(self).__name__}({self.name!r}, dof={self.dof}, base={self.base!r}, tool={self.tool!r}{how})"
 
     def _index_of(self, joint) -> tuple[int, float, float]:
-        mimic = getattr(joint, "mimic", None)
+        mimic = joint.mimic
         if mimic is None:
             if joint.name not in self._index:
                 raise KinematicsError(f"robot {self.name!r}: joint {joint.name!r} lies on the chain but is "
@@ -101,10 +136,7 @@ class Robot:
 
     def check_q(self, q) -> np.ndarray:
         """``q`` as float64 ``(..., dof)``; wrong shape or NaN raise :class:`JointValueError`."""
-        try:
-            a = np.asarray(q, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise JointValueError(f"robot {self.name!r}: joint values are not numeric ({exc})") from None
+        a = as_float_array(q, f"robot {self.name!r}: joint values", JointValueError)
         if a.ndim == 0 or a.shape[-1] != self.dof:
             raise JointValueError(f"robot {self.name!r}: q has shape {a.shape}, expected (..., {self.dof}) "
                                   f"in the order {self.joint_names}")
@@ -173,24 +205,24 @@ class Robot:
     # ------------------------------------------------------------- builders
     @classmethod
     def from_dh(cls, rows, modified: bool = False, **kw) -> "Robot":
-        """Build from DH rows; see :func:`kinematics.dh.robot_from_dh`."""
-        from .dh import robot_from_dh
-        return robot_from_dh(rows, modified=modified, **kw)
+        """Build from DH rows; see :func:`kinematics.dh.dh_description` for the options."""
+        from .dh import dh_description
+        return cls.from_description(dh_description(rows, modified=modified, **kw))
 
     @classmethod
-    def from_urdf(cls, path_or_text, **kw) -> "Robot":
-        """Build from a URDF file or string; see :func:`kinematics.urdf.robot_from_urdf`."""
-        from .urdf import robot_from_urdf
-        return robot_from_urdf(path_or_text, **kw)
+    def from_urdf(cls, path_or_text, base: str | None = None, tool: str | None = None) -> "Robot":
+        """Build from a URDF file or string; see :func:`kinematics.urdf.urdf_description`."""
+        from .urdf import urdf_description
+        return cls.from_description(urdf_description(path_or_text, base=base, tool=tool))
 
     def to_urdf(self) -> str:
-        """URDF text of this robot (frames become links, edges joints)."""
-        from .urdf import robot_to_urdf
-        return robot_to_urdf(self)
+        """URDF text of this robot (frames become links, edges joints; joint order, base and tool kept)."""
+        from .urdf import urdf_text
+        return urdf_text(self.description)
 
     def plot(self, q=None, **kw):
-        """Draw the arm with pyvista; see :func:`frames.plot.plot_robot`."""
-        from frames.plot import plot_robot
+        """Draw the arm with pyvista; see :func:`kinematics.plot.plot_robot`."""
+        from .plot import plot_robot
         return plot_robot(self, q, **kw)
 
     # --------------------------------------------------------- persistence

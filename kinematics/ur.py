@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import configparser
 import re
-from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -27,10 +26,14 @@ from frames._checks import read_text
 from frames.rotations import pose_to_matrix, rpy_to_matrix
 from frames.transforms import rigid_inverse
 
-from .dh import robot_from_dh
-from .errors import KinematicsError, ModelError
+from frames._checks import as_array
 
-__all__ = ["DH_TABLES", "JOINT_NAMES", "model", "models", "dh_params", "read_calibration", "Calibration", "ik"]
+from .dh import dh_description
+from .errors import KinematicsError, ModelError
+from .ur_robot import Calibration, URRobot
+
+__all__ = ["DH_TABLES", "JOINT_NAMES", "model", "models", "dh_params", "read_calibration", "Calibration", "ik",
+           "URRobot"]
 
 JOINT_NAMES = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
                "wrist_1_joint", "wrist_2_joint", "wrist_3_joint")
@@ -67,26 +70,18 @@ def _key(name: str) -> str:
     return k
 
 
-@dataclass
-class Calibration:
-    """Factory calibration deltas (``calibration.conf`` ``[mounting]``), six values each."""
-
-    delta_theta: np.ndarray = field(default_factory=lambda: np.zeros(6))
-    delta_a: np.ndarray = field(default_factory=lambda: np.zeros(6))
-    delta_d: np.ndarray = field(default_factory=lambda: np.zeros(6))
-    delta_alpha: np.ndarray = field(default_factory=lambda: np.zeros(6))
-
-    def to_conf(self) -> str:
-        """Text in the controller's ``calibration.conf`` form."""
-        def fmt(v):
-            return "[" + ", ".join(repr(float(x)) for x in v) + "]"
-        return ("[mounting]\n" + "".join(f"{k} = {fmt(getattr(self, k))}\n"
-                                         for k in ("delta_theta", "delta_a", "delta_d", "delta_alpha")))
+_NUM = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
+_SIX = re.compile(r"\[\s*" + _NUM + r"(?:\s*,\s*" + _NUM + r"){5}\s*\]")
 
 
 def read_calibration(path_or_text) -> Calibration:
     """Read a UR ``calibration.conf``: section ``[mounting]`` with ``delta_theta``,
-    ``delta_a``, ``delta_d``, ``delta_alpha`` (six numbers each, in ``[...]``)."""
+    ``delta_a``, ``delta_d``, ``delta_alpha``, each exactly ``[n1, n2, n3, n4, n5, n6]``.
+
+    Anything else (a decimal comma, a sign apart from its number, five or seven
+    values) is a :class:`KinematicsError` naming the line: a calibration read wrong
+    would move the model by millimetres without a word.
+    """
     text = str(path_or_text)
     if "\n" not in text and "[" not in text:
         text = read_text(text, KinematicsError, "calibration")
@@ -98,16 +93,26 @@ def read_calibration(path_or_text) -> Calibration:
     if "mounting" not in cp:
         raise KinematicsError("calibration: no [mounting] section")
     out = {}
-    for key in ("delta_theta", "delta_a", "delta_d", "delta_alpha"):
+    for key in Calibration.KEYS:
         raw = cp["mounting"].get(key)
         if raw is None:
             raise KinematicsError(f"calibration: [mounting] has no {key}")
-        nums = re.findall(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?", raw)
-        vals = np.array([float(x) for x in nums])
-        if vals.shape != (6,) or not np.all(np.isfinite(vals)):
-            raise KinematicsError(f"calibration: {key} must hold six finite numbers, got {raw!r}")
+        line = _line_of(text, key)
+        if not _SIX.fullmatch(raw.strip()):
+            raise KinematicsError(f"calibration line {line}: {key} = {raw.strip()!r}; expected six numbers "
+                                  "as [n1, n2, n3, n4, n5, n6] (decimal point, comma between values)")
+        vals = np.array([float(x) for x in raw.strip()[1:-1].split(",")])
+        if not np.all(np.isfinite(vals)):
+            raise KinematicsError(f"calibration line {line}: {key} holds a value out of range ({raw.strip()!r})")
         out[key] = vals
     return Calibration(**out)
+
+
+def _line_of(text: str, key: str) -> int:
+    for i, line in enumerate(text.splitlines(), 1):
+        if line.strip().startswith(key):
+            return i
+    return 0
 
 
 def dh_params(name: str, calibration: Calibration | None = None) -> np.ndarray:
@@ -140,7 +145,7 @@ def model(name: str, tcp_offset=None, calibration=None):
     rows = dh_params(key, cal)
     t = FrameTree("base")
     t.add_frame("base_link", "base", rot_z(np.pi))
-    robot_from_dh(rows, base="base", link_names=[f"link{i}" for i in range(1, 7)],  # fills the tree t
+    dh_description(rows, base="base", link_names=[f"link{i}" for i in range(1, 7)],  # fills the tree t
                   joint_names=list(JOINT_NAMES), limits=[(-LIMIT, LIMIT)] * 6, name=key, tree=t)
     t.add_frame("tool0", "link6")
     T_flange_tool0 = np.eye(4)
@@ -153,16 +158,16 @@ def model(name: str, tcp_offset=None, calibration=None):
     if tcp_offset is not None:
         t.add_frame("tcp", "tool0", pose_to_matrix(tcp_offset))
         tool = "tcp"
-    from .robot import Robot
-    r = Robot(t, "base", tool, list(JOINT_NAMES), name=key)
-    r.ur_model = key
-    r.ur_dh = rows
-    r.calibration = cal
-    r.tcp_offset = None if tcp_offset is None else np.asarray(tcp_offset, float)
-    return r
+    return URRobot(t, "base", tool, list(JOINT_NAMES), name=key, model_name=key, dh=rows,
+                   nominal_dh=dh_params(key), calibration=cal,
+                   tcp_offset=None if tcp_offset is None else as_array(tcp_offset, (6,), "tcp_offset"))
 
 
 def ik(name_or_model, T, q_ref=None, tol: float = 1e-10):
-    """All analytic inverse-kinematics solutions; see :func:`kinematics.ur_ik.ik_all`."""
+    """All analytic inverse-kinematics solutions; see :func:`kinematics.ur_ik.ik_all`.
+
+    ``name_or_model`` is a catalog name (``"ur5e"``) or a :class:`URRobot` from :func:`model`.
+    """
     from .ur_ik import ik_all
-    return ik_all(name_or_model, T, q_ref=q_ref, tol=tol)
+    robot = model(name_or_model) if isinstance(name_or_model, str) else name_or_model
+    return ik_all(robot, T, q_ref=q_ref, tol=tol)

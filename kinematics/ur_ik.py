@@ -19,6 +19,9 @@ import numpy as np
 from frames._checks import as_array
 
 from .errors import KinematicsError
+from .ik import newton_refine
+from .trig import half_angle_cos_sin
+from .ur_robot import URRobot
 
 __all__ = ["URIKResult", "ik_all"]
 
@@ -34,13 +37,6 @@ _CHUNK = 1024  # poses per chunk (8 branches each): measured best on this machin
 def _wrap(a: np.ndarray) -> np.ndarray:
     """Angles into [−π, π]."""
     return a - (2 * np.pi) * np.round(a / (2 * np.pi))
-
-
-def _nominal(rows: np.ndarray) -> bool:
-    d, a, al, off = rows.T
-    ref = np.array([np.pi / 2, 0, 0, np.pi / 2, -np.pi / 2, 0])
-    return (np.all(np.abs(off) < 1e-15) and np.all(np.abs(al - ref) < 1e-15) and abs(a[0]) + abs(a[3])
-            + abs(a[4]) + abs(a[5]) < 1e-15 and abs(d[1]) + abs(d[2]) < 1e-15)
 
 
 def _solve_nominal(rows: np.ndarray, T: np.ndarray, q6_ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -112,10 +108,9 @@ def fk_nominal(rows: np.ndarray, QT: np.ndarray) -> tuple[list, list]:
     It is a second, independent FK (the catalog model is the compiled chain), used to check
     IK solutions with about half the arithmetic of the generic chain.
     """
-    from .chain import _cos_sin
     d1, d4, d5, d6 = rows[0, 0], rows[3, 0], rows[4, 0], rows[5, 0]
     a2, a3 = rows[1, 1], rows[2, 1]
-    (c1, c2, c3, c4, c5, c6), (s1, s2, s3, s4, s5, s6) = _cos_sin(QT)
+    (c1, c2, c3, c4, c5, c6), (s1, s2, s3, s4, s5, s6) = half_angle_cos_sin(QT)
     c23, s23 = c2 * c3 - s2 * s3, s2 * c3 + c2 * s3
     c234, s234 = c23 * c4 - s23 * s4, s23 * c4 + c23 * s4
     c5c6, c5s6 = c5 * c6, c5 * s6
@@ -140,25 +135,31 @@ def _residual_nominal(rows: np.ndarray, QT: np.ndarray, T: np.ndarray) -> tuple[
     return np.sqrt(dp2).reshape(-1), 2.0 * np.arcsin(np.minimum(np.sqrt(dr2).reshape(-1) / np.sqrt(8.0), 1.0))
 
 
-def ik_all(name_or_model, T, q_ref=None, tol: float = 1e-10) -> URIKResult:
+def ik_all(robot: URRobot, T, q_ref=None, tol: float = 1e-10) -> URIKResult:
     """All closed-form solutions for the pose ``T`` of the robot's tool in ``base``.
 
     Parameters
     ----------
-    name_or_model : str or Robot
-        A catalog name (``"ur5e"``) or a robot from :func:`kinematics.ur.model`
-        (its TCP offset and calibration are honoured).
+    robot : URRobot
+        A robot from :func:`kinematics.ur.model` (its TCP offset and calibration are honoured).
     T : array_like (..., 4, 4)
+        ``T_base_tool``: the tool pose to reach.
     q_ref : array_like (..., 6), optional
         Used for θ6 at the wrist singularity (θ6 free); default 0.
     tol : float
-        A solution is valid when FK reaches ``T`` within ``tol`` (m and rad).
+        A solution is valid when FK reaches ``T`` within ``tol`` (m and rad): ``valid``
+        is this check and nothing else.
+
+    Notes
+    -----
+    For a calibrated arm the nominal branches seed Gauss–Newton steps on the calibrated
+    chain. Where no branch reaches the pose (calibrated arms near a boundary, or the
+    wrist singularity, where θ6 is free and the reference may put the elbow out of
+    reach) the branches seed the numerical solver :func:`kinematics.ik.solve`.
     """
-    from . import ur
-    robot = ur.model(name_or_model) if isinstance(name_or_model, str) else name_or_model
-    rows = getattr(robot, "ur_dh", None)
-    if rows is None:
-        raise KinematicsError(f"robot {robot.name!r} is not a UR catalog model; use robot.ik for numerical IK")
+    if not isinstance(robot, URRobot):
+        raise KinematicsError(f"robot {getattr(robot, 'name', robot)!r} is not a UR catalog model "
+                              "(kinematics.ur.model); use robot.ik for numerical IK")
     T = as_array(T, (4, 4), "target pose")
     shape = T.shape[:-2]
     Tf = T.reshape(-1, 4, 4)
@@ -166,23 +167,43 @@ def ik_all(name_or_model, T, q_ref=None, tol: float = 1e-10) -> URIKResult:
         Tf = Tf @ robot.fk(np.zeros(6), frame="tool0", base=robot.tool)  # T_base_tool0 = T_base_tcp · T_tcp_tool0
     q6 = np.zeros(len(Tf)) if q_ref is None else _wrap(np.broadcast_to(
         np.asarray(q_ref, float)[..., 5], shape).reshape(-1))
-    nominal = _nominal(rows)
-    base_rows = rows if nominal else ur.dh_params(robot.ur_model)
+    nominal = robot.is_nominal
+    rows = robot.nominal_dh
     ch = robot.chain("tool0")
     q = np.empty((len(Tf), 8, 6))
     valid = np.empty((len(Tf), 8), bool)
     for s in range(0, len(Tf), _CHUNK):  # chunks keep the ~40 temporaries per branch in cache
         e = min(len(Tf), s + _CHUNK)
-        QT, ok = _solve_nominal(base_rows, Tf[s:e], q6[s:e])
-        if not nominal:
-            from .ik import newton_refine
-            QT = np.ascontiguousarray(_wrap(newton_refine(robot, QT.T.copy(), np.repeat(Tf[s:e], 8, axis=0),
-                                                          frame="tool0", iterations=8)).T)
-        dp, dr = _residual_nominal(base_rows, QT, Tf[s:e]) if nominal else ch.residual_T(QT, Tf[s:e], repeat=8)
-        v = ok.reshape(-1) & (dp <= tol) & (dr <= tol)
+        QT, _ = _solve_nominal(rows, Tf[s:e], q6[s:e])
+        if nominal:
+            dp, dr = _residual_nominal(rows, QT, Tf[s:e])
+        else:
+            QT = np.ascontiguousarray(_wrap(newton_refine(ch, QT.T.copy(), np.repeat(Tf[s:e], 8, axis=0),
+                                                          tol=tol)).T)
+            dp, dr = ch.residual_T(QT, Tf[s:e], repeat=8)
+        v = (dp <= tol) & (dr <= tol)
         flat = q[s:e].reshape(-1, 6)
         for j in range(6):  # six long strided writes beat one transposing copy (6-element inner loops)
             flat[:, j] = QT[j]
-        flat[~v] = 0.0  # invalid branches read 0, never NaN
         valid[s:e] = v.reshape(-1, 8)
+    none = np.flatnonzero(~valid.any(axis=1))
+    if len(none):
+        _rescue(robot, Tf[none], q, valid, none, tol)
+    q[~valid] = 0.0  # invalid branches read 0, never NaN
     return URIKResult(q.reshape(shape + (8, 6)), valid.reshape(shape + (8,)))
+
+
+def _rescue(robot: URRobot, targets: np.ndarray, q: np.ndarray, valid: np.ndarray, rows: np.ndarray,
+            tol: float) -> None:
+    """Numerical IK seeded by the 8 branches of each pose that has no valid branch (in place)."""
+    from .ik import solve
+    n = len(rows)
+    res = solve(robot, np.repeat(targets, 8, axis=0), q0=q[rows].reshape(-1, 6), frame="tool0",
+                tol_position=tol, tol_rotation=tol, restarts=2, seeds=1)
+    sol = _wrap(res.q).reshape(n, 8, 6)
+    ok = res.success.reshape(n, 8)
+    if ok.any():  # wrapping moves nothing (2π periods), but check again: the mask must stay honest
+        dp, dr = robot.chain("tool0").residual(sol.reshape(-1, 6), targets, repeat=8)
+        ok &= ((dp <= tol) & (dr <= tol)).reshape(n, 8)
+    q[rows] = np.where(ok[..., None], sol, q[rows])
+    valid[rows] = ok

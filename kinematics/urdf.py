@@ -4,174 +4,345 @@ A URDF joint places the child link at ``origin`` (xyz, rpy) in the parent and
 moves it about / along ``axis`` given in the joint frame, so it is exactly a
 frame-tree edge ``pose @ joint.transform(q)``. Floating and planar joints are
 refused with a clear error (they are not single-axis joints).
+
+Reading is in three small steps: :func:`parse_xml` (the XML, with the line of
+every element, in the encoding the XML declaration names), :func:`parse_urdf`
+(links and :class:`URDFJoint` records, every field checked) and
+:func:`urdf_description` (the frame tree, built in one pass in any file order).
 """
 from __future__ import annotations
 
-import os
+import re
 import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from typing import Any
+from xml.parsers import expat
+from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
 from frames import FrameTree
-from frames._checks import read_text
+from frames._checks import read_bytes
 from frames.rotations import matrix_to_rpy, rpy_to_matrix
 
-from .errors import URDFError
+from .description import RobotDescription
+from .errors import KinematicsError, URDFError
 from .joints import Prismatic, Revolute
 
-__all__ = ["robot_from_urdf", "robot_to_urdf"]
+__all__ = ["URDFJoint", "URDFDocument", "parse_xml", "parse_urdf", "urdf_description", "urdf_text"]
+
+JOINT_TYPES = ("revolute", "continuous", "prismatic", "fixed")
+_HINT = re.compile(r'\s*framekin\s+base=("[^"]*")\s+tool=("[^"]*")\s*')
 
 
-def _floats(text: str | None, n: int, what: str, default) -> np.ndarray:
-    if text is None:
-        return np.array(default, dtype=float)
+@dataclass
+class URDFJoint:
+    """One ``<joint>`` element, checked."""
+
+    name: str
+    type: str                                  #: revolute, continuous, prismatic or fixed
+    parent: str
+    child: str
+    xyz: tuple[float, float, float]
+    rpy: tuple[float, float, float]
+    axis: tuple[float, float, float]
+    limits: tuple[float, float] | None
+    mimic: tuple[str, float, float] | None
+    line: int                                  #: line of the element in the file (0 when unknown)
+
+
+@dataclass
+class URDFDocument:
+    """The links and joints of a URDF file, in file order."""
+
+    name: str
+    links: list[str]
+    joints: list[URDFJoint]
+    hint: tuple[str, str] | None  #: base and tool written by :func:`urdf_text`, if present
+
+
+def _where(line: int) -> str:
+    return f" (line {line})" if line else ""
+
+
+def parse_xml(path_or_text: Any) -> tuple[ET.Element, dict[int, int]]:
+    """The root element and a map ``id(element) → line``.
+
+    A string that starts with ``<`` (after white space) is URDF text; anything else
+    is a path. Bytes of a file are decoded as the XML declaration says.
+    """
+    if isinstance(path_or_text, str) and path_or_text.lstrip().startswith("<"):
+        data: bytes = path_or_text.encode("utf-8")
+        parser = expat.ParserCreate("utf-8")  # the text is already decoded: its declaration no longer applies
+    else:
+        data = read_bytes(path_or_text, URDFError, "URDF")
+        parser = expat.ParserCreate()
+    builder = ET.TreeBuilder(insert_comments=True)
+    lines: dict[int, int] = {}
+
+    def start(tag: str, attrs: dict) -> None:
+        lines[id(builder.start(tag, attrs))] = parser.CurrentLineNumber
+
+    parser.StartElementHandler = start
+    parser.EndElementHandler = builder.end
+    parser.CharacterDataHandler = builder.data
+    parser.CommentHandler = builder.comment
     try:
-        v = np.array([float(x) for x in text.split()])
+        parser.Parse(data, True)
+    except expat.ExpatError as exc:
+        raise URDFError(f"malformed URDF XML at line {exc.lineno}, column {exc.offset}: "
+                        f"{expat.ErrorString(exc.code)}") from None
+    except (LookupError, ValueError) as exc:  # an unknown encoding in the declaration
+        raise URDFError(f"cannot decode the URDF: {exc}") from None
+    root = builder.close()
+    return root, lines
+
+
+def _numbers(text: str | None, n: int, what: str, default: tuple, line: int) -> tuple:
+    if text is None:
+        return default
+    try:
+        v = tuple(float(x) for x in text.split())
     except ValueError:
-        raise URDFError(f"{what}: {text!r} is not {n} numbers") from None
-    if v.shape != (n,) or not np.all(np.isfinite(v)):
-        raise URDFError(f"{what}: {text!r} must be {n} finite numbers")
+        raise URDFError(f"{what}{_where(line)}: {text!r} is not {n} numbers") from None
+    if len(v) != n or not all(np.isfinite(v)):
+        raise URDFError(f"{what}{_where(line)}: {text!r} must be {n} finite numbers")
     return v
 
 
-def _read(path_or_text) -> ET.Element:
-    text = os.fspath(path_or_text) if not isinstance(path_or_text, str) else path_or_text
-    if "<" not in text:
-        text = read_text(text, URDFError, "URDF")
-    try:
-        root = ET.fromstring(text)
-    except ET.ParseError as exc:
-        line, col = exc.position
-        raise URDFError(f"malformed URDF XML at line {line}, column {col}: {exc}") from None
-    if root.tag != "robot":
-        raise URDFError(f"the root element is <{root.tag}>, expected <robot>")
-    return root
+def _number(el: ET.Element, key: str, default: float | None, what: str, line: int) -> float:
+    raw = el.get(key)
+    if raw is None:
+        if default is None:
+            raise URDFError(f"{what}{_where(line)}: needs {key}=...")
+        return default
+    return _numbers(raw, 1, f"{what} {key}", (default,), line)[0]
 
 
-def robot_from_urdf(path_or_text, base: str | None = None, tool: str | None = None):
-    """A :class:`Robot` from URDF text or a file path.
-
-    The base is the root link (or ``base``); the tool is ``tool`` or the last
-    leaf link in the file. Joints are ordered as in the file.
-    """
-    from .robot import Robot
-
-    root = _read(path_or_text)
-    name = root.get("name", "urdf_robot")
-    links = [l.get("name") for l in root.findall("link")]
-    if None in links:
-        raise URDFError("a <link> has no name attribute")
-    joints = root.findall("joint")
-    parent_of: dict[str, str] = {}
-    specs = []
-    for j in joints:
-        jn, jt = j.get("name"), j.get("type")
-        if not jn:
-            raise URDFError("a <joint> has no name attribute")
-        p, c = j.find("parent"), j.find("child")
-        if p is None or c is None or not p.get("link") or not c.get("link"):
-            raise URDFError(f"joint {jn!r}: needs <parent link=...> and <child link=...>")
-        pl, cl = p.get("link"), c.get("link")
-        for l in (pl, cl):
-            if l not in links:
-                raise URDFError(f"joint {jn!r}: link {l!r} is not defined by a <link> element")
-        if cl in parent_of:
-            raise URDFError(f"link {cl!r} is the child of two joints (a cycle or a second parent)")
-        parent_of[cl] = pl
-        if jt in ("floating", "planar"):
-            raise URDFError(f"joint {jn!r}: type {jt!r} is not supported (only revolute, continuous, "
-                            "prismatic, fixed)")
-        if jt not in ("revolute", "continuous", "prismatic", "fixed"):
-            raise URDFError(f"joint {jn!r}: unknown type {jt!r}")
-        specs.append((j, jn, jt, pl, cl))
-    roots = [l for l in links if l not in parent_of]
-    if len(roots) != 1:
-        raise URDFError(f"URDF must have exactly one root link, found {roots or 'none (a cycle)'}")
-    tree = FrameTree(roots[0])
-    added = {roots[0]}
-    pending = specs
-    while pending:  # add joints whose parent is placed; a stall means a cycle
-        rest = [s for s in pending if s[3] not in added]
-        for s in pending:
-            if s[3] in added:
-                _add_joint(tree, *s)
-                added.add(s[4])
-        if len(rest) == len(pending):
-            raise URDFError(f"links {[s[4] for s in rest]} are not connected to the root {roots[0]!r} (cycle)")
-        pending = [s for s in rest if s[3] not in added or s[4] not in added]
-    order = [s[1] for s in specs if s[2] != "fixed"
-             and s[0].find("mimic") is None]
-    leaves = [l for l in links if not tree.children(l)]
-    return Robot(tree, base or roots[0], tool or leaves[-1], order, name=name)
-
-
-def _add_joint(tree: FrameTree, j: ET.Element, jn: str, jt: str, parent: str, child: str) -> None:
+def parse_joint(j: ET.Element, line: int) -> URDFJoint:
+    """One ``<joint>`` element as a :class:`URDFJoint`; every malformed field raises URDFError."""
+    jn, jt = j.get("name"), j.get("type")
+    if not jn:
+        raise URDFError(f"a <joint>{_where(line)} has no name attribute")
+    what = f"joint {jn!r}"
+    if jt in ("floating", "planar"):
+        raise URDFError(f"{what}{_where(line)}: type {jt!r} is not supported (only {', '.join(JOINT_TYPES)})")
+    if jt not in JOINT_TYPES:
+        raise URDFError(f"{what}{_where(line)}: unknown type {jt!r}; expected one of {', '.join(JOINT_TYPES)}")
+    p, c = j.find("parent"), j.find("child")
+    if p is None or c is None or not p.get("link") or not c.get("link"):
+        raise URDFError(f"{what}{_where(line)}: needs <parent link=...> and <child link=...>")
     o = j.find("origin")
-    xyz = _floats(None if o is None else o.get("xyz"), 3, f"joint {jn!r} origin xyz", (0, 0, 0))
-    rpy = _floats(None if o is None else o.get("rpy"), 3, f"joint {jn!r} origin rpy", (0, 0, 0))
-    P = np.eye(4)
-    P[:3, :3] = rpy_to_matrix(rpy)
-    P[:3, 3] = xyz
-    joint = None
-    if jt != "fixed":
-        ax = j.find("axis")
-        axis = _floats(None if ax is None else ax.get("xyz"), 3, f"joint {jn!r} axis", (1, 0, 0))
-        if np.linalg.norm(axis) < 1e-12:
-            raise URDFError(f"joint {jn!r}: axis has zero length")
-        limits = None
+    xyz = _numbers(None if o is None else o.get("xyz"), 3, f"{what} origin xyz", (0.0, 0.0, 0.0), line)
+    rpy = _numbers(None if o is None else o.get("rpy"), 3, f"{what} origin rpy", (0.0, 0.0, 0.0), line)
+    ax = j.find("axis")
+    axis = _numbers(None if ax is None else ax.get("xyz"), 3, f"{what} axis", (1.0, 0.0, 0.0), line)
+    if jt != "fixed" and not any(axis):
+        raise URDFError(f"{what}{_where(line)}: axis has zero length")
+    limits = None
+    if jt in ("revolute", "prismatic"):
         lim = j.find("limit")
-        if jt in ("revolute", "prismatic"):
-            if lim is None:
-                raise URDFError(f"joint {jn!r}: a {jt} joint needs <limit lower=... upper=...>")
-            limits = (float(lim.get("lower", 0)), float(lim.get("upper", 0)))
-        mimic = None
-        m = j.find("mimic")
-        if m is not None:
-            mimic = (m.get("joint"), float(m.get("multiplier", 1)), float(m.get("offset", 0)))
-        joint = (Prismatic(jn, axis, limits, mimic) if jt == "prismatic"
-                 else Revolute(jn, axis, (0, 0, 0), limits, mimic))
-        joint.urdf_type = jt
-    tree.add_frame(child, parent, P, joint=joint)
+        if lim is None:
+            raise URDFError(f"{what}{_where(line)}: a {jt} joint needs <limit lower=... upper=...>")
+        limits = (_number(lim, "lower", 0.0, f"{what} limit", line), _number(lim, "upper", 0.0, f"{what} limit", line))
+        if limits[0] > limits[1]:
+            raise URDFError(f"{what}{_where(line)}: limit lower {limits[0]} > upper {limits[1]}")
+    mimic = None
+    m = j.find("mimic")
+    if m is not None and jt != "fixed":
+        src = m.get("joint")
+        if not src:
+            raise URDFError(f"{what}{_where(line)}: <mimic> needs joint=...")
+        mimic = (src, _number(m, "multiplier", 1.0, f"{what} mimic", line),
+                 _number(m, "offset", 0.0, f"{what} mimic", line))
+    return URDFJoint(jn, jt, p.get("link", ""), c.get("link", ""), xyz, rpy, axis, limits, mimic, line)
 
 
-def _origin(T: np.ndarray) -> str:
+def parse_urdf(path_or_text: Any) -> URDFDocument:
+    """Links and joints of a URDF, in file order, each checked."""
+    root, lines = parse_xml(path_or_text)
+    tag = root.tag
+    if "xacro" in tag or any("xacro" in k for k in root.attrib) or any(
+            isinstance(e.tag, str) and "xacro" in e.tag for e in root.iter()):
+        raise URDFError("this is a xacro file, not URDF: expand it first (xacro model.urdf.xacro > model.urdf)")
+    if tag != "robot":
+        raise URDFError(f"the root element is <{tag}>, expected <robot>")
+    links = []
+    for el in root.findall("link"):
+        n = el.get("name")
+        if not n:
+            raise URDFError(f"a <link>{_where(lines.get(id(el), 0))} has no name attribute")
+        links.append(n)
+    if not links:
+        raise URDFError("the URDF defines no <link>")
+    joints = [parse_joint(j, lines.get(id(j), 0)) for j in root.findall("joint")]
+    hint = None
+    for c in root.iter(ET.Comment):
+        mm = _HINT.fullmatch(c.text or "")
+        if mm:
+            hint = (_unquote(mm[1]), _unquote(mm[2]))
+    return URDFDocument(root.get("name", "urdf_robot"), links, joints, hint)
+
+
+def _unquote(q: str) -> str:
+    from xml.sax.saxutils import unescape
+    return unescape(q[1:-1], {"&quot;": '"'})
+
+
+def _check_structure(doc: URDFDocument) -> tuple[str, dict[str, list[URDFJoint]]]:
+    """The root link and each link's child joints; duplicate, unknown, twice-parented links raise."""
+    known: set[str] = set()
+    for n in doc.links:
+        if n in known:
+            raise URDFError(f"link {n!r} is defined twice")
+        known.add(n)
+    names: set[str] = set()
+    parent_of: dict[str, str] = {}
+    children: dict[str, list[URDFJoint]] = {}
+    for j in doc.joints:
+        if j.name in names:
+            raise URDFError(f"joint {j.name!r}{_where(j.line)} is defined twice")
+        names.add(j.name)
+        for link in (j.parent, j.child):
+            if link not in known:
+                raise URDFError(f"joint {j.name!r}{_where(j.line)}: link {link!r} is not defined by a <link> element")
+        if j.child in parent_of:
+            raise URDFError(f"link {j.child!r} is the child of two joints (a cycle or a second parent)")
+        parent_of[j.child] = j.parent
+        children.setdefault(j.parent, []).append(j)
+    roots = [n for n in doc.links if n not in parent_of]
+    if len(roots) != 1:
+        raise URDFError(f"a URDF has exactly one root link; found {roots}" if roots else
+                        "every link is the child of a joint: the joints form a cycle, there is no root link")
+    by_name = {j.name: j for j in doc.joints}
+    for j in doc.joints:
+        if j.mimic is None:
+            continue
+        src = by_name.get(j.mimic[0])
+        if src is None:
+            raise URDFError(f"joint {j.name!r}{_where(j.line)}: mimics unknown joint {j.mimic[0]!r}")
+        if src.type == "fixed":
+            raise URDFError(f"joint {j.name!r}{_where(j.line)}: mimics {src.name!r}, a fixed joint")
+        seen = [j.name]
+        k: URDFJoint | None = src
+        while k is not None and k.mimic is not None:
+            seen.append(k.name)
+            if k.mimic[0] in seen:
+                raise URDFError(f"mimic joints form a cycle: {' -> '.join(seen + [k.mimic[0]])}")
+            k = by_name.get(k.mimic[0])
+    return roots[0], children
+
+
+def urdf_description(path_or_text: Any, base: str | None = None, tool: str | None = None) -> RobotDescription:
+    """A robot description from URDF text or a file path.
+
+    The base is the root link (or ``base``). The tool is ``tool``, else the one a
+    framekin-written file names, else the leaf at the end of the longest chain of
+    movable joints (ties: the last such leaf in the file). Joints are ordered as in
+    the file (mimic and fixed joints excluded).
+    """
+    doc = parse_urdf(path_or_text)
+    root, children = _check_structure(doc)
+    tree = FrameTree(root)
+    moves: dict[str, int] = {root: 0}  # movable joints from the root to each link
+    order: list[URDFJoint] = []
+    stack = [root]
+    while stack:  # parents before children, whatever the file order: linear in the number of links
+        link = stack.pop()
+        for j in children.get(link, ()):
+            order.append(j)
+            moves[j.child] = moves[link] + (j.type != "fixed" and j.mimic is None)
+            stack.append(j.child)
+    if len(order) != len(doc.joints):
+        placed = set(moves)
+        lost = [j.child for j in doc.joints if j.child not in placed]
+        raise URDFError(f"links {lost[:10]} are not connected to the root {root!r} (the joints form a cycle)")
+    poses = np.zeros((len(order), 4, 4))
+    poses[:, 3, 3] = 1.0
+    if order:  # all origins in one batched call
+        poses[:, :3, :3] = rpy_to_matrix(np.array([j.rpy for j in order]))
+        poses[:, :3, 3] = np.array([j.xyz for j in order])
+    for j, P in zip(order, poses):
+        tree.add_frame(j.child, j.parent, P, joint=_make_joint(j))
+    notes: list[str] = []
+    if base is None:
+        base = doc.hint[0] if doc.hint and doc.hint[0] in moves else root
+    if tool is None:
+        if doc.hint and doc.hint[1] in moves:
+            tool = doc.hint[1]
+        else:
+            tool = _default_tool(doc.links, children, moves)
+            notes.append(f"tool {tool!r} chosen as the end of the longest chain of movable joints "
+                         f"({moves[tool]})")
+    joint_names = [j.name for j in doc.joints if j.type != "fixed" and j.mimic is None]
+    return RobotDescription(tree, base, tool, joint_names, doc.name, notes)
+
+
+def _default_tool(links: list[str], children: dict, moves: dict[str, int]) -> str:
+    leaves = [n for n in links if not children.get(n)]
+    best = max(moves[n] for n in leaves)
+    return [n for n in leaves if moves[n] == best][-1]
+
+
+def _make_joint(j: URDFJoint):
+    if j.type == "fixed":
+        return None
+    try:
+        if j.type == "prismatic":
+            return Prismatic(j.name, j.axis, j.limits, j.mimic)
+        return Revolute(j.name, j.axis, (0.0, 0.0, 0.0), j.limits, j.mimic)
+    except (ValueError, KinematicsError) as exc:
+        raise URDFError(f"joint {j.name!r}{_where(j.line)}: {exc}") from None
+
+
+def _origin(T: np.ndarray, where: str) -> str:
     if np.linalg.det(T[:3, :3]) < 0:
-        raise URDFError("a left-handed frame cannot be written to URDF (rpy describes rotations only)")
+        raise URDFError(f"{where}: a left-handed frame cannot be written to URDF (rpy describes rotations only)")
     xyz = " ".join(repr(float(x)) for x in T[:3, 3])
     rpy = " ".join(repr(float(x)) for x in matrix_to_rpy(T[:3, :3]))
     return f'<origin xyz="{xyz}" rpy="{rpy}"/>'
 
 
-def robot_to_urdf(robot) -> str:
-    """URDF text; a revolute joint about a line off the frame origin gets a helper link."""
-    t = robot.tree
-    out = [f'<robot name="{robot.name}">']
-    joints_xml = []
+def urdf_text(d: RobotDescription) -> str:
+    """URDF text of a robot description. Names are XML-escaped; movable joints are written in
+    ``joint_names`` order and the base and tool in a comment, so reading it back gives the same robot.
+    A revolute joint about a line off the frame origin gets a helper link ``<frame>__axis``."""
+    t = d.tree
+    q = quoteattr
+    out = ['<?xml version="1.0" encoding="utf-8"?>', f"<robot name={q(d.name)}>",
+           f"  <!-- framekin base={q(d.base)} tool={q(d.tool)} -->"]
+    rank = {n: i for i, n in enumerate(d.joint_names)}
+    joints_xml: list[tuple[float, str]] = []
     for n in t.names:
-        out.append(f'  <link name="{n}"/>')
+        out.append(f"  <link name={q(n)}/>")
         p = t.parent(n)
         if p is None:
             continue
         P, j = t.pose(n), t.joint(n)
-        if j is None or getattr(j, "dof", 1) == 0:
-            joints_xml.append(f'  <joint name="{p}__to__{n}" type="fixed"><parent link="{p}"/>'
-                              f'<child link="{n}"/>{_origin(P)}</joint>')
+        if j is None or j.dof == 0:
+            joints_xml.append((np.inf, f"  <joint name={q(p + '__to__' + n)} type=\"fixed\"><parent link={q(p)}/>"
+                                       f"<child link={q(n)}/>{_origin(P, f'frame {n!r}')}</joint>"))
             continue
-        point = getattr(j, "point", np.zeros(3))
         child = n
-        if np.linalg.norm(point) > 0:
+        point = j.point if isinstance(j, Revolute) else np.zeros(3)
+        if np.any(point != 0):
             # P·T(p)·R(q)·T(−p): the joint sits at P·T(p); a fixed T(−p) leads on to the real child.
             child = f"{n}__axis"
-            out.append(f'  <link name="{child}"/>')
+            out.append(f"  <link name={q(child)}/>")
             Tp, Tm = np.eye(4), np.eye(4)
             Tp[:3, 3], Tm[:3, 3] = point, -point
-            joints_xml.append(f'  <joint name="{n}__offset" type="fixed"><parent link="{child}"/>'
-                              f'<child link="{n}"/>{_origin(Tm)}</joint>')
+            joints_xml.append((np.inf, f"  <joint name={q(n + '__offset')} type=\"fixed\"><parent link={q(child)}/>"
+                                       f"<child link={q(n)}/>{_origin(Tm, f'frame {n!r}')}</joint>"))
             P = P @ Tp
         kind = "prismatic" if isinstance(j, Prismatic) else ("continuous" if j.limits is None else "revolute")
-        lim = "" if j.limits is None else f'<limit lower="{j.limits[0]!r}" upper="{j.limits[1]!r}" effort="0" velocity="0"/>'
-        mim = "" if j.mimic is None else f'<mimic joint="{j.mimic[0]}" multiplier="{j.mimic[1]!r}" offset="{j.mimic[2]!r}"/>'
+        lim = "" if j.limits is None else \
+            f'<limit lower="{j.limits[0]!r}" upper="{j.limits[1]!r}" effort="0" velocity="0"/>'
+        mim = "" if j.mimic is None else \
+            f'<mimic joint={q(j.mimic[0])} multiplier="{j.mimic[1]!r}" offset="{j.mimic[2]!r}"/>'
         axis = " ".join(repr(float(x)) for x in j.axis)
-        joints_xml.append(f'  <joint name="{j.name}" type="{kind}"><parent link="{p}"/><child link="{child}"/>'
-                          f'{_origin(P)}<axis xyz="{axis}"/>{lim}{mim}</joint>')
-    return "\n".join(out + joints_xml + ["</robot>"]) + "\n"
+        joints_xml.append((rank.get(j.name, np.inf),
+                           f"  <joint name={q(j.name)} type=\"{kind}\"><parent link={q(p)}/><child link={q(child)}/>"
+                           f"{_origin(P, f'frame {n!r}')}<axis xyz=\"{axis}\"/>{lim}{mim}</joint>"))
+    joints_xml.sort(key=lambda x: x[0])  # stable: the rest keep tree order
+    return "\n".join(out + [x for _, x in joints_xml] + ["</robot>"]) + "\n"
+

@@ -14,6 +14,8 @@ from frames.errors import (CycleError, DuplicateFrameError, FrameError, InvalidT
 class ZJoint:
     """A test joint: rotation about z by q, written out by hand (no framekin code)."""
 
+    dof, mimic, limits = 1, None, None
+
     def __init__(self, name):
         self.name = name
 

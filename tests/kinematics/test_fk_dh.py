@@ -197,7 +197,7 @@ def test_tree_with_joints_saved_and_loaded(tmp_path, rng):
 
 
 def test_half_angle_cos_sin_within_a_few_ulp():
-    from kinematics.chain import _cos_sin
+    from kinematics.trig import half_angle_cos_sin as _cos_sin
     v = np.concatenate([np.random.default_rng(0).uniform(-100, 100, 200000),
                         [0.0, 1e-300, -1e-12, np.pi, -np.pi, np.pi / 2, np.pi - 1e-9, 3 * np.pi, 2 * np.pi]])
     c, s = _cos_sin(v)
