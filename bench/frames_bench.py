@@ -75,10 +75,10 @@ def run(quick: bool = False) -> None:
                 tm.add_transform(names[i], names[parents[i]], poses[i])
             bt = (time.perf_counter() - s) * 1e3
             it3 = iter(pairs * 100)
-            lk = median_us(lambda: tm.get_transform(*(names[k] for k in next(it3))), 300)
+            lk = median_us(lambda tm=tm, it3=it3: tm.get_transform(*(names[k] for k in next(it3))), 300)
             it4 = iter(pairs * 100)
 
-            def set_look_ptm():
+            def set_look_ptm(tm=tm, it4=it4):
                 a, c = next(it4)
                 a = max(a, 1)
                 tm.add_transform(names[a], names[parents[a]], poses[c if c else 1])

@@ -5,7 +5,7 @@ import os
 
 import numpy as np
 
-from frames.plot import _plotter, _pyvista
+from frames.plot import new_plotter, pyvista_module
 
 from .monitor import read_monitor
 
@@ -18,12 +18,12 @@ def plot_monitor(path, out, window_size=(1000, 500)) -> np.ndarray:
     Gaps (dropped connections) and rejected readings are marked as vertical red lines.
     Returns the image ``(h, w, 3)``.
     """
-    pv = _pyvista()
+    pv = pyvista_module()
     data = read_monitor(path)
     status = np.asarray(data["status"], dtype=str)
     ok = np.char.startswith(status, "ok")
     t = np.asarray(data["time"], float)
-    pl = _plotter(None, True, window_size)
+    pl = new_plotter(None, True, window_size)
     charts = []
     for i, (key, scale, label) in enumerate((("position_error", 1e3, "position error (mm)"),
                                              ("rotation_error", 1e3, "rotation error (mrad)"))):

@@ -11,6 +11,7 @@ malformed package, or never answer at all).
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import select
 import socket
@@ -95,8 +96,9 @@ class RTDESimulator:
         self.robot = ur.model(model, tcp_offset=tcp_offset, calibration=calibration) if isinstance(model, str) \
             else model
         self.host, self.port = host, port
-        self.trajectory = None if trajectory is None else (
-            load_trajectory(trajectory) if isinstance(trajectory, (str, os.PathLike)) else np.asarray(trajectory, float))
+        if isinstance(trajectory, (str, os.PathLike)):
+            trajectory = load_trajectory(trajectory)
+        self.trajectory = None if trajectory is None else np.asarray(trajectory, float)
         self.trajectory_rate = trajectory_rate
         self.noise = noise
         self.drop_after, self.stall_after, self.malformed_after = drop_after, stall_after, malformed_after
@@ -131,7 +133,7 @@ class RTDESimulator:
                 "speed_scaling_combined": 1.0, "joint_mode": [253] * 6, "robot_status_bits": 3}
 
     # ---------------------------------------------------------- the server
-    def start(self) -> "RTDESimulator":
+    def start(self) -> RTDESimulator:
         s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
         s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         s.bind((self.host, self.port))
@@ -148,10 +150,8 @@ class RTDESimulator:
         """Close every connection and join every thread."""
         self._stop.set()
         for c in list(self._conns):
-            try:
+            with contextlib.suppress(OSError):
                 c.shutdown(socket.SHUT_RDWR)
-            except OSError:
-                pass
             c.close()
         for th in self._threads:
             th.join(timeout=5)
@@ -159,7 +159,7 @@ class RTDESimulator:
             self._sock.close()
             self._sock = None
 
-    def __enter__(self) -> "RTDESimulator":
+    def __enter__(self) -> RTDESimulator:
         return self.start() if self._sock is None else self
 
     def __exit__(self, *exc) -> None:
@@ -179,7 +179,7 @@ class RTDESimulator:
         while not self._stop.is_set():
             try:
                 conn, _ = self._sock.accept()
-            except (socket.timeout, OSError):
+            except (TimeoutError, OSError):
                 continue
             self.connections += 1
             conn.settimeout(None)  # accepted sockets inherit the listener's 0.1 s timeout
@@ -247,10 +247,8 @@ class RTDESimulator:
         except OSError:
             return
         finally:
-            try:
+            with contextlib.suppress(OSError):
                 conn.close()
-            except OSError:
-                pass
             if conn in self._conns:
                 self._conns.remove(conn)
 
@@ -290,7 +288,7 @@ class SimulatorProcess:
         self._ready = ctx.Event()
         self._proc = ctx.Process(target=_serve_in_child, args=(kwargs, self._ready), daemon=True)
 
-    def start(self, timeout: float = 30.0) -> "SimulatorProcess":
+    def start(self, timeout: float = 30.0) -> SimulatorProcess:
         self._proc.start()
         if not self._ready.wait(timeout):
             self.stop()
@@ -302,7 +300,7 @@ class SimulatorProcess:
             self._proc.terminate()
         self._proc.join(timeout=10)
 
-    def __enter__(self) -> "SimulatorProcess":
+    def __enter__(self) -> SimulatorProcess:
         return self.start()
 
     def __exit__(self, *exc) -> None:

@@ -12,6 +12,7 @@ protocol-version request) with a timeout, and only then hands over to ur_rtde.
 """
 from __future__ import annotations
 
+import contextlib
 import math
 import socket
 import struct
@@ -39,7 +40,7 @@ def probe(host: str, port: int = RTDE_PORT, timeout: float = 2.0) -> None:
     except ConnectionRefusedError:
         raise DriverConnectionError(f"nothing is listening at {where} (connection refused): check that the robot "
                                     "is on, the IP address is right and RTDE is enabled") from None
-    except (socket.timeout, TimeoutError):
+    except TimeoutError:
         raise DriverConnectionError(f"no answer from {where} within {timeout} s: check the IP address and the "
                                     "network route to the robot") from None
     except OSError as exc:
@@ -50,7 +51,7 @@ def probe(host: str, port: int = RTDE_PORT, timeout: float = 2.0) -> None:
         msg = rp.read_message(s)
         if msg is None:
             raise DriverConnectionError(f"{where} closed the connection during the RTDE handshake")
-    except (socket.timeout, TimeoutError):
+    except TimeoutError:
         raise DriverConnectionError(f"{where} accepted the connection but did not answer the RTDE handshake "
                                     f"within {timeout} s: is it a UR controller, and is it responsive?") from None
     except OSError as exc:
@@ -178,12 +179,10 @@ class URDriver:
     def close(self) -> None:
         for iface in (self._receive, self._control):
             if iface is not None and hasattr(iface, "disconnect"):
-                try:
+                with contextlib.suppress(RuntimeError):
                     iface.disconnect()
-                except RuntimeError:
-                    pass
 
-    def __enter__(self) -> "URDriver":
+    def __enter__(self) -> URDriver:
         return self
 
     def __exit__(self, *exc) -> None:

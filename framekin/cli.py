@@ -1,214 +1,127 @@
-"""``framekin``: models, fk, ik, lookup, render, demo. Errors are one line and exit code 2."""
+"""``framekin``: the command line. Errors are one line on stderr and exit code 2; "no IK solution" is 1.
+
+Units: metres and radians (``--deg``: joint values and pose rotations in degrees).
+"""
 from __future__ import annotations
 
 import argparse
-import json
+import os
 import sys
+import warnings
 
-import numpy as np
+from . import cmd_drivers, cmd_frames, cmd_kinematics
+from ._common import positive_float, positive_int
 
-
-def _robot(name: str, tcp=None):
-    from kinematics import ur
-    return ur.model(name, tcp_offset=tcp)
-
-
-def cmd_models(a) -> int:
-    from kinematics import ur
-    for m in ur.models():
-        d1, a2, a3, d4, d5, d6 = ur.DH_TABLES[m]
-        print(f"{m:<6} d1={d1:<9} a2={a2:<9} a3={a3:<9} d4={d4:<9} d5={d5:<8} d6={d6}")
-    return 0
+ROBOT = "a catalog UR arm (ur5e, ur10e, ... see `framekin models`) or a URDF file"
 
 
-def cmd_fk(a) -> int:
-    from frames.rotations import matrix_to_pose
-    r = _robot(a.model, a.tcp)
-    T = r.fk(np.array(a.q, float), frame=a.frame)
-    pose = matrix_to_pose(T)
-    if a.json:
-        print(json.dumps({"model": r.name, "frame": a.frame or r.tool, "q": a.q, "matrix": T.tolist(),
-                          "pose": pose.tolist()}))
-    else:
-        with np.printoptions(precision=6, suppress=True):
-            print(T)
-            print("pose [x y z rx ry rz]:", pose)
-    return 0
-
-
-def cmd_ik(a) -> int:
-    from frames.rotations import pose_to_matrix
-    from kinematics import ur
-    r = _robot(a.model, a.tcp)
-    res = ur.ik(r, pose_to_matrix(np.array(a.pose, float)))
-    sols = res.q[res.valid]
-    if a.json:
-        print(json.dumps({"model": r.name, "solutions": sols.tolist()}))
-    else:
-        if not len(sols):
-            print("no solution: the pose is out of reach")
-            return 1
-        with np.printoptions(precision=6, suppress=True):
-            for s in sols:
-                print(s)
-    return 0
-
-
-def cmd_lookup(a) -> int:
-    from frames import FrameTree
-    t = FrameTree.load(a.tree)
-    T = t.lookup(a.target, a.source)
-    if a.json:
-        print(json.dumps(T.tolist()))
-    else:
-        with np.printoptions(precision=6, suppress=True):
-            print(T)
-    return 0
-
-
-def cmd_render(a) -> int:
-    from frames.plot import plot_robot, plot_tree, screenshot
-    if a.what.endswith(".json"):
-        from frames import FrameTree
-        pl = plot_tree(FrameTree.load(a.what), off_screen=True)
-    else:
-        r = _robot(a.what, None)
-        pl = plot_robot(r, np.array(a.q, float) if a.q else None, off_screen=True)
-    pl.camera_position = "iso"
-    screenshot(pl, a.output)
-    print(f"wrote {a.output}")
-    return 0
-
-
-def cmd_sim(a) -> int:
-    from drivers.rtde_sim import RTDESimulator
-    sim = RTDESimulator(a.model, host=a.host, port=a.port, trajectory=a.trajectory, calibration=a.calibration,
-                        noise=a.noise, drop_after=a.drop_after, stall_after=a.stall_after)
-    sim.start()
-    print(f"RTDE emulator of a {sim.robot.name} on {a.host}:{a.port}; Ctrl-C stops it", flush=True)
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
     try:
-        sim.serve_forever()
-    except KeyboardInterrupt:
-        pass
-    return 0
+        return version("framekin")
+    except PackageNotFoundError:  # running from a source tree that is not installed
+        return "unknown (not installed)"
 
 
-def cmd_monitor_plot(a) -> int:
-    from drivers.plot import plot_monitor
-    plot_monitor(a.file, a.output)
-    print(f"wrote {a.output}")
-    return 0
+def _robot_args(p: argparse.ArgumentParser, tcp: bool = True) -> None:
+    p.add_argument("model", help=ROBOT)
+    p.add_argument("--deg", action="store_true", help="angles are in degrees (default radians)")
+    if tcp:
+        p.add_argument("--tcp", nargs=6, type=float, metavar=("X", "Y", "Z", "RX", "RY", "RZ"),
+                       help="TCP offset in tool0 as a UR pose vector (m, rad)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
-def cmd_workspace(a) -> int:
-    from kinematics import workspace as ws
-    r = _robot(a.model, None)
-    tty = sys.stderr.isatty()
-    if a.dask or a.scheduler:
-        lazy = ws.reachability(r, samples=int(a.samples), voxel=a.voxel, seed=a.seed, chunk=a.chunk, use_dask=True)
-        if a.scheduler:  # a dask.distributed cluster: dask's own progress bar on a terminal
-            from distributed import Client, progress
-            with Client(a.scheduler) as client:
-                fut = client.compute(lazy)
-                if tty:
-                    progress(fut)
-                m = fut.result()
-        else:
-            from dask.diagnostics import ProgressBar
-            with ProgressBar(out=sys.stderr) if tty else _null():
-                m = lazy.compute()
-    else:
-        m = ws.reachability(r, samples=int(a.samples), voxel=a.voxel, seed=a.seed, chunk=a.chunk)
-    m.save(a.output)
-    occupied = int((m.counts > 0).sum())
-    print(f"{r.name}: {int(a.samples):,} samples, {occupied:,} of {m.counts.size:,} voxels of {a.voxel} m reached, "
-          f"best manipulability {m.best.max():.4g}; wrote {a.output}")
-    if a.png:
-        m.plot(a.png).close()
-        print(f"wrote {a.png}")
-    return 0
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="framekin", description="Frame trees and robot kinematics. "
+                                "Units: metres and radians unless --deg.")
+    p.add_argument("--version", action="version", version=f"framekin {_version()}")
+    sub = p.add_subparsers(dest="cmd", required=True)
+    sub.add_parser("models", help="list the built-in UR arms and their DH lengths (m)"
+                   ).set_defaults(fn=cmd_kinematics.cmd_models)
+
+    f = sub.add_parser("fk", help="forward kinematics: framekin fk ur5e q1 .. q6",
+                       description="Pose of the tool (or --frame) in the robot's base.")
+    _robot_args(f)
+    f.add_argument("q", nargs="+", type=float, help="joint values, one per joint in the robot's order (rad)")
+    f.add_argument("--frame", help="the frame to report (default: the tool)")
+    f.add_argument("--base", help="the frame to express it in (default: the robot's base)")
+    f.set_defaults(fn=cmd_kinematics.cmd_fk)
+
+    i = sub.add_parser("ik", help="inverse kinematics: framekin ik ur5e x y z rx ry rz",
+                       description="All closed-form solutions for a UR arm (each marked valid or not), "
+                                   "numerical IK for a URDF. Exit code 1 when no solution reaches the pose.")
+    _robot_args(i)
+    i.add_argument("pose", nargs=6, type=float, metavar="P",
+                   help="target tool pose in base: x y z (m) and rotation vector rx ry rz (rad)")
+    i.set_defaults(fn=cmd_kinematics.cmd_ik)
+
+    lk = sub.add_parser("lookup", help="T_target_source from a saved tree: framekin lookup tree.json target source",
+                        description="Prints translation, quaternion (x, y, z, w), RPY and the 4x4 T_target_source.")
+    lk.add_argument("tree", help="a tree file written by FrameTree.save")
+    lk.add_argument("target", help="the frame to express the pose in")
+    lk.add_argument("source", help="the frame whose pose is wanted")
+    lk.add_argument("--json", action="store_true")
+    lk.set_defaults(fn=cmd_frames.cmd_lookup)
+
+    rd = sub.add_parser("render", help="PNG of an arm (framekin render ur5e q1..q6 -o arm.png) or a tree.json")
+    rd.add_argument("what", help=ROBOT + ", or a tree .json file")
+    rd.add_argument("q", nargs="*", type=float, help="joint values (rad; default all 0)")
+    rd.add_argument("--deg", action="store_true", help="joint values in degrees")
+    rd.add_argument("-o", "--output", help="the PNG to write (default: <name>.png here)")
+    rd.set_defaults(fn=cmd_frames.cmd_render)
+
+    sm = sub.add_parser("sim", help="run a loopback RTDE emulator: framekin sim ur5e --host 127.0.0.2")
+    sm.add_argument("model", help="a catalog UR arm")
+    sm.add_argument("--host", default="127.0.0.1", help="a loopback address to listen on")
+    sm.add_argument("--port", type=int, default=30004)
+    sm.add_argument("--trajectory", help="CSV or NPZ of joint values (rad) to play back")
+    sm.add_argument("--calibration", help="a calibration.conf for the virtual arm")
+    sm.add_argument("--noise", type=float, default=0.0, help="std of joint measurement noise (rad)")
+    sm.add_argument("--drop-after", type=positive_int, help="close the connection after N packages")
+    sm.add_argument("--stall-after", type=positive_int, help="stop sending after N packages")
+    sm.set_defaults(fn=cmd_drivers.cmd_sim)
+
+    mp = sub.add_parser("plot-monitor", help="PNG of position/rotation error over time from a monitor file")
+    mp.add_argument("file", help="a CSV or NPZ written by URDriver.monitor")
+    mp.add_argument("-o", "--output", default="monitor.png")
+    mp.set_defaults(fn=cmd_drivers.cmd_monitor_plot)
+
+    w = sub.add_parser("workspace", help="voxel reachability map: framekin workspace ur5e --samples 1e7 -o ws.npz")
+    w.add_argument("model", help=ROBOT)
+    w.add_argument("--samples", type=positive_int, default=1_000_000, help="joint samples (e.g. 1e7)")
+    w.add_argument("--voxel", type=positive_float, default=0.05, help="voxel edge (m)")
+    w.add_argument("--seed", type=int, default=0)
+    w.add_argument("--chunk", type=positive_int, default=100_000, help="samples per chunk")
+    w.add_argument("--dask", action="store_true", help="run the chunks as dask tasks on this machine")
+    w.add_argument("--scheduler", help="address of a dask.distributed scheduler to run the chunks on")
+    w.add_argument("--png", help="also write a picture of the map")
+    w.add_argument("-o", "--output", default="workspace.npz", help="the map (.npz)")
+    w.set_defaults(fn=cmd_kinematics.cmd_workspace)
+
+    d = sub.add_parser("demo", help="the README's main job: UR5e FK, lookups, IK, pictures")
+    d.add_argument("--out", default="out", help="folder for the pictures")
+    d.set_defaults(fn=_demo)
+    return p
 
 
-class _null:
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        return False
-
-
-def cmd_demo(a) -> int:
+def _demo(a) -> int:
     from .demo import run
     return run(a.out)
 
 
-def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="framekin", description="Frame trees and robot kinematics.")
-    sub = p.add_subparsers(dest="cmd", required=True)
-    sub.add_parser("models", help="list the built-in UR arms").set_defaults(fn=cmd_models)
-    f = sub.add_parser("fk", help="forward kinematics: framekin fk ur5e q1 .. q6")
-    f.add_argument("model")
-    f.add_argument("q", nargs=6, type=float)
-    f.add_argument("--frame")
-    f.add_argument("--tcp", nargs=6, type=float, help="TCP offset as a UR pose vector")
-    f.add_argument("--json", action="store_true")
-    f.set_defaults(fn=cmd_fk)
-    i = sub.add_parser("ik", help="all analytic IK solutions: framekin ik ur5e x y z rx ry rz")
-    i.add_argument("model")
-    i.add_argument("pose", nargs=6, type=float)
-    i.add_argument("--tcp", nargs=6, type=float)
-    i.add_argument("--json", action="store_true")
-    i.set_defaults(fn=cmd_ik)
-    lk = sub.add_parser("lookup", help="T_target_source from a saved tree: framekin lookup tree.json target source")
-    lk.add_argument("tree")
-    lk.add_argument("target")
-    lk.add_argument("source")
-    lk.add_argument("--json", action="store_true")
-    lk.set_defaults(fn=cmd_lookup)
-    rd = sub.add_parser("render", help="PNG of an arm (framekin render ur5e q1..q6 -o arm.png) or a tree.json")
-    rd.add_argument("what")
-    rd.add_argument("q", nargs="*", type=float)
-    rd.add_argument("-o", "--output", default="render.png")
-    rd.set_defaults(fn=cmd_render)
-    sm = sub.add_parser("sim", help="run a loopback RTDE emulator: framekin sim ur5e --host 127.0.0.1")
-    sm.add_argument("model")
-    sm.add_argument("--host", default="127.0.0.1")
-    sm.add_argument("--port", type=int, default=30004)
-    sm.add_argument("--trajectory", help="CSV or NPZ of joint values to play back")
-    sm.add_argument("--calibration", help="a calibration.conf for the virtual arm")
-    sm.add_argument("--noise", type=float, default=0.0, help="std of joint measurement noise (rad)")
-    sm.add_argument("--drop-after", type=int, help="close the connection after N packages")
-    sm.add_argument("--stall-after", type=int, help="stop sending after N packages")
-    sm.set_defaults(fn=cmd_sim)
-    mp = sub.add_parser("plot-monitor", help="PNG of position/rotation error over time from a monitor file")
-    mp.add_argument("file")
-    mp.add_argument("-o", "--output", default="monitor.png")
-    mp.set_defaults(fn=cmd_monitor_plot)
-    w = sub.add_parser("workspace", help="voxel reachability map: framekin workspace ur5e --samples 1e7 -o ws.npz")
-    w.add_argument("model")
-    w.add_argument("--samples", type=float, default=1e6)
-    w.add_argument("--voxel", type=float, default=0.05)
-    w.add_argument("--seed", type=int, default=0)
-    w.add_argument("--chunk", type=int, default=100_000)
-    w.add_argument("--dask", action="store_true", help="run the chunks as dask tasks on this machine")
-    w.add_argument("--scheduler", help="address of a dask.distributed scheduler to run the chunks on")
-    w.add_argument("--png", help="also write a picture of the map")
-    w.add_argument("-o", "--output", default="workspace.npz")
-    w.set_defaults(fn=cmd_workspace)
-    d = sub.add_parser("demo", help="the README's main job")
-    d.add_argument("--out", default="out")
-    d.set_defaults(fn=cmd_demo)
-    return p
-
-
 def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
-    try:
-        return int(args.fn(args) or 0)
-    except (Exception, KeyboardInterrupt) as exc:  # one clear line, never a traceback
-        msg = str(exc) or type(exc).__name__
-        print(f"framekin {args.cmd}: error: {msg}", file=sys.stderr)
-        return 2
+    # numpy's and VTK's warnings are noise on a user's terminal; the numbers and errors are what count.
+    os.environ.setdefault("PYVISTA_OFF_SCREEN", "true" if not os.environ.get("DISPLAY") else "false")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            return int(args.fn(args) or 0)
+        except (Exception, KeyboardInterrupt) as exc:  # one clear line, never a traceback
+            msg = str(exc) or type(exc).__name__
+            print(f"framekin {args.cmd}: error: {msg}", file=sys.stderr)
+            return 2
 
 
 if __name__ == "__main__":

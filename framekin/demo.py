@@ -41,7 +41,8 @@ def run(out: str = "out") -> int:
           f"error {float(dp):.1e} m / {float(dr):.1e} rad")
 
     try:
-        from frames.plot import plot_robot, plot_tree, screenshot
+        from frames.plot import plot_tree, screenshot
+        from kinematics.plot import plot_robot
         pl = plot_robot(robot, home, ghosts=[np.zeros(6)], off_screen=True, window_size=(900, 700))
         pl.camera_position = "iso"
         screenshot(pl, os.path.join(out, "ur5e.png"))

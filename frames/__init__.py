@@ -5,12 +5,40 @@ row-vector matrices are the transposes (``M_seed == T.T``, see :mod:`frames.text
 quaternions ``(x, y, z, w)``; UR pose vectors ``[x, y, z, rx, ry, rz]``.
 """
 from . import rotations, textbook, transforms
-from .errors import (CycleError, DuplicateFrameError, FrameError, FrameFileError, InvalidTransformError,
-                     UnknownFrameError, UnknownJointError)
-from .rotations import (matrix_to_pose, matrix_to_quat, matrix_to_rotvec, matrix_to_rpy, pose_error,
-                        pose_to_matrix, quat_to_matrix, rotvec_to_matrix, rpy_to_matrix)
-from .transforms import (align_z, apply, axis_angle, blocks, coordinate_change, invert, rot_x, rot_y, rot_z,
-                         rotation_about_line, scaling, translation)
+from .errors import (
+                     CycleError,
+                     DuplicateFrameError,
+                     FrameError,
+                     FrameFileError,
+                     InvalidTransformError,
+                     UnknownFrameError,
+                     UnknownJointError,
+)
+from .rotations import (
+                     matrix_to_pose,
+                     matrix_to_quat,
+                     matrix_to_rotvec,
+                     matrix_to_rpy,
+                     pose_error,
+                     pose_to_matrix,
+                     quat_to_matrix,
+                     rotvec_to_matrix,
+                     rpy_to_matrix,
+)
+from .transforms import (
+                     align_z,
+                     apply,
+                     axis_angle,
+                     blocks,
+                     coordinate_change,
+                     invert,
+                     rot_x,
+                     rot_y,
+                     rot_z,
+                     rotation_about_line,
+                     scaling,
+                     translation,
+)
 from .tree import FrameTree
 
 __all__ = [

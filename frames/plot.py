@@ -1,4 +1,6 @@
-"""pyvista pictures of frame trees and arms (extra ``viz``: ``pip install "framekin[viz]"``).
+"""pyvista pictures of frame trees and points, and the pyvista helpers every layer's pictures use.
+
+Extra ``viz``: ``pip install "framekin[viz]"``.
 
 Frames are drawn as axis triads (x red, y green, z blue), left-handed frames
 with a magenta ring at the origin, names as labels, thin grey lines from each
@@ -10,15 +12,15 @@ from __future__ import annotations
 
 import ctypes.util
 import os
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Mapping
 from typing import Any
 
 import numpy as np
 
 from .errors import FrameError
 
-__all__ = ["RenderingUnavailable", "check_opengl", "plot_tree", "plot_robot", "screenshot", "world_to_pixel", "animate",
-           "AXIS_COLORS"]
+__all__ = ["RenderingUnavailable", "check_opengl", "plot_tree", "plot_points", "screenshot", "world_to_pixel",
+           "AXIS_COLORS", "pyvista_module", "new_plotter", "add_triad", "scene_scale"]
 
 AXIS_COLORS = ((230, 40, 40), (40, 200, 40), (40, 80, 240))  # x red, y green, z blue (RGB)
 
@@ -27,7 +29,8 @@ class RenderingUnavailable(FrameError, RuntimeError):
     """pyvista is missing or no OpenGL library can be found for off-screen rendering."""
 
 
-def _pyvista():
+def pyvista_module():
+    """The pyvista module, or :class:`RenderingUnavailable` saying how to install it."""
     try:
         import pyvista as pv
     except ImportError:
@@ -49,10 +52,11 @@ def check_opengl() -> str:
 _LAST: dict = {}  # the plotter made last, for screenshot(path)
 
 
-def _plotter(plotter=None, off_screen: bool | None = None, window_size=(1024, 768)):
+def new_plotter(plotter=None, off_screen: bool | None = None, window_size=(1024, 768)):
+    """``plotter`` itself, or a new pyvista Plotter (off screen without a display; OpenGL checked first)."""
     if plotter is not None:
         return plotter
-    pv = _pyvista()
+    pv = pyvista_module()
     if off_screen is None:
         off_screen = not os.environ.get("DISPLAY") or bool(os.environ.get("CI"))
     if off_screen:
@@ -62,8 +66,9 @@ def _plotter(plotter=None, off_screen: bool | None = None, window_size=(1024, 76
     return pl
 
 
-def _add_triad(pl, T: np.ndarray, scale: float, name: str | None, label: bool, line_width: float = 5.0):
-    pv = _pyvista()
+def add_triad(pl, T: np.ndarray, scale: float, name: str | None, label: bool, line_width: float = 5.0) -> None:
+    """Axes of the frame ``T`` (x red, y green, z blue), a magenta ring when left-handed, its name."""
+    pv = pyvista_module()
     o = T[:3, 3]
     for i in range(3):
         tip = o + scale * T[:3, i]
@@ -78,7 +83,8 @@ def _add_triad(pl, T: np.ndarray, scale: float, name: str | None, label: bool, l
                             always_visible=True)
 
 
-def _scene_scale(points: np.ndarray) -> float:
+def scene_scale(points: np.ndarray) -> float:
+    """A triad size that suits a scene spanning ``points`` (8% of its extent)."""
     if len(points) < 2:
         return 0.1
     extent = float(np.max(points.max(0) - points.min(0)))
@@ -89,66 +95,20 @@ def plot_tree(tree, joints: Mapping[str, Any] | None = None, frames: Iterable[st
               plotter=None, scale: float | None = None, labels: bool = True, reference: str | None = None,
               off_screen: bool | None = None, window_size=(1024, 768)):
     """Draw ``tree`` (at ``joints``) in ``reference`` (default the root); returns the plotter."""
-    pv = _pyvista()
+    pv = pyvista_module()
     ref = reference or tree.root
     names = list(frames) if frames is not None else tree.names
     poses = {n: tree.lookup(ref, n, joints) for n in tree.names}
     pts = np.array([poses[n][:3, 3] for n in names])
-    s = scale or _scene_scale(pts)
-    pl = _plotter(plotter, off_screen, window_size)
+    s = scale or scene_scale(pts)
+    pl = new_plotter(plotter, off_screen, window_size)
     shown = set(names)
     for n in names:
         p = tree.parent(n)
         if p is not None and p in shown and np.linalg.norm(poses[n][:3, 3] - poses[p][:3, 3]) > 1e-12:
             pl.add_mesh(pv.Line(poses[p][:3, 3], poses[n][:3, 3]), color="grey", line_width=1)
-        _add_triad(pl, poses[n], s, n, labels)
+        add_triad(pl, poses[n], s, n, labels)
     return pl
-
-
-def plot_robot(robot, q=None, plotter=None, ghosts: Sequence | None = None, path=None, labels: bool = True,
-               off_screen: bool | None = None, window_size=(1024, 768), color: str = "#f0a030", base_pose=None):
-    """Draw ``robot`` at ``q``: links as tubes between joint origins, joint axes as arrows,
-    base and tool triads; ``ghosts`` (more configurations) drawn translucent; ``path``
-    (an ``(n, dof)`` trajectory) draws the tool path as a polyline. ``base_pose`` places
-    the robot's base in the plotter's frame (e.g. ``world.lookup("world", "base")``)."""
-    pv = _pyvista()
-    q = np.zeros(robot.dof) if q is None else robot.check_q(q)
-    W = np.eye(4) if base_pose is None else np.asarray(base_pose, float)
-
-    def fk(qq, frame=None):  # the robot's poses, seen from the plotter's frame
-        return W @ robot.fk(qq, frame)
-    pl = _plotter(plotter, off_screen, window_size)
-    chain_frames = _chain_frames(robot)
-    all_q = [q] + [robot.check_q(g) for g in (ghosts or [])]
-    reach = _scene_scale(np.array([robot.fk(q, f)[:3, 3] for f in chain_frames] + [[0, 0, 0]]))
-    for k, qq in enumerate(all_q):
-        poses = [fk(qq, f) for f in chain_frames]
-        pts = np.array([P[:3, 3] for P in poses])
-        opacity = 1.0 if k == 0 else 0.25
-        for a, b in zip(pts[:-1], pts[1:]):
-            if np.linalg.norm(b - a) > 1e-9:
-                pl.add_mesh(pv.Tube(pointa=a, pointb=b, radius=0.25 * reach, n_sides=20), color=color,
-                            opacity=opacity, smooth_shading=True)
-        if k == 0:
-            for f in chain_frames:
-                j = robot.tree.joint(f)
-                if j is not None and hasattr(j, "axis"):
-                    T_prev = fk(qq, robot.tree.parent(f)) @ robot.tree.pose(f)
-                    axis = T_prev[:3, :3] @ j.axis
-                    start = T_prev[:3, :3] @ getattr(j, "point", np.zeros(3)) + T_prev[:3, 3]
-                    pl.add_mesh(pv.Arrow(start=start - axis * reach, direction=axis, scale=2.2 * reach,
-                                         tip_radius=0.15, shaft_radius=0.05), color="#444444")
-    _add_triad(pl, fk(q, robot.base), 1.5 * reach, robot.base, labels)
-    _add_triad(pl, fk(q), 1.5 * reach, robot.tool, labels)
-    if path is not None:
-        P = fk(robot.check_q(path))[:, :3, 3]
-        pl.add_mesh(pv.lines_from_points(P), color="#8030c0", line_width=3)
-    return pl
-
-
-def _chain_frames(robot) -> list[str]:
-    """Frames from the base to the tool (inclusive), along the tree path."""
-    return robot.tree.path(robot.base, robot.tool)
 
 
 def world_to_pixel(plotter, point) -> tuple[int, int]:
@@ -179,51 +139,11 @@ def screenshot(plotter_or_path, path=None, camera=None, plotter=None) -> np.ndar
     return np.asarray(img)
 
 
-def animate(robot, trajectory, path, fps: float = 20.0, window_size=(640, 480), camera="iso",
-            trail: bool = True) -> int:
-    """Write a joint trajectory ``(n, dof)`` as an animation; returns the number of frames.
-
-    ``.gif`` is written with Pillow (a pyvista dependency); ``.mp4`` needs
-    imageio with imageio-ffmpeg (``pip install imageio imageio-ffmpeg``).
-    """
-    traj = robot.check_q(trajectory)
-    if traj.ndim != 2 or len(traj) < 1:
-        raise FrameError(f"animate: trajectory must be (n, {robot.dof}), got shape {traj.shape}")
-    path = os.fspath(path)
-    images = []
-    # One fixed camera for all frames: fit it to the whole motion first.
-    pl0 = plot_robot(robot, traj[0], ghosts=[traj[-1]], path=traj, labels=False, off_screen=True,
-                     window_size=window_size)
-    pl0.camera_position = camera
-    cam = pl0.camera_position
-    pl0.close()
-    for k in range(len(traj)):
-        pl = plot_robot(robot, traj[k], path=traj[: k + 1] if trail and k else None, labels=False,
-                        off_screen=True, window_size=window_size)
-        pl.camera_position = cam
-        images.append(np.asarray(pl.screenshot(return_img=True)))
-        pl.close()
-    if path.endswith(".mp4"):
-        try:
-            import imageio.v2 as imageio
-            with imageio.get_writer(path, fps=fps) as w:
-                for im in images:
-                    w.append_data(im)
-        except ImportError:
-            raise RenderingUnavailable("MP4 needs imageio and imageio-ffmpeg: pip install imageio imageio-ffmpeg; "
-                                       "or write a .gif") from None
-    else:
-        from PIL import Image
-        frames = [Image.fromarray(im) for im in images]
-        frames[0].save(path, save_all=True, append_images=frames[1:], duration=int(round(1000 / fps)), loop=0)
-    return len(images)
-
-
 def plot_points(points, scalars=None, path=None, label: str = "value", plotter=None, point_size: float = 6.0,
                 off_screen: bool | None = None, window_size=(900, 700)):
     """Points coloured by ``scalars`` (e.g. a reachability map); ``path`` writes a PNG."""
-    pv = _pyvista()
-    pl = _plotter(plotter, True if path is not None else off_screen, window_size)
+    pv = pyvista_module()
+    pl = new_plotter(plotter, True if path is not None else off_screen, window_size)
     cloud = pv.PolyData(np.asarray(points, float))
     if scalars is not None:
         cloud[label] = np.asarray(scalars, float)

@@ -13,13 +13,20 @@ from __future__ import annotations
 
 import math
 import threading
-from collections.abc import Iterator, Mapping
+from collections.abc import Iterator, Mapping, Sequence
 from typing import Any, Protocol
 
 import numpy as np
 
 from ._checks import ORTHONORMAL_TOL, as_array, as_finite_array, check_rigid
-from .errors import CycleError, DuplicateFrameError, FrameError, InvalidTransformError, UnknownFrameError, UnknownJointError
+from .errors import (
+    CycleError,
+    DuplicateFrameError,
+    FrameError,
+    InvalidTransformError,
+    UnknownFrameError,
+    UnknownJointError,
+)
 from .transforms import _apply_unchecked, rigid_inverse
 
 __all__ = ["FrameTree", "JointLike"]
@@ -170,6 +177,47 @@ class FrameTree:
             self._joint[name] = joint
             if joint is not None:
                 self._joint_frames.setdefault(joint.name, []).append(name)
+            self.version += 1
+
+    def add_frames(self, names: Sequence[str], parents: Sequence[str], poses, joints=None) -> None:
+        """Add many frames at once: all or none (batch form of :meth:`add_frame`).
+
+        ``poses`` is ``(n, 4, 4)``, checked in one batched call; a parent may be an
+        existing frame or one earlier in ``names``. ``joints`` is a sequence of joints
+        or ``None`` entries.
+        """
+        names, parents = list(names), list(parents)
+        n = len(names)
+        P = check_rigid(poses, "poses of add_frames") if n else np.zeros((0, 4, 4))
+        if P.shape != (n, 4, 4) or len(parents) != n:
+            raise InvalidTransformError(f"add_frames: {n} names need {n} parents and poses (n, 4, 4), "
+                                        f"got {len(parents)} parents and poses {P.shape}")
+        P = P.copy()
+        P.flags.writeable = False
+        joints = [None] * n if joints is None else list(joints)
+        if len(joints) != n:
+            raise FrameError(f"add_frames: {n} names need {n} joints (or None), got {len(joints)}")
+        for name, j in zip(names, joints):
+            if not isinstance(name, str) or not name:
+                raise FrameError(f"frame name must be a non-empty string, got {name!r}")
+            if j is not None:
+                _check_joint(j, name)
+        with self._lock:
+            new: set[str] = set()
+            for name, parent in zip(names, parents):
+                if name in self._parent or name in new:
+                    raise DuplicateFrameError(f"frame {name!r} already exists")
+                if parent not in self._parent and parent not in new:
+                    raise UnknownFrameError(parent, list(self._parent) + list(new))
+                new.add(name)
+            for name, parent, pose, j in zip(names, parents, P, joints):
+                self._parent[name] = parent
+                self._children[name] = []
+                self._children[parent].append(name)
+                self._pose[name] = pose
+                self._joint[name] = j
+                if j is not None:
+                    self._joint_frames.setdefault(j.name, []).append(name)
             self.version += 1
 
     def set_pose(self, name: str, pose) -> None:
@@ -467,7 +515,7 @@ class FrameTree:
             return tree_to_dict(self)
 
     @classmethod
-    def from_dict(cls, d: Mapping) -> "FrameTree":
+    def from_dict(cls, d: Mapping) -> FrameTree:
         """Rebuild a tree from :meth:`to_dict` output; all-or-nothing."""
         from .tree_io import tree_from_dict
         return tree_from_dict(cls, d)
@@ -478,7 +526,7 @@ class FrameTree:
         save_json(self.to_dict(), path)
 
     @classmethod
-    def load(cls, path) -> "FrameTree":
+    def load(cls, path) -> FrameTree:
         """Read a tree written by :meth:`save`; a corrupt file raises FrameFileError."""
         from .tree_io import load_json
         return cls.from_dict(load_json(path))
@@ -489,6 +537,6 @@ class FrameTree:
         with self._lock:
             return tree_to_dot(self)
 
-    def copy(self) -> "FrameTree":
+    def copy(self) -> FrameTree:
         """An independent copy (joint objects are shared; they are immutable)."""
         return type(self).from_dict(self.to_dict())

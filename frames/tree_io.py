@@ -8,6 +8,7 @@ point of the installed distribution) can be rebuilt.
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -144,10 +145,8 @@ def _remove_stale_temps(folder: str, base: str) -> None:
         pid = int(m["pid"])
         if pid != os.getpid() and _alive(pid):
             continue  # another process is saving right now
-        try:
+        with contextlib.suppress(OSError):
             os.unlink(os.path.join(folder, n))
-        except OSError:
-            pass
 
 
 def _alive(pid: int) -> bool:
@@ -185,10 +184,8 @@ def save_json(d: dict, path: Any) -> None:
             os.fsync(fh.fileno())
         os.replace(tmp, path)  # atomic on POSIX and Windows: the old file survives any crash before this
     except BaseException:  # KeyboardInterrupt included: never leave the temporary file behind
-        try:
+        with contextlib.suppress(OSError):
             os.unlink(tmp)
-        except OSError:
-            pass
         raise
 
 

@@ -56,7 +56,7 @@ class Chain:
 
     # ------------------------------------------------------------- building
     @classmethod
-    def from_edges(cls, items: list, dof: int) -> "Chain":
+    def from_edges(cls, items: list, dof: int) -> Chain:
         """``items``: ``("const", 4×4)`` and ``("joint", joint, index, mult, offset)`` in order."""
         consts, rev, idx, mult, off = [], [], [], [], []
         C = np.eye(4)

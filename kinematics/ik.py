@@ -58,22 +58,22 @@ def newton_refine(chain, q: np.ndarray, target: np.ndarray, tol: float = 1e-10,
     """Gauss–Newton steps for seeds already close to a solution, each row until it converges.
 
     ``chain`` is a compiled :class:`~kinematics.chain.Chain`; ``q (n, dof)``, ``target (n, 4, 4)``.
-    A row stops once both errors are within ``tol / 4`` or after ``iterations`` steps; rows
-    whose error grows are left as they were (they were no solution to begin with).
+    A row stops once both errors are within ``tol / 4``, once its squared error exceeds 1
+    (hopeless: left for a damped solver) or after ``iterations`` steps.
     """
     q = q.copy()
     active = np.arange(len(q))
     T = np.empty((len(q), 4, 4))
     tol2 = (0.25 * tol) ** 2
-    for _ in range(iterations):
+    for it in range(iterations + 1):
         if not len(active):
             break
         J = chain.jacobian(q[active], pose_out=T[:len(active)])
         e = _error(T[:len(active)], target[active])
         sq = np.einsum("nij,nij->ni", e.reshape(-1, 2, 3), e.reshape(-1, 2, 3))
-        going = ~(sq <= tol2).all(1) & (sq.sum(1) < 1.0)  # converged, or hopeless: stop
+        going = ~(sq <= tol2).all(1) & (sq.sum(1) < 1.0)
         active, J, e = active[going], J[going], e[going]
-        if len(active):
+        if len(active) and it < iterations:  # the last pass only checks the last step
             q[active] += _pinv_step(J, e)
     return q
 

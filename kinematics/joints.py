@@ -9,12 +9,14 @@ A joint with ``mimic=(source, multiplier, offset)`` takes the value
 """
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
-from frames._checks import as_array, as_float_array, unit
+from frames._checks import as_array, as_float_array
+from frames.errors import InvalidTransformError
 from frames.transforms import skew
 from frames.tree_io import register_joint_type
 
@@ -26,6 +28,10 @@ __all__ = ["Joint", "Revolute", "Prismatic", "Fixed", "joint_from_dict", "JOINT_
 def _limits(limits: Any, name: str) -> tuple[float, float] | None:
     if limits is None:
         return None
+    if type(limits) is tuple and len(limits) == 2 and all(type(x) is float for x in limits):
+        lo, hi = limits  # plain floats (what parsers hand over): no numpy round trip
+        if lo <= hi:
+            return lo, hi
     a = as_float_array(limits, f"joint {name!r} limits", KinematicsError)
     if a.shape != (2,) or np.isnan(a).any() or a[0] > a[1]:
         raise KinematicsError(f"joint {name!r}: limits {limits!r} must be (lower, upper) with lower <= upper")
@@ -44,6 +50,30 @@ def _mimic(mimic: Any, name: str) -> tuple[str, float, float] | None:
     if not np.isfinite(mo).all():
         raise KinematicsError(f"joint {name!r}: mimic multiplier and offset must be finite, got {mimic[1:]!r}")
     return src, float(mo[0]), float(mo[1])
+
+
+def _vector(v: Any, what: str) -> np.ndarray:
+    """One finite 3-vector (plain floats first: a URDF with 100,000 joints builds 100,000 of these)."""
+    if (isinstance(v, (tuple, list)) and len(v) == 3
+            and all((type(x) is float or type(x) is int) and math.isfinite(x) for x in v)):
+        return np.array(v, dtype=np.float64)
+    a = as_array(v, (3,), what)
+    if a.shape != (3,):
+        raise KinematicsError(f"{what}: expected one 3-vector, got shape {a.shape}")
+    return a.copy()
+
+
+def _unit_vector(v: Any, what: str) -> np.ndarray:
+    if type(v) is tuple and len(v) == 3 and all(type(x) is float and math.isfinite(x) for x in v):
+        x, y, z = v
+    else:
+        x, y, z = _vector(v, what).tolist()
+    m = max(abs(x), abs(y), abs(z))
+    if m == 0.0:
+        raise InvalidTransformError(f"{what}: zero-length vector [{x}, {y}, {z}], expected a direction")
+    x, y, z = x / m, y / m, z / m  # scaled first, so the norm neither overflows nor underflows
+    n = math.sqrt(x * x + y * y + z * z)
+    return np.array([x / n, y / n, z / n])
 
 
 class Joint:
@@ -84,20 +114,24 @@ class Revolute(Joint):
 
     def __init__(self, name: str, axis, point=(0.0, 0.0, 0.0), limits=None, mimic=None) -> None:
         super().__init__(name, limits, mimic)
-        self.axis = unit(axis, f"joint {name!r} axis")
-        self.point = as_array(point, (3,), f"joint {name!r} point").copy()
-        if self.axis.shape != (3,) or self.point.shape != (3,):
-            raise KinematicsError(f"joint {name!r}: axis and point must each be one 3-vector")
-        a = self.axis
-        self._hat = np.outer(a, a)               # Â
-        self._rest = np.eye(3) - self._hat       # I − Â
-        self._star = skew(a)                     # A*
+        self.axis = _unit_vector(axis, f"joint {name!r} axis")
+        self.point = _vector(point, f"joint {name!r} point")
+        self._terms: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+
+    def _rodrigues_terms(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        # Â, I − Â and A* of 7.2.3, made on first use (building a 100,000-joint URDF needs none of them)
+        if self._terms is None:
+            a = self.axis
+            hat = np.outer(a, a)
+            self._terms = (hat, np.eye(3) - hat, skew(a))
+        return self._terms
 
     def transform(self, q) -> np.ndarray:
+        hat, rest, star = self._rodrigues_terms()
         q = np.asarray(q, dtype=np.float64)
         c = np.cos(q)[..., None, None]
         s = np.sin(q)[..., None, None]
-        M = self._hat + c * self._rest + s * self._star
+        M = hat + c * rest + s * star
         T = np.zeros(q.shape + (4, 4))
         T[..., :3, :3] = M
         T[..., :3, 3] = self.point - M @ self.point
@@ -118,9 +152,7 @@ class Prismatic(Joint):
 
     def __init__(self, name: str, axis, limits=None, mimic=None) -> None:
         super().__init__(name, limits, mimic)
-        self.axis = unit(axis, f"joint {name!r} axis")
-        if self.axis.shape != (3,):
-            raise KinematicsError(f"joint {name!r}: axis must be one 3-vector")
+        self.axis = _unit_vector(axis, f"joint {name!r} axis")
 
     def transform(self, q) -> np.ndarray:
         q = np.asarray(q, dtype=np.float64)

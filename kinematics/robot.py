@@ -12,9 +12,8 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from frames import FrameTree
-from frames.errors import UnknownFrameError
-
 from frames._checks import as_float_array
+from frames.errors import UnknownFrameError
 
 from .chain import Chain, chain_items
 from .description import RobotDescription
@@ -68,7 +67,8 @@ class Robot:
         if joint_names is None:
             joint_names = movable
         joint_names = list(joint_names)
-        missing = [n for n in joint_names if n not in movable]
+        movable_set = set(movable)
+        missing = [n for n in joint_names if n not in movable_set]
         if missing or len(set(joint_names)) != len(joint_names):
             raise KinematicsError(f"robot {name!r}: joint_names {joint_names} must be distinct movable "
                                   f"(non-mimic) joints of the tree; the tree has {movable}")
@@ -86,7 +86,7 @@ class Robot:
         self.notes: list[str] = []  # how a builder chose what its source did not say
 
     @classmethod
-    def from_description(cls, d: RobotDescription, **kw) -> "Robot":
+    def from_description(cls, d: RobotDescription, **kw) -> Robot:
         """Wrap a builder's :class:`RobotDescription`."""
         r = cls(d.tree, d.base, d.tool, d.joint_names, name=d.name, **kw)
         r.notes = list(d.notes)
@@ -169,13 +169,13 @@ class Robot:
         ch = self.chain(frame, base)
         if q.ndim == 1:
             return ch.fk_single(q)
-        flat = q.reshape(-1, self.dof)
+        flat = q.reshape(math.prod(q.shape[:-1]), self.dof)  # not -1: a 0-dof robot has size 0
         return ch.fk(flat).reshape(q.shape[:-1] + (4, 4))
 
     def fk_all(self, q, frames: Sequence[str] | None = None) -> dict[str, np.ndarray]:
         """Poses in the base of every frame (or of ``frames``): name → ``(..., 4, 4)``."""
         q = self.check_q(q)
-        flat = q.reshape(-1, self.dof)
+        flat = q.reshape(math.prod(q.shape[:-1]), self.dof)  # not -1: a 0-dof robot has size 0
         out = {}
         for f in (frames or self.tree.names):
             out[f] = self.chain(f).fk(flat).reshape(q.shape[:-1] + (4, 4))
@@ -185,7 +185,7 @@ class Robot:
         """Geometric Jacobian ``(..., 6, dof)``: rows ``v_x, v_y, v_z, ω_x, ω_y, ω_z`` of ``frame``'s
         origin, expressed in ``base``."""
         q = self.check_q(q)
-        flat = q.reshape(-1, self.dof)
+        flat = q.reshape(math.prod(q.shape[:-1]), self.dof)  # not -1: a 0-dof robot has size 0
         return self.chain(frame, base).jacobian(flat).reshape(q.shape[:-1] + (6, self.dof))
 
     def lookup(self, target: str, source: str, q) -> np.ndarray:
@@ -204,13 +204,13 @@ class Robot:
 
     # ------------------------------------------------------------- builders
     @classmethod
-    def from_dh(cls, rows, modified: bool = False, **kw) -> "Robot":
+    def from_dh(cls, rows, modified: bool = False, **kw) -> Robot:
         """Build from DH rows; see :func:`kinematics.dh.dh_description` for the options."""
         from .dh import dh_description
         return cls.from_description(dh_description(rows, modified=modified, **kw))
 
     @classmethod
-    def from_urdf(cls, path_or_text, base: str | None = None, tool: str | None = None) -> "Robot":
+    def from_urdf(cls, path_or_text, base: str | None = None, tool: str | None = None) -> Robot:
         """Build from a URDF file or string; see :func:`kinematics.urdf.urdf_description`."""
         from .urdf import urdf_description
         return cls.from_description(urdf_description(path_or_text, base=base, tool=tool))
@@ -231,5 +231,5 @@ class Robot:
                 "tree": self.tree.to_dict()}
 
     @classmethod
-    def from_dict(cls, d: Mapping) -> "Robot":
+    def from_dict(cls, d: Mapping) -> Robot:
         return cls(FrameTree.from_dict(d["tree"]), d["base"], d["tool"], d.get("joint_names"), d.get("name", "robot"))

@@ -22,11 +22,9 @@ import re
 import numpy as np
 
 from frames import FrameTree, rot_z
-from frames._checks import read_text
+from frames._checks import as_array, read_text
 from frames.rotations import pose_to_matrix, rpy_to_matrix
 from frames.transforms import rigid_inverse
-
-from frames._checks import as_array
 
 from .dh import dh_description
 from .errors import KinematicsError, ModelError

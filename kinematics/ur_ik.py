@@ -39,6 +39,21 @@ def _wrap(a: np.ndarray) -> np.ndarray:
     return a - (2 * np.pi) * np.round(a / (2 * np.pi))
 
 
+def _closed_form_rows(dh: np.ndarray) -> np.ndarray:
+    """The nearest rows of the closed form's structure to calibrated ``dh`` (seeds for refinement).
+
+    Joints 2–4 are parallel, so shifts along them add up: ``d4' = d2 + d3 + d4``; the
+    lengths keep their calibrated values, the α deltas are dropped (θ offsets are
+    subtracted from the solutions by the caller).
+    """
+    rows = np.zeros((6, 4))
+    rows[:, 2] = (np.pi / 2, 0.0, 0.0, np.pi / 2, -np.pi / 2, 0.0)
+    rows[0, 0], rows[1, 1], rows[2, 1] = dh[0, 0], dh[1, 1], dh[2, 1]
+    rows[3, 0] = dh[1, 0] + dh[2, 0] + dh[3, 0]
+    rows[4, 0], rows[5, 0] = dh[4, 0], dh[5, 0]
+    return rows
+
+
 def _solve_nominal(rows: np.ndarray, T: np.ndarray, q6_ref: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Candidates ``(n, 8, 6)`` and a mask of branches where the formulas are defined.
 
@@ -168,16 +183,20 @@ def ik_all(robot: URRobot, T, q_ref=None, tol: float = 1e-10) -> URIKResult:
     q6 = np.zeros(len(Tf)) if q_ref is None else _wrap(np.broadcast_to(
         np.asarray(q_ref, float)[..., 5], shape).reshape(-1))
     nominal = robot.is_nominal
-    rows = robot.nominal_dh
+    rows = robot.nominal_dh if nominal else _closed_form_rows(robot.dh)
+    offsets = robot.dh[:, 3, None]
     ch = robot.chain("tool0")
     q = np.empty((len(Tf), 8, 6))
     valid = np.empty((len(Tf), 8), bool)
+    seeds = q if nominal else np.empty_like(q)  # the unrefined branches, for the rescue
     for s in range(0, len(Tf), _CHUNK):  # chunks keep the ~40 temporaries per branch in cache
         e = min(len(Tf), s + _CHUNK)
         QT, _ = _solve_nominal(rows, Tf[s:e], q6[s:e])
         if nominal:
             dp, dr = _residual_nominal(rows, QT, Tf[s:e])
         else:
+            QT -= offsets  # the closed form solves for θ; the joint value is θ − offset
+            seeds[s:e] = QT.T.reshape(-1, 8, 6)
             QT = np.ascontiguousarray(_wrap(newton_refine(ch, QT.T.copy(), np.repeat(Tf[s:e], 8, axis=0),
                                                           tol=tol)).T)
             dp, dr = ch.residual_T(QT, Tf[s:e], repeat=8)
@@ -188,22 +207,45 @@ def ik_all(robot: URRobot, T, q_ref=None, tol: float = 1e-10) -> URIKResult:
         valid[s:e] = v.reshape(-1, 8)
     none = np.flatnonzero(~valid.any(axis=1))
     if len(none):
-        _rescue(robot, Tf[none], q, valid, none, tol)
+        _rescue(robot, Tf[none], q, seeds[none], valid, none, tol)
     q[~valid] = 0.0  # invalid branches read 0, never NaN
     return URIKResult(q.reshape(shape + (8, 6)), valid.reshape(shape + (8,)))
 
 
-def _rescue(robot: URRobot, targets: np.ndarray, q: np.ndarray, valid: np.ndarray, rows: np.ndarray,
-            tol: float) -> None:
-    """Numerical IK seeded by the 8 branches of each pose that has no valid branch (in place)."""
-    from .ik import solve
+def _rescue(robot: URRobot, targets: np.ndarray, q: np.ndarray, start: np.ndarray, valid: np.ndarray,
+            rows: np.ndarray, tol: float) -> None:
+    """Solve the poses ``rows`` that no branch reached, in place.
+
+    First the closed form again with eight values of θ6 (at the wrist singularity θ6
+    is free on the nominal arm, and the calibrated solution lies near one of them),
+    each refined by Gauss–Newton; what is left goes to the numerical solver seeded by
+    the branches.
+    """
     n = len(rows)
-    res = solve(robot, np.repeat(targets, 8, axis=0), q0=q[rows].reshape(-1, 6), frame="tool0",
-                tol_position=tol, tol_rotation=tol, restarts=2, seeds=1)
-    sol = _wrap(res.q).reshape(n, 8, 6)
-    ok = res.success.reshape(n, 8)
-    if ok.any():  # wrapping moves nothing (2π periods), but check again: the mask must stay honest
-        dp, dr = robot.chain("tool0").residual(sol.reshape(-1, 6), targets, repeat=8)
-        ok &= ((dp <= tol) & (dr <= tol)).reshape(n, 8)
-    q[rows] = np.where(ok[..., None], sol, q[rows])
-    valid[rows] = ok
+    ch = robot.chain("tool0")
+    refs = np.linspace(-np.pi, np.pi, 8, endpoint=False)
+    rows_cf = _closed_form_rows(robot.dh)
+    seeds = np.stack([(_solve_nominal(rows_cf, targets, np.full(n, r))[0] - robot.dh[:, 3, None]).T.reshape(n, 8, 6)
+                      for r in refs], 1).reshape(n, 64, 6)
+    many = np.repeat(targets, 64, axis=0)
+    cand = _wrap(newton_refine(ch, seeds.reshape(-1, 6), many, tol=tol))
+    dp, dr = ch.residual(cand, targets, repeat=64)
+    ok = ((dp <= tol) & (dr <= tol)).reshape(n, 64)
+    cand = cand.reshape(n, 64, 6)
+    left = ~ok.any(1)
+    if left.any():
+        from .ik import solve
+        idx = np.flatnonzero(left)
+        res = solve(robot, np.repeat(targets[idx], 8, axis=0), q0=start[idx].reshape(-1, 6), frame="tool0",
+                    tol_position=tol, tol_rotation=tol, restarts=4, seeds=2, max_iter=400)
+        sol = _wrap(res.q).reshape(len(idx), 8, 6)
+        dp, dr = ch.residual(sol.reshape(-1, 6), targets[idx], repeat=8)  # wrapping moved nothing: check again
+        good = (res.success & (dp <= tol) & (dr <= tol)).reshape(len(idx), 8)
+        cand[idx, :8] = sol
+        ok[idx, :8] = good
+    for i, r in enumerate(rows):  # few poses: place up to 8 distinct solutions in the branch slots
+        found = cand[i][ok[i]]
+        if len(found):
+            found = found[np.unique(np.round(found, 9), axis=0, return_index=True)[1]][:8]
+            q[r, :len(found)] = found
+            valid[r, :len(found)] = True

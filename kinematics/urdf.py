@@ -12,8 +12,11 @@ every element, in the encoding the XML declaration names), :func:`parse_urdf`
 """
 from __future__ import annotations
 
+import contextlib
+import math
 import re
 import xml.etree.ElementTree as ET
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 from xml.parsers import expat
@@ -48,7 +51,7 @@ class URDFJoint:
     axis: tuple[float, float, float]
     limits: tuple[float, float] | None
     mimic: tuple[str, float, float] | None
-    line: int                                  #: line of the element in the file (0 when unknown)
+    index: int = 0                             #: position among the file's <joint> elements
 
 
 @dataclass
@@ -59,53 +62,76 @@ class URDFDocument:
     links: list[str]
     joints: list[URDFJoint]
     hint: tuple[str, str] | None  #: base and tool written by :func:`urdf_text`, if present
+    lines: Callable[[str, int], int] = lambda tag, k: 0  #: line of the k-th <link> or <joint>
+
+    def where(self, j: URDFJoint) -> str:
+        """`` (line N)`` for a joint of this document, for messages."""
+        return _where(self.lines("joint", j.index))
 
 
 def _where(line: int) -> str:
     return f" (line {line})" if line else ""
 
 
-def parse_xml(path_or_text: Any) -> tuple[ET.Element, dict[int, int]]:
-    """The root element and a map ``id(element) → line``.
+def parse_xml(path_or_text: Any) -> tuple[ET.Element, _Lines]:
+    """The root element and the source lines of its ``<link>`` and ``<joint>`` children.
 
     A string that starts with ``<`` (after white space) is URDF text; anything else
     is a path. Bytes of a file are decoded as the XML declaration says.
     """
     if isinstance(path_or_text, str) and path_or_text.lstrip().startswith("<"):
-        data: bytes = path_or_text.encode("utf-8")
-        parser = expat.ParserCreate("utf-8")  # the text is already decoded: its declaration no longer applies
+        data: bytes | str = path_or_text  # already decoded: its declaration no longer applies
     else:
         data = read_bytes(path_or_text, URDFError, "URDF")
-        parser = expat.ParserCreate()
-    builder = ET.TreeBuilder(insert_comments=True)
-    lines: dict[int, int] = {}
-
-    def start(tag: str, attrs: dict) -> None:
-        lines[id(builder.start(tag, attrs))] = parser.CurrentLineNumber
-
-    parser.StartElementHandler = start
-    parser.EndElementHandler = builder.end
-    parser.CharacterDataHandler = builder.data
-    parser.CommentHandler = builder.comment
+    parser = ET.XMLParser(target=ET.TreeBuilder(insert_comments=True))
     try:
-        parser.Parse(data, True)
-    except expat.ExpatError as exc:
-        raise URDFError(f"malformed URDF XML at line {exc.lineno}, column {exc.offset}: "
-                        f"{expat.ErrorString(exc.code)}") from None
+        parser.feed(data)
+        root = parser.close()
+    except ET.ParseError as exc:
+        line, col = exc.position
+        raise URDFError(f"malformed URDF XML at line {line}, column {col}: {exc.msg if hasattr(exc, 'msg') else exc}"
+                        ) from None
     except (LookupError, ValueError) as exc:  # an unknown encoding in the declaration
         raise URDFError(f"cannot decode the URDF: {exc}") from None
-    root = builder.close()
-    return root, lines
+    return root, _Lines(data)
+
+
+class _Lines:
+    """Line numbers of the k-th ``<link>`` / ``<joint>`` child of ``<robot>``, found only when a message
+    needs one (a second, slower pass that tracks lines; the first pass is ElementTree's C parser)."""
+
+    def __init__(self, data: bytes | str) -> None:
+        self._data = data
+        self._lines: dict[str, list[int]] | None = None
+
+    def __call__(self, tag: str, k: int) -> int:
+        if self._lines is None:
+            self._lines = {"link": [], "joint": []}
+            p = expat.ParserCreate("utf-8") if isinstance(self._data, str) else expat.ParserCreate()
+            depth = [0]
+
+            def start(name: str, attrs: dict) -> None:
+                depth[0] += 1
+                if depth[0] == 2 and name in self._lines:  # type: ignore[operator]
+                    self._lines[name].append(p.CurrentLineNumber)  # type: ignore[index]
+
+            def end(name: str) -> None:
+                depth[0] -= 1
+            p.StartElementHandler, p.EndElementHandler = start, end
+            with contextlib.suppress(expat.ExpatError):
+                p.Parse(self._data.encode("utf-8") if isinstance(self._data, str) else self._data, True)
+        got = self._lines.get(tag, [])
+        return got[k] if k < len(got) else 0
 
 
 def _numbers(text: str | None, n: int, what: str, default: tuple, line: int) -> tuple:
     if text is None:
         return default
     try:
-        v = tuple(float(x) for x in text.split())
+        v = tuple(map(float, text.split()))
     except ValueError:
         raise URDFError(f"{what}{_where(line)}: {text!r} is not {n} numbers") from None
-    if len(v) != n or not all(np.isfinite(v)):
+    if len(v) != n or not all(map(math.isfinite, v)):
         raise URDFError(f"{what}{_where(line)}: {text!r} must be {n} finite numbers")
     return v
 
@@ -119,8 +145,20 @@ def _number(el: ET.Element, key: str, default: float | None, what: str, line: in
     return _numbers(raw, 1, f"{what} {key}", (default,), line)[0]
 
 
-def parse_joint(j: ET.Element, line: int) -> URDFJoint:
-    """One ``<joint>`` element as a :class:`URDFJoint`; every malformed field raises URDFError."""
+def parse_joint(j: ET.Element, line: int | Callable[[], int]) -> URDFJoint:
+    """One ``<joint>`` element as a :class:`URDFJoint`; every malformed field raises URDFError.
+
+    ``line`` is the element's line, or a function that finds it (called only for a message).
+    """
+    try:
+        return _parse_joint(j, 0)
+    except URDFError:
+        if not callable(line):
+            raise
+    return _parse_joint(j, line())  # raises again, now with the line
+
+
+def _parse_joint(j: ET.Element, line: int) -> URDFJoint:
     jn, jt = j.get("name"), j.get("type")
     if not jn:
         raise URDFError(f"a <joint>{_where(line)} has no name attribute")
@@ -155,15 +193,20 @@ def parse_joint(j: ET.Element, line: int) -> URDFJoint:
             raise URDFError(f"{what}{_where(line)}: <mimic> needs joint=...")
         mimic = (src, _number(m, "multiplier", 1.0, f"{what} mimic", line),
                  _number(m, "offset", 0.0, f"{what} mimic", line))
-    return URDFJoint(jn, jt, p.get("link", ""), c.get("link", ""), xyz, rpy, axis, limits, mimic, line)
+    return URDFJoint(jn, jt, p.get("link", ""), c.get("link", ""), xyz, rpy, axis, limits, mimic)
 
 
 def parse_urdf(path_or_text: Any) -> URDFDocument:
     """Links and joints of a URDF, in file order, each checked."""
     root, lines = parse_xml(path_or_text)
+    doc = _document(root, lines)
+    return doc
+
+
+def _document(root: ET.Element, lines: _Lines) -> URDFDocument:
     tag = root.tag
-    if "xacro" in tag or any("xacro" in k for k in root.attrib) or any(
-            isinstance(e.tag, str) and "xacro" in e.tag for e in root.iter()):
+    if any(isinstance(e.tag, str) and (e.tag.startswith("xacro:") or e.tag.startswith("{http://www.ros.org/wiki/xacro}")
+                                       or e.tag.startswith("{http://wiki.ros.org/xacro}")) for e in root.iter()):
         raise URDFError("this is a xacro file, not URDF: expand it first (xacro model.urdf.xacro > model.urdf)")
     if tag != "robot":
         raise URDFError(f"the root element is <{tag}>, expected <robot>")
@@ -171,17 +214,19 @@ def parse_urdf(path_or_text: Any) -> URDFDocument:
     for el in root.findall("link"):
         n = el.get("name")
         if not n:
-            raise URDFError(f"a <link>{_where(lines.get(id(el), 0))} has no name attribute")
+            raise URDFError(f"a <link>{_where(lines('link', len(links)))} has no name attribute")
         links.append(n)
     if not links:
         raise URDFError("the URDF defines no <link>")
-    joints = [parse_joint(j, lines.get(id(j), 0)) for j in root.findall("joint")]
+    joints = [parse_joint(j, lambda k=k: lines("joint", k)) for k, j in enumerate(root.findall("joint"))]
+    for k, j in enumerate(joints):
+        j.index = k
     hint = None
     for c in root.iter(ET.Comment):
         mm = _HINT.fullmatch(c.text or "")
         if mm:
             hint = (_unquote(mm[1]), _unquote(mm[2]))
-    return URDFDocument(root.get("name", "urdf_robot"), links, joints, hint)
+    return URDFDocument(root.get("name", "urdf_robot"), links, joints, hint, lines)
 
 
 def _unquote(q: str) -> str:
@@ -201,11 +246,11 @@ def _check_structure(doc: URDFDocument) -> tuple[str, dict[str, list[URDFJoint]]
     children: dict[str, list[URDFJoint]] = {}
     for j in doc.joints:
         if j.name in names:
-            raise URDFError(f"joint {j.name!r}{_where(j.line)} is defined twice")
+            raise URDFError(f"joint {j.name!r}{doc.where(j)} is defined twice")
         names.add(j.name)
         for link in (j.parent, j.child):
             if link not in known:
-                raise URDFError(f"joint {j.name!r}{_where(j.line)}: link {link!r} is not defined by a <link> element")
+                raise URDFError(f"joint {j.name!r}{doc.where(j)}: link {link!r} is not defined by a <link> element")
         if j.child in parent_of:
             raise URDFError(f"link {j.child!r} is the child of two joints (a cycle or a second parent)")
         parent_of[j.child] = j.parent
@@ -220,9 +265,9 @@ def _check_structure(doc: URDFDocument) -> tuple[str, dict[str, list[URDFJoint]]
             continue
         src = by_name.get(j.mimic[0])
         if src is None:
-            raise URDFError(f"joint {j.name!r}{_where(j.line)}: mimics unknown joint {j.mimic[0]!r}")
+            raise URDFError(f"joint {j.name!r}{doc.where(j)}: mimics unknown joint {j.mimic[0]!r}")
         if src.type == "fixed":
-            raise URDFError(f"joint {j.name!r}{_where(j.line)}: mimics {src.name!r}, a fixed joint")
+            raise URDFError(f"joint {j.name!r}{doc.where(j)}: mimics {src.name!r}, a fixed joint")
         seen = [j.name]
         k: URDFJoint | None = src
         while k is not None and k.mimic is not None:
@@ -262,8 +307,8 @@ def urdf_description(path_or_text: Any, base: str | None = None, tool: str | Non
     if order:  # all origins in one batched call
         poses[:, :3, :3] = rpy_to_matrix(np.array([j.rpy for j in order]))
         poses[:, :3, 3] = np.array([j.xyz for j in order])
-    for j, P in zip(order, poses):
-        tree.add_frame(j.child, j.parent, P, joint=_make_joint(j))
+    tree.add_frames([j.child for j in order], [j.parent for j in order], poses,
+                    [_make_joint(j, doc) for j in order])
     notes: list[str] = []
     if base is None:
         base = doc.hint[0] if doc.hint and doc.hint[0] in moves else root
@@ -284,7 +329,7 @@ def _default_tool(links: list[str], children: dict, moves: dict[str, int]) -> st
     return [n for n in leaves if moves[n] == best][-1]
 
 
-def _make_joint(j: URDFJoint):
+def _make_joint(j: URDFJoint, doc: URDFDocument):
     if j.type == "fixed":
         return None
     try:
@@ -292,7 +337,7 @@ def _make_joint(j: URDFJoint):
             return Prismatic(j.name, j.axis, j.limits, j.mimic)
         return Revolute(j.name, j.axis, (0.0, 0.0, 0.0), j.limits, j.mimic)
     except (ValueError, KinematicsError) as exc:
-        raise URDFError(f"joint {j.name!r}{_where(j.line)}: {exc}") from None
+        raise URDFError(f"joint {j.name!r}{doc.where(j)}: {exc}") from None
 
 
 def _origin(T: np.ndarray, where: str) -> str:

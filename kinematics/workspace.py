@@ -71,7 +71,7 @@ class ReachabilityMap:
     outside: int = 0          # samples whose tool fell outside the box (counted, never clipped)
 
     @classmethod
-    def empty(cls, lower, upper, voxel: float) -> "ReachabilityMap":
+    def empty(cls, lower, upper, voxel: float) -> ReachabilityMap:
         lower, upper = np.asarray(lower, float), np.asarray(upper, float)
         if voxel <= 0 or not np.all(upper > lower):
             raise KinematicsError(f"reachability map: voxel {voxel} must be > 0 and bounds {lower}..{upper} non-empty")
@@ -82,7 +82,7 @@ class ReachabilityMap:
     def shape(self) -> tuple[int, int, int]:
         return self.counts.shape
 
-    def add(self, points: np.ndarray, w: np.ndarray) -> "ReachabilityMap":
+    def add(self, points: np.ndarray, w: np.ndarray) -> ReachabilityMap:
         """Accumulate tool positions ``(n, 3)`` with manipulability ``w (n,)`` (in place)."""
         idx = np.floor((points - self.lower) / self.voxel).astype(np.int64)
         inside = np.all((idx >= 0) & (idx < self.shape), axis=1)
@@ -92,7 +92,7 @@ class ReachabilityMap:
         np.maximum.at(self.best.reshape(-1), flat, w[inside])
         return self
 
-    def merge(self, other: "ReachabilityMap") -> "ReachabilityMap":
+    def merge(self, other: ReachabilityMap) -> ReachabilityMap:
         """Combine two maps of the same grid (order-free: exact)."""
         if other.shape != self.shape or not np.array_equal(other.lower, self.lower) or other.voxel != self.voxel:
             raise KinematicsError("reachability maps on different grids cannot be merged")
@@ -104,20 +104,26 @@ class ReachabilityMap:
         idx = np.argwhere(self.counts > 0)
         return self.lower + (idx + 0.5) * self.voxel
 
-    def save(self, path) -> None:
+    def save(self, path) -> str:
+        """Write the map as ``.npz``; returns the name written (numpy adds ``.npz`` when missing)."""
+        import os
+        path = os.fspath(path)
+        if not path.endswith(".npz"):
+            path += ".npz"
         np.savez_compressed(path, lower=self.lower, voxel=self.voxel, counts=self.counts, best=self.best,
                             outside=self.outside)
+        return path
 
     @classmethod
-    def load(cls, path) -> "ReachabilityMap":
+    def load(cls, path) -> ReachabilityMap:
         with np.load(path) as z:
             return cls(z["lower"], float(z["voxel"]), z["counts"], z["best"], int(z["outside"]))
 
     def plot(self, path=None, **kw):
-        """Occupied voxels as points coloured by best manipulability (pyvista)."""
-        from frames.plot import plot_points
-        idx = np.argwhere(self.counts > 0)
-        return plot_points(self.centers(), self.best[tuple(idx.T)], path, label="manipulability", **kw)
+        """Occupied voxels as points coloured by best manipulability (pyvista); see
+        :func:`kinematics.plot.plot_reachability`."""
+        from .plot import plot_reachability
+        return plot_reachability(self, path, **kw)
 
 
 def _chunk_map(robot, q: np.ndarray, lower, upper, voxel: float) -> ReachabilityMap:

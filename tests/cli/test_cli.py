@@ -29,7 +29,8 @@ def test_lookup_from_file(tmp_path, capsys):
     t.add_frame("a", "world", translation([1, 2, 3]))
     t.save(tmp_path / "t.json")
     assert main(["lookup", str(tmp_path / "t.json"), "world", "a", "--json"]) == 0
-    assert json.loads(capsys.readouterr().out)[0][3] == 1.0
+    d = json.loads(capsys.readouterr().out)
+    assert d["matrix"][0][3] == 1.0 and d["translation"] == [1.0, 2.0, 3.0] and d["quaternion_xyzw"] == [0, 0, 0, 1]
 
 
 def test_errors_are_one_line(capsys, tmp_path):
@@ -101,7 +102,80 @@ def test_workspace_on_a_scheduler(tmp_path, capsys):
         out = tmp_path / "ws.npz"
         assert main(["workspace", "ur3e", "--samples", "8000", "--chunk", "2000", "--voxel", "0.1",
                      "--scheduler", c.scheduler_address, "-o", str(out)]) == 0
-    from kinematics.workspace import ReachabilityMap, reachability
     from kinematics import ur
+    from kinematics.workspace import ReachabilityMap, reachability
     ref = reachability(ur.model("ur3e"), samples=8000, chunk=2000, voxel=0.1)
     assert (ReachabilityMap.load(out).counts == ref.counts).all()
+
+
+# ------------------------------------------------------------- as a new user meets it
+def test_version(capsys):
+    from importlib.metadata import version
+
+    import pytest
+    with pytest.raises(SystemExit) as e:
+        main(["--version"])
+    assert e.value.code == 0 and capsys.readouterr().out.strip() == f"framekin {version('framekin')}"
+
+
+def test_fk_of_a_urdf_path_and_degrees(tmp_path, capsys):
+    from kinematics.ur_urdf import ros_urdf
+    p = tmp_path / "ur5e.urdf"
+    p.write_text(ros_urdf("ur5e"))
+    assert main(["fk", str(p), "0", "-90", "90", "0", "0", "0", "--deg", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    ref = main(["fk", "ur5e", "0", repr(-np.pi / 2), repr(np.pi / 2), "0", "0", "0", "--json", "--base", "base_link"])
+    assert ref == 0
+    # the URDF's base is base_link and its default tool tool0: the same pose as the catalog arm in base_link
+    np.testing.assert_allclose(d["matrix"], json.loads(capsys.readouterr().out)["matrix"], atol=1e-12)
+    assert d["frame"] == "tool0"
+
+
+def test_wrong_joint_count_and_unknown_frame_say_what_is_expected(capsys):
+    assert main(["fk", "ur5e", "0", "0", "0"]) == 2
+    err = capsys.readouterr().err
+    assert "has 6 joints" in err and "got 3 values" in err
+    assert main(["fk", "ur5e", "0", "0", "0", "0", "0", "0", "--frame", "flang"]) == 2
+    err = capsys.readouterr().err
+    assert "unknown frame 'flang'" in err and "flange" in err and "tool0" in err
+
+
+def test_ik_labels_branches_and_exits_1_without_solution_json_or_not(capsys):
+    assert main(["ik", "ur5e", "5", "5", "5", "0", "0", "0"]) == 1
+    assert "no solution" in capsys.readouterr().out
+    assert main(["ik", "ur5e", "5", "5", "5", "0", "0", "0", "--json"]) == 1
+    d = json.loads(capsys.readouterr().out)
+    assert d["solutions"] == [] and len(d["branches"]) == 8 and not any(b["valid"] for b in d["branches"])
+    q = [0.3, -1.2, 1.4, -0.8, 1.1, 0.4]
+    main(["fk", "ur5e", *map(repr, q), "--json"])
+    pose = json.loads(capsys.readouterr().out)["pose"]
+    assert main(["ik", "ur5e", *map(repr, pose)]) == 0
+    out = capsys.readouterr().out
+    assert out.count("valid   ") >= 1 and "shoulder" in out
+
+
+def test_lookup_prints_quaternion_and_rpy(tmp_path, capsys):
+    from frames import rot_z
+    t = FrameTree()
+    t.add_frame("a", "world", translation([1, 2, 3]) @ rot_z(np.pi / 2))
+    t.save(tmp_path / "t.json")
+    assert main(["lookup", str(tmp_path / "t.json"), "world", "a"]) == 0
+    out = capsys.readouterr().out
+    # 90° about z: quaternion (0, 0, sin 45°, cos 45°), yaw π/2, worked by hand
+    assert "0.707107" in out and "1.570796" in out and "quaternion" in out and "rpy" in out
+
+
+def test_workspace_rejects_bad_numbers_and_names_the_real_file(tmp_path, capsys):
+    import pytest
+    for bad in (["--samples", "-5"], ["--chunk", "0"], ["--voxel", "-0.1"]):
+        with pytest.raises(SystemExit) as e:
+            main(["workspace", "ur3e", *bad])
+        assert e.value.code == 2
+    out = tmp_path / "ws"
+    assert main(["workspace", "ur3e", "--samples", "2000", "--voxel", "0.2", "-o", str(out)]) == 0
+    assert f"wrote {out}.npz" in capsys.readouterr().out and (tmp_path / "ws.npz").exists()
+
+
+def test_device_file_is_refused(capsys):
+    assert main(["lookup", "/dev/zero", "a", "b"]) == 2
+    assert "not a regular file" in capsys.readouterr().err

@@ -69,9 +69,8 @@ def test_calibrated_arm(tmp_path):
 
 def test_dropped_connection_reconnects(tmp_path):
     host = free_loopback_host()
-    with SimulatorProcess(model="ur5e", host=host, drop_after=40):
-        with URDriver(host, "ur5e") as d:
-            s = d.monitor(1.2, rate=50, out=tmp_path / "m.csv", backoff=(0.05, 0.2))
+    with SimulatorProcess(model="ur5e", host=host, drop_after=40), URDriver(host, "ur5e") as d:
+        s = d.monitor(1.2, rate=50, out=tmp_path / "m.csv", backoff=(0.05, 0.2))
     assert s.rows > 10 and s.gaps >= 1 and s.reconnects >= 1
 
 
@@ -88,9 +87,8 @@ def test_two_emulators_side_by_side():
     h1 = free_loopback_host()
     with SimulatorProcess(model="ur5e", host=h1):
         h2 = free_loopback_host(start=int(h1.rsplit(".", 1)[1]) + 1)
-        with SimulatorProcess(model="ur10e", host=h2):
-            with URDriver(h1, "ur5e") as a, URDriver(h2, "ur10e") as b:
-                assert a.compare().position_error < 1e-9 and b.compare().position_error < 1e-9
+        with SimulatorProcess(model="ur10e", host=h2), URDriver(h1, "ur5e") as a, URDriver(h2, "ur10e") as b:
+            assert a.compare().position_error < 1e-9 and b.compare().position_error < 1e-9
 
 
 def test_emulator_protocol_and_faults_with_a_raw_client():
@@ -141,6 +139,7 @@ def test_framekin_sim_command(tmp_path):
     # The README's way: `framekin sim ur5e --host 127.0.0.N` in another process, then a driver.
     import subprocess
     import sys
+
     from drivers.ur import probe
     host = free_loopback_host()
     proc = subprocess.Popen([sys.executable, "-m", "framekin", "sim", "ur5e", "--host", host],

@@ -5,8 +5,9 @@ import pytest
 pv = pytest.importorskip("pyvista", reason="the viz extra is installed by .ci/run; this guards bare installs")
 
 from frames import FrameTree, translation  # noqa: E402
-from frames.plot import AXIS_COLORS, check_opengl, plot_robot, plot_tree, screenshot, world_to_pixel  # noqa: E402
+from frames.plot import AXIS_COLORS, check_opengl, plot_tree, screenshot, world_to_pixel  # noqa: E402
 from kinematics import ur  # noqa: E402
+from kinematics.plot import plot_robot  # noqa: E402
 
 
 def _colour_near(img, rc, rgb, radius=3, margin=40):
@@ -66,7 +67,8 @@ def test_robot_picture(tmp_path):
 
 def test_animation_frame_count(tmp_path):
     from PIL import Image
-    from frames.plot import animate
+
+    from kinematics.plot import animate
     r = ur.model("ur3e")
     traj = np.linspace(np.zeros(6), [0.5, -1.0, 1.0, 0.0, 0.5, 0.0], 5)
     n = animate(r, traj, tmp_path / "a.gif", window_size=(160, 120))
@@ -82,6 +84,7 @@ def test_animation_frame_count(tmp_path):
 
 def test_no_opengl_is_a_clear_error(monkeypatch):
     import ctypes.util
+
     from frames.plot import RenderingUnavailable
     monkeypatch.setattr(ctypes.util, "find_library", lambda name: None)
     with pytest.raises(RenderingUnavailable, match="apt-get install libegl1 libgl1-mesa-dri"):

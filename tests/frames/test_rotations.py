@@ -1,7 +1,8 @@
 """Rotation conversions against scipy's Rotation, at 0, π and π − 1e-9, with round trips."""
 import numpy as np
 import pytest
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 from frames import rotations as rot

@@ -1,7 +1,8 @@
 """Each printed matrix of the seed chapter, entry by entry, and against the column form."""
 import numpy as np
 import pytest
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
 from frames import textbook as tb
 from frames import transforms as tf

@@ -1,7 +1,8 @@
 """frames.transforms: batching, inverses, apply, edge cases, against scipy and hand values."""
 import numpy as np
 import pytest
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 from frames import transforms as tf

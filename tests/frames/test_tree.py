@@ -3,12 +3,19 @@ import threading
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 from frames import FrameTree, translation
-from frames.errors import (CycleError, DuplicateFrameError, FrameError, InvalidTransformError, UnknownFrameError,
-                           UnknownJointError)
+from frames.errors import (
+    CycleError,
+    DuplicateFrameError,
+    FrameError,
+    InvalidTransformError,
+    UnknownFrameError,
+    UnknownJointError,
+)
 
 
 class ZJoint:

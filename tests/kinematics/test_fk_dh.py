@@ -1,12 +1,13 @@
 """FK against UR's published DH tables, hand-worked values and an independent DH product."""
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
+from frames import FrameTree
 from frames.rotations import matrix_to_rotvec, pose_to_matrix
 from kinematics import Prismatic, Revolute, Robot, ur
 from kinematics.errors import JointValueError
-from frames import FrameTree
 
 # UR's article: d1, a2, a3, d4, d5, d6 (copied in shared/reference/ur-dh.md)
 PUBLISHED = {
@@ -114,7 +115,8 @@ def test_modified_dh_against_hand_product(rng):
 
     def T(al, a, th, d):  # Craig: Rx(α)·Tx(a)·Rz(θ)·Tz(d), written out
         ct, st, ca, sa = np.cos(th), np.sin(th), np.cos(al), np.sin(al)
-        return np.array([[ct, -st, 0, a], [st * ca, ct * ca, -sa, -sa * d], [st * sa, ct * sa, ca, ca * d], [0, 0, 0, 1]])
+        return np.array([[ct, -st, 0, a], [st * ca, ct * ca, -sa, -sa * d], [st * sa, ct * sa, ca, ca * d],
+                         [0, 0, 0, 1]])
 
     for q in rng.uniform(-3, 3, size=(10, 3)):
         ref = np.eye(4)

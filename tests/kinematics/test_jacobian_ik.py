@@ -136,9 +136,11 @@ def test_jacobian_prismatic_mimic_branches(rng):
     from frames.rotations import pose_to_matrix
     from kinematics import Prismatic, Revolute
     t = FrameTree("base")
-    t.add_frame("a", "base", pose_to_matrix([0.1, 0.2, 0.3, 0.2, -0.1, 0.4]), joint=Revolute("j1", [0, 1, 1], [0.1, 0, 0]))
+    t.add_frame("a", "base", pose_to_matrix([0.1, 0.2, 0.3, 0.2, -0.1, 0.4]),
+                joint=Revolute("j1", [0, 1, 1], [0.1, 0, 0]))
     t.add_frame("b", "a", pose_to_matrix([0.3, 0, 0, 0, 0.5, 0]), joint=Prismatic("j2", [1, 0.5, 0]))
-    t.add_frame("c", "b", pose_to_matrix([0, 0.2, 0, 0.3, 0, 0]), joint=Revolute("j3", [1, 0, 0], mimic=("j1", -0.5, 0.1)))
+    t.add_frame("c", "b", pose_to_matrix([0, 0.2, 0, 0.3, 0, 0]),
+                joint=Revolute("j3", [1, 0, 0], mimic=("j1", -0.5, 0.1)))
     t.add_frame("d", "a", pose_to_matrix([0, 0, 0.4, 0, 0, 0]), joint=Revolute("j4", [0, 0, 1], [0, 0.1, 0]))
     r = Robot(t, "base", "c")
     assert r.joint_names == ["j1", "j2", "j4"]

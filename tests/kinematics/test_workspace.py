@@ -68,9 +68,9 @@ def test_grid():
 @pytest.fixture(scope="module")
 def client():
     distributed = pytest.importorskip("distributed", reason="the dask extra is installed by .ci/run")
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as c:
-        with distributed.Client(c) as cl:
-            yield cl
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as c, \
+            distributed.Client(c) as cl:
+        yield cl
 
 
 def test_dask_cluster_equals_numpy(client):

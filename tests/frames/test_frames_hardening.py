@@ -1,5 +1,6 @@
 """Hardening of frames: files that round-trip after any edit, loading that runs no code, honest saves,
 bad input rejected with a clear error (never a wrong number), consistent accessors under concurrent edits."""
+import contextlib
 import json
 import math
 import os
@@ -14,8 +15,7 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 import kinematics  # noqa: F401  (registers the joint types a saved tree may hold)
-from frames import (FrameTree, InvalidTransformError, axis_angle, quat_to_matrix, rot_x, rotvec_to_matrix,
-                    translation)
+from frames import FrameTree, InvalidTransformError, axis_angle, quat_to_matrix, rot_x, rotvec_to_matrix, translation
 from frames.errors import FrameFileError, UnknownFrameError, UnknownJointError
 from kinematics import Revolute
 
@@ -187,10 +187,8 @@ def test_byte_mutations_load_or_raise_frame_file_error(tmp_path_factory, data):
         i = data.draw(st.integers(0, len(raw) - 1))
         raw[i] = data.draw(st.integers(0, 255))
     p.write_bytes(bytes(raw))
-    try:
+    with contextlib.suppress(FrameFileError):
         FrameTree.load(p)
-    except FrameFileError:
-        pass
 
 
 @pytest.mark.parametrize("doc", [

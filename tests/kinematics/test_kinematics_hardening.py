@@ -1,0 +1,216 @@
+"""Hardening of kinematics: URDF validation and round trips, default tools, strict calibration and DH
+input, UR IK that finds a solution for every reachable pose with an honest mask."""
+import time
+
+import numpy as np
+import pytest
+
+from frames.rotations import pose_error
+from kinematics import KinematicsError, Revolute, Robot, URDFError, ur
+from kinematics.ur_robot import Calibration, URRobot
+from kinematics.ur_urdf import ros_urdf
+
+
+def _chain_urdf(n: int, reverse: bool) -> str:
+    links = [f'<link name="l{i}"/>' for i in range(n + 1)]
+    joints = [f'<joint name="j{i}" type="revolute"><parent link="l{i}"/><child link="l{i + 1}"/>'
+              f'<origin xyz="0 0 0.1" rpy="0.1 0 0"/><axis xyz="0 0 1"/><limit lower="-3" upper="3"/></joint>'
+              for i in range(n)]
+    if reverse:
+        joints.reverse()
+        links.reverse()
+    return "<robot name='c'>" + "".join(links + joints) + "</robot>"
+
+
+def test_joint_order_survives_a_round_trip_when_the_file_lists_children_first(rng):
+    text = _chain_urdf(6, reverse=True)
+    r = Robot.from_urdf(text)
+    assert r.joint_names == [f"j{i}" for i in range(5, -1, -1)]  # the file's own order
+    back = Robot.from_urdf(r.to_urdf())
+    assert back.joint_names == r.joint_names and back.tool == r.tool == "l6"
+    q = rng.uniform(-1, 1, (20, 6))
+    np.testing.assert_allclose(back.fk(q), r.fk(q), atol=1e-14)
+
+
+def test_default_tool_is_the_end_of_the_longest_movable_chain():
+    r = Robot.from_urdf(ros_urdf("ur5e"))
+    assert r.tool == "tool0"  # not 'base', the file's last leaf, which never moves
+    assert "longest chain of movable joints" in repr(r)
+    # a tie between two arms of equal length: the file's last
+    t = ("<robot name='y'><link name='r'/><link name='a'/><link name='b'/>"
+         "<joint name='ja' type='continuous'><parent link='r'/><child link='a'/></joint>"
+         "<joint name='jb' type='continuous'><parent link='r'/><child link='b'/></joint></robot>")
+    assert Robot.from_urdf(t).tool == "b"
+
+
+def test_explicit_tool_and_base_survive_a_round_trip():
+    r = Robot.from_urdf(ros_urdf("ur5e"), base="base", tool="flange")
+    back = Robot.from_urdf(r.to_urdf())
+    assert (back.base, back.tool) == ("base", "flange")
+
+
+def test_to_urdf_escapes_names(rng):
+    from frames import FrameTree, translation
+    t = FrameTree('a"<&>')
+    t.add_frame("b&c", 'a"<&>', translation([0, 0, 1]), joint=Revolute('j"1<', [0, 0, 1]))
+    r = Robot(t, 'a"<&>', "b&c")
+    back = Robot.from_urdf(r.to_urdf())
+    assert back.joint_names == ['j"1<'] and back.tool == "b&c"
+    q = rng.uniform(-1, 1, (5, 1))
+    np.testing.assert_allclose(back.fk(q), r.fk(q), atol=1e-15)
+
+
+def test_zero_dof_robot_batches():
+    r = Robot.from_urdf("<robot name='z'><link name='a'/><link name='b'/><joint name='f' type='fixed'>"
+                        "<parent link='a'/><child link='b'/><origin xyz='1 2 3'/></joint></robot>")
+    T = r.fk(np.zeros((5, 0)))
+    assert T.shape == (5, 4, 4) and np.all(T[:, :3, 3] == [1, 2, 3])
+    assert r.jacobian(np.zeros((5, 0))).shape == (5, 6, 0)
+
+
+BASE = ("<robot name='m'><link name='a'/><link name='b'/><link name='c'/>"
+        "<joint name='j1' type='continuous'><parent link='a'/><child link='b'/></joint>{}</robot>")
+
+
+@pytest.mark.parametrize("text, match", [
+    (BASE.format("<joint name='j2' type='continuous'><parent link='b'/><child link='c'/>"
+                 "<mimic joint='nope'/></joint>"), "j2.*line 1.*mimics unknown joint 'nope'"),
+    (BASE.format("<joint name='j2' type='fixed'><parent link='b'/><child link='c'/></joint>").replace(
+        "<joint name='j1' type='continuous'><parent link='a'/><child link='b'/></joint>",
+        "<joint name='j1' type='continuous'><parent link='a'/><child link='b'/><mimic joint='j2'/></joint>"),
+     "mimics 'j2', a fixed joint"),
+    (BASE.format("<joint name='j2' type='continuous'><parent link='b'/><child link='c'/><mimic joint='j1'/>"
+                 "</joint>").replace("<child link='b'/></joint>", "<child link='b'/><mimic joint='j2'/></joint>"),
+     "cycle"),
+    ("<robot name='d'><link name='a'/><link name='a'/></robot>", "link 'a' is defined twice"),
+    ("<robot name='e'></robot>", "defines no <link>"),
+    ("<robot name='x' xmlns:xacro='http://wiki.ros.org/xacro'><xacro:macro name='m'/><link name='a'/></robot>",
+     "xacro file"),
+    (BASE.format("<joint name='j2' type='revolute'><parent link='b'/><child link='c'/>"
+                 "<limit lower='abc' upper='1'/></joint>"), "j2.*limit lower.*line 1"),
+    (BASE.format("<joint name='j2' type='revolute'><parent link='b'/><child link='c'/>"
+                 "<limit lower='0' upper='1'/><mimic joint='j1' multiplier='x'/></joint>"), "mimic multiplier"),
+    ("<robot name='f'><link name='a'/>\n<joint name='k' type='continuous'>\n<parent link='a'/>"
+     "<child link='zz'/></joint></robot>", "line 2.*'zz' is not defined"),
+    ("<robot><link name='a'/><oops></robot>", "malformed URDF XML at line 1"),
+])
+def test_malformed_urdf_is_a_urdf_error_with_the_element_and_line(text, match):
+    with pytest.raises(URDFError, match=match):
+        Robot.from_urdf(text)
+
+
+def test_urdf_in_another_encoding_and_a_path_with_a_bracket(tmp_path):
+    text = ('<?xml version="1.0" encoding="ISO-8859-1"?>\n<robot name="b\xe4r"><link name="\xe4"/>'
+            '<link name="b"/><joint name="j" type="continuous"><parent link="\xe4"/><child link="b"/></joint>'
+            "</robot>")
+    p = tmp_path / "a<b.urdf"
+    p.write_bytes(text.encode("latin-1"))
+    r = Robot.from_urdf(str(p))
+    assert r.name == "b\xe4r" and r.base == "\xe4"
+    with pytest.raises(URDFError, match="not a regular file"):
+        Robot.from_urdf("/dev/zero")
+
+
+def test_urdf_loading_is_linear_in_any_order():
+    # 20,000 links in reverse file order: the one-pass build (the old loop was quadratic)
+    for reverse in (False, True):
+        t0 = time.perf_counter()
+        r = Robot.from_urdf(_chain_urdf(20_000, reverse))
+        assert r.dof == 20_000 and r.tool == "l20000"
+        assert time.perf_counter() - t0 < 60  # a hang guard, not a benchmark (bench: python -m bench urdf)
+
+
+# --------------------------------------------------------------- calibration and DH
+GOOD = ("[mounting]\ndelta_theta = [0.1, 0, 0, 0, 0, 0]\ndelta_a = [0, 0, 0, 0, 0, 0]\n"
+        "delta_d = [0, 0, 0, 0, 0, 0]\ndelta_alpha = [0, 0, 0, 0, 0, 0]\n")
+
+
+@pytest.mark.parametrize("bad, line", [
+    ("delta_a = [0,0001; 0,0002; 0,0003]", 3), ("delta_a = [- 1e-4, 0, 0, 0, 0, 0]", 3),
+    ("delta_a = [0, 0, 0, 0, 0, 0, 0]", 3), ("delta_a = [0, 0, 0, 0, 0]", 3), ("delta_a = 0, 0, 0, 0, 0, 0", 3),
+    ("delta_a = [0, 0, 0, 0, 0, x]", 3), ("delta_a = [0, 0, 0, 0, 0, 1e999]", 3),
+])
+def test_calibration_is_parsed_strictly(bad, line):
+    text = GOOD.replace("delta_a = [0, 0, 0, 0, 0, 0]", bad)
+    with pytest.raises(KinematicsError, match=f"line {line}: delta_a"):
+        ur.read_calibration(text)
+    assert ur.read_calibration(GOOD).delta_theta[0] == 0.1
+
+
+@pytest.mark.parametrize("rows, match", [
+    ([{"d": 0.1, "alfa": 0.2}], "unknown keys \\['alfa'\\]"), (["1234"], "is text"), ([[1, 2]], "must be"),
+    ([[1, 2, 3, 4, 5]], "must be"), ([[1, 2, 1 + 1j]], "complex"), ("1234", "sequence of rows"),
+    ([[0.1, 0, np.nan]], "NaN"),
+])
+def test_dh_rows_are_checked(rows, match):
+    with pytest.raises(KinematicsError, match=match):
+        Robot.from_dh(rows)
+
+
+def test_dh_limits_must_match_the_rows():
+    with pytest.raises(KinematicsError, match="2 DH rows need 2 limits"):
+        Robot.from_dh([[0.1, 0, 0], [0.1, 0, 0]], limits=[(-1, 1)])
+    with pytest.raises(KinematicsError, match="limits"):
+        Robot.from_dh([[0.1, 0, 0]], limits=[(-1, 0, 1)])
+
+
+def test_mimic_cycles_in_a_hand_built_tree_are_refused():
+    from frames import FrameTree
+    t = FrameTree()
+    t.add_frame("a", "world", joint=Revolute("ja", [0, 0, 1], mimic=("jb", 1.0, 0.0)))
+    t.add_frame("b", "a", joint=Revolute("jb", [0, 0, 1], mimic=("ja", 1.0, 0.0)))
+    with pytest.raises(KinematicsError, match="cycle"):
+        Robot(t, "world", "b")
+
+
+# ------------------------------------------------------------------------ UR IK
+def _random_calibration(rng):
+    return Calibration(*(rng.normal(0, 1e-3, 6) for _ in range(4)))
+
+
+@pytest.mark.parametrize("name", ur.models())
+def test_ur_ik_solves_every_reachable_pose_nominal(name, rng):
+    r = ur.model(name)
+    q = rng.uniform(-np.pi, np.pi, (100_000, 6))
+    q[:1000, 4] = 0.0           # the wrist singularity, exactly
+    q[1000:2000, 4] = np.pi
+    q[2000:3000, 4] = rng.uniform(-1e-12, 1e-12, 1000)
+    T = r.fk(q)
+    res = ur.ik(r, T)
+    assert res.valid.any(-1).all()
+    _mask_is_honest(r, T, res)
+
+
+@pytest.mark.parametrize("name", ur.models())
+def test_ur_ik_solves_every_reachable_pose_calibrated(name, rng):
+    r = ur.model(name, calibration=_random_calibration(rng))
+    assert isinstance(r, URRobot) and not r.is_nominal
+    q = rng.uniform(-np.pi, np.pi, (10_000, 6))
+    T = r.fk(q)
+    res = ur.ik(r, T)
+    assert res.valid.any(-1).all()
+    _mask_is_honest(r, T, res)
+
+
+def test_ur_ik_wrist_singularity_example_from_the_issue():
+    q = np.array([1.2090552819039662, 0.6030009831086063, 0.0034522039687501227, -1.1877575559727973, 0.0,
+                  0.2525874895031279])
+    r = ur.model("ur5e")
+    T = r.fk(q)
+    res = ur.ik(r, T)
+    assert res.valid.any()
+    _mask_is_honest(r, T[None], ur.ik(r, T[None]))
+
+
+def _mask_is_honest(r, T, res):
+    # valid branches reach the pose; checked with pose_error on the model's own FK
+    sol, Ts = res.q[res.valid], np.broadcast_to(T[:, None], res.q.shape[:-1] + (4, 4))[res.valid]
+    dp, dr = pose_error(r.fk(sol), Ts)
+    assert dp.max() <= 1.01e-10 and dr.max() <= 1.01e-10
+    assert np.all(res.q[~res.valid] == 0.0)
+
+
+def test_ur_ik_refuses_a_non_catalog_robot():
+    from kinematics.ur_ik import ik_all
+    with pytest.raises(KinematicsError, match="not a UR catalog model"):
+        ik_all(Robot.from_urdf(ros_urdf("ur5e")), np.eye(4))
