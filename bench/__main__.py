@@ -1,4 +1,5 @@
 """Run the benchmarks: ``python -m bench [frames] [kinematics] [workspace] [--quick]``."""
+
 from __future__ import annotations
 
 import importlib
@@ -6,8 +7,7 @@ import os
 import platform
 import sys
 
-SUITES = {"frames": "bench.frames_bench", "kinematics": "bench.kinematics_bench",
-          "workspace": "bench.workspace_bench"}
+SUITES = {"frames": "bench.frames_bench", "kinematics": "bench.kinematics_bench", "workspace": "bench.workspace_bench"}
 
 
 def main(argv: list[str]) -> int:
@@ -18,8 +18,11 @@ def main(argv: list[str]) -> int:
             print(f"unknown benchmark {name!r}; choose from {', '.join(SUITES)}", file=sys.stderr)
             return 2
     import numpy as np
-    print(f"python {platform.python_version()}, numpy {np.__version__}, {os.cpu_count()} cores, "
-          f"OPENBLAS_CORETYPE={os.environ.get('OPENBLAS_CORETYPE', 'unset')}")
+
+    print(
+        f"python {platform.python_version()}, numpy {np.__version__}, {os.cpu_count()} cores, "
+        f"OPENBLAS_CORETYPE={os.environ.get('OPENBLAS_CORETYPE', 'unset')}"
+    )
     for name in chosen:
         try:
             mod = importlib.import_module(SUITES[name])

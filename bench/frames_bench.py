@@ -1,4 +1,5 @@
 """FrameTree vs pytransform3d's TransformManager on a random 1000-frame tree (depth ≤ 20)."""
+
 from __future__ import annotations
 
 import time
@@ -24,9 +25,11 @@ def random_tree(n: int = 1000, max_depth: int = 20, seed: int = 0):
         depth.append(depth[p] + 1)
         x, y, z, w = q[i]
         P = np.eye(4)
-        P[:3, :3] = [[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]
+        P[:3, :3] = [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
         P[:3, 3] = rng.normal(size=3)
         poses.append(P)
     return parents, poses, max(depth)

@@ -3,6 +3,7 @@
 All libraries load the same arm: UR5 from UR's DH table, written as URDF in the
 structure of UR's ROS description (``kinematics.ur_urdf.ros_urdf``).
 """
+
 from __future__ import annotations
 
 import os
@@ -32,8 +33,13 @@ def run(quick: bool = False) -> None:
     fk_b = best_s(lambda: ours.fk(qb), 3)
     nj = min(N, 200_000)
     j_b = best_s(lambda: ours.jacobian(qb[:nj]), 3)
-    row("framekin (DH catalog)", f"{median_us(lambda: ours.fk(q1)):.1f}", f"{N / fk_b / 1e6:.2f}",
-        f"{median_us(lambda: ours.jacobian(q1)):.1f}", f"{nj / j_b / 1e6:.2f}")
+    row(
+        "framekin (DH catalog)",
+        f"{median_us(lambda: ours.fk(q1)):.1f}",
+        f"{N / fk_b / 1e6:.2f}",
+        f"{median_us(lambda: ours.jacobian(q1)):.1f}",
+        f"{nj / j_b / 1e6:.2f}",
+    )
     fk_u = best_s(lambda: ours_urdf.fk(qb), 3)
     row("framekin (same arm from URDF)", f"{median_us(lambda: ours_urdf.fk(q1)):.1f}", f"{N / fk_u / 1e6:.2f}")
     print(f"  framekin batched FK = {floor / fk_b * 100:.0f}% of the numpy floor")
@@ -57,8 +63,13 @@ def run(quick: bool = False) -> None:
         n_loop = 20_000
         loop = best_s(lambda: [pin_fk(q) for q in qb[:n_loop]], 2)
         jl = best_s(lambda: [pin_j(q) for q in qb[:n_loop]], 2)
-        row("pinocchio (C++, Python loop for batches)", f"{median_us(lambda: pin_fk(q1)):.2f}",
-            f"{n_loop / loop / 1e6:.2f}", f"{median_us(lambda: pin_j(q1)):.2f}", f"{n_loop / jl / 1e6:.2f}")
+        row(
+            "pinocchio (C++, Python loop for batches)",
+            f"{median_us(lambda: pin_fk(q1)):.2f}",
+            f"{n_loop / loop / 1e6:.2f}",
+            f"{median_us(lambda: pin_j(q1)):.2f}",
+            f"{n_loop / jl / 1e6:.2f}",
+        )
         # Same numbers? (tool0 in base_link)
         err = np.abs(pin_fk(q1).homogeneous - ours.fk(q1, base="base_link")).max()
         print(f"  pinocchio vs framekin tool0 pose: max difference {err:.1e}")
@@ -77,8 +88,13 @@ def run(quick: bool = False) -> None:
         nb = min(N, 100_000)
         b = best_s(lambda: ets.fkine(qb[:nb]), 2)
         jb = best_s(lambda: [ets.jacob0(q) for q in qb[:20_000]], 2)
-        row("roboticstoolbox ETS (C extension)", f"{median_us(lambda: ets.fkine(q1)):.2f}", f"{nb / b / 1e6:.2f}",
-            f"{median_us(lambda: ets.jacob0(q1)):.2f}", f"{20_000 / jb / 1e6:.2f}")
+        row(
+            "roboticstoolbox ETS (C extension)",
+            f"{median_us(lambda: ets.fkine(q1)):.2f}",
+            f"{nb / b / 1e6:.2f}",
+            f"{median_us(lambda: ets.jacob0(q1)):.2f}",
+            f"{20_000 / jb / 1e6:.2f}",
+        )
         err = np.abs(np.asarray(ets.fkine(q1)) - ours.fk(q1, base="base_link")).max()
         print(f"  roboticstoolbox vs framekin tool0 pose: max difference {err:.1e}")
 
@@ -102,23 +118,37 @@ def run(quick: bool = False) -> None:
     T = ours.fk(qb[:100_000])
     a = best_s(lambda: ur.ik(ours, T), 2)
     sol = ur.ik(ours, T)
-    row("framekin ur.ik analytic, all 8, batched", f"{a / len(T) * 1e6:.2f}", f"{len(T) / a:,.0f}",
-        f"{sol.valid.any(-1).mean() * 100:.1f}%")
+    row(
+        "framekin ur.ik analytic, all 8, batched",
+        f"{a / len(T) * 1e6:.2f}",
+        f"{len(T) / a:,.0f}",
+        f"{sol.valid.any(-1).mean() * 100:.1f}%",
+    )
     n_ik = 200 if not quick else 50
     Ts = ours.fk(qb[:n_ik])
-    it = iter(range(10 ** 9))
+    it = iter(range(10**9))
     res = [ours.ik(Ts[i]) for i in range(n_ik)]
     med = median_us(lambda: ours.ik(Ts[next(it) % n_ik]), n_ik)
-    row("framekin robot.ik numerical (LM), single", f"{med:.0f}", f"{1e6 / med:,.0f}",
-        f"{np.mean([r.success for r in res]) * 100:.1f}%")
+    row(
+        "framekin robot.ik numerical (LM), single",
+        f"{med:.0f}",
+        f"{1e6 / med:,.0f}",
+        f"{np.mean([r.success for r in res]) * 100:.1f}%",
+    )
     b_ik = best_s(lambda: ours.ik(ours.fk(qb[:1000])), 1)
     rb = ours.ik(ours.fk(qb[:1000]))
-    row("framekin robot.ik numerical, batch of 1000", f"{b_ik / 1000 * 1e6:.0f}", f"{1000 / b_ik:,.0f}",
-        f"{rb.success.mean() * 100:.1f}%")
+    row(
+        "framekin robot.ik numerical, batch of 1000",
+        f"{b_ik / 1000 * 1e6:.0f}",
+        f"{1000 / b_ik:,.0f}",
+        f"{rb.success.mean() * 100:.1f}%",
+    )
     if rtb is not None:
         from spatialmath import SE3
+
         targets = [SE3(np.asarray(ets.fkine(q))) for q in qb[:n_ik]]
-        it2 = iter(range(10 ** 9))
+        it2 = iter(range(10**9))
+
         def _ok(sol):
             return bool(sol.success) if hasattr(sol, "success") else bool(sol[1])
 

@@ -2,6 +2,7 @@
 
 Each path runs in its own Python process so its peak resident memory is its own.
 """
+
 from __future__ import annotations
 
 import json

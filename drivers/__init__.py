@@ -1,5 +1,6 @@
 """drivers: real robots. ``drivers.ur.URDriver`` compares a UR arm with the model over ur_rtde;
 ``drivers.rtde_sim`` is a loopback RTDE emulator of a virtual arm. ur_rtde is imported only when used."""
+
 from .errors import DriverConnectionError, DriverDataError, DriverError, MissingDependencyError
 
 __all__ = ["DriverError", "DriverConnectionError", "DriverDataError", "MissingDependencyError"]

@@ -1,16 +1,63 @@
 """The monitor loop of :meth:`drivers.ur.URDriver.monitor` and reading its files back."""
+
 from __future__ import annotations
 
 import csv
+import math
 import os
 import time
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
 from .errors import DriverConnectionError, DriverDataError
-from .ur import COLUMNS, MonitorSummary
 
-__all__ = ["run_monitor", "read_monitor", "summarize"]
+__all__ = ["Comparison", "MonitorSummary", "COLUMNS", "run_monitor", "read_monitor", "summarize"]
+
+
+@dataclass
+class Comparison:
+    """One reading of the robot beside the model's prediction."""
+
+    timestamp: float  #: controller time (s)
+    q: np.ndarray  #: measured joints (rad)
+    measured: np.ndarray  #: the controller's TCP pose, UR pose vector
+    predicted: np.ndarray  #: framekin FK of ``q``, UR pose vector
+    position_error: float  #: metres
+    rotation_error: float  #: radians (compared as matrices)
+
+    def row(self) -> list[float]:
+        return [self.timestamp, *self.q, *self.measured, *self.predicted, self.position_error, self.rotation_error]
+
+
+@dataclass
+class MonitorSummary:
+    """What :meth:`URDriver.monitor` measured."""
+
+    rows: int = 0
+    rejected: int = 0
+    gaps: int = 0
+    reconnects: int = 0
+    position_error_max: float = math.nan
+    position_error_mean: float = math.nan
+    position_error_p95: float = math.nan
+    rotation_error_max: float = math.nan
+    rotation_error_mean: float = math.nan
+    rotation_error_p95: float = math.nan
+    path: str = ""
+    notes: list[str] = field(default_factory=list)
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+COLUMNS = (
+    ["time", "status", "timestamp"]
+    + [f"q{i}" for i in range(1, 7)]
+    + [f"measured_{k}" for k in ("x", "y", "z", "rx", "ry", "rz")]
+    + [f"predicted_{k}" for k in ("x", "y", "z", "rx", "ry", "rz")]
+    + ["position_error", "rotation_error"]
+)
 
 
 def _open(out) -> tuple[str, str]:
@@ -27,7 +74,7 @@ def run_monitor(driver, duration: float, rate: float, out, max_retries: int, bac
     csv_path, final = _open(out)
     summary = MonitorSummary(path=final)
     period = 1.0 / rate
-    fh = open(csv_path, "w", newline="", encoding="utf-8")
+    fh = open(csv_path, "w", newline="", encoding="utf-8")  # noqa: SIM115 (closed in the finally below)
     w = csv.writer(fh)
     w.writerow(COLUMNS)
     fh.flush()
@@ -46,7 +93,11 @@ def run_monitor(driver, duration: float, rate: float, out, max_retries: int, bac
                     last_ts, last_change = ts, now
                 stale = now - last_change > stale_after
                 if not connected or stale:
-                    why = "disconnected" if not connected else f"stale: timestamp {ts} unchanged for {now - last_change:.2f} s"
+                    why = (
+                        "disconnected"
+                        if not connected
+                        else f"stale: timestamp {ts} unchanged for {now - last_change:.2f} s"
+                    )
                     w.writerow([now - t0, f"gap ({why})", ts, *nan_row])
                     fh.flush()
                     summary.gaps += 1
@@ -91,8 +142,10 @@ def _reconnect(driver, max_retries: int, backoff, summary: MonitorSummary) -> No
             last = exc
             delay = min(cap, delay * 2)
     summary.notes.append(f"gave up after {max_retries} reconnect attempts: {last}")
-    raise DriverConnectionError(f"lost {driver.host}:{driver.port} and {max_retries} reconnect attempts failed "
-                                f"({last}); the rows measured so far are in {summary.path}")
+    raise DriverConnectionError(
+        f"lost {driver.host}:{driver.port} and {max_retries} reconnect attempts failed "
+        f"({last}); the rows measured so far are in {summary.path}"
+    )
 
 
 def read_monitor(path) -> dict[str, np.ndarray]:
@@ -114,8 +167,11 @@ def read_monitor(path) -> dict[str, np.ndarray]:
 def summarize(data: dict, summary: MonitorSummary | None = None) -> MonitorSummary:
     """Max, mean and 95th percentile of the errors of the ``ok`` rows."""
     s = summary or MonitorSummary()
-    ok = np.char.startswith(np.asarray(data.get("status", []), dtype=str), "ok") if len(data.get("status", [])) \
+    ok = (
+        np.char.startswith(np.asarray(data.get("status", []), dtype=str), "ok")
+        if len(data.get("status", []))
         else np.zeros(0, bool)
+    )
     for key in ("position_error", "rotation_error"):
         v = np.asarray(data.get(key, []), float)[ok] if ok.size else np.zeros(0)
         if v.size:

@@ -1,4 +1,5 @@
 """A picture of a monitor file: position and rotation error over time (pyvista, extra ``viz``)."""
+
 from __future__ import annotations
 
 import os
@@ -25,8 +26,9 @@ def plot_monitor(path, out, window_size=(1000, 500)) -> np.ndarray:
     t = np.asarray(data["time"], float)
     pl = new_plotter(None, True, window_size)
     charts = []
-    for i, (key, scale, label) in enumerate((("position_error", 1e3, "position error (mm)"),
-                                             ("rotation_error", 1e3, "rotation error (mrad)"))):
+    for i, (key, scale, label) in enumerate(
+        (("position_error", 1e3, "position error (mm)"), ("rotation_error", 1e3, "rotation error (mrad)"))
+    ):
         ch = pv.Chart2D(size=(1.0, 0.5), loc=(0.0, 0.5 - 0.5 * i), x_label="time (s)", y_label=label)
         y = np.asarray(data[key], float) * scale
         if ok.any():

@@ -1,38 +1,89 @@
 """The parts of Universal Robots' RTDE protocol (version 2) that the emulator speaks.
 
 Every message is big-endian: ``uint16 size`` (including this 3-byte header),
-``uint8 type``, then the payload. Types: ``V`` request protocol version,
-``v`` controller version, ``O`` set up outputs, ``I`` set up inputs, ``S``
-start, ``P`` pause, ``U`` data package, ``M`` text message.
+``uint8 type``, then the payload. The types are :class:`MessageType`, named as
+UR's RTDE guide names them (``RTDE_REQUEST_PROTOCOL_VERSION`` = ``'V'`` ...).
 """
+
 from __future__ import annotations
 
 import struct
+from enum import IntEnum
 
-V, v, O, I, S, P, U, M = (ord(c) for c in "VvOISPUM")
+
+class MessageType(IntEnum):
+    """RTDE package types (the guide's ``RTDE_*`` names; the value is the ASCII letter on the wire)."""
+
+    REQUEST_PROTOCOL_VERSION = ord("V")
+    GET_URCONTROL_VERSION = ord("v")
+    TEXT_MESSAGE = ord("M")
+    DATA_PACKAGE = ord("U")
+    CONTROL_PACKAGE_SETUP_OUTPUTS = ord("O")
+    CONTROL_PACKAGE_SETUP_INPUTS = ord("I")
+    CONTROL_PACKAGE_START = ord("S")
+    CONTROL_PACKAGE_PAUSE = ord("P")
+
 
 # RTDE type name -> struct format of one field
 TYPE_FORMATS = {
-    "VECTOR6D": "6d", "VECTOR3D": "3d", "VECTOR6INT32": "6i", "VECTOR6UINT32": "6I", "DOUBLE": "d",
-    "UINT64": "Q", "UINT32": "I", "INT32": "i", "BOOL": "?", "UINT8": "B",
+    "VECTOR6D": "6d",
+    "VECTOR3D": "3d",
+    "VECTOR6INT32": "6i",
+    "VECTOR6UINT32": "6I",
+    "DOUBLE": "d",
+    "UINT64": "Q",
+    "UINT32": "I",
+    "INT32": "i",
+    "BOOL": "?",
+    "UINT8": "B",
 }
 
 # The controller's output variables (RTDE guide), name -> type.
 OUTPUTS = {
-    "timestamp": "DOUBLE", "target_q": "VECTOR6D", "target_qd": "VECTOR6D", "target_qdd": "VECTOR6D",
-    "target_current": "VECTOR6D", "target_moment": "VECTOR6D", "actual_q": "VECTOR6D", "actual_qd": "VECTOR6D",
-    "actual_current": "VECTOR6D", "joint_control_output": "VECTOR6D", "actual_TCP_pose": "VECTOR6D",
-    "actual_TCP_speed": "VECTOR6D", "actual_TCP_force": "VECTOR6D", "target_TCP_pose": "VECTOR6D",
-    "target_TCP_speed": "VECTOR6D", "actual_digital_input_bits": "UINT64", "joint_temperatures": "VECTOR6D",
-    "actual_execution_time": "DOUBLE", "robot_mode": "INT32", "joint_mode": "VECTOR6INT32",
-    "safety_mode": "INT32", "safety_status": "INT32", "actual_tool_accelerometer": "VECTOR3D",
-    "speed_scaling": "DOUBLE", "target_speed_fraction": "DOUBLE", "actual_momentum": "DOUBLE",
-    "actual_main_voltage": "DOUBLE", "actual_robot_voltage": "DOUBLE", "actual_robot_current": "DOUBLE",
-    "actual_joint_voltage": "VECTOR6D", "actual_digital_output_bits": "UINT64", "runtime_state": "UINT32",
-    "robot_status_bits": "UINT32", "safety_status_bits": "UINT32", "standard_analog_input0": "DOUBLE",
-    "standard_analog_input1": "DOUBLE", "standard_analog_output0": "DOUBLE", "standard_analog_output1": "DOUBLE",
-    "payload": "DOUBLE", "payload_cog": "VECTOR3D", "payload_inertia": "VECTOR6D", "ft_raw_wrench": "VECTOR6D",
-    "tcp_offset": "VECTOR6D", "speed_scaling_combined": "DOUBLE",
+    "timestamp": "DOUBLE",
+    "target_q": "VECTOR6D",
+    "target_qd": "VECTOR6D",
+    "target_qdd": "VECTOR6D",
+    "target_current": "VECTOR6D",
+    "target_moment": "VECTOR6D",
+    "actual_q": "VECTOR6D",
+    "actual_qd": "VECTOR6D",
+    "actual_current": "VECTOR6D",
+    "joint_control_output": "VECTOR6D",
+    "actual_TCP_pose": "VECTOR6D",
+    "actual_TCP_speed": "VECTOR6D",
+    "actual_TCP_force": "VECTOR6D",
+    "target_TCP_pose": "VECTOR6D",
+    "target_TCP_speed": "VECTOR6D",
+    "actual_digital_input_bits": "UINT64",
+    "joint_temperatures": "VECTOR6D",
+    "actual_execution_time": "DOUBLE",
+    "robot_mode": "INT32",
+    "joint_mode": "VECTOR6INT32",
+    "safety_mode": "INT32",
+    "safety_status": "INT32",
+    "actual_tool_accelerometer": "VECTOR3D",
+    "speed_scaling": "DOUBLE",
+    "target_speed_fraction": "DOUBLE",
+    "actual_momentum": "DOUBLE",
+    "actual_main_voltage": "DOUBLE",
+    "actual_robot_voltage": "DOUBLE",
+    "actual_robot_current": "DOUBLE",
+    "actual_joint_voltage": "VECTOR6D",
+    "actual_digital_output_bits": "UINT64",
+    "runtime_state": "UINT32",
+    "robot_status_bits": "UINT32",
+    "safety_status_bits": "UINT32",
+    "standard_analog_input0": "DOUBLE",
+    "standard_analog_input1": "DOUBLE",
+    "standard_analog_output0": "DOUBLE",
+    "standard_analog_output1": "DOUBLE",
+    "payload": "DOUBLE",
+    "payload_cog": "VECTOR3D",
+    "payload_inertia": "VECTOR6D",
+    "ft_raw_wrench": "VECTOR6D",
+    "tcp_offset": "VECTOR6D",
+    "speed_scaling_combined": "DOUBLE",
 }
 for _i in range(48):
     OUTPUTS[f"output_int_register_{_i}"] = "INT32"

@@ -9,6 +9,7 @@ calibration (so it disagrees with the nominal model the way a real arm does),
 measurement noise, and faults for tests (drop the connection, stall, send a
 malformed package, or never answer at all).
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -25,6 +26,7 @@ import numpy as np
 from frames.rotations import matrix_to_pose
 
 from . import rtde_protocol as rp
+from .rtde_protocol import MessageType as MT
 
 __all__ = ["RTDESimulator", "load_trajectory", "free_loopback_host"]
 
@@ -38,8 +40,7 @@ def load_trajectory(path) -> np.ndarray:
         with np.load(path) as z:
             q = np.asarray(z["q"] if "q" in z else z[z.files[0]], float)
     else:
-        q = np.loadtxt(path, delimiter=",", ndmin=2, comments="#",
-                       skiprows=1 if not _first_is_numeric(path) else 0)
+        q = np.loadtxt(path, delimiter=",", ndmin=2, comments="#", skiprows=1 if not _first_is_numeric(path) else 0)
     if q.ndim != 2 or q.shape[1] < 6:
         raise ValueError(f"trajectory {path!r}: expected rows of 6 joint values, got shape {q.shape}")
     return q[:, -6:]
@@ -88,13 +89,28 @@ class RTDESimulator:
         Accept connections and never answer (a host that hangs).
     """
 
-    def __init__(self, model="ur5e", host: str = "127.0.0.1", port: int = 30004, trajectory=None,
-                 trajectory_rate: float = 125.0, calibration=None, tcp_offset=None, noise: float = 0.0,
-                 drop_after: int | None = None, stall_after: int | None = None, malformed_after: int | None = None,
-                 silent: bool = False, controller_version: Sequence[int] = (5, 15, 0, 0), seed: int = 0) -> None:
+    def __init__(
+        self,
+        model="ur5e",
+        host: str = "127.0.0.1",
+        port: int = 30004,
+        trajectory=None,
+        trajectory_rate: float = 125.0,
+        calibration=None,
+        tcp_offset=None,
+        noise: float = 0.0,
+        drop_after: int | None = None,
+        stall_after: int | None = None,
+        malformed_after: int | None = None,
+        silent: bool = False,
+        controller_version: Sequence[int] = (5, 15, 0, 0),
+        seed: int = 0,
+    ) -> None:
         from kinematics import ur
-        self.robot = ur.model(model, tcp_offset=tcp_offset, calibration=calibration) if isinstance(model, str) \
-            else model
+
+        self.robot = (
+            ur.model(model, tcp_offset=tcp_offset, calibration=calibration) if isinstance(model, str) else model
+        )
         self.host, self.port = host, port
         if isinstance(trajectory, (str, os.PathLike)):
             trajectory = load_trajectory(trajectory)
@@ -127,10 +143,22 @@ class RTDESimulator:
         T = self.robot.fk(q)
         pose = matrix_to_pose(T)
         measured = q + (self._rng.normal(0, self.noise, 6) if self.noise else 0.0)
-        return {"timestamp": t, "actual_q": measured, "target_q": q, "actual_TCP_pose": pose,
-                "target_TCP_pose": pose, "robot_mode": 7, "safety_mode": 1, "safety_status": 1,
-                "runtime_state": 2, "speed_scaling": 1.0, "target_speed_fraction": 1.0,
-                "speed_scaling_combined": 1.0, "joint_mode": [253] * 6, "robot_status_bits": 3}
+        return {
+            "timestamp": t,
+            "actual_q": measured,
+            "target_q": q,
+            "actual_TCP_pose": pose,
+            "target_TCP_pose": pose,
+            "robot_mode": 7,
+            "safety_mode": 1,
+            "safety_status": 1,
+            "runtime_state": 2,
+            "speed_scaling": 1.0,
+            "target_speed_fraction": 1.0,
+            "speed_scaling_combined": 1.0,
+            "joint_mode": [253] * 6,
+            "robot_status_bits": 3,
+        }
 
     # ---------------------------------------------------------- the server
     def start(self) -> RTDESimulator:
@@ -206,26 +234,30 @@ class RTDESimulator:
                     if self.silent:
                         continue
                     kind, body = msg
-                    if kind == rp.V:
-                        conn.sendall(rp.pack(rp.V, b"\x01"))
-                    elif kind == rp.v:
-                        conn.sendall(rp.pack(rp.v, struct.pack(">IIII", *self.controller_version)))
-                    elif kind == rp.O:
+                    if kind == MT.REQUEST_PROTOCOL_VERSION:
+                        conn.sendall(rp.pack(MT.REQUEST_PROTOCOL_VERSION, b"\x01"))
+                    elif kind == MT.GET_URCONTROL_VERSION:
+                        conn.sendall(rp.pack(MT.GET_URCONTROL_VERSION, struct.pack(">IIII", *self.controller_version)))
+                    elif kind == MT.CONTROL_PACKAGE_SETUP_OUTPUTS:
                         freq = struct.unpack(">d", body[:8])[0]
                         period = 1.0 / freq if freq > 0 else 1 / 125.0
                         recipe = [n for n in body[8:].decode().split(",") if n]
                         types = [rp.OUTPUTS.get(n, "NOT_FOUND") for n in recipe]
-                        conn.sendall(rp.pack(rp.O, b"\x01" + ",".join(types).encode()))
-                    elif kind == rp.I:
+                        conn.sendall(rp.pack(MT.CONTROL_PACKAGE_SETUP_OUTPUTS, b"\x01" + ",".join(types).encode()))
+                    elif kind == MT.CONTROL_PACKAGE_SETUP_INPUTS:
                         names = [n for n in body.decode().split(",") if n]
-                        conn.sendall(rp.pack(rp.I, b"\x01" + ",".join("IN_USE" for _ in names).encode()))
-                    elif kind == rp.S:
+                        conn.sendall(
+                            rp.pack(
+                                MT.CONTROL_PACKAGE_SETUP_INPUTS, b"\x01" + ",".join("IN_USE" for _ in names).encode()
+                            )
+                        )
+                    elif kind == MT.CONTROL_PACKAGE_START:
                         streaming = bool(recipe) and all(n in rp.OUTPUTS for n in recipe)
-                        conn.sendall(rp.pack(rp.S, b"\x01" if streaming else b"\x00"))
+                        conn.sendall(rp.pack(MT.CONTROL_PACKAGE_START, b"\x01" if streaming else b"\x00"))
                         next_t = time.monotonic()
-                    elif kind == rp.P:
+                    elif kind == MT.CONTROL_PACKAGE_PAUSE:
                         streaming = False
-                        conn.sendall(rp.pack(rp.P, b"\x01"))
+                        conn.sendall(rp.pack(MT.CONTROL_PACKAGE_PAUSE, b"\x01"))
                     continue
                 if not streaming:
                     continue
@@ -235,7 +267,7 @@ class RTDESimulator:
                     streaming = False  # keep the socket open, send nothing more
                     continue
                 if self.malformed_after is not None and sent == self.malformed_after:
-                    conn.sendall(struct.pack(">HB", 3 + 5, rp.U) + b"\x01\xff\xff\xff\xff")
+                    conn.sendall(struct.pack(">HB", 3 + 5, MT.DATA_PACKAGE) + b"\x01\xff\xff\xff\xff")
                     sent += 1
                     continue
                 conn.sendall(self._package(recipe, time.monotonic() - self._t0))
@@ -261,7 +293,7 @@ class RTDESimulator:
             if typ == "BOOL":
                 default = False
             out.append(rp.field_bytes(typ, vals.get(name, default)))
-        return rp.pack(rp.U, b"".join(out))
+        return rp.pack(MT.DATA_PACKAGE, b"".join(out))
 
 
 def _serve_in_child(kwargs: dict, ready) -> None:
@@ -281,6 +313,7 @@ class SimulatorProcess:
 
     def __init__(self, **kwargs) -> None:
         import multiprocessing as mp
+
         self.kwargs = kwargs
         self.host = kwargs.get("host", "127.0.0.1")
         self.port = kwargs.get("port", 30004)

@@ -10,13 +10,12 @@ answers, and holds Python's lock while it does, so no thread can rescue it.
 Before every connect the driver therefore makes its own RTDE handshake (a
 protocol-version request) with a timeout, and only then hands over to ur_rtde.
 """
+
 from __future__ import annotations
 
 import contextlib
-import math
 import socket
 import struct
-from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
@@ -24,12 +23,21 @@ from frames.rotations import matrix_to_pose, pose_error, pose_to_matrix
 
 from . import rtde_protocol as rp
 from .errors import DriverConnectionError, DriverDataError, MissingDependencyError
+from .monitor import COLUMNS, Comparison, MonitorSummary, run_monitor
+from .rtde_protocol import MessageType as MT
 
-__all__ = ["URDriver", "Comparison", "MonitorSummary", "probe", "RECEIVE_VARIABLES", "RTDE_PORT"]
+__all__ = ["URDriver", "Comparison", "MonitorSummary", "COLUMNS", "probe", "RECEIVE_VARIABLES", "RTDE_PORT"]
 
 RTDE_PORT = 30004
-RECEIVE_VARIABLES = ["timestamp", "actual_q", "actual_TCP_pose", "target_q", "target_TCP_pose",
-                     "robot_mode", "safety_mode"]
+RECEIVE_VARIABLES = [
+    "timestamp",
+    "actual_q",
+    "actual_TCP_pose",
+    "target_q",
+    "target_TCP_pose",
+    "robot_mode",
+    "safety_mode",
+]
 
 
 def probe(host: str, port: int = RTDE_PORT, timeout: float = 2.0) -> None:
@@ -38,67 +46,31 @@ def probe(host: str, port: int = RTDE_PORT, timeout: float = 2.0) -> None:
     try:
         s = socket.create_connection((host, port), timeout=timeout)
     except ConnectionRefusedError:
-        raise DriverConnectionError(f"nothing is listening at {where} (connection refused): check that the robot "
-                                    "is on, the IP address is right and RTDE is enabled") from None
+        raise DriverConnectionError(
+            f"nothing is listening at {where} (connection refused): check that the robot "
+            "is on, the IP address is right and RTDE is enabled"
+        ) from None
     except TimeoutError:
-        raise DriverConnectionError(f"no answer from {where} within {timeout} s: check the IP address and the "
-                                    "network route to the robot") from None
+        raise DriverConnectionError(
+            f"no answer from {where} within {timeout} s: check the IP address and the network route to the robot"
+        ) from None
     except OSError as exc:
         raise DriverConnectionError(f"cannot reach {where}: {exc.strerror or exc}") from None
     try:
         s.settimeout(timeout)
-        s.sendall(rp.pack(rp.V, struct.pack(">H", 2)))
+        s.sendall(rp.pack(MT.REQUEST_PROTOCOL_VERSION, struct.pack(">H", 2)))
         msg = rp.read_message(s)
         if msg is None:
             raise DriverConnectionError(f"{where} closed the connection during the RTDE handshake")
     except TimeoutError:
-        raise DriverConnectionError(f"{where} accepted the connection but did not answer the RTDE handshake "
-                                    f"within {timeout} s: is it a UR controller, and is it responsive?") from None
+        raise DriverConnectionError(
+            f"{where} accepted the connection but did not answer the RTDE handshake "
+            f"within {timeout} s: is it a UR controller, and is it responsive?"
+        ) from None
     except OSError as exc:
         raise DriverConnectionError(f"RTDE handshake with {where} failed: {exc}") from None
     finally:
         s.close()
-
-
-@dataclass
-class Comparison:
-    """One reading of the robot beside the model's prediction."""
-
-    timestamp: float            #: controller time (s)
-    q: np.ndarray               #: measured joints (rad)
-    measured: np.ndarray        #: the controller's TCP pose, UR pose vector
-    predicted: np.ndarray       #: framekin FK of ``q``, UR pose vector
-    position_error: float       #: metres
-    rotation_error: float       #: radians (compared as matrices)
-
-    def row(self) -> list[float]:
-        return [self.timestamp, *self.q, *self.measured, *self.predicted, self.position_error, self.rotation_error]
-
-
-@dataclass
-class MonitorSummary:
-    """What :meth:`URDriver.monitor` measured."""
-
-    rows: int = 0
-    rejected: int = 0
-    gaps: int = 0
-    reconnects: int = 0
-    position_error_max: float = math.nan
-    position_error_mean: float = math.nan
-    position_error_p95: float = math.nan
-    rotation_error_max: float = math.nan
-    rotation_error_mean: float = math.nan
-    rotation_error_p95: float = math.nan
-    path: str = ""
-    notes: list[str] = field(default_factory=list)
-
-    def as_dict(self) -> dict:
-        return asdict(self)
-
-
-COLUMNS = (["time", "status", "timestamp"] + [f"q{i}" for i in range(1, 7)]
-           + [f"measured_{k}" for k in ("x", "y", "z", "rx", "ry", "rz")]
-           + [f"predicted_{k}" for k in ("x", "y", "z", "rx", "ry", "rz")] + ["position_error", "rotation_error"])
 
 
 class URDriver:
@@ -119,12 +91,24 @@ class URDriver:
         Used instead of creating ``RTDEReceiveInterface`` / ``RTDEControlInterface``.
     """
 
-    def __init__(self, host: str, model="ur5e", tcp_offset=None, calibration=None, timeout: float = 2.0,
-                 receive=None, control=None, frequency: float = 125.0, port: int = RTDE_PORT) -> None:
+    def __init__(
+        self,
+        host: str,
+        model="ur5e",
+        tcp_offset=None,
+        calibration=None,
+        timeout: float = 2.0,
+        receive=None,
+        control=None,
+        frequency: float = 125.0,
+        port: int = RTDE_PORT,
+    ) -> None:
         from kinematics import ur
+
         self.host, self.port, self.timeout, self.frequency = host, port, timeout, frequency
-        self.robot = ur.model(model, tcp_offset=tcp_offset, calibration=calibration) if isinstance(model, str) \
-            else model
+        self.robot = (
+            ur.model(model, tcp_offset=tcp_offset, calibration=calibration) if isinstance(model, str) else model
+        )
         self.tcp_offset = np.zeros(6) if tcp_offset is None else np.asarray(tcp_offset, float)
         self._receive = receive
         self._control = control
@@ -230,12 +214,20 @@ class URDriver:
         Both arguments are always passed: with ``q`` alone ur_rtde reuses stale registers.
         """
         q = self._vector(q, 6, "q")
-        return self._vector(self.control.getForwardKinematics(q.tolist(), self.tcp_offset.tolist()), 6,
-                            "getForwardKinematics")
+        return self._vector(
+            self.control.getForwardKinematics(q.tolist(), self.tcp_offset.tolist()), 6, "getForwardKinematics"
+        )
 
     # ------------------------------------------------------------- streaming
-    def monitor(self, duration: float, rate: float = 10.0, out=None, max_retries: int = 5,
-                backoff: tuple[float, float] = (0.1, 2.0), stale_after: float | None = None) -> MonitorSummary:
+    def monitor(
+        self,
+        duration: float,
+        rate: float = 10.0,
+        out=None,
+        max_retries: int = 5,
+        backoff: tuple[float, float] = (0.1, 2.0),
+        stale_after: float | None = None,
+    ) -> MonitorSummary:
         """Compare for ``duration`` s at ``rate`` Hz, writing every row to ``out`` (CSV or NPZ).
 
         Rows are flushed as they are written. A dropped connection (``isConnected()``
@@ -245,6 +237,12 @@ class URDriver:
         with every row measured so far on disk. Malformed readings become
         ``rejected`` rows with the reason, never a crash.
         """
-        from .monitor import run_monitor
-        return run_monitor(self, duration, rate, out, max_retries, backoff,
-                           stale_after if stale_after is not None else max(3.0 / rate, 0.5))
+        return run_monitor(
+            self,
+            duration,
+            rate,
+            out,
+            max_retries,
+            backoff,
+            stale_after if stale_after is not None else max(3.0 / rate, 0.5),
+        )

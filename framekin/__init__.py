@@ -2,4 +2,5 @@
 
 The library itself is the three packages ``frames``, ``kinematics`` and ``drivers``.
 """
+
 __version__ = "0.1.0"

@@ -1,4 +1,5 @@
 """Helpers the commands share: loading a robot by catalog name or URDF path, joint values, pose printing."""
+
 from __future__ import annotations
 
 import json
@@ -15,6 +16,7 @@ class UsageError(Exception):
 def load_robot(what: str, tcp=None):
     """A catalog UR arm (``ur5e``) or a robot from a URDF file path."""
     from kinematics import Robot, ur
+
     if what.lower().endswith((".urdf", ".xml")) or os.sep in what or os.path.exists(what):
         if tcp is not None:
             raise UsageError("--tcp applies to catalog UR arms; for a URDF add the TCP as a frame")
@@ -25,8 +27,10 @@ def load_robot(what: str, tcp=None):
 def joint_values(robot, values: list[float], degrees: bool) -> np.ndarray:
     """The command line's joint values for ``robot``, in radians; the wrong count says what is needed."""
     if len(values) != robot.dof:
-        raise UsageError(f"{robot.name} has {robot.dof} joints ({', '.join(robot.joint_names)}); "
-                         f"got {len(values)} value{'s' if len(values) != 1 else ''}")
+        raise UsageError(
+            f"{robot.name} has {robot.dof} joints ({', '.join(robot.joint_names)}); "
+            f"got {len(values)} value{'s' if len(values) != 1 else ''}"
+        )
     q = np.asarray(values, float)
     return np.radians(q) if degrees else q
 
@@ -39,6 +43,7 @@ def check_frame(robot, frame: str | None) -> None:
 def pose_record(T: np.ndarray) -> dict[str, Any]:
     """Translation, quaternion (x, y, z, w), RPY (rad), UR pose vector and the 4×4, as plain lists."""
     from frames.rotations import matrix_to_pose, matrix_to_quat, matrix_to_rpy
+
     rec: dict[str, Any] = {"translation": T[:3, 3].tolist(), "matrix": T.tolist()}
     if np.linalg.det(T[:3, :3]) > 0:
         rec["quaternion_xyzw"] = matrix_to_quat(T).tolist()
@@ -72,6 +77,7 @@ def print_pose(T: np.ndarray, as_json: bool, **extra: Any) -> None:
 def positive_int(text: str) -> int:
     """argparse type: a whole number > 0 (``1e6`` allowed)."""
     import argparse
+
     try:
         v = float(text)
     except ValueError:
@@ -85,6 +91,7 @@ def positive_float(text: str) -> float:
     """argparse type: a finite number > 0."""
     import argparse
     import math
+
     try:
         v = float(text)
     except ValueError:

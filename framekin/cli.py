@@ -2,6 +2,7 @@
 
 Units: metres and radians (``--deg``: joint values and pose rotations in degrees).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -17,6 +18,7 @@ ROBOT = "a catalog UR arm (ur5e, ur10e, ... see `framekin models`) or a URDF fil
 
 def _version() -> str:
     from importlib.metadata import PackageNotFoundError, version
+
     try:
         return version("framekin")
     except PackageNotFoundError:  # running from a source tree that is not installed
@@ -27,37 +29,58 @@ def _robot_args(p: argparse.ArgumentParser, tcp: bool = True) -> None:
     p.add_argument("model", help=ROBOT)
     p.add_argument("--deg", action="store_true", help="angles are in degrees (default radians)")
     if tcp:
-        p.add_argument("--tcp", nargs=6, type=float, metavar=("X", "Y", "Z", "RX", "RY", "RZ"),
-                       help="TCP offset in tool0 as a UR pose vector (m, rad)")
+        p.add_argument(
+            "--tcp",
+            nargs=6,
+            type=float,
+            metavar=("X", "Y", "Z", "RX", "RY", "RZ"),
+            help="TCP offset in tool0 as a UR pose vector (m, rad)",
+        )
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
 def parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="framekin", description="Frame trees and robot kinematics. "
-                                "Units: metres and radians unless --deg.")
+    p = argparse.ArgumentParser(
+        prog="framekin", description="Frame trees and robot kinematics. Units: metres and radians unless --deg."
+    )
     p.add_argument("--version", action="version", version=f"framekin {_version()}")
     sub = p.add_subparsers(dest="cmd", required=True)
-    sub.add_parser("models", help="list the built-in UR arms and their DH lengths (m)"
-                   ).set_defaults(fn=cmd_kinematics.cmd_models)
+    sub.add_parser("models", help="list the built-in UR arms and their DH lengths (m)").set_defaults(
+        fn=cmd_kinematics.cmd_models
+    )
 
-    f = sub.add_parser("fk", help="forward kinematics: framekin fk ur5e q1 .. q6",
-                       description="Pose of the tool (or --frame) in the robot's base.")
+    f = sub.add_parser(
+        "fk",
+        help="forward kinematics: framekin fk ur5e q1 .. q6",
+        description="Pose of the tool (or --frame) in the robot's base.",
+    )
     _robot_args(f)
     f.add_argument("q", nargs="+", type=float, help="joint values, one per joint in the robot's order (rad)")
     f.add_argument("--frame", help="the frame to report (default: the tool)")
     f.add_argument("--base", help="the frame to express it in (default: the robot's base)")
     f.set_defaults(fn=cmd_kinematics.cmd_fk)
 
-    i = sub.add_parser("ik", help="inverse kinematics: framekin ik ur5e x y z rx ry rz",
-                       description="All closed-form solutions for a UR arm (each marked valid or not), "
-                                   "numerical IK for a URDF. Exit code 1 when no solution reaches the pose.")
+    i = sub.add_parser(
+        "ik",
+        help="inverse kinematics: framekin ik ur5e x y z rx ry rz",
+        description="All closed-form solutions for a UR arm (each marked valid or not), "
+        "numerical IK for a URDF. Exit code 1 when no solution reaches the pose.",
+    )
     _robot_args(i)
-    i.add_argument("pose", nargs=6, type=float, metavar="P",
-                   help="target tool pose in base: x y z (m) and rotation vector rx ry rz (rad)")
+    i.add_argument(
+        "pose",
+        nargs=6,
+        type=float,
+        metavar="P",
+        help="target tool pose in base: x y z (m) and rotation vector rx ry rz (rad)",
+    )
     i.set_defaults(fn=cmd_kinematics.cmd_ik)
 
-    lk = sub.add_parser("lookup", help="T_target_source from a saved tree: framekin lookup tree.json target source",
-                        description="Prints translation, quaternion (x, y, z, w), RPY and the 4x4 T_target_source.")
+    lk = sub.add_parser(
+        "lookup",
+        help="T_target_source from a saved tree: framekin lookup tree.json target source",
+        description="Prints translation, quaternion (x, y, z, w), RPY and the 4x4 T_target_source.",
+    )
     lk.add_argument("tree", help="a tree file written by FrameTree.save")
     lk.add_argument("target", help="the frame to express the pose in")
     lk.add_argument("source", help="the frame whose pose is wanted")
@@ -107,6 +130,7 @@ def parser() -> argparse.ArgumentParser:
 
 def _demo(a) -> int:
     from .demo import run
+
     return run(a.out)
 
 

@@ -1,4 +1,5 @@
 """Commands about robots on the network: sim (a loopback emulator) and plot-monitor."""
+
 from __future__ import annotations
 
 import contextlib
@@ -6,8 +7,17 @@ import contextlib
 
 def cmd_sim(a) -> int:
     from drivers.rtde_sim import RTDESimulator
-    sim = RTDESimulator(a.model, host=a.host, port=a.port, trajectory=a.trajectory, calibration=a.calibration,
-                        noise=a.noise, drop_after=a.drop_after, stall_after=a.stall_after)
+
+    sim = RTDESimulator(
+        a.model,
+        host=a.host,
+        port=a.port,
+        trajectory=a.trajectory,
+        calibration=a.calibration,
+        noise=a.noise,
+        drop_after=a.drop_after,
+        stall_after=a.stall_after,
+    )
     sim.start()
     print(f"RTDE emulator of a {sim.robot.name} on {a.host}:{a.port}; Ctrl-C stops it", flush=True)
     with contextlib.suppress(KeyboardInterrupt):
@@ -17,6 +27,7 @@ def cmd_sim(a) -> int:
 
 def cmd_monitor_plot(a) -> int:
     from drivers.plot import plot_monitor
+
     plot_monitor(a.file, a.output)
     print(f"wrote {a.output}")
     return 0

@@ -1,4 +1,5 @@
 """The README's main job: a UR5e, FK, frame lookups, IK back, and pictures written to PNG."""
+
 from __future__ import annotations
 
 import os
@@ -37,12 +38,15 @@ def run(out: str = "out") -> int:
     print(f"analytic IK: {int(sols.valid.sum())} of 8 solutions reach the pose")
     num = robot.ik(T, q0=home + 0.1)
     dp, dr = pose_error(robot.fk(num.q), T)
-    print(f"numerical IK from a nearby start: success={bool(num.success)}, q={num.q.round(6)}, "
-          f"error {float(dp):.1e} m / {float(dr):.1e} rad")
+    print(
+        f"numerical IK from a nearby start: success={bool(num.success)}, q={num.q.round(6)}, "
+        f"error {float(dp):.1e} m / {float(dr):.1e} rad"
+    )
 
     try:
         from frames.plot import plot_tree, screenshot
         from kinematics.plot import plot_robot
+
         pl = plot_robot(robot, home, ghosts=[np.zeros(6)], off_screen=True, window_size=(900, 700))
         pl.camera_position = "iso"
         screenshot(pl, os.path.join(out, "ur5e.png"))

@@ -1,4 +1,5 @@
 """Input checks used once at the public boundary (never inside hot loops)."""
+
 from __future__ import annotations
 
 import os
@@ -40,7 +41,7 @@ def as_array(x: Any, tail: tuple[int, ...], what: str) -> np.ndarray:
     """Return ``x`` as float64 with trailing shape ``tail``; reject NaN/inf."""
     a = as_float_array(x, what)
     n = len(tail)
-    if a.ndim < n or a.shape[a.ndim - n:] != tail:
+    if a.ndim < n or a.shape[a.ndim - n :] != tail:
         want = "(..., " + ", ".join(map(str, tail)) + ")"
         raise InvalidTransformError(f"{what}: expected shape {want}, got {a.shape}")
     if not np.all(np.isfinite(a)):
@@ -93,7 +94,8 @@ def check_rigid(T: Any, what: str = "pose", allow_reflection: bool = True) -> np
     worst = float(np.max(err)) if err.size else 0.0
     if worst > ORTHONORMAL_TOL:
         raise InvalidTransformError(
-            f"{what}: rotation part is not orthonormal (max |RᵀR − I| = {worst:.3g}, tolerance {ORTHONORMAL_TOL:g})")
+            f"{what}: rotation part is not orthonormal (max |RᵀR − I| = {worst:.3g}, tolerance {ORTHONORMAL_TOL:g})"
+        )
     if not allow_reflection:
         d = np.linalg.det(T[..., :3, :3])
         if np.any(d < 0):

@@ -1,4 +1,5 @@
 """Errors raised by framekin. Every one is a :class:`FrameError`."""
+
 from __future__ import annotations
 
 import difflib

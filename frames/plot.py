@@ -8,6 +8,7 @@ parent origin to its child. Off screen, a missing OpenGL library would make
 VTK crash the whole process, so :func:`check_opengl` looks for one first and
 raises :class:`RenderingUnavailable` with the packages to install.
 """
+
 from __future__ import annotations
 
 import ctypes.util
@@ -19,8 +20,19 @@ import numpy as np
 
 from .errors import FrameError
 
-__all__ = ["RenderingUnavailable", "check_opengl", "plot_tree", "plot_points", "screenshot", "world_to_pixel",
-           "AXIS_COLORS", "pyvista_module", "new_plotter", "add_triad", "scene_scale"]
+__all__ = [
+    "RenderingUnavailable",
+    "check_opengl",
+    "plot_tree",
+    "plot_points",
+    "screenshot",
+    "world_to_pixel",
+    "AXIS_COLORS",
+    "pyvista_module",
+    "new_plotter",
+    "add_triad",
+    "scene_scale",
+]
 
 AXIS_COLORS = ((230, 40, 40), (40, 200, 40), (40, 80, 240))  # x red, y green, z blue (RGB)
 
@@ -46,7 +58,8 @@ def check_opengl() -> str:
             return found
     raise RenderingUnavailable(
         "no OpenGL library found (looked for libEGL, libOSMesa, libGL); VTK would crash without one. "
-        "Install one: apt-get install libegl1 libgl1-mesa-dri (Debian/Ubuntu)")
+        "Install one: apt-get install libegl1 libgl1-mesa-dri (Debian/Ubuntu)"
+    )
 
 
 _LAST: dict = {}  # the plotter made last, for screenshot(path)
@@ -73,14 +86,16 @@ def add_triad(pl, T: np.ndarray, scale: float, name: str | None, label: bool, li
     for i in range(3):
         tip = o + scale * T[:3, i]
         pl.add_mesh(pv.Line(o, tip), color=AXIS_COLORS[i], line_width=line_width, render_lines_as_tubes=True)
-        pl.add_mesh(pv.Cone(center=tip, direction=T[:3, i], height=0.25 * scale, radius=0.08 * scale,
-                            resolution=16), color=AXIS_COLORS[i])
+        pl.add_mesh(
+            pv.Cone(center=tip, direction=T[:3, i], height=0.25 * scale, radius=0.08 * scale, resolution=16),
+            color=AXIS_COLORS[i],
+        )
     if np.linalg.det(T[:3, :3]) < 0:  # left-handed: mark it so it cannot be mistaken
-        pl.add_mesh(pv.Disc(center=o, inner=0.18 * scale, outer=0.3 * scale, normal=T[:3, 2], c_res=32),
-                    color="magenta")
+        pl.add_mesh(
+            pv.Disc(center=o, inner=0.18 * scale, outer=0.3 * scale, normal=T[:3, 2], c_res=32), color="magenta"
+        )
     if label and name:
-        pl.add_point_labels(np.array([o]), [name], font_size=12, point_size=1, shape_opacity=0.3,
-                            always_visible=True)
+        pl.add_point_labels(np.array([o]), [name], font_size=12, point_size=1, shape_opacity=0.3, always_visible=True)
 
 
 def scene_scale(points: np.ndarray) -> float:
@@ -91,9 +106,17 @@ def scene_scale(points: np.ndarray) -> float:
     return max(extent * 0.08, 1e-3)
 
 
-def plot_tree(tree, joints: Mapping[str, Any] | None = None, frames: Iterable[str] | None = None,
-              plotter=None, scale: float | None = None, labels: bool = True, reference: str | None = None,
-              off_screen: bool | None = None, window_size=(1024, 768)):
+def plot_tree(
+    tree,
+    joints: Mapping[str, Any] | None = None,
+    frames: Iterable[str] | None = None,
+    plotter=None,
+    scale: float | None = None,
+    labels: bool = True,
+    reference: str | None = None,
+    off_screen: bool | None = None,
+    window_size=(1024, 768),
+):
     """Draw ``tree`` (at ``joints``) in ``reference`` (default the root); returns the plotter."""
     pv = pyvista_module()
     ref = reference or tree.root
@@ -139,8 +162,16 @@ def screenshot(plotter_or_path, path=None, camera=None, plotter=None) -> np.ndar
     return np.asarray(img)
 
 
-def plot_points(points, scalars=None, path=None, label: str = "value", plotter=None, point_size: float = 6.0,
-                off_screen: bool | None = None, window_size=(900, 700)):
+def plot_points(
+    points,
+    scalars=None,
+    path=None,
+    label: str = "value",
+    plotter=None,
+    point_size: float = 6.0,
+    off_screen: bool | None = None,
+    window_size=(900, 700),
+):
     """Points coloured by ``scalars`` (e.g. a reachability map); ``path`` writes a PNG."""
     pv = pyvista_module()
     pl = new_plotter(plotter, True if path is not None else off_screen, window_size)

@@ -5,6 +5,7 @@ All functions are batched over leading dimensions. Matrices may be given as
 reflection (det −1, a left-handed frame) to a rotation representation raises
 :class:`~frames.errors.InvalidTransformError`: no rotation describes it.
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -14,9 +15,18 @@ from .errors import InvalidTransformError
 from .transforms import identity, skew
 
 __all__ = [
-    "rotvec_to_matrix", "matrix_to_rotvec", "quat_to_matrix", "matrix_to_quat",
-    "rpy_to_matrix", "matrix_to_rpy", "pose_to_matrix", "matrix_to_pose", "pose_error",
-    "quat_to_rotvec", "rotvec_to_quat", "rotation_angle",
+    "rotvec_to_matrix",
+    "matrix_to_rotvec",
+    "quat_to_matrix",
+    "matrix_to_quat",
+    "rpy_to_matrix",
+    "matrix_to_rpy",
+    "pose_to_matrix",
+    "matrix_to_pose",
+    "pose_error",
+    "quat_to_rotvec",
+    "rotvec_to_quat",
+    "rotation_angle",
 ]
 
 _SMALL = 1e-4  # below this angle the Taylor series are exact to double precision
@@ -30,11 +40,13 @@ def _rotation_block(R, what: str) -> np.ndarray:
     err = orthonormal_error(R)
     if np.any(err > ORTHONORMAL_TOL):
         raise InvalidTransformError(
-            f"{what}: not a rotation matrix (max |RᵀR − I| = {float(np.max(err)):.3g}, tolerance {ORTHONORMAL_TOL:g})")
+            f"{what}: not a rotation matrix (max |RᵀR − I| = {float(np.max(err)):.3g}, tolerance {ORTHONORMAL_TOL:g})"
+        )
     if np.any(np.linalg.det(R) < 0):
         raise InvalidTransformError(
             f"{what}: is a reflection (det = −1, a left-handed frame); no rotation vector, "
-            "quaternion or RPY describes it")
+            "quaternion or RPY describes it"
+        )
     return R
 
 
@@ -57,7 +69,7 @@ def rotvec_to_matrix(rotvec) -> np.ndarray:
     flat = v.reshape(-1, 3)
     out = np.empty((len(flat), 3, 3))
     for s in range(0, len(flat), _CHUNK):  # chunks keep the temporaries small at any batch size
-        out[s:s + _CHUNK] = _rotvec_to_matrix(flat[s:s + _CHUNK])
+        out[s : s + _CHUNK] = _rotvec_to_matrix(flat[s : s + _CHUNK])
     return out.reshape(v.shape[:-1] + (3, 3))
 
 
@@ -99,7 +111,7 @@ def _matrix_to_quat(R: np.ndarray) -> np.ndarray:
     d21, d02, d10 = R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]
     s01, s02, s12 = R[..., 0, 1] + R[..., 1, 0], R[..., 0, 2] + R[..., 2, 0], R[..., 1, 2] + R[..., 2, 1]
     with np.errstate(invalid="ignore", divide="ignore"):
-        rw = np.sqrt(np.maximum(1.0 + tr, 0.0)) * 2    # 4w
+        rw = np.sqrt(np.maximum(1.0 + tr, 0.0)) * 2  # 4w
         rx = np.sqrt(np.maximum(1.0 + m00 - m11 - m22, 0.0)) * 2
         ry = np.sqrt(np.maximum(1.0 - m00 + m11 - m22, 0.0)) * 2
         rz = np.sqrt(np.maximum(1.0 - m00 - m11 + m22, 0.0)) * 2
@@ -128,11 +140,14 @@ def quat_to_matrix(quat) -> np.ndarray:
     """Quaternion ``(x, y, z, w)`` (normalized here) to a 3×3 rotation matrix."""
     q = _unit_quat(quat)
     x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
-        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
-        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
-    ], -2)
+    return np.stack(
+        [
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
+            np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
+            np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
+        ],
+        -2,
+    )
 
 
 def quat_to_rotvec(quat) -> np.ndarray:
@@ -181,11 +196,14 @@ def rpy_to_matrix(rpy) -> np.ndarray:
     a = as_array(rpy, (3,), "rpy")
     cr, cp, cy = np.cos(a[..., 0]), np.cos(a[..., 1]), np.cos(a[..., 2])
     sr, sp, sy = np.sin(a[..., 0]), np.sin(a[..., 1]), np.sin(a[..., 2])
-    return np.stack([
-        np.stack([cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr], -1),
-        np.stack([sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr], -1),
-        np.stack([-sp, cp * sr, cp * cr], -1),
-    ], -2)
+    return np.stack(
+        [
+            np.stack([cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr], -1),
+            np.stack([sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr], -1),
+            np.stack([-sp, cp * sr, cp * cr], -1),
+        ],
+        -2,
+    )
 
 
 def matrix_to_rpy(R) -> np.ndarray:

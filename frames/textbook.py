@@ -5,6 +5,7 @@ independently of :mod:`frames.transforms`, so tests can hold one against the
 other (``M_seed == T.T``). Scalars in, a 4×4 out (numpy broadcasting works too).
 Section numbers refer to the seed chapter "三维变换".
 """
+
 from __future__ import annotations
 
 import numpy as np
@@ -36,8 +37,7 @@ def S_fixed_product(sx, sy, sz, xf, yf, zf) -> np.ndarray:
 
 def S_fixed(sx, sy, sz, xf, yf, zf) -> np.ndarray:
     """7.2.1 (2) about a fixed point, the printed closed form: last row ``(1−s)·f``."""
-    return _m([[sx, 0, 0, 0], [0, sy, 0, 0], [0, 0, sz, 0],
-               [(1 - sx) * xf, (1 - sy) * yf, (1 - sz) * zf, 1]])
+    return _m([[sx, 0, 0, 0], [0, sy, 0, 0], [0, 0, sz, 0], [(1 - sx) * xf, (1 - sy) * yf, (1 - sz) * zf, 1]])
 
 
 def Rx(alpha) -> np.ndarray:
@@ -74,7 +74,8 @@ def _v_parts(a, b, c):
     if np.any(bc == 0):
         raise InvalidTransformError(
             "A_V: V lies on the x axis (b = c = 0), where the printed sin α, cos α divide by zero; "
-            "use frames.transforms.align_z, which handles it")
+            "use frames.transforms.align_z, which handles it"
+        )
     return bc, n
 
 
@@ -104,8 +105,7 @@ def R_arbitrary_composite(p1, p2, theta) -> np.ndarray:
     p1 = np.asarray(p1, float)
     v = np.asarray(p2, float) - p1
     rx, ry = Rx_alpha_of_V(*v), Ry_beta_of_V(*v)
-    return (T(*-p1) @ rx @ ry @ Rz(theta) @ np.swapaxes(ry, -1, -2)
-            @ np.swapaxes(rx, -1, -2) @ T(*p1))
+    return T(*-p1) @ rx @ ry @ Rz(theta) @ np.swapaxes(ry, -1, -2) @ np.swapaxes(rx, -1, -2) @ T(*p1)
 
 
 def A_hat(ax, ay, az) -> np.ndarray:

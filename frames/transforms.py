@@ -4,6 +4,7 @@ Every matrix here is the transpose of the chapter's printed row-vector matrix
 (``M_seed == T.T``; see :mod:`frames.textbook` for the printed forms).
 All functions accept leading batch dimensions and return the same leading shape.
 """
+
 from __future__ import annotations
 
 from typing import NamedTuple
@@ -14,9 +15,23 @@ from ._checks import ORTHONORMAL_TOL, as_array, as_finite_array, orthonormal_err
 from .errors import InvalidTransformError
 
 __all__ = [
-    "identity", "translation", "scaling", "rot_x", "rot_y", "rot_z", "axis_angle",
-    "rotation_about_line", "align_z", "coordinate_change", "invert", "apply", "blocks",
-    "Blocks", "skew", "rodrigues", "rigid_inverse",
+    "identity",
+    "translation",
+    "scaling",
+    "rot_x",
+    "rot_y",
+    "rot_z",
+    "axis_angle",
+    "rotation_about_line",
+    "align_z",
+    "coordinate_change",
+    "invert",
+    "apply",
+    "blocks",
+    "Blocks",
+    "skew",
+    "rodrigues",
+    "rigid_inverse",
 ]
 
 
@@ -96,9 +111,7 @@ def skew(a: np.ndarray) -> np.ndarray:
     """The chapter's ``A*`` (7.2.3): the cross-product matrix, ``A* v = a × v``."""
     z = np.zeros(a.shape[:-1])
     ax, ay, az = a[..., 0], a[..., 1], a[..., 2]
-    return np.stack([np.stack([z, -az, ay], -1),
-                     np.stack([az, z, -ax], -1),
-                     np.stack([-ay, ax, z], -1)], -2)
+    return np.stack([np.stack([z, -az, ay], -1), np.stack([az, z, -ax], -1), np.stack([-ay, ax, z], -1)], -2)
 
 
 def rodrigues(a: np.ndarray, angle: np.ndarray) -> np.ndarray:
@@ -185,12 +198,14 @@ def coordinate_change(origin, x_axis, y_axis, z_axis) -> np.ndarray:
         If the axes are not orthonormal within 1e-9.
     """
     o = as_array(origin, (3,), "coordinate_change origin")
-    U = np.stack([as_array(x_axis, (3,), "x_axis"), as_array(y_axis, (3,), "y_axis"),
-                  as_array(z_axis, (3,), "z_axis")], axis=-2)  # rows are the new axes
+    U = np.stack(
+        [as_array(x_axis, (3,), "x_axis"), as_array(y_axis, (3,), "y_axis"), as_array(z_axis, (3,), "z_axis")], axis=-2
+    )  # rows are the new axes
     err = orthonormal_error(np.swapaxes(U, -1, -2))
     if np.any(err > ORTHONORMAL_TOL):
         raise InvalidTransformError(
-            f"coordinate_change: axes are not orthonormal (max |UᵀU − I| = {float(np.max(err)):.3g})")
+            f"coordinate_change: axes are not orthonormal (max |UᵀU − I| = {float(np.max(err)):.3g})"
+        )
     shape = np.broadcast_shapes(o.shape[:-1], U.shape[:-2])
     T = identity(shape)
     T[..., :3, :3] = U
@@ -219,7 +234,8 @@ def invert(T, rigid: bool | None = None) -> np.ndarray:
     if rigid is None:
         R = T[..., :3, :3]
         rigid = bool(np.all(orthonormal_error(R) < ORTHONORMAL_TOL)) and bool(
-            np.all(T[..., 3, :] == (0.0, 0.0, 0.0, 1.0)))
+            np.all(T[..., 3, :] == (0.0, 0.0, 0.0, 1.0))
+        )
     if rigid:
         return rigid_inverse(T)
     det = np.linalg.det(T)
@@ -250,8 +266,8 @@ def _apply_unchecked(T: np.ndarray, p: np.ndarray) -> np.ndarray:
         out = np.empty_like(flat)
         Rt = np.ascontiguousarray(R.T)
         for i in range(0, len(flat), _CHUNK):
-            o = out[i:i + _CHUNK]
-            np.matmul(flat[i:i + _CHUNK], Rt, out=o)
+            o = out[i : i + _CHUNK]
+            np.matmul(flat[i : i + _CHUNK], Rt, out=o)
             o += t
         out = out.reshape(p.shape)
     else:
@@ -268,10 +284,10 @@ def _apply_unchecked(T: np.ndarray, p: np.ndarray) -> np.ndarray:
 class Blocks(NamedTuple):
     """The four functional blocks of a 4×4 (seed 7.2.4), in column form."""
 
-    linear: np.ndarray       #: (1) 3×3 linear part: rotation, scaling, shear
+    linear: np.ndarray  #: (1) 3×3 linear part: rotation, scaling, shear
     translation: np.ndarray  #: (2) translation, the last column here (last row in the seed)
     perspective: np.ndarray  #: (3) perspective, the last row here (last column in the seed)
-    scale: np.ndarray        #: (4) overall scale factor s
+    scale: np.ndarray  #: (4) overall scale factor s
 
 
 def blocks(T) -> Blocks:

@@ -9,6 +9,7 @@ below the edited frame, so an unchanged lookup is two dictionary reads and one
 4×4 product. One lock guards the structure and the cache: readers never see a
 torn or stale result while another thread edits.
 """
+
 from __future__ import annotations
 
 import math
@@ -79,8 +80,9 @@ def _check_joint(joint: Any, frame: str) -> None:
     """A joint must provide the whole :class:`JointLike` protocol (checked once, when added)."""
     missing = [a for a in ("name", "dof", "mimic", "limits", "transform") if not hasattr(joint, a)]
     if missing or not callable(joint.transform):
-        raise FrameError(f"frame {frame!r}: joint {joint!r} lacks {missing or ['a callable transform']} "
-                         "(see frames.tree.JointLike)")
+        raise FrameError(
+            f"frame {frame!r}: joint {joint!r} lacks {missing or ['a callable transform']} (see frames.tree.JointLike)"
+        )
 
 
 def _pose_from_axes(name: str, origin, axes) -> np.ndarray:
@@ -97,7 +99,8 @@ def _pose_from_axes(name: str, origin, axes) -> np.ndarray:
             raise InvalidTransformError(f"frame {name!r}: axis {'xyz'[i]} has zero length")
         if abs(n - 1.0) > ORTHONORMAL_TOL:
             raise InvalidTransformError(
-                f"frame {name!r}: axis {'xyz'[i]} = {v.tolist()} has length {n:.12g}, expected a unit vector")
+                f"frame {name!r}: axis {'xyz'[i]} = {v.tolist()} has length {n:.12g}, expected a unit vector"
+            )
         T[:3, i] = v
     T[:3, 3] = [0, 0, 0] if origin is None else as_array(origin, (3,), f"frame {name!r} origin")
     return _check_pose(T, name)
@@ -121,8 +124,8 @@ class FrameTree:
         self._pose: dict[str, np.ndarray] = {root: _EYE4}
         self._joint: dict[str, JointLike | None] = {root: None}
         self._joint_frames: dict[str, list[str]] = {}  # joint name -> frames whose edge uses it
-        self._values: dict[str, Any] = {}               # stored joint values (default 0)
-        self._cache: dict[str, np.ndarray] = {root: _EYE4}      # T_root_frame
+        self._values: dict[str, Any] = {}  # stored joint values (default 0)
+        self._cache: dict[str, np.ndarray] = {root: _EYE4}  # T_root_frame
         self._cache_inv: dict[str, np.ndarray] = {root: _EYE4}  # T_frame_root
         self._lock = threading.RLock()
         self.version = 0  # bumped by every edit of structure or poses (compiled chains check it)
@@ -144,8 +147,9 @@ class FrameTree:
         if name not in self._parent:
             raise UnknownFrameError(name, self._parent)
 
-    def add_frame(self, name: str, parent: str, pose=None, *, origin=None, axes=None,
-                  joint: JointLike | None = None) -> None:
+    def add_frame(
+        self, name: str, parent: str, pose=None, *, origin=None, axes=None, joint: JointLike | None = None
+    ) -> None:
         """Add frame ``name`` under ``parent``.
 
         Give its pose in the parent as a 4×4 ``pose``, or as ``origin`` and
@@ -158,8 +162,11 @@ class FrameTree:
         if pose is not None and (origin is not None or axes is not None):
             raise FrameError(f"frame {name!r}: give either pose or origin/axes, not both")
         if pose is None:
-            P = _EYE4 if origin is None and axes is None else _pose_from_axes(
-                name, origin, axes if axes is not None else ((1, 0, 0), (0, 1, 0), (0, 0, 1)))
+            P = (
+                _EYE4
+                if origin is None and axes is None
+                else _pose_from_axes(name, origin, axes if axes is not None else ((1, 0, 0), (0, 1, 0), (0, 0, 1)))
+            )
         else:
             P = _check_pose(pose, name)
             if P.ndim != 2:
@@ -190,8 +197,10 @@ class FrameTree:
         n = len(names)
         P = check_rigid(poses, "poses of add_frames") if n else np.zeros((0, 4, 4))
         if P.shape != (n, 4, 4) or len(parents) != n:
-            raise InvalidTransformError(f"add_frames: {n} names need {n} parents and poses (n, 4, 4), "
-                                        f"got {len(parents)} parents and poses {P.shape}")
+            raise InvalidTransformError(
+                f"add_frames: {n} names need {n} parents and poses (n, 4, 4), "
+                f"got {len(parents)} parents and poses {P.shape}"
+            )
         P = P.copy()
         P.flags.writeable = False
         joints = [None] * n if joints is None else list(joints)
@@ -265,8 +274,9 @@ class FrameTree:
             if name == self.root:
                 raise FrameError(f"cannot remove the root frame {name!r}")
             if self._children[name] and not recursive:
-                raise FrameError(f"frame {name!r} has children {self._children[name]}; "
-                                 "pass recursive=True to remove the subtree")
+                raise FrameError(
+                    f"frame {name!r} has children {self._children[name]}; pass recursive=True to remove the subtree"
+                )
             self._invalidate(name)
             self._children[self._parent[name]].remove(name)
             stack = [name]
@@ -297,8 +307,10 @@ class FrameTree:
             a = new_parent
             while a is not None:
                 if a == name:
-                    raise CycleError(f"reparenting {name!r} under {new_parent!r} would make a cycle "
-                                     f"({new_parent!r} is {name!r} or below it)")
+                    raise CycleError(
+                        f"reparenting {name!r} under {new_parent!r} would make a cycle "
+                        f"({new_parent!r} is {name!r} or below it)"
+                    )
                 a = self._parent[a]
             if keep_world_pose:
                 edge = self._root_pose(new_parent, inverse=True) @ self._root_pose(name)
@@ -460,8 +472,10 @@ class FrameTree:
             for n in reversed(chain):
                 T = T @ self._edge(n, self._values)
                 if T.ndim != 2:
-                    raise FrameError(f"stored joint values are batched (shape {T.shape[:-2]}); "
-                                     "pass batched values through lookup(joints=...) instead")
+                    raise FrameError(
+                        f"stored joint values are batched (shape {T.shape[:-2]}); "
+                        "pass batched values through lookup(joints=...) instead"
+                    )
                 T.flags.writeable = False
                 cache[n] = T
         if not inverse:
@@ -501,8 +515,7 @@ class FrameTree:
             T_lca_tgt = self._chain(down, values)
         return rigid_inverse(T_lca_tgt) @ T_lca_src
 
-    def transform_points(self, points, source: str, target: str,
-                         joints: Mapping[str, Any] | None = None) -> np.ndarray:
+    def transform_points(self, points, source: str, target: str, joints: Mapping[str, Any] | None = None) -> np.ndarray:
         """Map points ``(..., 3)`` given in ``source`` into ``target`` coordinates."""
         p = as_array(points, (3,), f"points in frame {source!r}")
         return _apply_unchecked(self.lookup(target, source, joints), p)
@@ -511,6 +524,7 @@ class FrameTree:
     def to_dict(self) -> dict:
         """A JSON-ready description (frame order, poses, joints, stored joint values)."""
         from .tree_io import tree_to_dict
+
         with self._lock:
             return tree_to_dict(self)
 
@@ -518,22 +532,26 @@ class FrameTree:
     def from_dict(cls, d: Mapping) -> FrameTree:
         """Rebuild a tree from :meth:`to_dict` output; all-or-nothing."""
         from .tree_io import tree_from_dict
+
         return tree_from_dict(cls, d)
 
     def save(self, path) -> None:
         """Write JSON atomically (temporary file, then rename)."""
         from .tree_io import save_json
+
         save_json(self.to_dict(), path)
 
     @classmethod
     def load(cls, path) -> FrameTree:
         """Read a tree written by :meth:`save`; a corrupt file raises FrameFileError."""
         from .tree_io import load_json
+
         return cls.from_dict(load_json(path))
 
     def to_dot(self) -> str:
         """Graphviz text: one node a frame, one edge parent → child, labelled with its joint."""
         from .tree_io import tree_to_dot
+
         with self._lock:
             return tree_to_dot(self)
 

@@ -6,6 +6,7 @@ only types registered with :func:`register_joint_type` (the kinematics
 package registers its own, also through the ``framekin.joint_types`` entry
 point of the installed distribution) can be rebuilt.
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -52,6 +53,7 @@ def _load_entry_points() -> None:
         return
     _entry_points_loaded = True
     from importlib.metadata import entry_points
+
     for ep in entry_points(group="framekin.joint_types"):
         try:
             register = ep.load()
@@ -81,12 +83,14 @@ def tree_to_dict(tree: Any) -> dict:
         j = tree._joint[name]
         if j is not None and not callable(getattr(j, "to_dict", None)):
             raise FrameError(f"frame {name!r}: joint {j!r} has no to_dict(); it cannot be saved")
-        frames.append({
-            "name": name,
-            "parent": tree._parent[name],
-            "pose": tree._pose[name].tolist(),  # Python floats: JSON repr round-trips exactly
-            "joint": None if j is None else j.to_dict(),
-        })
+        frames.append(
+            {
+                "name": name,
+                "parent": tree._parent[name],
+                "pose": tree._pose[name].tolist(),  # Python floats: JSON repr round-trips exactly
+                "joint": None if j is None else j.to_dict(),
+            }
+        )
     values = {k: v.tolist() for k, v in tree._values.items()}
     return {"format": FORMAT, "version": VERSION, "root": tree.root, "frames": frames, "joint_values": values}
 
@@ -230,8 +234,9 @@ def load_json(path: Any) -> Any:
     try:
         return json.loads(text, parse_float=_finite_float, parse_constant=_no_constant)
     except json.JSONDecodeError as exc:
-        raise FrameFileError(f"{where} is not valid JSON (line {exc.lineno}, column {exc.colno}: "
-                             f"{exc.msg}); the file may be truncated") from None
+        raise FrameFileError(
+            f"{where} is not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg}); the file may be truncated"
+        ) from None
     except (ValueError, RecursionError) as exc:  # huge numbers, NaN/Infinity, int digit limits
         raise FrameFileError(f"{where}: {exc}") from None
 

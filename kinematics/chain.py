@@ -12,6 +12,7 @@ Batches are evaluated in structure-of-arrays form (column, row, configuration
 of the top 3×4 block) on chunks small enough to stay in cache; a handful of
 configurations takes whole 4×4 products instead, which costs fewer numpy calls.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -24,7 +25,7 @@ from .joints import Prismatic, Revolute
 from .trig import half_angle_cos_sin
 
 CHUNK = 2048  # configurations per chunk: ~12·2048 doubles per temporary, well inside L2
-SMALL = 32    # up to this many configurations, evaluate whole 4×4 products instead
+SMALL = 32  # up to this many configurations, evaluate whole 4×4 products instead
 
 
 def _axis_frame(joint) -> np.ndarray:
@@ -47,11 +48,11 @@ _LEVI_CIVITA[0, 2, 1] = _LEVI_CIVITA[2, 1, 0] = _LEVI_CIVITA[1, 0, 2] = -1.0
 class Chain:
     """Compiled ``C0·Z1·C1 ··· Zm·Cm``; see the module docstring."""
 
-    consts: np.ndarray      # (m+1, 4, 4)
-    revolute: np.ndarray    # (m,) bool; False means prismatic
-    index: np.ndarray       # (m,) int: which entry of q drives each joint
-    mult: np.ndarray        # (m,)
-    offset: np.ndarray      # (m,)
+    consts: np.ndarray  # (m+1, 4, 4)
+    revolute: np.ndarray  # (m,) bool; False means prismatic
+    index: np.ndarray  # (m,) int: which entry of q drives each joint
+    mult: np.ndarray  # (m,)
+    offset: np.ndarray  # (m,)
     dof: int
 
     # ------------------------------------------------------------- building
@@ -73,8 +74,9 @@ class Chain:
             mult.append(m)
             off.append(o)
         consts.append(C)
-        ch = cls(np.array(consts), np.array(rev, bool), np.array(idx, int), np.array(mult, float),
-                 np.array(off, float), dof)
+        ch = cls(
+            np.array(consts), np.array(rev, bool), np.array(idx, int), np.array(mult, float), np.array(off, float), dof
+        )
         ch._prepare_single()
         return ch
 
@@ -93,8 +95,12 @@ class Chain:
         self._Kflat = np.stack([K0.reshape(m, 16), Ka.reshape(m, 16), Kb.reshape(m, 16)], 1)  # (m, 3, 16)
         self._unique = len(set(self.index.tolist())) == len(self.index)
         self._all_revolute = bool(self.revolute.all())
-        self._identity_map = (m == self.dof and np.array_equal(self.index, np.arange(m))
-                              and np.all(self.mult == 1) and np.all(self.offset == 0))
+        self._identity_map = (
+            m == self.dof
+            and np.array_equal(self.index, np.arange(m))
+            and np.all(self.mult == 1)
+            and np.all(self.offset == 0)
+        )
 
     @property
     def size(self) -> int:
@@ -120,7 +126,7 @@ class Chain:
         T = self.consts[0]
         m = len(L)
         if m >= 2:  # pair neighbours in one batched product: fewer small numpy calls
-            P = L[0:m - 1:2] @ L[1:m:2]
+            P = L[0 : m - 1 : 2] @ L[1:m:2]
             for k in range(len(P)):
                 T = T @ P[k]
             return T @ L[-1] if m % 2 else T
@@ -145,10 +151,10 @@ class Chain:
         T = Ts[m]
         if not want_jacobian:
             return T, None
-        z = Ts[:m, :, :3, 2]                     # (m, n, 3)
+        z = Ts[:m, :, :3, 2]  # (m, n, 3)
         d = T[None, :, :3, 3] - Ts[:m, :, :3, 3]
         J = np.empty((n, 6, self.dof)) if self._unique and m == self.dof else np.zeros((n, 6, self.dof))
-        lin = np.einsum("ijk,mnj,mnk->nim", _LEVI_CIVITA, z, d)   # z × (p − o), (n, 3, m)
+        lin = np.einsum("ijk,mnj,mnk->nim", _LEVI_CIVITA, z, d)  # z × (p − o), (n, 3, m)
         ang = z.transpose(1, 2, 0)
         if not self._all_revolute:
             p = ~self.revolute
@@ -199,7 +205,7 @@ class Chain:
         for s in range(0, n, step):
             e = min(n, s + step)
             d = self._run_T(qT[:, s:e], None).reshape(4, 3, -1, repeat)
-            d -= target[s // repeat:e // repeat, :3, :].transpose(2, 1, 0)[..., None]
+            d -= target[s // repeat : e // repeat, :3, :].transpose(2, 1, 0)[..., None]
             d = d.reshape(4, 3, -1)
             dp[s:e] = np.sqrt(np.einsum("in,in->n", d[3], d[3]))
             dr[s:e] = np.sqrt(np.einsum("jin,jin->n", d[:3], d[:3]))

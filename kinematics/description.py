@@ -3,6 +3,7 @@
 Builders (:mod:`kinematics.dh`, :mod:`kinematics.urdf`) produce this plain data;
 :class:`kinematics.Robot` wraps it. So no builder imports the robot class.
 """
+
 from __future__ import annotations
 
 from dataclasses import dataclass, field

@@ -8,6 +8,7 @@ fixed ``Rz(offset)·Tz(d)·Tx(a)·Rx(α)`` follows. Written as an edge into the
 child, the joint sits in the child frame: about the axis ``z_parent`` expressed
 in child coordinates, through the parent origin expressed there.
 """
+
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
@@ -56,9 +57,19 @@ def dh_row(r: Any, i: int = 0) -> tuple[float, float, float, float]:
     return d, a, al, off
 
 
-def dh_description(rows: Sequence, modified: bool = False, *, base: str = "base", link_names=None,
-                   joint_names=None, tool: str | None = None, tool_pose=None, limits=None, name: str = "dh_robot",
-                   tree: FrameTree | None = None) -> RobotDescription:
+def dh_description(
+    rows: Sequence,
+    modified: bool = False,
+    *,
+    base: str = "base",
+    link_names=None,
+    joint_names=None,
+    tool: str | None = None,
+    tool_pose=None,
+    limits=None,
+    name: str = "dh_robot",
+    tree: FrameTree | None = None,
+) -> RobotDescription:
     """A serial robot from DH rows ``(d, a, alpha, theta_offset)``.
 
     Frames are ``base``, then one frame per row (``link_names``, default
@@ -73,8 +84,9 @@ def dh_description(rows: Sequence, modified: bool = False, *, base: str = "base"
     link_names = list(link_names or [f"link{i + 1}" for i in range(n)])
     joint_names = list(joint_names or [f"joint{i + 1}" for i in range(n)])
     if len(link_names) != n or len(joint_names) != n:
-        raise KinematicsError(f"{n} DH rows need {n} link and joint names, got {len(link_names)} and "
-                              f"{len(joint_names)}")
+        raise KinematicsError(
+            f"{n} DH rows need {n} link and joint names, got {len(link_names)} and {len(joint_names)}"
+        )
     lims = list(limits) if limits is not None else [None] * n
     if len(lims) != n:
         raise KinematicsError(f"{n} DH rows need {n} limits (one (lower, upper) or None each), got {len(lims)}")
@@ -92,7 +104,7 @@ def dh_description(rows: Sequence, modified: bool = False, *, base: str = "base"
             X = fixed
         Xi = rigid_inverse(X)
         axis = Xi[:3, :3] @ np.array([0.0, 0.0, 1.0])  # parent's joint axis seen from the child
-        point = Xi[:3, 3]                               # a point of that axis (the parent origin)
+        point = Xi[:3, 3]  # a point of that axis (the parent origin)
         t.add_frame(link_names[i], parent, fixed, joint=Revolute(joint_names[i], axis, point, lims[i]))
         parent = link_names[i]
     tip = parent

@@ -1,4 +1,5 @@
 """Errors of the kinematics layer (all are :class:`frames.FrameError`)."""
+
 from __future__ import annotations
 
 from frames.errors import FrameError

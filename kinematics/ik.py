@@ -8,6 +8,7 @@ then rejected). Steps are projected onto the joint limits. Targets that have
 not converged after ``max_iter`` steps restart from random configurations
 within the limits, up to ``restarts`` times.
 """
+
 from __future__ import annotations
 
 from typing import NamedTuple
@@ -21,11 +22,11 @@ __all__ = ["IKResult", "solve", "newton_refine"]
 
 
 class IKResult(NamedTuple):
-    q: np.ndarray             #: (..., dof) best joint values found
-    success: np.ndarray       #: (...) bool: both errors within tolerance
+    q: np.ndarray  #: (..., dof) best joint values found
+    success: np.ndarray  #: (...) bool: both errors within tolerance
     position_error: np.ndarray  #: (...) metres
     rotation_error: np.ndarray  #: (...) radians
-    iterations: np.ndarray    #: (...) steps taken (over all restarts)
+    iterations: np.ndarray  #: (...) steps taken (over all restarts)
 
 
 _I = ([2, 0, 1], [1, 2, 0])
@@ -37,7 +38,7 @@ def _error(T: np.ndarray, target: np.ndarray) -> np.ndarray:
     e = np.empty(T.shape[:-2] + (6,))
     np.subtract(target[..., :3, 3], T[..., :3, 3], out=e[..., :3])
     dR = np.einsum("...ik,...jk->...ij", target[..., :3, :3], T[..., :3, :3])
-    v = 0.5 * (dR[..., _I[0], _I[1]] - dR[..., _J[0], _J[1]])      # sinθ · axis
+    v = 0.5 * (dR[..., _I[0], _I[1]] - dR[..., _J[0], _J[1]])  # sinθ · axis
     s = np.sqrt(np.einsum("...i,...i->...", v, v))
     c = 0.5 * (np.einsum("...ii->...", dR) - 1.0)
     f = np.divide(np.arctan2(s, c), s, out=np.ones_like(s), where=s > 0)  # θ / sinθ (→ 1 as θ → 0)
@@ -53,8 +54,7 @@ def _sample(robot, n: int, rng) -> np.ndarray:
     return rng.uniform(*robot.sampling_limits(), size=(n, robot.dof))
 
 
-def newton_refine(chain, q: np.ndarray, target: np.ndarray, tol: float = 1e-10,
-                  iterations: int = 30) -> np.ndarray:
+def newton_refine(chain, q: np.ndarray, target: np.ndarray, tol: float = 1e-10, iterations: int = 30) -> np.ndarray:
     """Gauss–Newton steps for seeds already close to a solution, each row until it converges.
 
     ``chain`` is a compiled :class:`~kinematics.chain.Chain`; ``q (n, dof)``, ``target (n, 4, 4)``.
@@ -68,8 +68,8 @@ def newton_refine(chain, q: np.ndarray, target: np.ndarray, tol: float = 1e-10,
     for it in range(iterations + 1):
         if not len(active):
             break
-        J = chain.jacobian(q[active], pose_out=T[:len(active)])
-        e = _error(T[:len(active)], target[active])
+        J = chain.jacobian(q[active], pose_out=T[: len(active)])
+        e = _error(T[: len(active)], target[active])
         sq = np.einsum("nij,nij->ni", e.reshape(-1, 2, 3), e.reshape(-1, 2, 3))
         going = ~(sq <= tol2).all(1) & (sq.sum(1) < 1.0)
         active, J, e = active[going], J[going], e[going]
@@ -94,8 +94,18 @@ def _keep_best(group, q, cost, conv, best_q, best_cost, solved) -> None:
     solved[g[conv[first]]] = True
 
 
-def _lm_single(ch, target: np.ndarray, q: np.ndarray, lo, hi, tol2: tuple[float, float], max_iter: int,
-               lam0: float, factor: float, respect_limits: bool):
+def _lm_single(
+    ch,
+    target: np.ndarray,
+    q: np.ndarray,
+    lo,
+    hi,
+    tol2: tuple[float, float],
+    max_iter: int,
+    lam0: float,
+    factor: float,
+    respect_limits: bool,
+):
     """The same LM for one target and one start, with plain-float bookkeeping (latency path)."""
     tg = target[None]
     T, Tn = np.empty((1, 4, 4)), np.empty((1, 4, 4))
@@ -128,10 +138,22 @@ def _lm_single(ch, target: np.ndarray, q: np.ndarray, lo, hi, tol2: tuple[float,
     return q, e, False, steps
 
 
-def solve(robot, T_target, q0=None, *, frame: str | None = None, tol_position: float = 1e-10,
-          tol_rotation: float = 1e-10, max_iter: int = 60, restarts: int = 20, seed: int = 0,
-          respect_limits: bool = True, seeds: int | None = None, lam0: float = 0.1,
-          factor: float = 2.0) -> IKResult:
+def solve(
+    robot,
+    T_target,
+    q0=None,
+    *,
+    frame: str | None = None,
+    tol_position: float = 1e-10,
+    tol_rotation: float = 1e-10,
+    max_iter: int = 60,
+    restarts: int = 20,
+    seed: int = 0,
+    respect_limits: bool = True,
+    seeds: int | None = None,
+    lam0: float = 0.1,
+    factor: float = 2.0,
+) -> IKResult:
     """Joint values putting ``frame`` (default the tool) at ``T_target (..., 4, 4)`` in the base.
 
     Parameters
@@ -157,8 +179,11 @@ def solve(robot, T_target, q0=None, *, frame: str | None = None, tol_position: f
     k = seeds if seeds is not None else (4 if n <= 4 else 1)
     lo, hi = robot.limits[:, 0], robot.limits[:, 1]
     mid = np.where(np.isfinite(lo + hi), (lo + hi) / 2, 0.0)
-    start = np.broadcast_to(mid, (n, dof)) if q0 is None else \
-        np.broadcast_to(robot.check_q(q0), shape + (dof,)).reshape(n, dof)
+    start = (
+        np.broadcast_to(mid, (n, dof))
+        if q0 is None
+        else np.broadcast_to(robot.check_q(q0), shape + (dof,)).reshape(n, dof)
+    )
     if respect_limits:
         start = np.clip(start, lo, hi)  # the starting guess only; user targets are never altered
     ch = robot.chain(frame)
@@ -169,19 +194,34 @@ def solve(robot, T_target, q0=None, *, frame: str | None = None, tol_position: f
     iters = np.zeros(n, int)
     first = 0
     if n == 1:  # one target: the first attempt runs the lean single-run loop
-        q1, e1, ok1, st1 = _lm_single(ch, tg[0], start[0].copy(), lo, hi, (tol_position ** 2, tol_rotation ** 2),
-                                      max_iter, lam0, factor, respect_limits)
+        q1, e1, ok1, st1 = _lm_single(
+            ch,
+            tg[0],
+            start[0].copy(),
+            lo,
+            hi,
+            (tol_position**2, tol_rotation**2),
+            max_iter,
+            lam0,
+            factor,
+            respect_limits,
+        )
         if ok1:  # iterates stay within the limits, so this is a success as it stands
-            return IKResult(q1.reshape(shape + (dof,)), np.full(shape, True), np.full(shape, np.linalg.norm(e1[:3])),
-                            np.full(shape, np.linalg.norm(e1[3:])), np.full(shape, st1))
+            return IKResult(
+                q1.reshape(shape + (dof,)),
+                np.full(shape, True),
+                np.full(shape, np.linalg.norm(e1[:3])),
+                np.full(shape, np.linalg.norm(e1[3:])),
+                np.full(shape, st1),
+            )
         best_q[0], best_cost[0], iters[0], first = q1, float(e1 @ e1), st1, 1
     rng = np.random.default_rng(seed)
     for attempt in range(first, restarts + 1):
         todo = np.flatnonzero(~solved)
         if not len(todo):
             break
-        kk = 1 if attempt == 0 else k             # first q0 alone (usually enough), then k random starts
-        group = np.repeat(todo, kk)                # target of each run
+        kk = 1 if attempt == 0 else k  # first q0 alone (usually enough), then k random starts
+        group = np.repeat(todo, kk)  # target of each run
         q = start[todo].copy() if attempt == 0 else _sample(robot, len(group), rng)
         T = np.empty((len(group), 4, 4))
         J = ch.jacobian(q, pose_out=T)
@@ -189,13 +229,13 @@ def solve(robot, T_target, q0=None, *, frame: str | None = None, tol_position: f
         e = _error(T, tgg)
         cost = np.einsum("ij,ij->i", e, e)
         lam = np.full(len(group), lam0)
-        tol2 = np.array([tol_position ** 2, tol_rotation ** 2])
+        tol2 = np.array([tol_position**2, tol_rotation**2])
         steps = 0
         # The loop is written for few numpy calls: with one target it is call overhead, not arithmetic.
         for _ in range(max_iter):
             A = np.einsum("nki,nkj->nij", J, J)
-            A.reshape(len(A), -1)[:, ::dof + 1] *= (1.0 + lam)[:, None]  # LM: scale the diagonal by 1 + λ
-            A.reshape(len(A), -1)[:, ::dof + 1] += 1e-12
+            A.reshape(len(A), -1)[:, :: dof + 1] *= (1.0 + lam)[:, None]  # LM: scale the diagonal by 1 + λ
+            A.reshape(len(A), -1)[:, :: dof + 1] += 1e-12
             qn = q + np.linalg.solve(A, np.einsum("nki,nk->ni", J, e)[..., None])[..., 0]
             if respect_limits:
                 np.minimum(np.maximum(qn, lo, out=qn), hi, out=qn)
@@ -232,5 +272,6 @@ def solve(robot, T_target, q0=None, *, frame: str | None = None, tol_position: f
     ok = (pe <= tol_position) & (re <= tol_rotation)
     if respect_limits:
         ok &= np.all((best_q >= lo) & (best_q <= hi), axis=1)
-    return IKResult(best_q.reshape(shape + (dof,)), ok.reshape(shape), pe.reshape(shape), re.reshape(shape),
-                    iters.reshape(shape))
+    return IKResult(
+        best_q.reshape(shape + (dof,)), ok.reshape(shape), pe.reshape(shape), re.reshape(shape), iters.reshape(shape)
+    )

@@ -7,6 +7,7 @@ through ``point`` along unit ``axis``, ``R(θ) = T(P)·M(θ)·T(−P)`` with
 A joint with ``mimic=(source, multiplier, offset)`` takes the value
 ``multiplier·q[source] + offset`` and adds no degree of freedom.
 """
+
 from __future__ import annotations
 
 import math
@@ -54,8 +55,11 @@ def _mimic(mimic: Any, name: str) -> tuple[str, float, float] | None:
 
 def _vector(v: Any, what: str) -> np.ndarray:
     """One finite 3-vector (plain floats first: a URDF with 100,000 joints builds 100,000 of these)."""
-    if (isinstance(v, (tuple, list)) and len(v) == 3
-            and all((type(x) is float or type(x) is int) and math.isfinite(x) for x in v)):
+    if (
+        isinstance(v, (tuple, list))
+        and len(v) == 3
+        and all((type(x) is float or type(x) is int) and math.isfinite(x) for x in v)
+    ):
         return np.array(v, dtype=np.float64)
     a = as_array(v, (3,), what)
     if a.shape != (3,):

@@ -3,6 +3,7 @@
 Built on the helpers of :mod:`frames.plot` (plotter, triads, screenshots), which
 stays free of anything robot-specific.
 """
+
 from __future__ import annotations
 
 import os
@@ -18,8 +19,18 @@ from .joints import Prismatic, Revolute
 __all__ = ["plot_robot", "animate", "plot_reachability"]
 
 
-def plot_robot(robot, q=None, plotter=None, ghosts: Sequence | None = None, path=None, labels: bool = True,
-               off_screen: bool | None = None, window_size=(1024, 768), color: str = "#f0a030", base_pose=None):
+def plot_robot(
+    robot,
+    q=None,
+    plotter=None,
+    ghosts: Sequence | None = None,
+    path=None,
+    labels: bool = True,
+    off_screen: bool | None = None,
+    window_size=(1024, 768),
+    color: str = "#f0a030",
+    base_pose=None,
+):
     """Draw ``robot`` at ``q``: links as tubes between joint origins, joint axes as arrows,
     base and tool triads; ``ghosts`` (more configurations) drawn translucent; ``path``
     (an ``(n, dof)`` trajectory) draws the tool path as a polyline. ``base_pose`` places
@@ -30,6 +41,7 @@ def plot_robot(robot, q=None, plotter=None, ghosts: Sequence | None = None, path
 
     def fk(qq, frame=None):  # the robot's poses, seen from the plotter's frame
         return W @ robot.fk(qq, frame)
+
     pl = new_plotter(plotter, off_screen, window_size)
     chain_frames = _chain_frames(robot)
     all_q = [q] + [robot.check_q(g) for g in (ghosts or [])]
@@ -40,8 +52,12 @@ def plot_robot(robot, q=None, plotter=None, ghosts: Sequence | None = None, path
         opacity = 1.0 if k == 0 else 0.25
         for a, b in zip(pts[:-1], pts[1:]):
             if np.linalg.norm(b - a) > 1e-9:
-                pl.add_mesh(pv.Tube(pointa=a, pointb=b, radius=0.25 * reach, n_sides=20), color=color,
-                            opacity=opacity, smooth_shading=True)
+                pl.add_mesh(
+                    pv.Tube(pointa=a, pointb=b, radius=0.25 * reach, n_sides=20),
+                    color=color,
+                    opacity=opacity,
+                    smooth_shading=True,
+                )
         if k == 0:
             for f in chain_frames:
                 j = robot.tree.joint(f)
@@ -50,8 +66,16 @@ def plot_robot(robot, q=None, plotter=None, ghosts: Sequence | None = None, path
                     axis = T_prev[:3, :3] @ j.axis
                     point = j.point if isinstance(j, Revolute) else np.zeros(3)
                     start = T_prev[:3, :3] @ point + T_prev[:3, 3]
-                    pl.add_mesh(pv.Arrow(start=start - axis * reach, direction=axis, scale=2.2 * reach,
-                                         tip_radius=0.15, shaft_radius=0.05), color="#444444")
+                    pl.add_mesh(
+                        pv.Arrow(
+                            start=start - axis * reach,
+                            direction=axis,
+                            scale=2.2 * reach,
+                            tip_radius=0.15,
+                            shaft_radius=0.05,
+                        ),
+                        color="#444444",
+                    )
     add_triad(pl, fk(q, robot.base), 1.5 * reach, robot.base, labels)
     add_triad(pl, fk(q), 1.5 * reach, robot.tool, labels)
     if path is not None:
@@ -65,8 +89,9 @@ def _chain_frames(robot) -> list[str]:
     return robot.tree.path(robot.base, robot.tool)
 
 
-def animate(robot, trajectory, path, fps: float = 20.0, window_size=(640, 480), camera="iso",
-            trail: bool = True) -> int:
+def animate(
+    robot, trajectory, path, fps: float = 20.0, window_size=(640, 480), camera="iso", trail: bool = True
+) -> int:
     """Write a joint trajectory ``(n, dof)`` as an animation; returns the number of frames.
 
     ``.gif`` is written with Pillow (a pyvista dependency); ``.mp4`` needs
@@ -78,37 +103,46 @@ def animate(robot, trajectory, path, fps: float = 20.0, window_size=(640, 480), 
     path = os.fspath(path)
     images = []
     # One fixed camera for all frames: fit it to the whole motion first.
-    pl0 = plot_robot(robot, traj[0], ghosts=[traj[-1]], path=traj, labels=False, off_screen=True,
-                     window_size=window_size)
+    pl0 = plot_robot(
+        robot, traj[0], ghosts=[traj[-1]], path=traj, labels=False, off_screen=True, window_size=window_size
+    )
     pl0.camera_position = camera
     cam = pl0.camera_position
     pl0.close()
     for k in range(len(traj)):
-        pl = plot_robot(robot, traj[k], path=traj[: k + 1] if trail and k else None, labels=False,
-                        off_screen=True, window_size=window_size)
+        pl = plot_robot(
+            robot,
+            traj[k],
+            path=traj[: k + 1] if trail and k else None,
+            labels=False,
+            off_screen=True,
+            window_size=window_size,
+        )
         pl.camera_position = cam
         images.append(np.asarray(pl.screenshot(return_img=True)))
         pl.close()
     if path.endswith(".mp4"):
         try:
             import imageio.v2 as imageio
+
             with imageio.get_writer(path, fps=fps) as w:
                 for im in images:
                     w.append_data(im)
         except ImportError:
-            raise RenderingUnavailable("MP4 needs imageio and imageio-ffmpeg: pip install imageio imageio-ffmpeg; "
-                                       "or write a .gif") from None
+            raise RenderingUnavailable(
+                "MP4 needs imageio and imageio-ffmpeg: pip install imageio imageio-ffmpeg; or write a .gif"
+            ) from None
     else:
         from PIL import Image
+
         frames = [Image.fromarray(im) for im in images]
         frames[0].save(path, save_all=True, append_images=frames[1:], duration=int(round(1000 / fps)), loop=0)
     return len(images)
 
 
-
-
 def plot_reachability(m, path=None, **kw):
     """Occupied voxels of a :class:`~kinematics.workspace.ReachabilityMap` coloured by best manipulability."""
     from frames.plot import plot_points
+
     idx = np.argwhere(m.counts > 0)
     return plot_points(m.centers(), m.best[tuple(idx.T)], path=path, label="manipulability", **kw)

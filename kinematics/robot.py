@@ -4,6 +4,7 @@ evaluated at joint arrays ``q`` of shape ``(..., dof)``.
 Chains between two frames are compiled on first use (:mod:`kinematics.chain`)
 and cached; evaluation is then vectorized over any batch, in chunks.
 """
+
 from __future__ import annotations
 
 import math
@@ -29,8 +30,9 @@ def _check_mimics(joints: Mapping, robot: str) -> None:
         while j.mimic is not None:
             src = j.mimic[0]
             if src not in joints:
-                raise KinematicsError(f"robot {robot!r}: joint {seen[-1]!r} mimics unknown joint {src!r}; "
-                                      f"joints: {list(joints)}")
+                raise KinematicsError(
+                    f"robot {robot!r}: joint {seen[-1]!r} mimics unknown joint {src!r}; joints: {list(joints)}"
+                )
             if joints[src].dof == 0:
                 raise KinematicsError(f"robot {robot!r}: joint {seen[-1]!r} mimics {src!r}, which is fixed")
             if src in seen:
@@ -55,8 +57,9 @@ class Robot:
         A label for messages.
     """
 
-    def __init__(self, tree: FrameTree, base: str, tool: str, joint_names: Sequence[str] | None = None,
-                 name: str = "robot") -> None:
+    def __init__(
+        self, tree: FrameTree, base: str, tool: str, joint_names: Sequence[str] | None = None, name: str = "robot"
+    ) -> None:
         for f in (base, tool):
             if f not in tree:
                 raise UnknownFrameError(f, tree.names)
@@ -70,8 +73,10 @@ class Robot:
         movable_set = set(movable)
         missing = [n for n in joint_names if n not in movable_set]
         if missing or len(set(joint_names)) != len(joint_names):
-            raise KinematicsError(f"robot {name!r}: joint_names {joint_names} must be distinct movable "
-                                  f"(non-mimic) joints of the tree; the tree has {movable}")
+            raise KinematicsError(
+                f"robot {name!r}: joint_names {joint_names} must be distinct movable "
+                f"(non-mimic) joints of the tree; the tree has {movable}"
+            )
         self.joint_names: list[str] = joint_names
         self._joints = joints
         self._index = {n: i for i, n in enumerate(joint_names)}
@@ -110,8 +115,10 @@ class Robot:
         mimic = joint.mimic
         if mimic is None:
             if joint.name not in self._index:
-                raise KinematicsError(f"robot {self.name!r}: joint {joint.name!r} lies on the chain but is "
-                                      f"not one of joint_names {self.joint_names}")
+                raise KinematicsError(
+                    f"robot {self.name!r}: joint {joint.name!r} lies on the chain but is "
+                    f"not one of joint_names {self.joint_names}"
+                )
             return self._index[joint.name], 1.0, 0.0
         src, mult, off = mimic
         if src not in self._joints:
@@ -138,8 +145,10 @@ class Robot:
         """``q`` as float64 ``(..., dof)``; wrong shape or NaN raise :class:`JointValueError`."""
         a = as_float_array(q, f"robot {self.name!r}: joint values", JointValueError)
         if a.ndim == 0 or a.shape[-1] != self.dof:
-            raise JointValueError(f"robot {self.name!r}: q has shape {a.shape}, expected (..., {self.dof}) "
-                                  f"in the order {self.joint_names}")
+            raise JointValueError(
+                f"robot {self.name!r}: q has shape {a.shape}, expected (..., {self.dof}) "
+                f"in the order {self.joint_names}"
+            )
         if a.ndim == 1:
             if not math.isfinite(math.fsum(a.tolist())):
                 raise JointValueError(f"robot {self.name!r}: q = {a.tolist()} contains NaN or infinity")
@@ -177,7 +186,7 @@ class Robot:
         q = self.check_q(q)
         flat = q.reshape(math.prod(q.shape[:-1]), self.dof)  # not -1: a 0-dof robot has size 0
         out = {}
-        for f in (frames or self.tree.names):
+        for f in frames or self.tree.names:
             out[f] = self.chain(f).fk(flat).reshape(q.shape[:-1] + (4, 4))
         return out
 
@@ -200,6 +209,7 @@ class Robot:
     def ik(self, T_target, q0=None, **options):
         """Numerical inverse kinematics; see :func:`kinematics.ik.solve`."""
         from .ik import solve
+
         return solve(self, T_target, q0=q0, **options)
 
     # ------------------------------------------------------------- builders
@@ -207,28 +217,37 @@ class Robot:
     def from_dh(cls, rows, modified: bool = False, **kw) -> Robot:
         """Build from DH rows; see :func:`kinematics.dh.dh_description` for the options."""
         from .dh import dh_description
+
         return cls.from_description(dh_description(rows, modified=modified, **kw))
 
     @classmethod
     def from_urdf(cls, path_or_text, base: str | None = None, tool: str | None = None) -> Robot:
         """Build from a URDF file or string; see :func:`kinematics.urdf.urdf_description`."""
         from .urdf import urdf_description
+
         return cls.from_description(urdf_description(path_or_text, base=base, tool=tool))
 
     def to_urdf(self) -> str:
         """URDF text of this robot (frames become links, edges joints; joint order, base and tool kept)."""
         from .urdf import urdf_text
+
         return urdf_text(self.description)
 
     def plot(self, q=None, **kw):
         """Draw the arm with pyvista; see :func:`kinematics.plot.plot_robot`."""
         from .plot import plot_robot
+
         return plot_robot(self, q, **kw)
 
     # --------------------------------------------------------- persistence
     def to_dict(self) -> dict:
-        return {"name": self.name, "base": self.base, "tool": self.tool, "joint_names": self.joint_names,
-                "tree": self.tree.to_dict()}
+        return {
+            "name": self.name,
+            "base": self.base,
+            "tool": self.tool,
+            "joint_names": self.joint_names,
+            "tree": self.tree.to_dict(),
+        }
 
     @classmethod
     def from_dict(cls, d: Mapping) -> Robot:

@@ -1,4 +1,5 @@
 """cos and sin of many angles at once, from one tangent of the half angle (used by chains and UR IK)."""
+
 from __future__ import annotations
 
 import numpy as np

@@ -14,6 +14,7 @@ TCP offset), ``flange`` and ``wrist_3_link`` (ROS), and ``tcp`` when a TCP
 offset is given. Joint order is the controller's: base, shoulder, elbow,
 wrist 1, wrist 2, wrist 3.
 """
+
 from __future__ import annotations
 
 import configparser
@@ -30,11 +31,26 @@ from .dh import dh_description
 from .errors import KinematicsError, ModelError
 from .ur_robot import Calibration, URRobot
 
-__all__ = ["DH_TABLES", "JOINT_NAMES", "model", "models", "dh_params", "read_calibration", "Calibration", "ik",
-           "URRobot"]
+__all__ = [
+    "DH_TABLES",
+    "JOINT_NAMES",
+    "model",
+    "models",
+    "dh_params",
+    "read_calibration",
+    "Calibration",
+    "ik",
+    "URRobot",
+]
 
-JOINT_NAMES = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
-               "wrist_1_joint", "wrist_2_joint", "wrist_3_joint")
+JOINT_NAMES = (
+    "shoulder_pan_joint",
+    "shoulder_lift_joint",
+    "elbow_joint",
+    "wrist_1_joint",
+    "wrist_2_joint",
+    "wrist_3_joint",
+)
 ALPHA = (np.pi / 2, 0.0, 0.0, np.pi / 2, -np.pi / 2, 0.0)
 
 # model: (d1, a2, a3, d4, d5, d6) in metres, from the article cited above.
@@ -62,9 +78,12 @@ def _key(name: str) -> str:
     k = str(name).lower().replace("-", "").replace("_", "").replace(" ", "")
     if k not in DH_TABLES:
         import difflib
+
         close = difflib.get_close_matches(k, DH_TABLES, n=3)
-        raise ModelError(f"unknown UR model {name!r}; known: {', '.join(DH_TABLES)}"
-                         + (f" (closest: {', '.join(close)})" if close else ""))
+        raise ModelError(
+            f"unknown UR model {name!r}; known: {', '.join(DH_TABLES)}"
+            + (f" (closest: {', '.join(close)})" if close else "")
+        )
     return k
 
 
@@ -97,8 +116,10 @@ def read_calibration(path_or_text) -> Calibration:
             raise KinematicsError(f"calibration: [mounting] has no {key}")
         line = _line_of(text, key)
         if not _SIX.fullmatch(raw.strip()):
-            raise KinematicsError(f"calibration line {line}: {key} = {raw.strip()!r}; expected six numbers "
-                                  "as [n1, n2, n3, n4, n5, n6] (decimal point, comma between values)")
+            raise KinematicsError(
+                f"calibration line {line}: {key} = {raw.strip()!r}; expected six numbers "
+                "as [n1, n2, n3, n4, n5, n6] (decimal point, comma between values)"
+            )
         vals = np.array([float(x) for x in raw.strip()[1:-1].split(",")])
         if not np.all(np.isfinite(vals)):
             raise KinematicsError(f"calibration line {line}: {key} holds a value out of range ({raw.strip()!r})")
@@ -116,8 +137,17 @@ def _line_of(text: str, key: str) -> int:
 def dh_params(name: str, calibration: Calibration | None = None) -> np.ndarray:
     """DH rows ``(6, 4)``: ``d, a, alpha, theta_offset`` per joint, calibrated if given."""
     d1, a2, a3, d4, d5, d6 = DH_TABLES[_key(name)]
-    rows = np.array([[d1, 0, ALPHA[0], 0], [0, a2, ALPHA[1], 0], [0, a3, ALPHA[2], 0],
-                     [d4, 0, ALPHA[3], 0], [d5, 0, ALPHA[4], 0], [d6, 0, ALPHA[5], 0]], dtype=float)
+    rows = np.array(
+        [
+            [d1, 0, ALPHA[0], 0],
+            [0, a2, ALPHA[1], 0],
+            [0, a3, ALPHA[2], 0],
+            [d4, 0, ALPHA[3], 0],
+            [d5, 0, ALPHA[4], 0],
+            [d6, 0, ALPHA[5], 0],
+        ],
+        dtype=float,
+    )
     if calibration is not None:
         rows[:, 0] += calibration.delta_d
         rows[:, 1] += calibration.delta_a
@@ -143,8 +173,15 @@ def model(name: str, tcp_offset=None, calibration=None):
     rows = dh_params(key, cal)
     t = FrameTree("base")
     t.add_frame("base_link", "base", rot_z(np.pi))
-    dh_description(rows, base="base", link_names=[f"link{i}" for i in range(1, 7)],  # fills the tree t
-                  joint_names=list(JOINT_NAMES), limits=[(-LIMIT, LIMIT)] * 6, name=key, tree=t)
+    dh_description(
+        rows,
+        base="base",
+        link_names=[f"link{i}" for i in range(1, 7)],  # fills the tree t
+        joint_names=list(JOINT_NAMES),
+        limits=[(-LIMIT, LIMIT)] * 6,
+        name=key,
+        tree=t,
+    )
     t.add_frame("tool0", "link6")
     T_flange_tool0 = np.eye(4)
     T_flange_tool0[:3, :3] = rpy_to_matrix([np.pi / 2, 0, np.pi / 2])
@@ -156,9 +193,18 @@ def model(name: str, tcp_offset=None, calibration=None):
     if tcp_offset is not None:
         t.add_frame("tcp", "tool0", pose_to_matrix(tcp_offset))
         tool = "tcp"
-    return URRobot(t, "base", tool, list(JOINT_NAMES), name=key, model_name=key, dh=rows,
-                   nominal_dh=dh_params(key), calibration=cal,
-                   tcp_offset=None if tcp_offset is None else as_array(tcp_offset, (6,), "tcp_offset"))
+    return URRobot(
+        t,
+        "base",
+        tool,
+        list(JOINT_NAMES),
+        name=key,
+        model_name=key,
+        dh=rows,
+        nominal_dh=dh_params(key),
+        calibration=cal,
+        tcp_offset=None if tcp_offset is None else as_array(tcp_offset, (6,), "tcp_offset"),
+    )
 
 
 def ik(name_or_model, T, q_ref=None, tol: float = 1e-10):
@@ -167,5 +213,6 @@ def ik(name_or_model, T, q_ref=None, tol: float = 1e-10):
     ``name_or_model`` is a catalog name (``"ur5e"``) or a :class:`URRobot` from :func:`model`.
     """
     from .ur_ik import ik_all
+
     robot = model(name_or_model) if isinstance(name_or_model, str) else name_or_model
     return ik_all(robot, T, q_ref=q_ref, tol=tol)

@@ -10,6 +10,7 @@ checked by forward kinematics; ``valid`` says which reach the pose within
 For a calibrated arm (deltas break the closed form) the nominal solutions seed
 a few Newton steps on the calibrated model.
 """
+
 from __future__ import annotations
 
 from typing import NamedTuple
@@ -27,7 +28,7 @@ __all__ = ["URIKResult", "ik_all"]
 
 
 class URIKResult(NamedTuple):
-    q: np.ndarray      #: (..., 8, 6) joint solutions in (−π, π]; 0 where not valid
+    q: np.ndarray  #: (..., 8, 6) joint solutions in (−π, π]; 0 where not valid
     valid: np.ndarray  #: (..., 8) bool
 
 
@@ -65,7 +66,7 @@ def _solve_nominal(rows: np.ndarray, T: np.ndarray, q6_ref: np.ndarray) -> tuple
     d1, d4, d5, d6 = rows[0, 0], rows[3, 0], rows[4, 0], rows[5, 0]
     a2, a3 = rows[1, 1], rows[2, 1]
     n = T.shape[0]
-    X, Y, Z, p = (T[:, :3, i, None, None, None] for i in range(4))   # (n, 3, 1, 1, 1) columns
+    X, Y, Z, p = (T[:, :3, i, None, None, None] for i in range(4))  # (n, 3, 1, 1, 1) columns
     x6 = [X[:, k] for k in range(3)]
     y6 = [Y[:, k] for k in range(3)]
     z6 = [Z[:, k] for k in range(3)]
@@ -75,7 +76,7 @@ def _solve_nominal(rows: np.ndarray, T: np.ndarray, q6_ref: np.ndarray) -> tuple
     phi = np.arccos(np.clip(d4 / np.where(r > 0, r, 1.0), -1, 1))
     t1 = np.arctan2(p05[1], p05[0]) + np.array([1.0, -1.0])[:, None, None] * phi + np.pi / 2  # (n, 2, 1, 1)
     s1, c1 = np.sin(t1), np.cos(t1)
-    c5p = (p[:, 0] * s1 - p[:, 1] * c1 - d4) / d6            # cos θ5 from the position
+    c5p = (p[:, 0] * s1 - p[:, 1] * c1 - d4) / d6  # cos θ5 from the position
     ok5 = ok1 & (np.abs(c5p) <= 1 + 1e-9)
     # The rotation gives cos θ5 and |sin θ5| directly; atan2 of both stays exact near θ5 = 0,
     # where arccos of the position formula loses half the digits.
@@ -84,10 +85,10 @@ def _solve_nominal(rows: np.ndarray, T: np.ndarray, q6_ref: np.ndarray) -> tuple
     c5 = z6[0] * s1 - z6[1] * c1
     # sin and cos of θ5, θ6, θ3 come from the quantities that define them, not from sin()/cos() of
     # the angles: the same numbers, and most of the trigonometry of the solver saved.
-    h = np.hypot(num, den)                                   # |sin θ5|
+    h = np.hypot(num, den)  # |sin θ5|
     rr = np.hypot(h, c5)
-    sgn = np.array([1.0, -1.0])[:, None]                     # wrist flag over axis 2
-    t5 = np.arctan2(h, c5) * sgn                             # (n, 2, 2, 1)
+    sgn = np.array([1.0, -1.0])[:, None]  # wrist flag over axis 2
+    t5 = np.arctan2(h, c5) * sgn  # (n, 2, 2, 1)
     s5, c5 = sgn * (h / rr), c5 / rr
     sing = h < 1e-12 * rr  # wrist singular: θ6 is free, keep the reference
     hs = np.where(sing, 1.0, h)
@@ -102,8 +103,8 @@ def _solve_nominal(rows: np.ndarray, T: np.ndarray, q6_ref: np.ndarray) -> tuple
     c3 = (px * px + py * py - a2 * a2 - a3 * a3) / (2 * a2 * a3)
     ok3 = ok5 & (np.abs(c3) <= 1 + 1e-12)
     c3 = np.clip(c3, -1, 1)
-    elbow = np.array([1.0, -1.0])                            # elbow flag over axis 3
-    t3 = np.arccos(c3) * elbow                               # (n, 2, 2, 2)
+    elbow = np.array([1.0, -1.0])  # elbow flag over axis 3
+    t3 = np.arccos(c3) * elbow  # (n, 2, 2, 2)
     s3 = np.sqrt(1.0 - c3 * c3) * elbow
     t2 = np.arctan2(py, px) - np.arctan2(a3 * s3, a2 + a3 * c3)
     t4 = t234 - t2 - t3
@@ -129,15 +130,18 @@ def fk_nominal(rows: np.ndarray, QT: np.ndarray) -> tuple[list, list]:
     c23, s23 = c2 * c3 - s2 * s3, s2 * c3 + c2 * s3
     c234, s234 = c23 * c4 - s23 * s4, s23 * c4 + c23 * s4
     c5c6, c5s6 = c5 * c6, c5 * s6
-    R16 = [[c234 * c5c6 - s234 * s6, -c234 * c5s6 - s234 * c6, -c234 * s5],
-           [s234 * c5c6 + c234 * s6, -s234 * c5s6 + c234 * c6, -s234 * s5],
-           [s5 * c6, -s5 * s6, c5]]
+    R16 = [
+        [c234 * c5c6 - s234 * s6, -c234 * c5s6 - s234 * c6, -c234 * s5],
+        [s234 * c5c6 + c234 * s6, -s234 * c5s6 + c234 * c6, -s234 * s5],
+        [s5 * c6, -s5 * s6, c5],
+    ]
     d6s5 = d6 * s5
-    p16 = [a2 * c2 + a3 * c23 - d6s5 * c234 + d5 * s234, a2 * s2 + a3 * s23 - d6s5 * s234 - d5 * c234,
-           d4 + d6 * c5]
-    R06 = [[c1 * R16[0][j] + s1 * R16[2][j] for j in range(3)],
-           [s1 * R16[0][j] - c1 * R16[2][j] for j in range(3)],
-           R16[1]]
+    p16 = [a2 * c2 + a3 * c23 - d6s5 * c234 + d5 * s234, a2 * s2 + a3 * s23 - d6s5 * s234 - d5 * c234, d4 + d6 * c5]
+    R06 = [
+        [c1 * R16[0][j] + s1 * R16[2][j] for j in range(3)],
+        [s1 * R16[0][j] - c1 * R16[2][j] for j in range(3)],
+        R16[1],
+    ]
     p06 = [c1 * p16[0] + s1 * p16[2], s1 * p16[0] - c1 * p16[2], d1 + p16[1]]
     return R06, p06
 
@@ -173,15 +177,20 @@ def ik_all(robot: URRobot, T, q_ref=None, tol: float = 1e-10) -> URIKResult:
     reach) the branches seed the numerical solver :func:`kinematics.ik.solve`.
     """
     if not isinstance(robot, URRobot):
-        raise KinematicsError(f"robot {getattr(robot, 'name', robot)!r} is not a UR catalog model "
-                              "(kinematics.ur.model); use robot.ik for numerical IK")
+        raise KinematicsError(
+            f"robot {getattr(robot, 'name', robot)!r} is not a UR catalog model "
+            "(kinematics.ur.model); use robot.ik for numerical IK"
+        )
     T = as_array(T, (4, 4), "target pose")
     shape = T.shape[:-2]
     Tf = T.reshape(-1, 4, 4)
     if robot.tool != "tool0":
         Tf = Tf @ robot.fk(np.zeros(6), frame="tool0", base=robot.tool)  # T_base_tool0 = T_base_tcp · T_tcp_tool0
-    q6 = np.zeros(len(Tf)) if q_ref is None else _wrap(np.broadcast_to(
-        np.asarray(q_ref, float)[..., 5], shape).reshape(-1))
+    q6 = (
+        np.zeros(len(Tf))
+        if q_ref is None
+        else _wrap(np.broadcast_to(np.asarray(q_ref, float)[..., 5], shape).reshape(-1))
+    )
     nominal = robot.is_nominal
     rows = robot.nominal_dh if nominal else _closed_form_rows(robot.dh)
     offsets = robot.dh[:, 3, None]
@@ -197,8 +206,7 @@ def ik_all(robot: URRobot, T, q_ref=None, tol: float = 1e-10) -> URIKResult:
         else:
             QT -= offsets  # the closed form solves for θ; the joint value is θ − offset
             seeds[s:e] = QT.T.reshape(-1, 8, 6)
-            QT = np.ascontiguousarray(_wrap(newton_refine(ch, QT.T.copy(), np.repeat(Tf[s:e], 8, axis=0),
-                                                          tol=tol)).T)
+            QT = np.ascontiguousarray(_wrap(newton_refine(ch, QT.T.copy(), np.repeat(Tf[s:e], 8, axis=0), tol=tol)).T)
             dp, dr = ch.residual_T(QT, Tf[s:e], repeat=8)
         v = (dp <= tol) & (dr <= tol)
         flat = q[s:e].reshape(-1, 6)
@@ -212,8 +220,15 @@ def ik_all(robot: URRobot, T, q_ref=None, tol: float = 1e-10) -> URIKResult:
     return URIKResult(q.reshape(shape + (8, 6)), valid.reshape(shape + (8,)))
 
 
-def _rescue(robot: URRobot, targets: np.ndarray, q: np.ndarray, start: np.ndarray, valid: np.ndarray,
-            rows: np.ndarray, tol: float) -> None:
+def _rescue(
+    robot: URRobot,
+    targets: np.ndarray,
+    q: np.ndarray,
+    start: np.ndarray,
+    valid: np.ndarray,
+    rows: np.ndarray,
+    tol: float,
+) -> None:
     """Solve the poses ``rows`` that no branch reached, in place.
 
     First the closed form again with eight values of θ6 (at the wrist singularity θ6
@@ -225,8 +240,10 @@ def _rescue(robot: URRobot, targets: np.ndarray, q: np.ndarray, start: np.ndarra
     ch = robot.chain("tool0")
     refs = np.linspace(-np.pi, np.pi, 8, endpoint=False)
     rows_cf = _closed_form_rows(robot.dh)
-    seeds = np.stack([(_solve_nominal(rows_cf, targets, np.full(n, r))[0] - robot.dh[:, 3, None]).T.reshape(n, 8, 6)
-                      for r in refs], 1).reshape(n, 64, 6)
+    seeds = np.stack(
+        [(_solve_nominal(rows_cf, targets, np.full(n, r))[0] - robot.dh[:, 3, None]).T.reshape(n, 8, 6) for r in refs],
+        1,
+    ).reshape(n, 64, 6)
     many = np.repeat(targets, 64, axis=0)
     cand = _wrap(newton_refine(ch, seeds.reshape(-1, 6), many, tol=tol))
     dp, dr = ch.residual(cand, targets, repeat=64)
@@ -235,9 +252,19 @@ def _rescue(robot: URRobot, targets: np.ndarray, q: np.ndarray, start: np.ndarra
     left = ~ok.any(1)
     if left.any():
         from .ik import solve
+
         idx = np.flatnonzero(left)
-        res = solve(robot, np.repeat(targets[idx], 8, axis=0), q0=start[idx].reshape(-1, 6), frame="tool0",
-                    tol_position=tol, tol_rotation=tol, restarts=4, seeds=2, max_iter=400)
+        res = solve(
+            robot,
+            np.repeat(targets[idx], 8, axis=0),
+            q0=start[idx].reshape(-1, 6),
+            frame="tool0",
+            tol_position=tol,
+            tol_rotation=tol,
+            restarts=4,
+            seeds=2,
+            max_iter=400,
+        )
         sol = _wrap(res.q).reshape(len(idx), 8, 6)
         dp, dr = ch.residual(sol.reshape(-1, 6), targets[idx], repeat=8)  # wrapping moved nothing: check again
         good = (res.success & (dp <= tol) & (dr <= tol)).reshape(len(idx), 8)
@@ -247,5 +274,5 @@ def _rescue(robot: URRobot, targets: np.ndarray, q: np.ndarray, start: np.ndarra
         found = cand[i][ok[i]]
         if len(found):
             found = found[np.unique(np.round(found, 9), axis=0, return_index=True)[1]][:8]
-            q[r, :len(found)] = found
-            valid[r, :len(found)] = True
+            q[r, : len(found)] = found
+            valid[r, : len(found)] = True

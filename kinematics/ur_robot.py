@@ -3,6 +3,7 @@
 Kept apart from :mod:`kinematics.ur` (the catalog and its builder) so that the
 closed-form solver :mod:`kinematics.ur_ik` needs only this module.
 """
+
 from __future__ import annotations
 
 from collections.abc import Sequence
@@ -30,8 +31,10 @@ class Calibration:
 
     def to_conf(self) -> str:
         """Text in the controller's ``calibration.conf`` form."""
+
         def fmt(v: np.ndarray) -> str:
             return "[" + ", ".join(repr(float(x)) for x in v) + "]"
+
         return "[mounting]\n" + "".join(f"{k} = {fmt(getattr(self, k))}\n" for k in self.KEYS)
 
 
@@ -51,9 +54,20 @@ class URRobot(Robot):
         The TCP as a UR pose vector in ``tool0``.
     """
 
-    def __init__(self, tree: FrameTree, base: str, tool: str, joint_names: Sequence[str] | None = None,
-                 name: str = "ur", *, model_name: str, dh: np.ndarray, nominal_dh: np.ndarray,
-                 calibration: Calibration | None = None, tcp_offset: np.ndarray | None = None) -> None:
+    def __init__(
+        self,
+        tree: FrameTree,
+        base: str,
+        tool: str,
+        joint_names: Sequence[str] | None = None,
+        name: str = "ur",
+        *,
+        model_name: str,
+        dh: np.ndarray,
+        nominal_dh: np.ndarray,
+        calibration: Calibration | None = None,
+        tcp_offset: np.ndarray | None = None,
+    ) -> None:
         super().__init__(tree, base, tool, joint_names, name)
         self.model_name = model_name
         self.dh = np.array(dh, dtype=float)

@@ -7,6 +7,7 @@ turned π/2 about x, forearm at a2, wrist 1 at (a3, 0, d4), wrist 2 at
 flange and tool0). Use it to load the same arm into pinocchio, roboticstoolbox
 or pytransform3d, or into :meth:`kinematics.Robot.from_urdf`.
 """
+
 from __future__ import annotations
 
 from math import pi
@@ -20,8 +21,19 @@ def ros_urdf(name: str) -> str:
     """URDF of UR model ``name`` with ROS link and joint names."""
     key = _key(name)
     d1, a2, a3, d4, d5, d6 = DH_TABLES[key]
-    links = ["base_link", "base_link_inertia", "shoulder_link", "upper_arm_link", "forearm_link",
-             "wrist_1_link", "wrist_2_link", "wrist_3_link", "flange", "tool0", "base"]
+    links = [
+        "base_link",
+        "base_link_inertia",
+        "shoulder_link",
+        "upper_arm_link",
+        "forearm_link",
+        "wrist_1_link",
+        "wrist_2_link",
+        "wrist_3_link",
+        "flange",
+        "tool0",
+        "base",
+    ]
     # (name, type, parent, child, xyz, rpy, lower/upper)
     joints = [
         ("base_link-base_link_inertia", "fixed", "base_link", "base_link_inertia", (0, 0, 0), (0, 0, pi), None),
@@ -38,8 +50,10 @@ def ros_urdf(name: str) -> str:
     out = [f'<?xml version="1.0"?>\n<robot name="{key}">']
     out += [f'  <link name="{n}"/>' for n in links]
     for jn, jt, p, c, xyz, rpy, lim in joints:
-        body = (f'<parent link="{p}"/><child link="{c}"/>'
-                f'<origin xyz="{" ".join(map(repr, map(float, xyz)))}" rpy="{" ".join(map(repr, map(float, rpy)))}"/>')
+        body = (
+            f'<parent link="{p}"/><child link="{c}"/>'
+            f'<origin xyz="{" ".join(map(repr, map(float, xyz)))}" rpy="{" ".join(map(repr, map(float, rpy)))}"/>'
+        )
         if jt == "revolute":
             body += f'<axis xyz="0 0 1"/><limit lower="{-lim!r}" upper="{lim!r}" effort="150" velocity="3.14"/>'
         out.append(f'  <joint name="{jn}" type="{jt}">{body}</joint>')

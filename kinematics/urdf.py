@@ -10,6 +10,7 @@ every element, in the encoding the XML declaration names), :func:`parse_urdf`
 (links and :class:`URDFJoint` records, every field checked) and
 :func:`urdf_description` (the frame tree, built in one pass in any file order).
 """
+
 from __future__ import annotations
 
 import contextlib
@@ -43,7 +44,7 @@ class URDFJoint:
     """One ``<joint>`` element, checked."""
 
     name: str
-    type: str                                  #: revolute, continuous, prismatic or fixed
+    type: str  #: revolute, continuous, prismatic or fixed
     parent: str
     child: str
     xyz: tuple[float, float, float]
@@ -51,7 +52,7 @@ class URDFJoint:
     axis: tuple[float, float, float]
     limits: tuple[float, float] | None
     mimic: tuple[str, float, float] | None
-    index: int = 0                             #: position among the file's <joint> elements
+    index: int = 0  #: position among the file's <joint> elements
 
 
 @dataclass
@@ -89,8 +90,9 @@ def parse_xml(path_or_text: Any) -> tuple[ET.Element, _Lines]:
         root = parser.close()
     except ET.ParseError as exc:
         line, col = exc.position
-        raise URDFError(f"malformed URDF XML at line {line}, column {col}: {exc.msg if hasattr(exc, 'msg') else exc}"
-                        ) from None
+        raise URDFError(
+            f"malformed URDF XML at line {line}, column {col}: {exc.msg if hasattr(exc, 'msg') else exc}"
+        ) from None
     except (LookupError, ValueError) as exc:  # an unknown encoding in the declaration
         raise URDFError(f"cannot decode the URDF: {exc}") from None
     return root, _Lines(data)
@@ -117,6 +119,7 @@ class _Lines:
 
             def end(name: str) -> None:
                 depth[0] -= 1
+
             p.StartElementHandler, p.EndElementHandler = start, end
             with contextlib.suppress(expat.ExpatError):
                 p.Parse(self._data.encode("utf-8") if isinstance(self._data, str) else self._data, True)
@@ -191,8 +194,11 @@ def _parse_joint(j: ET.Element, line: int) -> URDFJoint:
         src = m.get("joint")
         if not src:
             raise URDFError(f"{what}{_where(line)}: <mimic> needs joint=...")
-        mimic = (src, _number(m, "multiplier", 1.0, f"{what} mimic", line),
-                 _number(m, "offset", 0.0, f"{what} mimic", line))
+        mimic = (
+            src,
+            _number(m, "multiplier", 1.0, f"{what} mimic", line),
+            _number(m, "offset", 0.0, f"{what} mimic", line),
+        )
     return URDFJoint(jn, jt, p.get("link", ""), c.get("link", ""), xyz, rpy, axis, limits, mimic)
 
 
@@ -205,8 +211,15 @@ def parse_urdf(path_or_text: Any) -> URDFDocument:
 
 def _document(root: ET.Element, lines: _Lines) -> URDFDocument:
     tag = root.tag
-    if any(isinstance(e.tag, str) and (e.tag.startswith("xacro:") or e.tag.startswith("{http://www.ros.org/wiki/xacro}")
-                                       or e.tag.startswith("{http://wiki.ros.org/xacro}")) for e in root.iter()):
+    if any(
+        isinstance(e.tag, str)
+        and (
+            e.tag.startswith("xacro:")
+            or e.tag.startswith("{http://www.ros.org/wiki/xacro}")
+            or e.tag.startswith("{http://wiki.ros.org/xacro}")
+        )
+        for e in root.iter()
+    ):
         raise URDFError("this is a xacro file, not URDF: expand it first (xacro model.urdf.xacro > model.urdf)")
     if tag != "robot":
         raise URDFError(f"the root element is <{tag}>, expected <robot>")
@@ -231,6 +244,7 @@ def _document(root: ET.Element, lines: _Lines) -> URDFDocument:
 
 def _unquote(q: str) -> str:
     from xml.sax.saxutils import unescape
+
     return unescape(q[1:-1], {"&quot;": '"'})
 
 
@@ -257,8 +271,11 @@ def _check_structure(doc: URDFDocument) -> tuple[str, dict[str, list[URDFJoint]]
         children.setdefault(j.parent, []).append(j)
     roots = [n for n in doc.links if n not in parent_of]
     if len(roots) != 1:
-        raise URDFError(f"a URDF has exactly one root link; found {roots}" if roots else
-                        "every link is the child of a joint: the joints form a cycle, there is no root link")
+        raise URDFError(
+            f"a URDF has exactly one root link; found {roots}"
+            if roots
+            else "every link is the child of a joint: the joints form a cycle, there is no root link"
+        )
     by_name = {j.name: j for j in doc.joints}
     for j in doc.joints:
         if j.mimic is None:
@@ -307,8 +324,7 @@ def urdf_description(path_or_text: Any, base: str | None = None, tool: str | Non
     if order:  # all origins in one batched call
         poses[:, :3, :3] = rpy_to_matrix(np.array([j.rpy for j in order]))
         poses[:, :3, 3] = np.array([j.xyz for j in order])
-    tree.add_frames([j.child for j in order], [j.parent for j in order], poses,
-                    [_make_joint(j, doc) for j in order])
+    tree.add_frames([j.child for j in order], [j.parent for j in order], poses, [_make_joint(j, doc) for j in order])
     notes: list[str] = []
     if base is None:
         base = doc.hint[0] if doc.hint and doc.hint[0] in moves else root
@@ -317,8 +333,7 @@ def urdf_description(path_or_text: Any, base: str | None = None, tool: str | Non
             tool = doc.hint[1]
         else:
             tool = _default_tool(doc.links, children, moves)
-            notes.append(f"tool {tool!r} chosen as the end of the longest chain of movable joints "
-                         f"({moves[tool]})")
+            notes.append(f"tool {tool!r} chosen as the end of the longest chain of movable joints ({moves[tool]})")
     joint_names = [j.name for j in doc.joints if j.type != "fixed" and j.mimic is None]
     return RobotDescription(tree, base, tool, joint_names, doc.name, notes)
 
@@ -354,8 +369,11 @@ def urdf_text(d: RobotDescription) -> str:
     A revolute joint about a line off the frame origin gets a helper link ``<frame>__axis``."""
     t = d.tree
     q = quoteattr
-    out = ['<?xml version="1.0" encoding="utf-8"?>', f"<robot name={q(d.name)}>",
-           f"  <!-- framekin base={q(d.base)} tool={q(d.tool)} -->"]
+    out = [
+        '<?xml version="1.0" encoding="utf-8"?>',
+        f"<robot name={q(d.name)}>",
+        f"  <!-- framekin base={q(d.base)} tool={q(d.tool)} -->",
+    ]
     rank = {n: i for i, n in enumerate(d.joint_names)}
     joints_xml: list[tuple[float, str]] = []
     for n in t.names:
@@ -365,8 +383,13 @@ def urdf_text(d: RobotDescription) -> str:
             continue
         P, j = t.pose(n), t.joint(n)
         if j is None or j.dof == 0:
-            joints_xml.append((np.inf, f"  <joint name={q(p + '__to__' + n)} type=\"fixed\"><parent link={q(p)}/>"
-                                       f"<child link={q(n)}/>{_origin(P, f'frame {n!r}')}</joint>"))
+            joints_xml.append(
+                (
+                    np.inf,
+                    f'  <joint name={q(p + "__to__" + n)} type="fixed"><parent link={q(p)}/>'
+                    f"<child link={q(n)}/>{_origin(P, f'frame {n!r}')}</joint>",
+                )
+            )
             continue
         child = n
         point = j.point if isinstance(j, Revolute) else np.zeros(3)
@@ -376,18 +399,32 @@ def urdf_text(d: RobotDescription) -> str:
             out.append(f"  <link name={q(child)}/>")
             Tp, Tm = np.eye(4), np.eye(4)
             Tp[:3, 3], Tm[:3, 3] = point, -point
-            joints_xml.append((np.inf, f"  <joint name={q(n + '__offset')} type=\"fixed\"><parent link={q(child)}/>"
-                                       f"<child link={q(n)}/>{_origin(Tm, f'frame {n!r}')}</joint>"))
+            joints_xml.append(
+                (
+                    np.inf,
+                    f'  <joint name={q(n + "__offset")} type="fixed"><parent link={q(child)}/>'
+                    f"<child link={q(n)}/>{_origin(Tm, f'frame {n!r}')}</joint>",
+                )
+            )
             P = P @ Tp
         kind = "prismatic" if isinstance(j, Prismatic) else ("continuous" if j.limits is None else "revolute")
-        lim = "" if j.limits is None else \
-            f'<limit lower="{j.limits[0]!r}" upper="{j.limits[1]!r}" effort="0" velocity="0"/>'
-        mim = "" if j.mimic is None else \
-            f'<mimic joint={q(j.mimic[0])} multiplier="{j.mimic[1]!r}" offset="{j.mimic[2]!r}"/>'
+        lim = (
+            ""
+            if j.limits is None
+            else f'<limit lower="{j.limits[0]!r}" upper="{j.limits[1]!r}" effort="0" velocity="0"/>'
+        )
+        mim = (
+            ""
+            if j.mimic is None
+            else f'<mimic joint={q(j.mimic[0])} multiplier="{j.mimic[1]!r}" offset="{j.mimic[2]!r}"/>'
+        )
         axis = " ".join(repr(float(x)) for x in j.axis)
-        joints_xml.append((rank.get(j.name, np.inf),
-                           f"  <joint name={q(j.name)} type=\"{kind}\"><parent link={q(p)}/><child link={q(child)}/>"
-                           f"{_origin(P, f'frame {n!r}')}<axis xyz=\"{axis}\"/>{lim}{mim}</joint>"))
+        joints_xml.append(
+            (
+                rank.get(j.name, np.inf),
+                f'  <joint name={q(j.name)} type="{kind}"><parent link={q(p)}/><child link={q(child)}/>'
+                f'{_origin(P, f"frame {n!r}")}<axis xyz="{axis}"/>{lim}{mim}</joint>',
+            )
+        )
     joints_xml.sort(key=lambda x: x[0])  # stable: the rest keep tree order
     return "\n".join(out + [x for _, x in joints_xml] + ["</robot>"]) + "\n"
-

@@ -8,6 +8,7 @@ result stays lazy until computed — locally or on a ``dask.distributed``
 cluster. Sample chunk ``i`` is drawn from ``default_rng([seed, i])``, so the
 numpy and dask paths give identical maps for the same seed and chunking.
 """
+
 from __future__ import annotations
 
 import math
@@ -20,8 +21,17 @@ from frames.rotations import matrix_to_pose
 
 from .errors import KinematicsError
 
-__all__ = ["sample_joints", "grid_joints", "manipulability", "ReachabilityMap", "reachability", "label", "ik_batch",
-           "default_bounds"]
+__all__ = [
+    "SparseCounts",
+    "sample_joints",
+    "grid_joints",
+    "manipulability",
+    "ReachabilityMap",
+    "reachability",
+    "label",
+    "ik_batch",
+    "default_bounds",
+]
 
 CHUNK = 100_000
 
@@ -61,21 +71,58 @@ def default_bounds(robot) -> tuple[np.ndarray, np.ndarray]:
 
 
 @dataclass
+class SparseCounts:
+    """A chunk's contribution to a map: the voxels it hit (flat indices, sorted), their counts and best values.
+
+    A chunk of 1e5 samples touches at most 1e5 voxels, however fine the grid: a 5 mm grid
+    around a UR10e has ~1e9 voxels, so a dense grid per chunk would not fit in memory.
+    """
+
+    index: np.ndarray  # (k,) int64, sorted, unique
+    counts: np.ndarray  # (k,) int64
+    best: np.ndarray  # (k,) float64
+    outside: int = 0
+
+    @classmethod
+    def of(cls, points: np.ndarray, w: np.ndarray, lower: np.ndarray, voxel: float, shape) -> SparseCounts:
+        idx = np.floor((points - lower) / voxel).astype(np.int64)
+        inside = np.all((idx >= 0) & (idx < shape), axis=1)
+        flat = np.ravel_multi_index(idx[inside].T, shape)
+        return cls._reduce(flat, np.ones(len(flat), np.int64), w[inside], int((~inside).sum()))
+
+    @classmethod
+    def _reduce(cls, flat: np.ndarray, counts: np.ndarray, w: np.ndarray, outside: int) -> SparseCounts:
+        order = np.lexsort((-w, flat))  # by voxel, best value first within each voxel
+        flat, counts, w = flat[order], counts[order], w[order]
+        first = np.r_[True, flat[1:] != flat[:-1]] if len(flat) else np.zeros(0, bool)
+        starts = np.flatnonzero(first)
+        return cls(flat[first], np.add.reduceat(counts, starts) if len(starts) else counts[:0], w[first], outside)
+
+    def merge(self, other: SparseCounts) -> SparseCounts:
+        return SparseCounts._reduce(
+            np.concatenate([self.index, other.index]),
+            np.concatenate([self.counts, other.counts]),
+            np.concatenate([self.best, other.best]),
+            self.outside + other.outside,
+        )
+
+
+@dataclass
 class ReachabilityMap:
     """Counts of samples and best manipulability per voxel of a box ``[lower, upper)``."""
 
     lower: np.ndarray
     voxel: float
-    counts: np.ndarray        # (nx, ny, nz) int64
-    best: np.ndarray          # (nx, ny, nz) float64, 0 where empty
-    outside: int = 0          # samples whose tool fell outside the box (counted, never clipped)
+    counts: np.ndarray  # (nx, ny, nz) int64
+    best: np.ndarray  # (nx, ny, nz) float64, 0 where empty
+    outside: int = 0  # samples whose tool fell outside the box (counted, never clipped)
 
     @classmethod
     def empty(cls, lower, upper, voxel: float) -> ReachabilityMap:
         lower, upper = np.asarray(lower, float), np.asarray(upper, float)
         if voxel <= 0 or not np.all(upper > lower):
             raise KinematicsError(f"reachability map: voxel {voxel} must be > 0 and bounds {lower}..{upper} non-empty")
-        shape = tuple(int(math.ceil(x)) for x in (upper - lower) / voxel)
+        shape = _grid_shape(lower, upper, voxel)
         return cls(lower, float(voxel), np.zeros(shape, np.int64), np.zeros(shape), 0)
 
     @property
@@ -84,20 +131,27 @@ class ReachabilityMap:
 
     def add(self, points: np.ndarray, w: np.ndarray) -> ReachabilityMap:
         """Accumulate tool positions ``(n, 3)`` with manipulability ``w (n,)`` (in place)."""
-        idx = np.floor((points - self.lower) / self.voxel).astype(np.int64)
-        inside = np.all((idx >= 0) & (idx < self.shape), axis=1)
-        self.outside += int((~inside).sum())
-        flat = np.ravel_multi_index(idx[inside].T, self.shape)
-        self.counts.reshape(-1)[:] += np.bincount(flat, minlength=self.counts.size)
-        np.maximum.at(self.best.reshape(-1), flat, w[inside])
+        return self.add_sparse(SparseCounts.of(points, w, self.lower, self.voxel, self.shape))
+
+    def add_sparse(self, part: SparseCounts) -> ReachabilityMap:
+        """Add a chunk's voxels (in place): only the voxels it touched are written."""
+        self.counts.reshape(-1)[part.index] += part.counts
+        b = self.best.reshape(-1)
+        b[part.index] = np.maximum(b[part.index], part.best)
+        self.outside += part.outside
         return self
 
     def merge(self, other: ReachabilityMap) -> ReachabilityMap:
         """Combine two maps of the same grid (order-free: exact)."""
         if other.shape != self.shape or not np.array_equal(other.lower, self.lower) or other.voxel != self.voxel:
             raise KinematicsError("reachability maps on different grids cannot be merged")
-        return ReachabilityMap(self.lower, self.voxel, self.counts + other.counts,
-                               np.maximum(self.best, other.best), self.outside + other.outside)
+        return ReachabilityMap(
+            self.lower,
+            self.voxel,
+            self.counts + other.counts,
+            np.maximum(self.best, other.best),
+            self.outside + other.outside,
+        )
 
     def centers(self) -> np.ndarray:
         """Centres ``(k, 3)`` of the occupied voxels."""
@@ -107,11 +161,13 @@ class ReachabilityMap:
     def save(self, path) -> str:
         """Write the map as ``.npz``; returns the name written (numpy adds ``.npz`` when missing)."""
         import os
+
         path = os.fspath(path)
         if not path.endswith(".npz"):
             path += ".npz"
-        np.savez_compressed(path, lower=self.lower, voxel=self.voxel, counts=self.counts, best=self.best,
-                            outside=self.outside)
+        np.savez_compressed(
+            path, lower=self.lower, voxel=self.voxel, counts=self.counts, best=self.best, outside=self.outside
+        )
         return path
 
     @classmethod
@@ -123,17 +179,26 @@ class ReachabilityMap:
         """Occupied voxels as points coloured by best manipulability (pyvista); see
         :func:`kinematics.plot.plot_reachability`."""
         from .plot import plot_reachability
+
         return plot_reachability(self, path, **kw)
 
 
-def _chunk_map(robot, q: np.ndarray, lower, upper, voxel: float) -> ReachabilityMap:
+def _grid_shape(lower, upper, voxel: float) -> tuple[int, ...]:
+    return tuple(int(math.ceil(x)) for x in (upper - lower) / voxel)
+
+
+def _chunk_map(robot, q: np.ndarray, lower, upper, voxel: float) -> SparseCounts:
     T = np.empty((len(q), 4, 4))
     J = robot.chain().jacobian(q, pose_out=T)
-    return ReachabilityMap.empty(lower, upper, voxel).add(T[:, :3, 3], manipulability(J))
+    return SparseCounts.of(T[:, :3, 3], manipulability(J), lower, voxel, _grid_shape(lower, upper, voxel))
 
 
-def _sampled_chunk_map(robot, i: int, n: int, seed: int, lower, upper, voxel: float) -> ReachabilityMap:
+def _sampled_chunk_map(robot, i: int, n: int, seed: int, lower, upper, voxel: float) -> SparseCounts:
     return _chunk_map(robot, sample_joints(robot, n, seed, i), lower, upper, voxel)
+
+
+def _dense(part: SparseCounts, lower, upper, voxel: float) -> ReachabilityMap:
+    return ReachabilityMap.empty(lower, upper, voxel).add_sparse(part)
 
 
 def _is_dask(x) -> bool:
@@ -152,8 +217,17 @@ def _progress(total: int, enabled: bool | None):
     return tqdm(total=total, unit="samples", unit_scale=True, file=sys.stderr)
 
 
-def reachability(robot, samples: int | None = None, voxel: float = 0.05, bounds=None, seed: int = 0,
-                 chunk: int = CHUNK, q=None, use_dask: bool = False, progress: bool | None = None):
+def reachability(
+    robot,
+    samples: int | None = None,
+    voxel: float = 0.05,
+    bounds=None,
+    seed: int = 0,
+    chunk: int = CHUNK,
+    q=None,
+    use_dask: bool = False,
+    progress: bool | None = None,
+):
     """A voxel reachability map of the tool: counts and best manipulability per voxel.
 
     Give ``samples`` (uniform joint samples, chunk ``i`` from ``rng([seed, i])``) or
@@ -161,21 +235,24 @@ def reachability(robot, samples: int | None = None, voxel: float = 0.05, bounds=
     ``use_dask=True`` for sampling, the result is a lazy ``dask.delayed`` object:
     call ``.compute()`` (on a ``distributed.Client`` if one is active).
     """
-    lower, upper = default_bounds(robot) if bounds is None else (np.asarray(bounds[0], float),
-                                                                 np.asarray(bounds[1], float))
+    lower, upper = (
+        default_bounds(robot) if bounds is None else (np.asarray(bounds[0], float), np.asarray(bounds[1], float))
+    )
     if q is None:
         if samples is None:
             raise KinematicsError("reachability: give samples=N or q=array")
         sizes = [min(chunk, samples - s) for s in range(0, int(samples), chunk)]
         if use_dask:
             import dask
-            parts = [dask.delayed(_sampled_chunk_map)(robot, i, n, seed, lower, upper, voxel)
-                     for i, n in enumerate(sizes)]
-            return _tree_merge(parts)
+
+            parts = [
+                dask.delayed(_sampled_chunk_map)(robot, i, n, seed, lower, upper, voxel) for i, n in enumerate(sizes)
+            ]
+            return dask.delayed(_dense)(_tree_merge(parts), lower, upper, voxel)
         out = ReachabilityMap.empty(lower, upper, voxel)
         bar = _progress(int(samples), progress)
         for i, n in enumerate(sizes):
-            out = out.merge(_sampled_chunk_map(robot, i, n, seed, lower, upper, voxel))
+            out.add_sparse(_sampled_chunk_map(robot, i, n, seed, lower, upper, voxel))
             if bar is not None:
                 bar.update(n)
         if bar is not None:
@@ -183,25 +260,29 @@ def reachability(robot, samples: int | None = None, voxel: float = 0.05, bounds=
         return out
     if _is_dask(q):
         import dask
+
         blocks = q.rechunk({1: q.shape[1]}).to_delayed().ravel()
         parts = [dask.delayed(_chunk_map)(robot, b, lower, upper, voxel) for b in blocks]
-        return _tree_merge(parts)
+        return dask.delayed(_dense)(_tree_merge(parts), lower, upper, voxel)
     q = robot.check_q(q).reshape(-1, robot.dof)
     out = ReachabilityMap.empty(lower, upper, voxel)
     for s in range(0, len(q), chunk):
-        out = out.merge(_chunk_map(robot, q[s:s + chunk], lower, upper, voxel))
+        out.add_sparse(_chunk_map(robot, q[s : s + chunk], lower, upper, voxel))
     return out
 
 
-def _merge2(a: ReachabilityMap, b: ReachabilityMap) -> ReachabilityMap:
+def _merge2(a: SparseCounts, b: SparseCounts) -> SparseCounts:
     return a.merge(b)
 
 
 def _tree_merge(parts: list):
     import dask
+
     while len(parts) > 1:  # pairwise: log-depth reduction, partial maps combined on the workers
-        parts = [dask.delayed(_merge2)(parts[i], parts[i + 1]) if i + 1 < len(parts) else parts[i]
-                 for i in range(0, len(parts), 2)]
+        parts = [
+            dask.delayed(_merge2)(parts[i], parts[i + 1]) if i + 1 < len(parts) else parts[i]
+            for i in range(0, len(parts), 2)
+        ]
     return parts[0]
 
 
@@ -210,6 +291,7 @@ def label(robot, q_log, frame: str | None = None, as_pose: bool = True):
 
     A dask array gives a lazy dask array with the same chunks.
     """
+
     def f(block):
         T = robot.fk(block, frame=frame)
         return matrix_to_pose(T) if as_pose else T
@@ -224,7 +306,7 @@ def label(robot, q_log, frame: str | None = None, as_pose: bool = True):
     flat_q = q.reshape(-1, robot.dof)
     flat_o = out.reshape((-1, 6) if as_pose else (-1, 4, 4))
     for s in range(0, len(flat_q), CHUNK):
-        flat_o[s:s + CHUNK] = f(flat_q[s:s + CHUNK])
+        flat_o[s : s + CHUNK] = f(flat_q[s : s + CHUNK])
     return out
 
 
@@ -233,6 +315,7 @@ def ik_batch(robot, targets, **options):
 
     A dask array of targets is solved chunk by chunk, lazily.
     """
+
     def solve(block):
         r = robot.ik(block, **options)
         return np.concatenate([r.q, r.success[:, None].astype(float)], axis=1)

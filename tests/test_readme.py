@@ -1,4 +1,5 @@
 """The README stays true: its two set-up commands and its worked example."""
+
 import pathlib
 import re
 

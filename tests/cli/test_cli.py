@@ -1,4 +1,5 @@
 """The command line: published UR values through fk/ik, lookups from files, one-line errors."""
+
 import json
 import subprocess
 import sys
@@ -48,6 +49,7 @@ def test_python_dash_m_entry_point():
 
 def test_workspace_command(tmp_path, capsys):
     from kinematics.workspace import ReachabilityMap
+
     out = tmp_path / "ws.npz"
     assert main(["workspace", "ur3e", "--samples", "20000", "--voxel", "0.1", "--chunk", "5000", "-o", str(out)]) == 0
     m = ReachabilityMap.load(out)
@@ -62,8 +64,9 @@ def test_render_command(tmp_path):
 
 
 def test_demo_end_to_end(tmp_path):
-    out = subprocess.run([sys.executable, "-m", "framekin", "demo", "--out", str(tmp_path)], capture_output=True,
-                         text=True, timeout=300)
+    out = subprocess.run(
+        [sys.executable, "-m", "framekin", "demo", "--out", str(tmp_path)], capture_output=True, text=True, timeout=300
+    )
     assert out.returncode == 0, out.stderr
     assert "(-0.8172, -0.2329, 0.0628)" in out.stdout and "-0.8172 -0.2329  0.0628" in out.stdout
     assert "8 of 8 solutions" in out.stdout and "success=True" in out.stdout
@@ -100,10 +103,28 @@ def test_workspace_on_a_scheduler(tmp_path, capsys):
     distributed = __import__("pytest").importorskip("distributed")
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as c:
         out = tmp_path / "ws.npz"
-        assert main(["workspace", "ur3e", "--samples", "8000", "--chunk", "2000", "--voxel", "0.1",
-                     "--scheduler", c.scheduler_address, "-o", str(out)]) == 0
+        assert (
+            main(
+                [
+                    "workspace",
+                    "ur3e",
+                    "--samples",
+                    "8000",
+                    "--chunk",
+                    "2000",
+                    "--voxel",
+                    "0.1",
+                    "--scheduler",
+                    c.scheduler_address,
+                    "-o",
+                    str(out),
+                ]
+            )
+            == 0
+        )
     from kinematics import ur
     from kinematics.workspace import ReachabilityMap, reachability
+
     ref = reachability(ur.model("ur3e"), samples=8000, chunk=2000, voxel=0.1)
     assert (ReachabilityMap.load(out).counts == ref.counts).all()
 
@@ -113,6 +134,7 @@ def test_version(capsys):
     from importlib.metadata import version
 
     import pytest
+
     with pytest.raises(SystemExit) as e:
         main(["--version"])
     assert e.value.code == 0 and capsys.readouterr().out.strip() == f"framekin {version('framekin')}"
@@ -120,6 +142,7 @@ def test_version(capsys):
 
 def test_fk_of_a_urdf_path_and_degrees(tmp_path, capsys):
     from kinematics.ur_urdf import ros_urdf
+
     p = tmp_path / "ur5e.urdf"
     p.write_text(ros_urdf("ur5e"))
     assert main(["fk", str(p), "0", "-90", "90", "0", "0", "0", "--deg", "--json"]) == 0
@@ -156,6 +179,7 @@ def test_ik_labels_branches_and_exits_1_without_solution_json_or_not(capsys):
 
 def test_lookup_prints_quaternion_and_rpy(tmp_path, capsys):
     from frames import rot_z
+
     t = FrameTree()
     t.add_frame("a", "world", translation([1, 2, 3]) @ rot_z(np.pi / 2))
     t.save(tmp_path / "t.json")
@@ -167,6 +191,7 @@ def test_lookup_prints_quaternion_and_rpy(tmp_path, capsys):
 
 def test_workspace_rejects_bad_numbers_and_names_the_real_file(tmp_path, capsys):
     import pytest
+
     for bad in (["--samples", "-5"], ["--chunk", "0"], ["--voxel", "-0.1"]):
         with pytest.raises(SystemExit) as e:
             main(["workspace", "ur3e", *bad])

@@ -1,4 +1,5 @@
 """URDriver against mocked ur_rtde interfaces: every method and fault, values checked by hand."""
+
 import socket
 import sys
 import time
@@ -86,8 +87,9 @@ def test_compare_rotation_vector_at_pi_other_spelling():
     assert c.rotation_error < 1e-9
 
 
-@pytest.mark.parametrize("q, msg", [([0.1] * 5, "expected 6 values"), ([0, 0, float("nan"), 0, 0, 0], "NaN"),
-                                    (["a"] * 6, "not numbers")])
+@pytest.mark.parametrize(
+    "q, msg", [([0.1] * 5, "expected 6 values"), ([0, 0, float("nan"), 0, 0, 0], "NaN"), (["a"] * 6, "not numbers")]
+)
 def test_garbage_rejected(q, msg):
     with pytest.raises(DriverDataError, match=msg):
         driver(receive=FakeReceive(q=q, pose=[0] * 6)).read_joints()

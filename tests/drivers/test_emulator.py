@@ -1,4 +1,5 @@
 """The loopback RTDE emulator with the real ur_rtde client, end to end."""
+
 import socket
 import struct
 import threading
@@ -11,6 +12,7 @@ rtde_receive = pytest.importorskip("rtde_receive", reason="ur_rtde is installed 
 
 from drivers import rtde_protocol as rp  # noqa: E402
 from drivers.errors import DriverConnectionError  # noqa: E402
+from drivers.rtde_protocol import MessageType as MT  # noqa: E402
 from drivers.rtde_sim import RTDESimulator, SimulatorProcess, free_loopback_host  # noqa: E402
 from drivers.ur import RECEIVE_VARIABLES, URDriver  # noqa: E402
 from frames.rotations import pose_error, pose_to_matrix  # noqa: E402
@@ -99,21 +101,21 @@ def test_emulator_protocol_and_faults_with_a_raw_client():
     sim.start()
     port = sim._sock.getsockname()[1]
     c = socket.create_connection(("127.0.0.1", port), timeout=2)
-    c.sendall(rp.pack(rp.V, struct.pack(">H", 2)))
-    assert rp.read_message(c) == (rp.V, b"\x01")
-    c.sendall(rp.pack(rp.v))
+    c.sendall(rp.pack(MT.REQUEST_PROTOCOL_VERSION, struct.pack(">H", 2)))
+    assert rp.read_message(c) == (MT.REQUEST_PROTOCOL_VERSION, b"\x01")
+    c.sendall(rp.pack(MT.GET_URCONTROL_VERSION))
     kind, body = rp.read_message(c)
-    assert kind == rp.v and struct.unpack(">IIII", body)[:2] == (5, 15)
-    c.sendall(rp.pack(rp.O, struct.pack(">d", 100.0) + b"timestamp,actual_q,bogus,"))
+    assert kind == MT.GET_URCONTROL_VERSION and struct.unpack(">IIII", body)[:2] == (5, 15)
+    c.sendall(rp.pack(MT.CONTROL_PACKAGE_SETUP_OUTPUTS, struct.pack(">d", 100.0) + b"timestamp,actual_q,bogus,"))
     kind, body = rp.read_message(c)
-    assert kind == rp.O and body[1:].decode() == "DOUBLE,VECTOR6D,NOT_FOUND"
-    c.sendall(rp.pack(rp.O, struct.pack(">d", 100.0) + b"timestamp,actual_q,"))
+    assert kind == MT.CONTROL_PACKAGE_SETUP_OUTPUTS and body[1:].decode() == "DOUBLE,VECTOR6D,NOT_FOUND"
+    c.sendall(rp.pack(MT.CONTROL_PACKAGE_SETUP_OUTPUTS, struct.pack(">d", 100.0) + b"timestamp,actual_q,"))
     assert rp.read_message(c)[1][1:] == b"DOUBLE,VECTOR6D"
-    c.sendall(rp.pack(rp.S))
-    assert rp.read_message(c) == (rp.S, b"\x01")
+    c.sendall(rp.pack(MT.CONTROL_PACKAGE_START))
+    assert rp.read_message(c) == (MT.CONTROL_PACKAGE_START, b"\x01")
     sizes = [len(rp.read_message(c)[1]) for _ in range(4)]
     assert sizes[:2] == [1 + 8 + 48] * 2 and sizes[2] == 5  # the third package is the malformed one
-    c.sendall(rp.pack(rp.P))
+    c.sendall(rp.pack(MT.CONTROL_PACKAGE_PAUSE))
     c.close()
     sim.stop()
     time.sleep(0.05)
@@ -141,9 +143,14 @@ def test_framekin_sim_command(tmp_path):
     import sys
 
     from drivers.ur import probe
+
     host = free_loopback_host()
-    proc = subprocess.Popen([sys.executable, "-m", "framekin", "sim", "ur5e", "--host", host],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "framekin", "sim", "ur5e", "--host", host],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
     try:
         deadline = time.monotonic() + 30
         while True:

@@ -1,5 +1,6 @@
 """Hardening of frames: files that round-trip after any edit, loading that runs no code, honest saves,
 bad input rejected with a clear error (never a wrong number), consistent accessors under concurrent edits."""
+
 import contextlib
 import json
 import math
@@ -41,6 +42,7 @@ def test_tree_saved_after_reparent_loads(tmp_path):
 
 def test_cli_lookup_after_reparent(tmp_path, capsys):
     from framekin.cli import main
+
     p = tmp_path / "t.json"
     _reparented().save(p)
     assert main(["lookup", str(p), "world", "camera", "--json"]) == 0
@@ -53,9 +55,19 @@ def test_loading_never_imports_a_module_named_by_the_file(tmp_path, monkeypatch)
     (tmp_path / "evil_joint_mod.py").write_text(f"open({str(marker)!r}, 'w').write('x')\n")
     monkeypatch.syspath_prepend(str(tmp_path))
     monkeypatch.chdir(tmp_path)
-    d = {"format": "framekin.FrameTree", "version": 1, "root": "world", "frames": [
-        {"name": "a", "parent": "world", "pose": np.eye(4).tolist(),
-         "joint": {"type": "evil", "module": "evil_joint_mod", "name": "j"}}]}
+    d = {
+        "format": "framekin.FrameTree",
+        "version": 1,
+        "root": "world",
+        "frames": [
+            {
+                "name": "a",
+                "parent": "world",
+                "pose": np.eye(4).tolist(),
+                "joint": {"type": "evil", "module": "evil_joint_mod", "name": "j"},
+            }
+        ],
+    }
     p = tmp_path / "t.json"
     p.write_text(json.dumps(d))
     with pytest.raises(FrameFileError, match="unknown joint type 'evil'"):
@@ -65,6 +77,7 @@ def test_loading_never_imports_a_module_named_by_the_file(tmp_path, monkeypatch)
 
 def test_registered_joint_types_come_from_the_installed_entry_point():
     from frames.tree_io import registered_joint_types
+
     assert {"revolute", "prismatic", "fixed"} <= set(registered_joint_types())
 
 
@@ -85,6 +98,7 @@ def test_save_keeps_mode_and_symlink_and_cleans_up(tmp_path, monkeypatch):
 
     def boom(*a):
         raise KeyboardInterrupt
+
     monkeypatch.setattr(tio.os, "replace", boom)
     with pytest.raises(KeyboardInterrupt):
         t.save(p)
@@ -151,8 +165,10 @@ def test_huge_translation_is_a_valid_pose():
     assert t.lookup("world", "far")[0, 3] == 1e308
 
 
-@pytest.mark.parametrize("bad, what", [([1 + 2j, 0, 0], "complex"), (["1", "2", "3"], "text"),
-                                       ("1 2 3", "text"), ([[1, 2], [3]], "not an array")])
+@pytest.mark.parametrize(
+    "bad, what",
+    [([1 + 2j, 0, 0], "complex"), (["1", "2", "3"], "text"), ("1 2 3", "text"), ([[1, 2], [3]], "not an array")],
+)
 def test_complex_and_text_input_rejected(bad, what):
     with pytest.raises(InvalidTransformError, match=what):
         translation(bad)
@@ -191,17 +207,26 @@ def test_byte_mutations_load_or_raise_frame_file_error(tmp_path_factory, data):
         FrameTree.load(p)
 
 
-@pytest.mark.parametrize("doc", [
-    '{"frames": "x"}', '{"frames": [1]}', '{"frames": [{"name": 1, "parent": "world"}]}',
-    '{"frames": [{"name": "a", "parent": "world", "pose": "abc"}]}',
-    '{"frames": [{"name": "a", "parent": "world", "pose": [[1e999]]}]}',
-    '{"frames": [{"name": "a", "parent": "world", "joint": 5}]}',
-    '{"frames": [{"name": "a", "parent": "world", "joint": {"type": "revolute"}}]}',
-    '{"frames": [{"name": "a", "parent": "world", "joint": {"type": "revolute", "name": "j", "axis": "zz"}}]}',
-    '{"version": "1", "frames": []}', '{"root": 3, "frames": []}', '[1, 2]', '{"frames": [], "joint_values": 3}',
-    '{"frames": [{"name": "a", "parent": "world", "pose": NaN}]}', "[" * 100000 + "]" * 100000,
-    '{"frames": [], "x": ' + "9" * 5000 + "}",
-])
+@pytest.mark.parametrize(
+    "doc",
+    [
+        '{"frames": "x"}',
+        '{"frames": [1]}',
+        '{"frames": [{"name": 1, "parent": "world"}]}',
+        '{"frames": [{"name": "a", "parent": "world", "pose": "abc"}]}',
+        '{"frames": [{"name": "a", "parent": "world", "pose": [[1e999]]}]}',
+        '{"frames": [{"name": "a", "parent": "world", "joint": 5}]}',
+        '{"frames": [{"name": "a", "parent": "world", "joint": {"type": "revolute"}}]}',
+        '{"frames": [{"name": "a", "parent": "world", "joint": {"type": "revolute", "name": "j", "axis": "zz"}}]}',
+        '{"version": "1", "frames": []}',
+        '{"root": 3, "frames": []}',
+        "[1, 2]",
+        '{"frames": [], "joint_values": 3}',
+        '{"frames": [{"name": "a", "parent": "world", "pose": NaN}]}',
+        "[" * 100000 + "]" * 100000,
+        '{"frames": [], "x": ' + "9" * 5000 + "}",
+    ],
+)
 def test_wrong_types_and_shapes_raise_frame_file_error(tmp_path, doc):
     p = tmp_path / "bad.json"
     p.write_text(doc)
@@ -249,6 +274,7 @@ def test_accessors_are_consistent_under_concurrent_edits():
                 _ = t.joints, t.names, len(t), t.parent_first()
         except Exception as exc:  # pragma: no cover - what the test is looking for
             errors.append(exc)
+
     w = threading.Thread(target=writer)
     readers = [threading.Thread(target=reader) for _ in range(3)]
     w.start()

@@ -1,4 +1,5 @@
 """Rotation conversions against scipy's Rotation, at 0, π and π − 1e-9, with round trips."""
+
 import numpy as np
 import pytest
 from hypothesis import given

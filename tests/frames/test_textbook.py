@@ -1,4 +1,5 @@
 """Each printed matrix of the seed chapter, entry by entry, and against the column form."""
+
 import numpy as np
 import pytest
 from hypothesis import given

@@ -1,4 +1,5 @@
 """frames.transforms: batching, inverses, apply, edge cases, against scipy and hand values."""
+
 import numpy as np
 import pytest
 from hypothesis import given
@@ -73,12 +74,15 @@ def test_apply_many_points_one_transform(rng):
     np.testing.assert_allclose(tf.apply(T, pts), ref, atol=1e-13)
 
 
-@pytest.mark.parametrize("bad, msg", [
-    (([0, 0, 0], 1.0), "zero-length"),
-    (([np.nan, 0, 1], 1.0), "NaN"),
-    (([1, 0], 1.0), "shape"),
-    (([1, 0, 0], np.inf), "NaN or infinity"),
-])
+@pytest.mark.parametrize(
+    "bad, msg",
+    [
+        (([0, 0, 0], 1.0), "zero-length"),
+        (([np.nan, 0, 1], 1.0), "NaN"),
+        (([1, 0], 1.0), "shape"),
+        (([1, 0, 0], np.inf), "NaN or infinity"),
+    ],
+)
 def test_axis_angle_errors(bad, msg):
     with pytest.raises(InvalidTransformError, match=msg):
         tf.axis_angle(*bad)

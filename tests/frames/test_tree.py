@@ -1,4 +1,5 @@
 """FrameTree: lookups against hand values and independent products, edits, errors, threads."""
+
 import threading
 
 import numpy as np
@@ -143,8 +144,7 @@ def test_joints_batched():
     np.testing.assert_allclose(t.lookup("base", "tip")[:3, 3], [1, 0, 0.5])
     t.set_joints({"j1": np.pi / 2})
     np.testing.assert_allclose(t.lookup("base", "tip")[:3, 3], [0, 1, 0.5], atol=1e-15)
-    np.testing.assert_allclose(t.lookup("tip", "base", joints={"j1": q})[1],
-                               np.linalg.inv(T[1]), atol=1e-15)
+    np.testing.assert_allclose(t.lookup("tip", "base", joints={"j1": q})[1], np.linalg.inv(T[1]), atol=1e-15)
     with pytest.raises(UnknownJointError, match="'j2'.*closest: 'j1'"):
         t.lookup("base", "tip", joints={"j2": 0.1})
 

@@ -1,4 +1,5 @@
 """Saving and loading trees: bit-identical round trips, corrupt files, atomic writes, Graphviz."""
+
 import json
 import os
 
@@ -29,8 +30,10 @@ def test_round_trip_bit_identical(tmp_path, rng):
     for n in t.names:
         assert u.pose(n).tobytes() == t.pose(n).tobytes()
         assert u.parent(n) == t.parent(n)
-    assert FrameTree.from_dict(json.loads(json.dumps(t.to_dict()))).lookup("f3", "f7").tobytes() == \
-        t.lookup("f3", "f7").tobytes()
+    assert (
+        FrameTree.from_dict(json.loads(json.dumps(t.to_dict()))).lookup("f3", "f7").tobytes()
+        == t.lookup("f3", "f7").tobytes()
+    )
 
 
 def test_corrupt_and_truncated_files(tmp_path, rng):

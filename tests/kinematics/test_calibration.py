@@ -1,4 +1,5 @@
 """UR calibration.conf: parsed, applied as DH deltas (checked by an independent DH product), IK still exact."""
+
 import numpy as np
 import pytest
 
@@ -52,10 +53,17 @@ def test_ik_on_calibrated_arm(rng):
     assert np.all(dp[res.valid] < 1e-10) and np.all(dr[res.valid] < 1e-10)
 
 
-@pytest.mark.parametrize("text, msg", [("[other]\nx = 1\n", "no \\[mounting\\]"),
-                                       ("[mounting]\ndelta_a = [1, 2]\n", "delta_theta"),
-                                       ("[mounting]\n" + "".join(f"{k} = [1,2,3]\n" for k in
-                                        ("delta_theta", "delta_a", "delta_d", "delta_alpha")), "six")])
+@pytest.mark.parametrize(
+    "text, msg",
+    [
+        ("[other]\nx = 1\n", "no \\[mounting\\]"),
+        ("[mounting]\ndelta_a = [1, 2]\n", "delta_theta"),
+        (
+            "[mounting]\n" + "".join(f"{k} = [1,2,3]\n" for k in ("delta_theta", "delta_a", "delta_d", "delta_alpha")),
+            "six",
+        ),
+    ],
+)
 def test_bad_files(text, msg):
     with pytest.raises(KinematicsError, match=msg):
         ur.read_calibration(text)

@@ -1,4 +1,5 @@
 """FK against UR's published DH tables, hand-worked values and an independent DH product."""
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -115,8 +116,9 @@ def test_modified_dh_against_hand_product(rng):
 
     def T(al, a, th, d):  # Craig: Rx(α)·Tx(a)·Rz(θ)·Tz(d), written out
         ct, st, ca, sa = np.cos(th), np.sin(th), np.cos(al), np.sin(al)
-        return np.array([[ct, -st, 0, a], [st * ca, ct * ca, -sa, -sa * d], [st * sa, ct * sa, ca, ca * d],
-                         [0, 0, 0, 1]])
+        return np.array(
+            [[ct, -st, 0, a], [st * ca, ct * ca, -sa, -sa * d], [st * sa, ct * sa, ca, ca * d], [0, 0, 0, 1]]
+        )
 
     for q in rng.uniform(-3, 3, size=(10, 3)):
         ref = np.eye(4)
@@ -140,11 +142,13 @@ def test_branches_prismatic_and_mimic():
     # Rotation by π about the vertical line through x = 0.1 sends the origin to x = 0.2.
     np.testing.assert_allclose(r.fk(q, frame="spin")[1, :3, 3], [0.2, 0, 0.1], atol=1e-15)
     # Between two branches: left finger seen from the right finger.
-    np.testing.assert_allclose(r.fk(q, frame="left", base="right")[:, :3, 3], [[0, 0.04, 0], [0, 0.06, 0]],
-                               atol=1e-15)
+    np.testing.assert_allclose(r.fk(q, frame="left", base="right")[:, :3, 3], [[0, 0.04, 0], [0, 0.06, 0]], atol=1e-15)
     # The same through the generic tree lookup.
-    np.testing.assert_allclose(t.lookup("right", "left", joints={"finger": q[:, 0], "wrist": q[:, 1]}),
-                               r.fk(q, frame="left", base="right"), atol=1e-15)
+    np.testing.assert_allclose(
+        t.lookup("right", "left", joints={"finger": q[:, 0], "wrist": q[:, 1]}),
+        r.fk(q, frame="left", base="right"),
+        atol=1e-15,
+    )
 
 
 def test_large_batch_chunked(rng):
@@ -183,8 +187,12 @@ def reference_fk_partial(name, q, k):
 def test_tree_with_joints_saved_and_loaded(tmp_path, rng):
     r = ur.model("ur5e")
     t = FrameTree("base")
-    t.add_frame("a", "base", pose_to_matrix([0.1, 0, 0.2, 0, 0.3, 0]), joint=Revolute("j1", [0, 1, 1], [0.1, 0, 0],
-                                                                                     limits=(-1, 1)))
+    t.add_frame(
+        "a",
+        "base",
+        pose_to_matrix([0.1, 0, 0.2, 0, 0.3, 0]),
+        joint=Revolute("j1", [0, 1, 1], [0.1, 0, 0], limits=(-1, 1)),
+    )
     t.add_frame("b", "a", joint=Prismatic("j2", [1, 0, 0], limits=(0, 0.5)))
     t.add_frame("c", "a", joint=Prismatic("j3", [1, 0, 0], mimic=("j2", -2.0, 0.01)))
     r.tree.save(tmp_path / "ur.json")
@@ -200,11 +208,16 @@ def test_tree_with_joints_saved_and_loaded(tmp_path, rng):
 
 def test_half_angle_cos_sin_within_a_few_ulp():
     from kinematics.trig import half_angle_cos_sin as _cos_sin
-    v = np.concatenate([np.random.default_rng(0).uniform(-100, 100, 200000),
-                        [0.0, 1e-300, -1e-12, np.pi, -np.pi, np.pi / 2, np.pi - 1e-9, 3 * np.pi, 2 * np.pi]])
+
+    v = np.concatenate(
+        [
+            np.random.default_rng(0).uniform(-100, 100, 200000),
+            [0.0, 1e-300, -1e-12, np.pi, -np.pi, np.pi / 2, np.pi - 1e-9, 3 * np.pi, 2 * np.pi],
+        ]
+    )
     c, s = _cos_sin(v)
     assert np.abs(c - np.cos(v)).max() < 4.5e-16 and np.abs(s - np.sin(v)).max() < 4.5e-16
-    assert np.all(c ** 2 + s ** 2 - 1 < 1e-15)
+    assert np.all(c**2 + s**2 - 1 < 1e-15)
 
 
 def test_editing_the_tree_recompiles_chains():
@@ -217,6 +230,7 @@ def test_editing_the_tree_recompiles_chains():
 
 def test_joint_transforms_batched_against_hand_values():
     from kinematics import Fixed
+
     j = Revolute("j", [0, 0, 2], point=[1, 0, 0])
     T = j.transform(np.array([[0.0, np.pi / 2], [np.pi, -np.pi / 2]]))
     assert T.shape == (2, 2, 4, 4)

@@ -1,4 +1,5 @@
 """Jacobians against finite differences and the column-by-column construction; IK by FK."""
+
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
@@ -21,8 +22,15 @@ def fd_jacobian(robot, q, frame=None, eps=1e-6):
 
 def seven_dof():
     # A 7-dof arm (KUKA iiwa-like DH) to exercise redundancy.
-    rows = [(0.34, 0, -np.pi / 2), (0, 0, np.pi / 2), (0.4, 0, np.pi / 2), (0, 0, -np.pi / 2),
-            (0.4, 0, -np.pi / 2), (0, 0, np.pi / 2), (0.126, 0, 0)]
+    rows = [
+        (0.34, 0, -np.pi / 2),
+        (0, 0, np.pi / 2),
+        (0.4, 0, np.pi / 2),
+        (0, 0, -np.pi / 2),
+        (0.4, 0, -np.pi / 2),
+        (0, 0, np.pi / 2),
+        (0.126, 0, 0),
+    ]
     lim = [(-2.96, 2.96), (-2.09, 2.09), (-2.96, 2.96), (-2.09, 2.09), (-2.96, 2.96), (-2.09, 2.09), (-3.05, 3.05)]
     return Robot.from_dh(rows, limits=lim, name="seven")
 
@@ -70,9 +78,11 @@ def test_ur_analytic_ik_all_solutions(rng):
 
 def test_ur_ik_singularities():
     r = ur.model("ur5e")
-    for q in ([0.2, -1.0, 1.2, 0.3, 0.0, 0.7],    # wrist: θ5 = 0
-              [0.2, -1.0, 0.0, 0.3, 0.9, 0.7],    # elbow straight: θ3 = 0
-              [0.0, -np.pi / 2, 0, -np.pi / 2, 0, 0]):  # upright, wrist singular too
+    for q in (
+        [0.2, -1.0, 1.2, 0.3, 0.0, 0.7],  # wrist: θ5 = 0
+        [0.2, -1.0, 0.0, 0.3, 0.9, 0.7],  # elbow straight: θ3 = 0
+        [0.0, -np.pi / 2, 0, -np.pi / 2, 0, 0],
+    ):  # upright, wrist singular too
         T = r.fk(q)
         res = ur.ik(r, T)
         assert res.valid.any() and np.all(np.isfinite(res.q))
@@ -135,12 +145,15 @@ def test_jacobian_prismatic_mimic_branches(rng):
     from frames import FrameTree
     from frames.rotations import pose_to_matrix
     from kinematics import Prismatic, Revolute
+
     t = FrameTree("base")
-    t.add_frame("a", "base", pose_to_matrix([0.1, 0.2, 0.3, 0.2, -0.1, 0.4]),
-                joint=Revolute("j1", [0, 1, 1], [0.1, 0, 0]))
+    t.add_frame(
+        "a", "base", pose_to_matrix([0.1, 0.2, 0.3, 0.2, -0.1, 0.4]), joint=Revolute("j1", [0, 1, 1], [0.1, 0, 0])
+    )
     t.add_frame("b", "a", pose_to_matrix([0.3, 0, 0, 0, 0.5, 0]), joint=Prismatic("j2", [1, 0.5, 0]))
-    t.add_frame("c", "b", pose_to_matrix([0, 0.2, 0, 0.3, 0, 0]),
-                joint=Revolute("j3", [1, 0, 0], mimic=("j1", -0.5, 0.1)))
+    t.add_frame(
+        "c", "b", pose_to_matrix([0, 0.2, 0, 0.3, 0, 0]), joint=Revolute("j3", [1, 0, 0], mimic=("j1", -0.5, 0.1))
+    )
     t.add_frame("d", "a", pose_to_matrix([0, 0, 0.4, 0, 0, 0]), joint=Revolute("j4", [0, 0, 1], [0, 0.1, 0]))
     r = Robot(t, "base", "c")
     assert r.joint_names == ["j1", "j2", "j4"]
@@ -166,6 +179,7 @@ def fd_jacobian_between(robot, q, frame, base, eps=1e-6):
 def test_hand_expanded_ur_fk_matches_the_chain(rng):
     # The IK check uses a second FK, multiplied out by hand: it must equal the catalog model.
     from kinematics.ur_ik import fk_nominal
+
     for name in ur.models():
         r = ur.model(name)
         q = rng.uniform(-7, 7, size=(100, 6))

@@ -1,5 +1,6 @@
 """Hardening of kinematics: URDF validation and round trips, default tools, strict calibration and DH
 input, UR IK that finds a solution for every reachable pose with an honest mask."""
+
 import time
 
 import numpy as np
@@ -13,9 +14,11 @@ from kinematics.ur_urdf import ros_urdf
 
 def _chain_urdf(n: int, reverse: bool) -> str:
     links = [f'<link name="l{i}"/>' for i in range(n + 1)]
-    joints = [f'<joint name="j{i}" type="revolute"><parent link="l{i}"/><child link="l{i + 1}"/>'
-              f'<origin xyz="0 0 0.1" rpy="0.1 0 0"/><axis xyz="0 0 1"/><limit lower="-3" upper="3"/></joint>'
-              for i in range(n)]
+    joints = [
+        f'<joint name="j{i}" type="revolute"><parent link="l{i}"/><child link="l{i + 1}"/>'
+        f'<origin xyz="0 0 0.1" rpy="0.1 0 0"/><axis xyz="0 0 1"/><limit lower="-3" upper="3"/></joint>'
+        for i in range(n)
+    ]
     if reverse:
         joints.reverse()
         links.reverse()
@@ -37,9 +40,11 @@ def test_default_tool_is_the_end_of_the_longest_movable_chain():
     assert r.tool == "tool0"  # not 'base', the file's last leaf, which never moves
     assert "longest chain of movable joints" in repr(r)
     # a tie between two arms of equal length: the file's last
-    t = ("<robot name='y'><link name='r'/><link name='a'/><link name='b'/>"
-         "<joint name='ja' type='continuous'><parent link='r'/><child link='a'/></joint>"
-         "<joint name='jb' type='continuous'><parent link='r'/><child link='b'/></joint></robot>")
+    t = (
+        "<robot name='y'><link name='r'/><link name='a'/><link name='b'/>"
+        "<joint name='ja' type='continuous'><parent link='r'/><child link='a'/></joint>"
+        "<joint name='jb' type='continuous'><parent link='r'/><child link='b'/></joint></robot>"
+    )
     assert Robot.from_urdf(t).tool == "b"
 
 
@@ -51,6 +56,7 @@ def test_explicit_tool_and_base_survive_a_round_trip():
 
 def test_to_urdf_escapes_names(rng):
     from frames import FrameTree, translation
+
     t = FrameTree('a"<&>')
     t.add_frame("b&c", 'a"<&>', translation([0, 0, 1]), joint=Revolute('j"1<', [0, 0, 1]))
     r = Robot(t, 'a"<&>', "b&c")
@@ -61,48 +67,82 @@ def test_to_urdf_escapes_names(rng):
 
 
 def test_zero_dof_robot_batches():
-    r = Robot.from_urdf("<robot name='z'><link name='a'/><link name='b'/><joint name='f' type='fixed'>"
-                        "<parent link='a'/><child link='b'/><origin xyz='1 2 3'/></joint></robot>")
+    r = Robot.from_urdf(
+        "<robot name='z'><link name='a'/><link name='b'/><joint name='f' type='fixed'>"
+        "<parent link='a'/><child link='b'/><origin xyz='1 2 3'/></joint></robot>"
+    )
     T = r.fk(np.zeros((5, 0)))
     assert T.shape == (5, 4, 4) and np.all(T[:, :3, 3] == [1, 2, 3])
     assert r.jacobian(np.zeros((5, 0))).shape == (5, 6, 0)
 
 
-BASE = ("<robot name='m'><link name='a'/><link name='b'/><link name='c'/>"
-        "<joint name='j1' type='continuous'><parent link='a'/><child link='b'/></joint>{}</robot>")
+BASE = (
+    "<robot name='m'><link name='a'/><link name='b'/><link name='c'/>"
+    "<joint name='j1' type='continuous'><parent link='a'/><child link='b'/></joint>{}</robot>"
+)
 
 
-@pytest.mark.parametrize("text, match", [
-    (BASE.format("<joint name='j2' type='continuous'><parent link='b'/><child link='c'/>"
-                 "<mimic joint='nope'/></joint>"), "j2.*line 1.*mimics unknown joint 'nope'"),
-    (BASE.format("<joint name='j2' type='fixed'><parent link='b'/><child link='c'/></joint>").replace(
-        "<joint name='j1' type='continuous'><parent link='a'/><child link='b'/></joint>",
-        "<joint name='j1' type='continuous'><parent link='a'/><child link='b'/><mimic joint='j2'/></joint>"),
-     "mimics 'j2', a fixed joint"),
-    (BASE.format("<joint name='j2' type='continuous'><parent link='b'/><child link='c'/><mimic joint='j1'/>"
-                 "</joint>").replace("<child link='b'/></joint>", "<child link='b'/><mimic joint='j2'/></joint>"),
-     "cycle"),
-    ("<robot name='d'><link name='a'/><link name='a'/></robot>", "link 'a' is defined twice"),
-    ("<robot name='e'></robot>", "defines no <link>"),
-    ("<robot name='x' xmlns:xacro='http://wiki.ros.org/xacro'><xacro:macro name='m'/><link name='a'/></robot>",
-     "xacro file"),
-    (BASE.format("<joint name='j2' type='revolute'><parent link='b'/><child link='c'/>"
-                 "<limit lower='abc' upper='1'/></joint>"), "j2.*limit lower.*line 1"),
-    (BASE.format("<joint name='j2' type='revolute'><parent link='b'/><child link='c'/>"
-                 "<limit lower='0' upper='1'/><mimic joint='j1' multiplier='x'/></joint>"), "mimic multiplier"),
-    ("<robot name='f'><link name='a'/>\n<joint name='k' type='continuous'>\n<parent link='a'/>"
-     "<child link='zz'/></joint></robot>", "line 2.*'zz' is not defined"),
-    ("<robot><link name='a'/><oops></robot>", "malformed URDF XML at line 1"),
-])
+@pytest.mark.parametrize(
+    "text, match",
+    [
+        (
+            BASE.format(
+                "<joint name='j2' type='continuous'><parent link='b'/><child link='c'/><mimic joint='nope'/></joint>"
+            ),
+            "j2.*line 1.*mimics unknown joint 'nope'",
+        ),
+        (
+            BASE.format("<joint name='j2' type='fixed'><parent link='b'/><child link='c'/></joint>").replace(
+                "<joint name='j1' type='continuous'><parent link='a'/><child link='b'/></joint>",
+                "<joint name='j1' type='continuous'><parent link='a'/><child link='b'/><mimic joint='j2'/></joint>",
+            ),
+            "mimics 'j2', a fixed joint",
+        ),
+        (
+            BASE.format(
+                "<joint name='j2' type='continuous'><parent link='b'/><child link='c'/><mimic joint='j1'/></joint>"
+            ).replace("<child link='b'/></joint>", "<child link='b'/><mimic joint='j2'/></joint>"),
+            "cycle",
+        ),
+        ("<robot name='d'><link name='a'/><link name='a'/></robot>", "link 'a' is defined twice"),
+        ("<robot name='e'></robot>", "defines no <link>"),
+        (
+            "<robot name='x' xmlns:xacro='http://wiki.ros.org/xacro'><xacro:macro name='m'/><link name='a'/></robot>",
+            "xacro file",
+        ),
+        (
+            BASE.format(
+                "<joint name='j2' type='revolute'><parent link='b'/><child link='c'/>"
+                "<limit lower='abc' upper='1'/></joint>"
+            ),
+            "j2.*limit lower.*line 1",
+        ),
+        (
+            BASE.format(
+                "<joint name='j2' type='revolute'><parent link='b'/><child link='c'/>"
+                "<limit lower='0' upper='1'/><mimic joint='j1' multiplier='x'/></joint>"
+            ),
+            "mimic multiplier",
+        ),
+        (
+            "<robot name='f'><link name='a'/>\n<joint name='k' type='continuous'>\n<parent link='a'/>"
+            "<child link='zz'/></joint></robot>",
+            "line 2.*'zz' is not defined",
+        ),
+        ("<robot><link name='a'/><oops></robot>", "malformed URDF XML at line 1"),
+    ],
+)
 def test_malformed_urdf_is_a_urdf_error_with_the_element_and_line(text, match):
     with pytest.raises(URDFError, match=match):
         Robot.from_urdf(text)
 
 
 def test_urdf_in_another_encoding_and_a_path_with_a_bracket(tmp_path):
-    text = ('<?xml version="1.0" encoding="ISO-8859-1"?>\n<robot name="b\xe4r"><link name="\xe4"/>'
-            '<link name="b"/><joint name="j" type="continuous"><parent link="\xe4"/><child link="b"/></joint>'
-            "</robot>")
+    text = (
+        '<?xml version="1.0" encoding="ISO-8859-1"?>\n<robot name="b\xe4r"><link name="\xe4"/>'
+        '<link name="b"/><joint name="j" type="continuous"><parent link="\xe4"/><child link="b"/></joint>'
+        "</robot>"
+    )
     p = tmp_path / "a<b.urdf"
     p.write_bytes(text.encode("latin-1"))
     r = Robot.from_urdf(str(p))
@@ -121,15 +161,24 @@ def test_urdf_loading_is_linear_in_any_order():
 
 
 # --------------------------------------------------------------- calibration and DH
-GOOD = ("[mounting]\ndelta_theta = [0.1, 0, 0, 0, 0, 0]\ndelta_a = [0, 0, 0, 0, 0, 0]\n"
-        "delta_d = [0, 0, 0, 0, 0, 0]\ndelta_alpha = [0, 0, 0, 0, 0, 0]\n")
+GOOD = (
+    "[mounting]\ndelta_theta = [0.1, 0, 0, 0, 0, 0]\ndelta_a = [0, 0, 0, 0, 0, 0]\n"
+    "delta_d = [0, 0, 0, 0, 0, 0]\ndelta_alpha = [0, 0, 0, 0, 0, 0]\n"
+)
 
 
-@pytest.mark.parametrize("bad, line", [
-    ("delta_a = [0,0001; 0,0002; 0,0003]", 3), ("delta_a = [- 1e-4, 0, 0, 0, 0, 0]", 3),
-    ("delta_a = [0, 0, 0, 0, 0, 0, 0]", 3), ("delta_a = [0, 0, 0, 0, 0]", 3), ("delta_a = 0, 0, 0, 0, 0, 0", 3),
-    ("delta_a = [0, 0, 0, 0, 0, x]", 3), ("delta_a = [0, 0, 0, 0, 0, 1e999]", 3),
-])
+@pytest.mark.parametrize(
+    "bad, line",
+    [
+        ("delta_a = [0,0001; 0,0002; 0,0003]", 3),
+        ("delta_a = [- 1e-4, 0, 0, 0, 0, 0]", 3),
+        ("delta_a = [0, 0, 0, 0, 0, 0, 0]", 3),
+        ("delta_a = [0, 0, 0, 0, 0]", 3),
+        ("delta_a = 0, 0, 0, 0, 0, 0", 3),
+        ("delta_a = [0, 0, 0, 0, 0, x]", 3),
+        ("delta_a = [0, 0, 0, 0, 0, 1e999]", 3),
+    ],
+)
 def test_calibration_is_parsed_strictly(bad, line):
     text = GOOD.replace("delta_a = [0, 0, 0, 0, 0, 0]", bad)
     with pytest.raises(KinematicsError, match=f"line {line}: delta_a"):
@@ -137,11 +186,18 @@ def test_calibration_is_parsed_strictly(bad, line):
     assert ur.read_calibration(GOOD).delta_theta[0] == 0.1
 
 
-@pytest.mark.parametrize("rows, match", [
-    ([{"d": 0.1, "alfa": 0.2}], "unknown keys \\['alfa'\\]"), (["1234"], "is text"), ([[1, 2]], "must be"),
-    ([[1, 2, 3, 4, 5]], "must be"), ([[1, 2, 1 + 1j]], "complex"), ("1234", "sequence of rows"),
-    ([[0.1, 0, np.nan]], "NaN"),
-])
+@pytest.mark.parametrize(
+    "rows, match",
+    [
+        ([{"d": 0.1, "alfa": 0.2}], "unknown keys \\['alfa'\\]"),
+        (["1234"], "is text"),
+        ([[1, 2]], "must be"),
+        ([[1, 2, 3, 4, 5]], "must be"),
+        ([[1, 2, 1 + 1j]], "complex"),
+        ("1234", "sequence of rows"),
+        ([[0.1, 0, np.nan]], "NaN"),
+    ],
+)
 def test_dh_rows_are_checked(rows, match):
     with pytest.raises(KinematicsError, match=match):
         Robot.from_dh(rows)
@@ -156,6 +212,7 @@ def test_dh_limits_must_match_the_rows():
 
 def test_mimic_cycles_in_a_hand_built_tree_are_refused():
     from frames import FrameTree
+
     t = FrameTree()
     t.add_frame("a", "world", joint=Revolute("ja", [0, 0, 1], mimic=("jb", 1.0, 0.0)))
     t.add_frame("b", "a", joint=Revolute("jb", [0, 0, 1], mimic=("ja", 1.0, 0.0)))
@@ -172,7 +229,7 @@ def _random_calibration(rng):
 def test_ur_ik_solves_every_reachable_pose_nominal(name, rng):
     r = ur.model(name)
     q = rng.uniform(-np.pi, np.pi, (100_000, 6))
-    q[:1000, 4] = 0.0           # the wrist singularity, exactly
+    q[:1000, 4] = 0.0  # the wrist singularity, exactly
     q[1000:2000, 4] = np.pi
     q[2000:3000, 4] = rng.uniform(-1e-12, 1e-12, 1000)
     T = r.fk(q)
@@ -193,8 +250,9 @@ def test_ur_ik_solves_every_reachable_pose_calibrated(name, rng):
 
 
 def test_ur_ik_wrist_singularity_example_from_the_issue():
-    q = np.array([1.2090552819039662, 0.6030009831086063, 0.0034522039687501227, -1.1877575559727973, 0.0,
-                  0.2525874895031279])
+    q = np.array(
+        [1.2090552819039662, 0.6030009831086063, 0.0034522039687501227, -1.1877575559727973, 0.0, 0.2525874895031279]
+    )
     r = ur.model("ur5e")
     T = r.fk(q)
     res = ur.ik(r, T)
@@ -212,5 +270,6 @@ def _mask_is_honest(r, T, res):
 
 def test_ur_ik_refuses_a_non_catalog_robot():
     from kinematics.ur_ik import ik_all
+
     with pytest.raises(KinematicsError, match="not a UR catalog model"):
         ik_all(Robot.from_urdf(ros_urdf("ur5e")), np.eye(4))

@@ -1,4 +1,5 @@
 """URDF: UR5e written the way UR's ROS description builds it, against the DH model; errors; round trips."""
+
 import numpy as np
 import pytest
 
@@ -24,8 +25,9 @@ def test_ros_structure_urdf_matches_dh(rng):
     r_dh = ur.model("ur5e")
     q = rng.uniform(-PI, PI, size=(200, 6))
     np.testing.assert_allclose(r_urdf.fk(q), r_dh.fk(q), atol=1e-12)
-    np.testing.assert_allclose(r_urdf.fk(q, frame="flange", base="base_link"),
-                               r_dh.fk(q, frame="flange", base="base_link"), atol=1e-12)
+    np.testing.assert_allclose(
+        r_urdf.fk(q, frame="flange", base="base_link"), r_dh.fk(q, frame="flange", base="base_link"), atol=1e-12
+    )
     np.testing.assert_allclose(r_urdf.jacobian(q[:5]), r_dh.jacobian(q[:5]), atol=1e-12)
 
 
@@ -56,18 +58,32 @@ def test_mimic_prismatic_continuous():
     np.testing.assert_allclose(back.fk([[0.3, 0.02]], frame="d"), r.fk([[0.3, 0.02]], frame="d"), atol=1e-15)
 
 
-@pytest.mark.parametrize("text, msg", [
-    ("<robot><link name='a'/>", "line 1"),
-    ("<robot><link name='a'/><link name='b'/><joint name='j' type='floating'><parent link='a'/>"
-     "<child link='b'/></joint></robot>", "floating"),
-    ("<robot><link name='a'/><joint name='j' type='fixed'><parent link='a'/><child link='zz'/></joint></robot>",
-     "'zz' is not defined"),
-    ("<robot><link name='a'/><link name='b'/><joint name='j' type='fixed'><parent link='a'/><child link='b'/>"
-     "</joint><joint name='k' type='fixed'><parent link='b'/><child link='a'/></joint></robot>", "root"),
-    ("<robot><link name='a'/><link name='b'/><joint name='j' type='revolute'><parent link='a'/>"
-     "<child link='b'/></joint></robot>", "needs <limit"),
-    ("<urdf/>", "expected <robot>"),
-])
+@pytest.mark.parametrize(
+    "text, msg",
+    [
+        ("<robot><link name='a'/>", "line 1"),
+        (
+            "<robot><link name='a'/><link name='b'/><joint name='j' type='floating'><parent link='a'/>"
+            "<child link='b'/></joint></robot>",
+            "floating",
+        ),
+        (
+            "<robot><link name='a'/><joint name='j' type='fixed'><parent link='a'/><child link='zz'/></joint></robot>",
+            "'zz' is not defined",
+        ),
+        (
+            "<robot><link name='a'/><link name='b'/><joint name='j' type='fixed'><parent link='a'/><child link='b'/>"
+            "</joint><joint name='k' type='fixed'><parent link='b'/><child link='a'/></joint></robot>",
+            "root",
+        ),
+        (
+            "<robot><link name='a'/><link name='b'/><joint name='j' type='revolute'><parent link='a'/>"
+            "<child link='b'/></joint></robot>",
+            "needs <limit",
+        ),
+        ("<urdf/>", "expected <robot>"),
+    ],
+)
 def test_errors(text, msg):
     with pytest.raises(URDFError, match=msg):
         Robot.from_urdf(text)

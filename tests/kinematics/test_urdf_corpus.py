@@ -2,6 +2,7 @@
 
 Skips cleanly when either package is missing; both are in the ``test`` extra, so CI runs it.
 """
+
 import glob
 import os
 
@@ -15,6 +16,7 @@ pin = pytest.importorskip("pinocchio")
 
 def _corpus() -> list[str]:
     from importlib.metadata import PackageNotFoundError, distribution
+
     try:
         root = distribution("example-robot-data").locate_file("cmeel.prefix/share/example-robot-data/robots")
     except PackageNotFoundError:
@@ -59,7 +61,7 @@ def test_fk_and_jacobian_match_pinocchio(path, rng):
             jn, jm = model.names[jid], model.joints[jid]
             v = values[jn]
             if jm.nq == 2:  # a continuous joint: (cos, sin)
-                qp[jm.idx_q:jm.idx_q + 2] = np.cos(v), np.sin(v)
+                qp[jm.idx_q : jm.idx_q + 2] = np.cos(v), np.sin(v)
             else:
                 qp[jm.idx_q] = v
         pin.forwardKinematics(model, data, qp)
