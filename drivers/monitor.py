@@ -124,7 +124,7 @@ def run_monitor(driver, duration: float, rate: float, out, max_retries: int, bac
         data = read_monitor(csv_path)
         summarize(data, summary)
         if final != csv_path:
-            np.savez(final, **data)
+            np.savez(final, **data)  # type: ignore[arg-type]  # numpy's stub mistypes **arrays
             os.unlink(csv_path)
     return summary
 

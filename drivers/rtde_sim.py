@@ -204,9 +204,11 @@ class RTDESimulator:
             self.stop()
 
     def _accept_loop(self) -> None:
+        sock = self._sock
+        assert sock is not None  # start() sets it before this thread runs
         while not self._stop.is_set():
             try:
-                conn, _ = self._sock.accept()
+                conn, _ = sock.accept()
             except (TimeoutError, OSError):
                 continue
             self.connections += 1

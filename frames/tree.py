@@ -278,7 +278,7 @@ class FrameTree:
                     f"frame {name!r} has children {self._children[name]}; pass recursive=True to remove the subtree"
                 )
             self._invalidate(name)
-            self._children[self._parent[name]].remove(name)
+            self._children[self._parent_of(name)].remove(name)
             stack = [name]
             while stack:
                 n = stack.pop()
@@ -304,7 +304,7 @@ class FrameTree:
             self._require_frame(new_parent)
             if name == self.root:
                 raise CycleError(f"cannot reparent the root frame {name!r}")
-            a = new_parent
+            a: str | None = new_parent
             while a is not None:
                 if a == name:
                     raise CycleError(
@@ -319,7 +319,7 @@ class FrameTree:
                     edge = edge @ rigid_inverse(self._joint_transform(j, self._values))
                 self._pose[name] = _check_pose(edge, name)
             self._invalidate(name)
-            self._children[self._parent[name]].remove(name)
+            self._children[self._parent_of(name)].remove(name)
             self._children[new_parent].append(name)
             self._parent[name] = new_parent
             self.version += 1
@@ -393,7 +393,7 @@ class FrameTree:
                     continue
                 p = self._parent[n]
                 if p not in done:
-                    waiting.setdefault(p, []).append(n)
+                    waiting.setdefault(self._parent_of(n), []).append(n)
                     continue
                 stack = [n]
                 while stack:
@@ -433,6 +433,12 @@ class FrameTree:
         return out
 
     # ------------------------------------------------------------------ caching
+    def _parent_of(self, name: str) -> str:
+        p = self._parent[name]
+        if p is None:  # pragma: no cover - callers exclude the root
+            raise FrameError(f"the root frame {name!r} has no parent")
+        return p
+
     def _invalidate(self, name: str) -> None:
         # A cached frame has all its ancestors cached, so descent stops at uncached frames.
         stack = [name]
@@ -465,9 +471,9 @@ class FrameTree:
         if T is None:
             chain = []
             a = name
-            while a not in cache:
+            while a not in cache:  # the root is always cached, so a never becomes None here
                 chain.append(a)
-                a = self._parent[a]
+                a = self._parent[a]  # type: ignore[assignment]
             T = cache[a]
             for n in reversed(chain):
                 T = T @ self._edge(n, self._values)

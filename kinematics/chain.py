@@ -195,18 +195,20 @@ class Chain:
         ``2·asin(‖R − R*‖_F / √8)``: exact, and accurate for tiny angles (unlike the
         trace formula, which loses half the digits there).
         """
-        return self.residual_T(np.ascontiguousarray(q.T), target, repeat)
+        return self.residual_joint_major(np.ascontiguousarray(q.T), target, repeat)
 
-    def residual_T(self, qT: np.ndarray, target: np.ndarray, repeat: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    def residual_joint_major(
+        self, qT: np.ndarray, target: np.ndarray, repeat: int = 1
+    ) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`residual` for joint-major values ``qT (dof, n)``."""
         n = qT.shape[1]
         dp, dr = np.empty(n), np.empty(n)
         step = CHUNK - CHUNK % repeat
         for s in range(0, n, step):
             e = min(n, s + step)
-            d = self._run_T(qT[:, s:e], None).reshape(4, 3, -1, repeat)
-            d -= target[s // repeat : e // repeat, :3, :].transpose(2, 1, 0)[..., None]
-            d = d.reshape(4, 3, -1)
+            d4 = self._run_joint_major(qT[:, s:e], None).reshape(4, 3, -1, repeat)
+            d4 -= target[s // repeat : e // repeat, :3, :].transpose(2, 1, 0)[..., None]
+            d = d4.reshape(4, 3, -1)
             dp[s:e] = np.sqrt(np.einsum("in,in->n", d[3], d[3]))
             dr[s:e] = np.sqrt(np.einsum("jin,jin->n", d[:3], d[:3]))
         return dp, 2.0 * np.arcsin(np.minimum(dr / np.sqrt(8.0), 1.0))
@@ -250,14 +252,15 @@ class Chain:
         mixes two blocks and the product with a fixed matrix is one BLAS call
         ``(4×4)·(4 × 3nc)``.
         """
-        return self._run_T(np.ascontiguousarray(q.T), axes)
+        return self._run_joint_major(np.ascontiguousarray(q.T), axes)
 
-    def _run_T(self, qT: np.ndarray, axes: np.ndarray | None) -> np.ndarray:
+    def _run_joint_major(self, qT: np.ndarray, axes: np.ndarray | None) -> np.ndarray:
         """:meth:`_run` for joint-major values ``qT (dof, nc)``."""
         nc = qT.shape[1]
         v = qT if self._identity_map else qT[self.index] * self.mult[:, None] + self.offset[:, None]
         rev = self.revolute
-        cos, sin = (half_angle_cos_sin(v if self._all_revolute else v[rev])) if rev.any() else (None, None)
+        empty = np.empty((0, nc))
+        cos, sin = half_angle_cos_sin(v if self._all_revolute else v[rev]) if rev.any() else (empty, empty)
         acc = np.empty((4, 3, nc))
         C0 = self.consts[0][:3, :].T  # its columns, (4, 3)
         acc[...] = C0[:, :, None]

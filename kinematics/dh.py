@@ -58,7 +58,7 @@ def dh_row(r: Any, i: int = 0) -> tuple[float, float, float, float]:
 
 
 def dh_description(
-    rows: Sequence,
+    rows: Sequence | np.ndarray,
     modified: bool = False,
     *,
     base: str = "base",

@@ -94,48 +94,92 @@ def _keep_best(group, q, cost, conv, best_q, best_cost, solved) -> None:
     solved[g[conv[first]]] = True
 
 
-def _lm_single(
+def lm_step(J: np.ndarray, e: np.ndarray, lam: np.ndarray) -> np.ndarray:
+    """One Levenberg–Marquardt step per run: ``(JᵀJ + λ·diag(JᵀJ) + μI)·Δq = Jᵀe``.
+
+    ``J (n, 6, dof)``, ``e (n, 6)``, ``lam (n,)`` → ``Δq (n, dof)``; ``μ = 1e-12`` keeps
+    the system solvable at singular configurations.
+    """
+    d = J.shape[-1]
+    A = np.einsum("nki,nkj->nij", J, J)
+    diag = A.reshape(len(A), -1)[:, :: d + 1]
+    diag *= (1.0 + lam)[:, None]
+    diag += 1e-12  # diag is a view of A's diagonal
+    return np.linalg.solve(A, np.einsum("nki,nk->ni", J, e)[..., None])[..., 0]
+
+
+def lm_update(cost: np.ndarray, new_cost: np.ndarray, lam: np.ndarray, factor: float) -> tuple[np.ndarray, np.ndarray]:
+    """Accept the steps that lower the cost; λ shrinks by ``factor`` after those, grows after the others."""
+    better = new_cost < cost
+    return better, np.where(better, np.maximum(lam / factor, 1e-9), lam * factor)
+
+
+class _Runs(NamedTuple):
+    q: np.ndarray  # (m, dof) final iterate of each run
+    cost: np.ndarray  # (m,) |e|²
+    converged: np.ndarray  # (m,) bool
+    steps: np.ndarray  # (m,) int
+
+
+def _lm_runs(
     ch,
-    target: np.ndarray,
+    targets: np.ndarray,
     q: np.ndarray,
     lo,
     hi,
-    tol2: tuple[float, float],
+    tol2: np.ndarray,
     max_iter: int,
     lam0: float,
     factor: float,
     respect_limits: bool,
-):
-    """The same LM for one target and one start, with plain-float bookkeeping (latency path)."""
-    tg = target[None]
-    T, Tn = np.empty((1, 4, 4)), np.empty((1, 4, 4))
-    J = ch.jacobian(q[None], pose_out=T)[0]
-    e = _error(T, tg)[0]
-    cost = float(e @ e)
-    lam, steps = lam0, 0
-    d = q.shape[0] + 1
-    if float(e[:3] @ e[:3]) <= tol2[0] and float(e[3:] @ e[3:]) <= tol2[1]:
-        return q, e, True, 0  # the start already solves it
-    for steps in range(1, max_iter + 1):
-        A = J.T @ J
-        A.flat[::d] *= 1.0 + lam
-        A.flat[::d] += 1e-12
-        qn = q + np.linalg.solve(A, J.T @ e)
+    group: np.ndarray | None = None,
+    solved=None,
+) -> _Runs:
+    """Independent LM runs side by side, one per row of ``q``; each stops when it converges,
+    when its λ reaches 1e6 (stuck), or after ``max_iter`` steps. With ``group`` (the target of
+    each run) and ``solved``, the runs of a target stop as soon as one of them converges."""
+    m = len(q)
+    out_q, out_cost = q.copy(), np.full(m, np.inf)
+    out_conv, out_steps = np.zeros(m, bool), np.zeros(m, int)
+    act = np.arange(m)
+    T = np.empty((m, 4, 4))
+    J = ch.jacobian(q, pose_out=T)
+    e = _error(T, targets)
+    cost = np.einsum("ij,ij->i", e, e)
+    lam = np.full(m, lam0)
+    q = q.copy()
+    for step in range(max_iter + 1):
+        sq = np.einsum("nij,nij->ni", e.reshape(-1, 2, 3), e.reshape(-1, 2, 3))
+        conv = (sq <= tol2).all(1)
+        stop = conv | (lam >= 1e6) | (step == max_iter)
+        if group is not None and solved is not None and conv.any():
+            solved[group[act[conv]]] = True
+            stop |= solved[group[act]]
+        if stop.any():  # record the runs that end here; carry on with the others
+            done = act[stop]
+            out_q[done], out_cost[done], out_conv[done], out_steps[done] = q[stop], cost[stop], conv[stop], step
+            keep = ~stop
+            act, q, J, e, cost, lam, targets = (
+                act[keep],
+                q[keep],
+                J[keep],
+                e[keep],
+                cost[keep],
+                lam[keep],
+                targets[keep],
+            )
+            if not len(act):
+                break
+        qn = q + lm_step(J, e, lam)
         if respect_limits:
             np.minimum(np.maximum(qn, lo, out=qn), hi, out=qn)
-        Jn = ch.jacobian(qn[None], pose_out=Tn)[0]
-        en = _error(Tn, tg)[0]
-        cn = float(en @ en)
-        if cn < cost:
-            q, J, e, cost = qn, Jn, en, cn
-            lam = max(lam / factor, 1e-9)
-            if float(e[:3] @ e[:3]) <= tol2[0] and float(e[3:] @ e[3:]) <= tol2[1]:
-                return q, e, True, steps
-        else:
-            lam *= factor
-            if lam >= 1e6:
-                break
-    return q, e, False, steps
+        Tn = np.empty((len(qn), 4, 4))
+        Jn = ch.jacobian(qn, pose_out=Tn)
+        en = _error(Tn, targets)
+        cn = np.einsum("ij,ij->i", en, en)
+        better, lam = lm_update(cost, cn, lam, factor)
+        q[better], J[better], e[better], cost[better] = qn[better], Jn[better], en[better], cn[better]
+    return _Runs(out_q, out_cost, out_conv, out_steps)
 
 
 def solve(
@@ -158,6 +202,9 @@ def solve(
 
     Parameters
     ----------
+    robot : Robot
+    T_target : array_like (..., 4, 4)
+        ``T_base_frame`` to reach.
     q0 : array_like (..., dof), optional
         Start configuration(s); the middle of the limits when omitted. A start
         outside the limits is moved onto them (it is only a guess; targets and
@@ -171,12 +218,17 @@ def solve(
         Default: 4 for a handful of targets, 1 for large batches.
     restarts : int
         Rounds of fresh random starts for targets not yet solved.
+
+    Returns
+    -------
+    IKResult
+        ``q (..., dof)``, ``success (...)``, position and rotation errors, steps taken.
     """
     target = as_array(T_target, (4, 4), "IK target")
     shape = target.shape[:-2]
-    tg = target.reshape(-1, 4, 4)
-    n, dof = len(tg), robot.dof
-    k = seeds if seeds is not None else (4 if n <= 4 else 1)
+    targets = target.reshape(-1, 4, 4)
+    n, dof = len(targets), robot.dof
+    per_target = seeds if seeds is not None else (4 if n <= 4 else 1)
     lo, hi = robot.limits[:, 0], robot.limits[:, 1]
     mid = np.where(np.isfinite(lo + hi), (lo + hi) / 2, 0.0)
     start = (
@@ -186,92 +238,34 @@ def solve(
     )
     if respect_limits:
         start = np.clip(start, lo, hi)  # the starting guess only; user targets are never altered
-    ch = robot.chain(frame)
-
-    best_q = start.copy()
-    best_cost = np.full(n, np.inf)
+    chain = robot.chain(frame)
+    tol2 = np.array([tol_position**2, tol_rotation**2])
+    best_q, best_cost = start.copy(), np.full(n, np.inf)
     solved = np.zeros(n, bool)
-    iters = np.zeros(n, int)
-    first = 0
-    if n == 1:  # one target: the first attempt runs the lean single-run loop
-        q1, e1, ok1, st1 = _lm_single(
-            ch,
-            tg[0],
-            start[0].copy(),
-            lo,
-            hi,
-            (tol_position**2, tol_rotation**2),
-            max_iter,
-            lam0,
-            factor,
-            respect_limits,
-        )
-        if ok1:  # iterates stay within the limits, so this is a success as it stands
-            return IKResult(
-                q1.reshape(shape + (dof,)),
-                np.full(shape, True),
-                np.full(shape, np.linalg.norm(e1[:3])),
-                np.full(shape, np.linalg.norm(e1[3:])),
-                np.full(shape, st1),
-            )
-        best_q[0], best_cost[0], iters[0], first = q1, float(e1 @ e1), st1, 1
+    iterations = np.zeros(n, int)
     rng = np.random.default_rng(seed)
-    for attempt in range(first, restarts + 1):
+    for attempt in range(restarts + 1):
         todo = np.flatnonzero(~solved)
         if not len(todo):
             break
-        kk = 1 if attempt == 0 else k  # first q0 alone (usually enough), then k random starts
-        group = np.repeat(todo, kk)  # target of each run
+        k = 1 if attempt == 0 else per_target  # first q0 alone (usually enough), then k random starts
+        group = np.repeat(todo, k)  # the target of each run
         q = start[todo].copy() if attempt == 0 else _sample(robot, len(group), rng)
-        T = np.empty((len(group), 4, 4))
-        J = ch.jacobian(q, pose_out=T)
-        tgg = tg[group]
-        e = _error(T, tgg)
-        cost = np.einsum("ij,ij->i", e, e)
-        lam = np.full(len(group), lam0)
-        tol2 = np.array([tol_position**2, tol_rotation**2])
-        steps = 0
-        # The loop is written for few numpy calls: with one target it is call overhead, not arithmetic.
-        for _ in range(max_iter):
-            A = np.einsum("nki,nkj->nij", J, J)
-            A.reshape(len(A), -1)[:, :: dof + 1] *= (1.0 + lam)[:, None]  # LM: scale the diagonal by 1 + λ
-            A.reshape(len(A), -1)[:, :: dof + 1] += 1e-12
-            qn = q + np.linalg.solve(A, np.einsum("nki,nk->ni", J, e)[..., None])[..., 0]
-            if respect_limits:
-                np.minimum(np.maximum(qn, lo, out=qn), hi, out=qn)
-            Tn = np.empty_like(T)
-            Jn = ch.jacobian(qn, pose_out=Tn)
-            en = _error(Tn, tgg)
-            cn = np.einsum("ij,ij->i", en, en)
-            better = cn < cost
-            if better.all():
-                q, J, e, cost = qn, Jn, en, cn
-                lam = np.maximum(lam / factor, 1e-9)
-            else:
-                q[better], J[better], e[better], cost[better] = qn[better], Jn[better], en[better], cn[better]
-                lam = np.where(better, np.maximum(lam / factor, 1e-9), lam * factor)
-            steps += 1
-            sq = np.einsum("nij,nij->ni", e.reshape(-1, 2, 3), e.reshape(-1, 2, 3))
-            conv = (sq <= tol2).all(1)
-            stuck = lam >= 1e6
-            if conv.any() or stuck.any():
-                iters += np.bincount(group, weights=np.full(len(group), steps), minlength=n).astype(int)
-                steps = 0
-                _keep_best(group, q, cost, conv, best_q, best_cost, solved)
-                keep = ~solved[group] & ~stuck
-                group, q, J, e, cost, lam, T = group[keep], q[keep], J[keep], e[keep], cost[keep], lam[keep], T[keep]
-                tgg = tgg[keep]
-                if not len(group):
-                    break
-        if len(group):  # runs that used up max_iter: record their best before restarting
-            iters += np.bincount(group, weights=np.full(len(group), steps), minlength=n).astype(int)
-            _keep_best(group, q, cost, np.zeros(len(group), bool), best_q, best_cost, solved)
-    Tb = ch.fk(best_q)
-    eb = _error(Tb, tg)
-    pe, re = np.linalg.norm(eb[:, :3], axis=1), np.linalg.norm(eb[:, 3:], axis=1)
+        runs = _lm_runs(
+            chain, targets[group], q, lo, hi, tol2, max_iter, lam0, factor, respect_limits, group, solved.copy()
+        )
+        iterations += np.bincount(group, weights=runs.steps, minlength=n).astype(int)
+        _keep_best(group, runs.q, runs.cost, runs.converged, best_q, best_cost, solved)
+    T_best = chain.fk(best_q)
+    e_best = _error(T_best, targets)
+    pe, re = np.linalg.norm(e_best[:, :3], axis=1), np.linalg.norm(e_best[:, 3:], axis=1)
     ok = (pe <= tol_position) & (re <= tol_rotation)
     if respect_limits:
         ok &= np.all((best_q >= lo) & (best_q <= hi), axis=1)
     return IKResult(
-        best_q.reshape(shape + (dof,)), ok.reshape(shape), pe.reshape(shape), re.reshape(shape), iters.reshape(shape)
+        best_q.reshape(shape + (dof,)),
+        ok.reshape(shape),
+        pe.reshape(shape),
+        re.reshape(shape),
+        iterations.reshape(shape),
     )

@@ -207,7 +207,7 @@ def ik_all(robot: URRobot, T, q_ref=None, tol: float = 1e-10) -> URIKResult:
             QT -= offsets  # the closed form solves for θ; the joint value is θ − offset
             seeds[s:e] = QT.T.reshape(-1, 8, 6)
             QT = np.ascontiguousarray(_wrap(newton_refine(ch, QT.T.copy(), np.repeat(Tf[s:e], 8, axis=0), tol=tol)).T)
-            dp, dr = ch.residual_T(QT, Tf[s:e], repeat=8)
+            dp, dr = ch.residual_joint_major(QT, Tf[s:e], repeat=8)
         v = (dp <= tol) & (dr <= tol)
         flat = q[s:e].reshape(-1, 6)
         for j in range(6):  # six long strided writes beat one transposing copy (6-element inner loops)

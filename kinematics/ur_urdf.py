@@ -54,7 +54,7 @@ def ros_urdf(name: str) -> str:
             f'<parent link="{p}"/><child link="{c}"/>'
             f'<origin xyz="{" ".join(map(repr, map(float, xyz)))}" rpy="{" ".join(map(repr, map(float, rpy)))}"/>'
         )
-        if jt == "revolute":
+        if jt == "revolute" and lim is not None:
             body += f'<axis xyz="0 0 1"/><limit lower="{-lim!r}" upper="{lim!r}" effort="150" velocity="3.14"/>'
         out.append(f'  <joint name="{jn}" type="{jt}">{body}</joint>')
     return "\n".join(out + ["</robot>"]) + "\n"

@@ -14,6 +14,7 @@ every element, in the encoding the XML declaration names), :func:`parse_urdf`
 from __future__ import annotations
 
 import contextlib
+import functools
 import math
 import re
 import xml.etree.ElementTree as ET
@@ -223,7 +224,7 @@ def _document(root: ET.Element, lines: _Lines) -> URDFDocument:
         raise URDFError("this is a xacro file, not URDF: expand it first (xacro model.urdf.xacro > model.urdf)")
     if tag != "robot":
         raise URDFError(f"the root element is <{tag}>, expected <robot>")
-    links = []
+    links: list[str] = []
     for el in root.findall("link"):
         n = el.get("name")
         if not n:
@@ -231,11 +232,11 @@ def _document(root: ET.Element, lines: _Lines) -> URDFDocument:
         links.append(n)
     if not links:
         raise URDFError("the URDF defines no <link>")
-    joints = [parse_joint(j, lambda k=k: lines("joint", k)) for k, j in enumerate(root.findall("joint"))]
+    joints = [parse_joint(j, functools.partial(lines, "joint", k)) for k, j in enumerate(root.findall("joint"))]
     for k, j in enumerate(joints):
         j.index = k
     hint = None
-    for c in root.iter(ET.Comment):
+    for c in root.iter(ET.Comment):  # type: ignore[arg-type]  # ElementTree's documented way to find comments
         mm = _HINT.fullmatch(c.text or "")
         if mm:
             hint = (_unquote(mm[1]), _unquote(mm[2]))
@@ -418,7 +419,7 @@ def urdf_text(d: RobotDescription) -> str:
             if j.mimic is None
             else f'<mimic joint={q(j.mimic[0])} multiplier="{j.mimic[1]!r}" offset="{j.mimic[2]!r}"/>'
         )
-        axis = " ".join(repr(float(x)) for x in j.axis)
+        axis = " ".join(repr(float(x)) for x in j.axis)  # type: ignore[attr-defined]  # Revolute or Prismatic
         joints_xml.append(
             (
                 rank.get(j.name, np.inf),

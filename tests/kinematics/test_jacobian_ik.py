@@ -187,3 +187,58 @@ def test_hand_expanded_ur_fk_matches_the_chain(rng):
         T = r.fk(q)
         np.testing.assert_allclose(np.stack([np.stack(row, -1) for row in R], -2), T[:, :3, :3], atol=1e-14)
         np.testing.assert_allclose(np.stack(p, -1), T[:, :3, 3], atol=1e-14)
+
+
+def test_one_target_alone_or_in_a_batch_gives_the_same_answer(rng):
+    # The same LM runs for one target and for many: from the same start, the same iterates.
+    r = ur.model("ur5e")
+    q_true = rng.uniform(-2, 2, (6, 6))
+    T = r.fk(q_true)
+    q0 = q_true + rng.normal(0, 0.3, q_true.shape)
+    batch = r.ik(T, q0=q0, restarts=0)
+    for i in range(len(T)):
+        alone = r.ik(T[i], q0=q0[i], restarts=0)
+        np.testing.assert_array_equal(alone.q, batch.q[i])
+        assert alone.success == batch.success[i] and alone.iterations == batch.iterations[i]
+
+
+def test_lm_step_solves_the_damped_normal_equations(rng):
+    from kinematics.ik import lm_step
+
+    J = rng.normal(size=(3, 6, 5))
+    e = rng.normal(size=(3, 6))
+    lam = np.array([0.0, 0.1, 10.0])
+    dq = lm_step(J, e, lam)
+    for i in range(3):  # written out: (JᵀJ + λ diag(JᵀJ) + 1e-12 I) dq = Jᵀe
+        A = J[i].T @ J[i]
+        A = A + lam[i] * np.diag(np.diag(A)) + 1e-12 * np.eye(5)
+        np.testing.assert_allclose(A @ dq[i], J[i].T @ e[i], atol=1e-10)
+
+
+@pytest.mark.parametrize("n", [1, 31, 32, 33, 2047, 2048, 2049])
+def test_fk_and_jacobian_agree_across_the_batch_switches(n, rng):
+    # SMALL = 32 switches whole 4x4 products for the SoA loop; CHUNK = 2048 splits batches.
+    from kinematics.chain import CHUNK, SMALL
+
+    assert SMALL == 32 and CHUNK == 2048
+    r = ur.model("ur10e")
+    q = rng.uniform(-3, 3, (n, 6))
+    T, J = r.fk(q), r.jacobian(q)
+    for i in (0, n // 2, n - 1):
+        np.testing.assert_allclose(T[i], r.fk(q[i]), atol=1e-14)
+        np.testing.assert_allclose(J[i], r.jacobian(q[i : i + 1])[0], atol=1e-14)
+        np.testing.assert_allclose(T[i], _dh_product(q[i]), atol=1e-12)
+
+
+def _dh_product(q):
+    # UR10e's published DH table multiplied out by hand (standard DH)
+    d = [0.1807, 0, 0, 0.17415, 0.11985, 0.11655]
+    a = [0, -0.6127, -0.57155, 0, 0, 0]
+    al = [np.pi / 2, 0, 0, np.pi / 2, -np.pi / 2, 0]
+    T = np.eye(4)
+    for i in range(6):
+        ct, st, ca, sa = np.cos(q[i]), np.sin(q[i]), np.cos(al[i]), np.sin(al[i])
+        T = T @ np.array(
+            [[ct, -st * ca, st * sa, a[i] * ct], [st, ct * ca, -ct * sa, a[i] * st], [0, sa, ca, d[i]], [0, 0, 0, 1]]
+        )
+    return T
