@@ -8,10 +8,10 @@ $(BIN)/python:
 
 $(VENV)/.installed: pyproject.toml | $(BIN)/python
 	$(BIN)/pip install -q --upgrade pip
-	$(BIN)/pip install -q -e ".[all,test]"
+	$(BIN)/pip install -q -e ".[all,test,dev,docs]"
 	touch $@
 
-.PHONY: demo test bench install
+.PHONY: demo test check docs bench install
 install: $(VENV)/.installed
 
 demo: $(VENV)/.installed
@@ -19,6 +19,16 @@ demo: $(VENV)/.installed
 
 test: $(VENV)/.installed
 	$(BIN)/python -m pytest -q -p no:cacheprovider
+
+# Lint, format, types, layers: CI fails on any finding.
+check: $(VENV)/.installed
+	$(BIN)/ruff check frames kinematics drivers framekin tests bench
+	$(BIN)/ruff format --check frames kinematics drivers framekin tests bench
+	$(BIN)/mypy
+	$(BIN)/lint-imports
+
+docs: $(VENV)/.installed
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict -q
 
 bench: $(VENV)/.installed
 	$(BIN)/pip install -q -e ".[bench]"

@@ -76,4 +76,10 @@ __all__ = [
     "matrix_to_pose",
     "pose_error",
 ]
-__version__ = "0.1.0"
+from importlib.metadata import PackageNotFoundError as _NotInstalled
+from importlib.metadata import version as _version
+
+try:
+    __version__ = _version("framekin")  # written once, in pyproject.toml
+except _NotInstalled:  # a source tree that is not installed
+    __version__ = "unknown"

@@ -57,13 +57,31 @@ def test_workspace_command(tmp_path, capsys):
     assert "voxels of 0.1 m reached" in capsys.readouterr().out
 
 
-def test_render_command(tmp_path):
+def _png(path):
+    from PIL import Image
+
+    return np.asarray(Image.open(path).convert("RGB")).astype(int)
+
+
+def _has_orange(img):  # the arm's links (#f0a030) under shading: red and green well above blue
+    return bool(np.any((img[..., 0] > img[..., 2] + 60) & (img[..., 1] > img[..., 2] + 20)))
+
+
+def test_render_command(tmp_path, capsys):
+    import pytest
+
+    pytest.importorskip("pyvista", reason="pictures need the viz extra")
     out = tmp_path / "arm.png"
     assert main(["render", "ur5e", "0", "-1.57", "1.57", "0", "0", "0", "-o", str(out)]) == 0
-    assert out.stat().st_size > 1000
+    assert f"wrote {out}" in capsys.readouterr().out
+    img = _png(out)
+    assert img.std() > 5 and _has_orange(img)
 
 
 def test_demo_end_to_end(tmp_path):
+    import pytest
+
+    pytest.importorskip("pyvista", reason="pictures need the viz extra")
     out = subprocess.run(
         [sys.executable, "-m", "framekin", "demo", "--out", str(tmp_path)], capture_output=True, text=True, timeout=300
     )
@@ -71,7 +89,8 @@ def test_demo_end_to_end(tmp_path):
     assert "(-0.8172, -0.2329, 0.0628)" in out.stdout and "-0.8172 -0.2329  0.0628" in out.stdout
     assert "8 of 8 solutions" in out.stdout and "success=True" in out.stdout
     for name in ("ur5e.png", "world.png"):
-        assert (tmp_path / name).stat().st_size > 5000
+        img = _png(tmp_path / name)
+        assert img.std() > 5 and _has_orange(img), name
 
 
 def test_packages_import_without_optional_dependencies():

@@ -10,13 +10,14 @@ import pytest
 
 rtde_receive = pytest.importorskip("rtde_receive", reason="ur_rtde is installed by .ci/run (extra 'ur')")
 
+from published import reference_fk  # noqa: E402
+
 from drivers import rtde_protocol as rp  # noqa: E402
 from drivers.errors import DriverConnectionError  # noqa: E402
 from drivers.rtde_protocol import MessageType as MT  # noqa: E402
 from drivers.rtde_sim import RTDESimulator, SimulatorProcess, free_loopback_host  # noqa: E402
 from drivers.ur import RECEIVE_VARIABLES, URDriver  # noqa: E402
 from frames.rotations import pose_error, pose_to_matrix  # noqa: E402
-from kinematics import ur  # noqa: E402
 
 CAL = """[mounting]
 delta_theta = [ 1.2e-05, -0.00031, 0.00042, -0.00011, 2.1e-05, 0.0 ]
@@ -39,7 +40,7 @@ def test_real_client_reads_q_and_pose(sim):
         time.sleep(0.05)
         q, pose = np.array(r.getActualQ()), np.array(r.getActualTCPPose())
         assert q.shape == (6,) and r.getRobotMode() == 7 and r.getSafetyMode() == 1
-        dp, dr = pose_error(pose_to_matrix(pose), ur.model("ur5e").fk(q))
+        dp, dr = pose_error(pose_to_matrix(pose), reference_fk("ur5e", q))
         assert dp < 1e-9 and dr < 1e-9
         t1 = r.getTimestamp()
         time.sleep(0.05)
@@ -52,6 +53,9 @@ def test_driver_against_emulator_agrees_with_fk(sim, tmp_path):
     with URDriver(sim.host, "ur5e") as d:
         c = d.compare()
         assert c.position_error < 1e-9 and c.rotation_error < 1e-9
+        # and both against UR's table multiplied by hand (not the model the emulator and driver share)
+        dp, dr = pose_error(pose_to_matrix(c.measured), reference_fk("ur5e", c.q))
+        assert dp < 1e-9 and dr < 1e-9
         s = d.monitor(0.3, rate=50, out=tmp_path / "m.csv")
     assert s.rows >= 10 and s.position_error_max < 1e-9 and s.gaps == 0
 
@@ -131,7 +135,7 @@ def test_trajectory_file_and_noise(tmp_path):
     np.testing.assert_array_equal(sim.joints_at(0.55), q[0])  # loops
     vals = sim._values(["actual_q"], 0.0)
     assert 0 < np.abs(vals["actual_q"] - q[0]).max() < 1e-2  # measurement noise on actual_q only
-    dp, _ = pose_error(pose_to_matrix(vals["actual_TCP_pose"]), ur.model("ur5e").fk(q[0]))
+    dp, _ = pose_error(pose_to_matrix(vals["actual_TCP_pose"]), reference_fk("ur5e", q[0]))
     assert dp < 1e-12
     np.savez(tmp_path / "traj.npz", q=q)
     assert np.array_equal(RTDESimulator("ur5e", trajectory=tmp_path / "traj.npz").trajectory, q)

@@ -231,14 +231,6 @@ def test_fk_and_jacobian_agree_across_the_batch_switches(n, rng):
 
 
 def _dh_product(q):
-    # UR10e's published DH table multiplied out by hand (standard DH)
-    d = [0.1807, 0, 0, 0.17415, 0.11985, 0.11655]
-    a = [0, -0.6127, -0.57155, 0, 0, 0]
-    al = [np.pi / 2, 0, 0, np.pi / 2, -np.pi / 2, 0]
-    T = np.eye(4)
-    for i in range(6):
-        ct, st, ca, sa = np.cos(q[i]), np.sin(q[i]), np.cos(al[i]), np.sin(al[i])
-        T = T @ np.array(
-            [[ct, -st * ca, st * sa, a[i] * ct], [st, ct * ca, -ct * sa, a[i] * st], [0, sa, ca, d[i]], [0, 0, 0, 1]]
-        )
-    return T
+    from published import reference_fk
+
+    return reference_fk("ur10e", q)

@@ -87,3 +87,20 @@ def test_mimic_prismatic_continuous():
 def test_errors(text, msg):
     with pytest.raises(URDFError, match=msg):
         Robot.from_urdf(text)
+
+
+@pytest.mark.parametrize("name", ur.models())
+def test_ros_structure_urdf_against_pinocchio_and_the_published_table(name, rng):
+    pin = pytest.importorskip("pinocchio")
+    from published import reference_fk
+
+    text = ros_urdf(name)
+    model = pin.buildModelFromXML(text)
+    data = model.createData()
+    r = Robot.from_urdf(text, base="base", tool="tool0")
+    fid, bid = model.getFrameId("tool0"), model.getFrameId("base")
+    for q in rng.uniform(-PI, PI, size=(5, 6)):
+        pin.framesForwardKinematics(model, data, q)  # joint order as in the file: the controller's
+        T_pin = data.oMf[bid].inverse() * data.oMf[fid]
+        np.testing.assert_allclose(r.fk(q), T_pin.homogeneous, atol=1e-12)
+        np.testing.assert_allclose(T_pin.homogeneous, reference_fk(name, q), atol=1e-12)

@@ -1,0 +1,39 @@
+site_name: framekin
+site_description: Named coordinate-frame trees and robot kinematics, on the homogeneous 4x4 transforms of the seed chapter
+docs_dir: docs
+site_dir: site
+strict: true
+theme:
+  name: material
+  features: [navigation.sections, content.code.copy]
+nav:
+  - Home: index.md
+  - Conventions: conventions.md
+  - The seed chapter: seed.md
+  - Frames: frames.md
+  - Kinematics: kinematics.md
+  - Drivers: drivers.md
+  - Command line: cli.md
+  - Architecture: architecture.md
+  - API:
+      - frames: api/frames.md
+      - kinematics: api/kinematics.md
+      - drivers: api/drivers.md
+plugins:
+  - search
+  - mkdocstrings:
+      handlers:
+        python:
+          paths: [.]
+          options:
+            docstring_style: numpy
+            show_source: false
+            show_root_heading: true
+            members_order: source
+            filters: ["!^_"]
+markdown_extensions:
+  - admonition
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.superfences
