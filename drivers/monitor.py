@@ -27,6 +27,7 @@ class Comparison:
     rotation_error: float  #: radians (compared as matrices)
 
     def row(self) -> list[float]:
+        """The CSV row (after ``time`` and ``status``): timestamp, q, measured, predicted, errors."""
         return [self.timestamp, *self.q, *self.measured, *self.predicted, self.position_error, self.rotation_error]
 
 
@@ -48,6 +49,7 @@ class MonitorSummary:
     notes: list[str] = field(default_factory=list)
 
     def as_dict(self) -> dict:
+        """Plain data (for JSON)."""
         return asdict(self)
 
 
@@ -71,6 +73,7 @@ def _open(out) -> tuple[str, str]:
 
 
 def run_monitor(driver, duration: float, rate: float, out, max_retries: int, backoff, stale_after: float):
+    """The loop behind :meth:`drivers.ur.URDriver.monitor` (see there); returns its :class:`MonitorSummary`."""
     csv_path, final = _open(out)
     summary = MonitorSummary(path=final)
     period = 1.0 / rate
@@ -149,7 +152,17 @@ def _reconnect(driver, max_retries: int, backoff, summary: MonitorSummary) -> No
 
 
 def read_monitor(path) -> dict[str, np.ndarray]:
-    """Columns of a monitor file (CSV or NPZ) as arrays; ``status`` as strings."""
+    """Columns of a monitor file (CSV or NPZ) as arrays; ``status`` as strings.
+
+    Parameters
+    ----------
+    path : str or path-like
+        A CSV or NPZ written by :meth:`URDriver.monitor`.
+
+    Returns
+    -------
+    dict of str to ndarray
+    """
     path = os.fspath(path)
     if path.endswith(".npz"):
         with np.load(path) as z:
@@ -165,7 +178,19 @@ def read_monitor(path) -> dict[str, np.ndarray]:
 
 
 def summarize(data: dict, summary: MonitorSummary | None = None) -> MonitorSummary:
-    """Max, mean and 95th percentile of the errors of the ``ok`` rows."""
+    """Max, mean and 95th percentile of the errors of the ``ok`` rows.
+
+    Parameters
+    ----------
+    data : dict
+        Columns as from :func:`read_monitor`.
+    summary : MonitorSummary, optional
+        Filled in place.
+
+    Returns
+    -------
+    MonitorSummary
+    """
     s = summary or MonitorSummary()
     ok = (
         np.char.startswith(np.asarray(data.get("status", []), dtype=str), "ok")

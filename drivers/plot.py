@@ -18,6 +18,14 @@ def plot_monitor(path, out, window_size=(1000, 500)) -> np.ndarray:
 
     Gaps (dropped connections) and rejected readings are marked as vertical red lines.
     Returns the image ``(h, w, 3)``.
+
+    Parameters
+    ----------
+    path : str or path-like
+        A monitor CSV or NPZ.
+    out : str or path-like
+        The PNG to write.
+    window_size : (int, int)
     """
     pv = pyvista_module()
     data = read_monitor(path)

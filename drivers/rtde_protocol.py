@@ -94,12 +94,31 @@ OUTPUTS["output_bit_registers32_to_63"] = "UINT32"
 
 
 def pack(kind: int, payload: bytes = b"") -> bytes:
-    """One message: header (size, type) + payload."""
+    """One message: header (size, type) + payload.
+
+    Parameters
+    ----------
+    kind : int or MessageType
+    payload : bytes
+
+    Returns
+    -------
+    bytes
+    """
     return struct.pack(">HB", 3 + len(payload), kind) + payload
 
 
 def read_message(sock) -> tuple[int, bytes] | None:
-    """Read one whole message; ``None`` when the peer closed the connection."""
+    """Read one whole message; ``None`` when the peer closed the connection.
+
+    Parameters
+    ----------
+    sock : socket.socket
+
+    Returns
+    -------
+    (int, bytes) or None
+    """
     head = _read_exact(sock, 3)
     if head is None:
         return None
@@ -123,6 +142,7 @@ def _read_exact(sock, n: int) -> bytes | None:
 
 
 def field_bytes(rtde_type: str, value) -> bytes:
+    """One field of a data package, big-endian, as the RTDE type names it (``VECTOR6D`` ...)."""
     fmt = TYPE_FORMATS[rtde_type]
     if fmt[0].isdigit():
         return struct.pack(">" + fmt, *value)

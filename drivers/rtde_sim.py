@@ -34,7 +34,16 @@ HOME = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
 
 
 def load_trajectory(path) -> np.ndarray:
-    """Joint values ``(n, 6)`` from a CSV (one row each, optional header) or an NPZ (array ``q``)."""
+    """Joint values ``(n, 6)`` from a CSV (one row each, optional header) or an NPZ (array ``q``).
+
+    Parameters
+    ----------
+    path : str or path-like
+
+    Returns
+    -------
+    ndarray, shape (n, 6)
+    """
     path = os.fspath(path)
     if path.endswith(".npz"):
         with np.load(path) as z:
@@ -57,7 +66,18 @@ def _first_is_numeric(path: str) -> bool:
 
 
 def free_loopback_host(port: int = 30004, start: int = 2) -> str:
-    """A loopback address ``127.0.0.N`` whose ``port`` is free (for emulators side by side)."""
+    """A loopback address ``127.0.0.N`` whose ``port`` is free (for emulators side by side).
+
+    Parameters
+    ----------
+    port : int
+    start : int
+        The first N of 127.0.0.N to try.
+
+    Returns
+    -------
+    str
+    """
     for n in list(range(start, 255)):
         host = f"127.0.0.{n}"
         s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
@@ -162,6 +182,7 @@ class RTDESimulator:
 
     # ---------------------------------------------------------- the server
     def start(self) -> RTDESimulator:
+        """Listen on ``host:port`` and serve in background threads; returns self."""
         s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
         s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         s.bind((self.host, self.port))

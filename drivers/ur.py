@@ -41,7 +41,19 @@ RECEIVE_VARIABLES = [
 
 
 def probe(host: str, port: int = RTDE_PORT, timeout: float = 2.0) -> None:
-    """Check that an RTDE server answers at ``host:port`` within ``timeout`` s, or raise."""
+    """Check that an RTDE server answers at ``host:port`` within ``timeout`` s, or raise.
+
+    Parameters
+    ----------
+    host : str
+    port : int
+    timeout : float
+        Seconds.
+
+    Raises
+    ------
+    DriverConnectionError
+    """
     where = f"{host}:{port}"
     try:
         s = socket.create_connection((host, port), timeout=timeout)
@@ -161,6 +173,7 @@ class URDriver:
         _ = self.receive
 
     def close(self) -> None:
+        """Disconnect every ur_rtde interface this driver opened."""
         for iface in (self._receive, self._control):
             if iface is not None and hasattr(iface, "disconnect"):
                 with contextlib.suppress(RuntimeError):

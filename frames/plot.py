@@ -65,8 +65,31 @@ def check_opengl() -> str:
 _LAST: dict = {}  # the plotter made last, for screenshot(path)
 
 
+def _quiet_vtk() -> None:
+    # Off screen, VTK still probes for an X display and logs "bad X server connection" to the
+    # terminal; only errors are worth showing there.
+    try:
+        from vtkmodules.vtkCommonCore import vtkLogger, vtkObject
+    except ImportError:  # pragma: no cover - pyvista always brings vtk
+        return
+    vtkLogger.SetStderrVerbosity(vtkLogger.VERBOSITY_ERROR)
+    vtkObject.GlobalWarningDisplayOff()
+
+
 def new_plotter(plotter=None, off_screen: bool | None = None, window_size=(1024, 768)):
-    """``plotter`` itself, or a new pyvista Plotter (off screen without a display; OpenGL checked first)."""
+    """``plotter`` itself, or a new pyvista Plotter (off screen without a display; OpenGL checked first).
+
+    Parameters
+    ----------
+    plotter : pyvista.Plotter, optional
+    off_screen : bool, optional
+        Default: off screen when there is no display (or under CI).
+    window_size : (int, int)
+
+    Returns
+    -------
+    pyvista.Plotter
+    """
     if plotter is not None:
         return plotter
     pv = pyvista_module()
@@ -74,13 +97,26 @@ def new_plotter(plotter=None, off_screen: bool | None = None, window_size=(1024,
         off_screen = not os.environ.get("DISPLAY") or bool(os.environ.get("CI"))
     if off_screen:
         check_opengl()
+        _quiet_vtk()
     pl = pv.Plotter(off_screen=off_screen, window_size=list(window_size))
     _LAST["plotter"] = pl
     return pl
 
 
 def add_triad(pl, T: np.ndarray, scale: float, name: str | None, label: bool, line_width: float = 5.0) -> None:
-    """Axes of the frame ``T`` (x red, y green, z blue), a magenta ring when left-handed, its name."""
+    """Axes of the frame ``T`` (x red, y green, z blue), a magenta ring when left-handed, its name.
+
+    Parameters
+    ----------
+    pl : pyvista.Plotter
+    T : ndarray, shape (4, 4)
+        The frame's pose in the plotter's frame.
+    scale : float
+        Axis length (m).
+    name : str or None
+    label : bool
+    line_width : float
+    """
     pv = pyvista_module()
     o = T[:3, 3]
     for i in range(3):
@@ -99,7 +135,16 @@ def add_triad(pl, T: np.ndarray, scale: float, name: str | None, label: bool, li
 
 
 def scene_scale(points: np.ndarray) -> float:
-    """A triad size that suits a scene spanning ``points`` (8% of its extent)."""
+    """A triad size that suits a scene spanning ``points`` (8% of its extent).
+
+    Parameters
+    ----------
+    points : ndarray, shape (n, 3)
+
+    Returns
+    -------
+    float
+    """
     if len(points) < 2:
         return 0.1
     extent = float(np.max(points.max(0) - points.min(0)))
@@ -117,7 +162,29 @@ def plot_tree(
     off_screen: bool | None = None,
     window_size=(1024, 768),
 ):
-    """Draw ``tree`` (at ``joints``) in ``reference`` (default the root); returns the plotter."""
+    """Draw ``tree`` (at ``joints``) in ``reference`` (default the root); returns the plotter.
+
+    Parameters
+    ----------
+    tree : FrameTree
+    joints : mapping, optional
+        Joint values to draw the tree at.
+    frames : iterable of str, optional
+        Only these frames (default all).
+    plotter : pyvista.Plotter, optional
+        Draw into this plotter.
+    scale : float, optional
+        Triad length (m); from the scene's extent when omitted.
+    labels : bool
+    reference : str, optional
+        The frame everything is drawn in (default the root).
+    off_screen : bool, optional
+    window_size : (int, int)
+
+    Returns
+    -------
+    pyvista.Plotter
+    """
     pv = pyvista_module()
     ref = reference or tree.root
     names = list(frames) if frames is not None else tree.names
@@ -135,7 +202,17 @@ def plot_tree(
 
 
 def world_to_pixel(plotter, point) -> tuple[int, int]:
-    """Pixel ``(row, column)`` of a world point in the plotter's screenshot."""
+    """Pixel ``(row, column)`` of a world point in the plotter's screenshot.
+
+    Parameters
+    ----------
+    plotter : pyvista.Plotter
+    point : array_like, shape (3,)
+
+    Returns
+    -------
+    (int, int)
+    """
     r = plotter.renderer
     r.SetWorldPoint(float(point[0]), float(point[1]), float(point[2]), 1.0)
     r.WorldToDisplay()
@@ -149,6 +226,17 @@ def screenshot(plotter_or_path, path=None, camera=None, plotter=None) -> np.ndar
 
     ``screenshot(plotter, "x.png")``, or ``screenshot("x.png")`` for the plotter
     that framekin made last (``plot_tree``, ``plot_robot``, ...).
+
+    Parameters
+    ----------
+    plotter_or_path : pyvista.Plotter or path
+    path : path, optional
+    camera : camera position, optional
+    plotter : pyvista.Plotter, optional
+
+    Returns
+    -------
+    ndarray, shape (h, w, 3)
     """
     if path is None and isinstance(plotter_or_path, (str, os.PathLike)):
         path, pl = plotter_or_path, plotter or _LAST.get("plotter")
@@ -172,7 +260,24 @@ def plot_points(
     off_screen: bool | None = None,
     window_size=(900, 700),
 ):
-    """Points coloured by ``scalars`` (e.g. a reachability map); ``path`` writes a PNG."""
+    """Points coloured by ``scalars`` (e.g. a reachability map); ``path`` writes a PNG.
+
+    Parameters
+    ----------
+    points : array_like, shape (n, 3)
+    scalars : array_like, shape (n,), optional
+    path : str, optional
+        A PNG to write.
+    label : str
+    plotter : pyvista.Plotter, optional
+    point_size : float
+    off_screen : bool, optional
+    window_size : (int, int)
+
+    Returns
+    -------
+    pyvista.Plotter
+    """
     pv = pyvista_module()
     pl = new_plotter(plotter, True if path is not None else off_screen, window_size)
     cloud = pv.PolyData(np.asarray(points, float))

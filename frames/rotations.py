@@ -64,6 +64,15 @@ def rotvec_to_matrix(rotvec) -> np.ndarray:
     """Rotation vector (axis × angle) to a 3×3 matrix: ``I + (sinθ/θ)K + ((1−cosθ)/θ²)K²``.
 
     This is the seed's 7.2.3 ``M = Â + cosθ(I − Â) + sinθ·A*`` with ``K = θ·A*``.
+
+    Parameters
+    ----------
+    rotvec : array_like, shape (..., 3)
+        Axis times angle (rad). Any length; huge vectors keep their direction.
+
+    Returns
+    -------
+    ndarray, shape (..., 3, 3)
     """
     v = as_array(rotvec, (3,), "rotation vector")
     flat = v.reshape(-1, 3)
@@ -97,6 +106,16 @@ def matrix_to_quat(R) -> np.ndarray:
 
     Shepperd's method: the largest of ``w, x, y, z`` is taken from the diagonal,
     the rest from off-diagonal sums, so it is accurate at every angle including π.
+
+    Parameters
+    ----------
+    R : array_like, shape (..., 3, 3) or (..., 4, 4)
+        Rotation matrices (the 3×3 block of a 4×4 is used); a reflection raises.
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+        ``(x, y, z, w)`` with ``w ≥ 0``.
     """
     R = _rotation_block(R, "matrix_to_quat")
     return _matrix_to_quat(R)
@@ -137,7 +156,17 @@ def _unit_quat(quat) -> np.ndarray:
 
 
 def quat_to_matrix(quat) -> np.ndarray:
-    """Quaternion ``(x, y, z, w)`` (normalized here) to a 3×3 rotation matrix."""
+    """Quaternion ``(x, y, z, w)`` (normalized here) to a 3×3 rotation matrix.
+
+    Parameters
+    ----------
+    quat : array_like, shape (..., 4)
+        ``(x, y, z, w)``, scalar last; normalized here (zero norm raises).
+
+    Returns
+    -------
+    ndarray, shape (..., 3, 3)
+    """
     q = _unit_quat(quat)
     x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
     return np.stack(
@@ -151,7 +180,17 @@ def quat_to_matrix(quat) -> np.ndarray:
 
 
 def quat_to_rotvec(quat) -> np.ndarray:
-    """Quaternion ``(x, y, z, w)`` to a rotation vector with angle in ``[0, π]``."""
+    """Quaternion ``(x, y, z, w)`` to a rotation vector with angle in ``[0, π]``.
+
+    Parameters
+    ----------
+    quat : array_like, shape (..., 4)
+        ``(x, y, z, w)``.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+    """
     return _quat_to_rotvec(_unit_quat(quat))
 
 
@@ -167,7 +206,16 @@ def _quat_to_rotvec(q: np.ndarray) -> np.ndarray:
 
 
 def rotvec_to_quat(rotvec) -> np.ndarray:
-    """Rotation vector to quaternion ``(x, y, z, w)``, ``w ≥ 0``."""
+    """Rotation vector to quaternion ``(x, y, z, w)``, ``w ≥ 0``.
+
+    Parameters
+    ----------
+    rotvec : array_like, shape (..., 3)
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+    """
     v = as_array(rotvec, (3,), "rotation vector")
     theta = scaled_norm(v)
     big = theta > 1e6
@@ -187,12 +235,31 @@ def matrix_to_rotvec(R) -> np.ndarray:
     At exactly π both ``±axis·π`` describe the same rotation; the one returned
     comes from the quaternion with ``w = 0`` chosen by Shepperd's method.
     Compare poses by matrix (:func:`pose_error`), never by raw rotation vector.
+
+    Parameters
+    ----------
+    R : array_like, shape (..., 3, 3) or (..., 4, 4)
+        Rotation matrices (the 3×3 block of a 4×4 is used); a reflection raises.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
     """
     return _quat_to_rotvec(_matrix_to_quat(_rotation_block(R, "matrix_to_rotvec")))
 
 
 def rpy_to_matrix(rpy) -> np.ndarray:
-    """Roll, pitch, yaw to ``R = Rz(yaw)·Ry(pitch)·Rx(roll)`` (UR's and ROS's convention)."""
+    """Roll, pitch, yaw to ``R = Rz(yaw)·Ry(pitch)·Rx(roll)`` (UR's and ROS's convention).
+
+    Parameters
+    ----------
+    rpy : array_like, shape (..., 3)
+        Roll, pitch, yaw (rad).
+
+    Returns
+    -------
+    ndarray, shape (..., 3, 3)
+    """
     a = as_array(rpy, (3,), "rpy")
     cr, cp, cy = np.cos(a[..., 0]), np.cos(a[..., 1]), np.cos(a[..., 2])
     sr, sp, sy = np.sin(a[..., 0]), np.sin(a[..., 1]), np.sin(a[..., 2])
@@ -210,6 +277,16 @@ def matrix_to_rpy(R) -> np.ndarray:
     """Rotation matrix to ``(roll, pitch, yaw)``, pitch in ``[−π/2, π/2]``.
 
     At gimbal lock (pitch = ±π/2) roll is set to 0 and yaw carries the rest.
+
+    Parameters
+    ----------
+    R : array_like, shape (..., 3, 3) or (..., 4, 4)
+        Rotation matrices (the 3×3 block of a 4×4 is used); a reflection raises.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        Roll, pitch, yaw (rad).
     """
     R = _rotation_block(R, "matrix_to_rpy")
     pitch = np.arctan2(-R[..., 2, 0], np.hypot(R[..., 0, 0], R[..., 1, 0]))
@@ -220,7 +297,17 @@ def matrix_to_rpy(R) -> np.ndarray:
 
 
 def pose_to_matrix(pose) -> np.ndarray:
-    """UR pose vector ``[x, y, z, rx, ry, rz]`` (position + rotation vector) to a 4×4."""
+    """UR pose vector ``[x, y, z, rx, ry, rz]`` (position + rotation vector) to a 4×4.
+
+    Parameters
+    ----------
+    pose : array_like, shape (..., 6)
+        ``[x, y, z, rx, ry, rz]``: metres and a rotation vector (rad).
+
+    Returns
+    -------
+    ndarray, shape (..., 4, 4)
+    """
     p = as_array(pose, (6,), "UR pose [x, y, z, rx, ry, rz]")
     T = identity(p.shape[:-1])
     T[..., :3, :3] = rotvec_to_matrix(p[..., 3:])
@@ -229,13 +316,32 @@ def pose_to_matrix(pose) -> np.ndarray:
 
 
 def matrix_to_pose(T) -> np.ndarray:
-    """4×4 to a UR pose vector ``[x, y, z, rx, ry, rz]`` (angle in ``[0, π]``)."""
+    """4×4 to a UR pose vector ``[x, y, z, rx, ry, rz]`` (angle in ``[0, π]``).
+
+    Parameters
+    ----------
+    T : array_like, shape (..., 4, 4)
+        Rigid transforms (a reflection raises).
+
+    Returns
+    -------
+    ndarray, shape (..., 6)
+    """
     T = as_array(T, (4, 4), "matrix_to_pose")
     return np.concatenate([T[..., :3, 3], matrix_to_rotvec(T)], -1)
 
 
 def rotation_angle(R) -> np.ndarray:
-    """Angle in ``[0, π]`` of rotation matrices, accurate at 0 and π (atan2 of sin and cos parts)."""
+    """Angle in ``[0, π]`` of rotation matrices, accurate at 0 and π (atan2 of sin and cos parts).
+
+    Parameters
+    ----------
+    R : array_like, shape (..., 3, 3)
+
+    Returns
+    -------
+    ndarray, shape (...)
+    """
     R = np.asarray(R, dtype=np.float64)
     v = np.stack([R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]], -1)
     s = 0.5 * np.linalg.norm(v, axis=-1)
@@ -247,6 +353,18 @@ def pose_error(T_a, T_b) -> tuple[np.ndarray, np.ndarray]:
     """Distance between poses: position error (m) and rotation angle (rad) of ``R_aᵀ R_b``.
 
     Compares matrices, so the two spellings of a rotation vector at π agree.
+
+    Parameters
+    ----------
+    T_a, T_b : array_like, shape (..., 4, 4)
+        Poses in the same frame; broadcast together.
+
+    Returns
+    -------
+    position : ndarray, shape (...)
+        ``|p_a − p_b|`` (m).
+    angle : ndarray, shape (...)
+        Rotation angle of ``R_aᵀ R_b`` (rad), in ``[0, π]``.
     """
     T_a = as_array(T_a, (4, 4), "pose_error T_a")
     T_b = as_array(T_b, (4, 4), "pose_error T_b")

@@ -36,7 +36,17 @@ __all__ = [
 
 
 def identity(shape: tuple[int, ...] = ()) -> np.ndarray:
-    """Identity transforms of shape ``shape + (4, 4)``."""
+    """Identity transforms of shape ``shape + (4, 4)``.
+
+    Parameters
+    ----------
+    shape : tuple of int
+        Leading batch shape.
+
+    Returns
+    -------
+    ndarray, shape shape + (4, 4)
+    """
     out = np.zeros(shape + (4, 4))
     out[..., [0, 1, 2, 3], [0, 1, 2, 3]] = 1.0
     return out
@@ -48,6 +58,11 @@ def translation(t) -> np.ndarray:
     Parameters
     ----------
     t : array_like, shape (..., 3)
+
+    Returns
+    -------
+    ndarray, shape (..., 4, 4)
+        Column form (the transpose of the chapter's printed matrix).
     """
     t = as_array(t, (3,), "translation")
     T = identity(t.shape[:-1])
@@ -66,6 +81,11 @@ def scaling(s, fixed_point=None) -> np.ndarray:
     s : float or array_like, shape (..., 3)
         Scale factors (a scalar scales uniformly). Zero would collapse space and is rejected.
     fixed_point : array_like, shape (..., 3), optional
+
+    Returns
+    -------
+    ndarray, shape (..., 4, 4)
+        Column form (the transpose of the chapter's printed matrix).
     """
     s = as_finite_array(s, "scale factors")
     if s.ndim == 0 or s.shape[-1] != 3:
@@ -93,29 +113,82 @@ def _axis_rotation(angle, i: int, j: int) -> np.ndarray:
 
 
 def rot_x(alpha) -> np.ndarray:
-    """Rotation ``Rx(α)`` about x: ``y' = y cosα − z sinα``, ``z' = y sinα + z cosα``."""
+    """Rotation ``Rx(α)`` about x: ``y' = y cosα − z sinα``, ``z' = y sinα + z cosα``.
+
+    Parameters
+    ----------
+    alpha : float or array_like, shape (...)
+        The angle α (rad), positive by the right-hand rule (seed 7.2.1 (3)).
+
+    Returns
+    -------
+    ndarray, shape (..., 4, 4)
+        Column form (the transpose of the chapter's printed matrix).
+    """
     return _axis_rotation(alpha, 1, 2)
 
 
 def rot_y(beta) -> np.ndarray:
-    """Rotation ``Ry(β)`` about y: ``z' = z cosβ − x sinβ``, ``x' = z sinβ + x cosβ``."""
+    """Rotation ``Ry(β)`` about y: ``z' = z cosβ − x sinβ``, ``x' = z sinβ + x cosβ``.
+
+    Parameters
+    ----------
+    beta : float or array_like, shape (...)
+        The angle β (rad), positive by the right-hand rule (seed 7.2.1 (3)).
+
+    Returns
+    -------
+    ndarray, shape (..., 4, 4)
+        Column form (the transpose of the chapter's printed matrix).
+    """
     return _axis_rotation(beta, 2, 0)
 
 
 def rot_z(gamma) -> np.ndarray:
-    """Rotation ``Rz(γ)`` about z: ``x' = x cosγ − y sinγ``, ``y' = x sinγ + y cosγ``."""
+    """Rotation ``Rz(γ)`` about z: ``x' = x cosγ − y sinγ``, ``y' = x sinγ + y cosγ``.
+
+    Parameters
+    ----------
+    gamma : float or array_like, shape (...)
+        The angle γ (rad), positive by the right-hand rule (seed 7.2.1 (3)).
+
+    Returns
+    -------
+    ndarray, shape (..., 4, 4)
+        Column form (the transpose of the chapter's printed matrix).
+    """
     return _axis_rotation(gamma, 0, 1)
 
 
 def skew(a: np.ndarray) -> np.ndarray:
-    """The chapter's ``A*`` (7.2.3): the cross-product matrix, ``A* v = a × v``."""
+    """The chapter's ``A*`` (7.2.3): the cross-product matrix, ``A* v = a × v``.
+
+    Parameters
+    ----------
+    a : ndarray, shape (..., 3)
+
+    Returns
+    -------
+    ndarray, shape (..., 3, 3)
+    """
     z = np.zeros(a.shape[:-1])
     ax, ay, az = a[..., 0], a[..., 1], a[..., 2]
     return np.stack([np.stack([z, -az, ay], -1), np.stack([az, z, -ax], -1), np.stack([-ay, ax, z], -1)], -2)
 
 
 def rodrigues(a: np.ndarray, angle: np.ndarray) -> np.ndarray:
-    """``M = Â + cosθ·(I − Â) + sinθ·A*`` (7.2.3) for unit axes ``a`` (no checks; hot path)."""
+    """``M = Â + cosθ·(I − Â) + sinθ·A*`` (7.2.3) for unit axes ``a`` (no checks; hot path).
+
+    Parameters
+    ----------
+    a : ndarray, shape (..., 3)
+        Unit axes.
+    angle : ndarray, shape (...)
+
+    Returns
+    -------
+    ndarray, shape (..., 3, 3)
+    """
     c = np.cos(angle)[..., None, None]
     s = np.sin(angle)[..., None, None]
     outer = a[..., :, None] * a[..., None, :]
@@ -135,6 +208,11 @@ def axis_angle(axis, angle, point=None) -> np.ndarray:
     angle : float or array_like, shape (...)
     point : array_like, shape (..., 3), optional
         A point on the axis (the origin when omitted).
+
+    Returns
+    -------
+    ndarray, shape (..., 4, 4)
+        Column form (the transpose of the chapter's printed matrix).
     """
     a = unit(axis, "axis_angle axis")
     th = as_finite_array(angle, "axis_angle angle")
@@ -150,7 +228,20 @@ def axis_angle(axis, angle, point=None) -> np.ndarray:
 
 
 def rotation_about_line(p1, p2, angle) -> np.ndarray:
-    """Rotation about the line from ``p1`` to ``p2``, axis ``(P2 − P1)/|P2 − P1|`` (7.2.3)."""
+    """Rotation about the line from ``p1`` to ``p2``, axis ``(P2 − P1)/|P2 − P1|`` (7.2.3).
+
+    Parameters
+    ----------
+    p1, p2 : array_like, shape (..., 3)
+        Two distinct points of the axis (the seed's P1, P2).
+    angle : float or array_like, shape (...)
+        Rotation angle θ (rad).
+
+    Returns
+    -------
+    ndarray, shape (..., 4, 4)
+        Column form (the transpose of the chapter's printed matrix).
+    """
     p1 = as_array(p1, (3,), "rotation_about_line p1")
     p2 = as_array(p2, (3,), "rotation_about_line p2")
     if np.any(np.all(p2 == p1, axis=-1)):
@@ -165,6 +256,16 @@ def align_z(v) -> np.ndarray:
     ``cosβ = √(b²+c²)/|V|``. When ``b = c = 0`` (V along x) the chapter's
     formula divides by zero; any α then leaves V fixed, and α = 0 is used.
     Returned in column form (``align_z(v) @ v`` is ``|V|·ẑ``), i.e. ``Ry(β) @ Rx(α)``.
+
+    Parameters
+    ----------
+    v : array_like, shape (..., 3)
+        The direction V = (a, b, c); zero length raises.
+
+    Returns
+    -------
+    ndarray, shape (..., 4, 4)
+        Column form (the transpose of the chapter's printed matrix).
     """
     v = unit(v, "align_z vector")  # the angles depend on the direction only; scaling first avoids overflow
     n = np.ones(v.shape[:-1])
@@ -196,6 +297,18 @@ def coordinate_change(origin, x_axis, y_axis, z_axis) -> np.ndarray:
     ------
     InvalidTransformError
         If the axes are not orthonormal within 1e-9.
+
+    Parameters
+    ----------
+    origin : array_like, shape (..., 3)
+        ``(x0, y0, z0)``, the new origin in old coordinates.
+    x_axis, y_axis, z_axis : array_like, shape (..., 3)
+        The new unit axes u'x, u'y, u'z in old coordinates.
+
+    Returns
+    -------
+    ndarray, shape (..., 4, 4)
+        ``T_new_old``: ``p_new = T_new_old @ p_old``.
     """
     o = as_array(origin, (3,), "coordinate_change origin")
     U = np.stack(
@@ -214,7 +327,18 @@ def coordinate_change(origin, x_axis, y_axis, z_axis) -> np.ndarray:
 
 
 def rigid_inverse(T: np.ndarray) -> np.ndarray:
-    """``[Rᵀ, −Rᵀt]`` for rigid ``(..., 4, 4)`` (no checks: for callers that know T is rigid)."""
+    """``[Rᵀ, −Rᵀt]`` for rigid ``(..., 4, 4)`` (no checks: for callers that know T is rigid).
+
+    Parameters
+    ----------
+    T : ndarray, shape (..., 4, 4)
+        Rigid transforms ``T_a_b``.
+
+    Returns
+    -------
+    ndarray, shape (..., 4, 4)
+        ``T_b_a``.
+    """
     out = np.zeros_like(T)
     Rt = np.swapaxes(T[..., :3, :3], -1, -2)
     out[..., :3, :3] = Rt
@@ -229,6 +353,15 @@ def invert(T, rigid: bool | None = None) -> np.ndarray:
     Rigid transforms (orthonormal 3×3, possibly left-handed, last row 0 0 0 1)
     use ``[Rᵀ, −Rᵀt]``; anything else (scaling, perspective) a general inverse.
     ``rigid=True`` skips the test when the caller knows.
+
+    Parameters
+    ----------
+    T : array_like, shape (..., 4, 4)
+    rigid : bool, optional
+
+    Returns
+    -------
+    ndarray, shape (..., 4, 4)
     """
     T = as_array(T, (4, 4), "invert")
     if rigid is None:
@@ -249,6 +382,18 @@ def apply(T, points) -> np.ndarray:
 
     The divide by ``w = T[3] · (p, 1)`` happens only where the perspective row
     (7.2.4 block (3), (4)) is not ``0 0 0 1``.
+
+    Parameters
+    ----------
+    T : array_like, shape (..., 4, 4)
+        ``T_target_source``.
+    points : array_like, shape (..., 3)
+        Points in the source frame.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        The points in the target frame.
     """
     T = as_array(T, (4, 4), "apply transform")
     p = as_array(points, (3,), "apply points")
@@ -291,6 +436,16 @@ class Blocks(NamedTuple):
 
 
 def blocks(T) -> Blocks:
-    """Split ``(..., 4, 4)`` into the seed's 7.2.4 functional blocks."""
+    """Split ``(..., 4, 4)`` into the seed's 7.2.4 functional blocks.
+
+    Parameters
+    ----------
+    T : array_like, shape (..., 4, 4)
+
+    Returns
+    -------
+    Blocks
+        ``linear (..., 3, 3)``, ``translation (..., 3)``, ``perspective (..., 3)``, ``scale (...)``.
+    """
     T = as_array(T, (4, 4), "blocks")
     return Blocks(T[..., :3, :3].copy(), T[..., :3, 3].copy(), T[..., 3, :3].copy(), T[..., 3, 3].copy())

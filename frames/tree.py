@@ -51,9 +51,13 @@ class JointLike(Protocol):
     mimic: tuple[str, float, float] | None
     limits: tuple[float, float] | None
 
-    def transform(self, q: Any) -> np.ndarray: ...
+    def transform(self, q: Any) -> np.ndarray:
+        """The joint's motion ``(..., 4, 4)`` at values ``q (...)``."""
+        ...
 
-    def to_dict(self) -> dict[str, Any]: ...
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data with a registered ``"type"``."""
+        ...
 
 
 def _check_pose(pose, name: str) -> np.ndarray:

@@ -29,7 +29,15 @@ _JOINT_TYPES: dict[str, Callable[[Mapping], Any]] = {}
 
 
 def register_joint_type(type_name: str, loader: Callable[[Mapping], Any]) -> None:
-    """Let :func:`tree_from_dict` rebuild joints whose dictionary has ``type == type_name``."""
+    """Let :func:`tree_from_dict` rebuild joints whose dictionary has ``type == type_name``.
+
+    Parameters
+    ----------
+    type_name : str
+        The ``"type"`` a joint's ``to_dict()`` writes.
+    loader : callable
+        ``loader(d) -> joint``.
+    """
     _JOINT_TYPES[type_name] = loader
 
 
@@ -77,7 +85,16 @@ def _joint_from_dict(d: Any, frame: str) -> Any:
 
 
 def tree_to_dict(tree: Any) -> dict:
-    """The tree as plain data, frames listed parent first (so any reader can rebuild it in one pass)."""
+    """The tree as plain data, frames listed parent first (so any reader can rebuild it in one pass).
+
+    Parameters
+    ----------
+    tree : FrameTree
+
+    Returns
+    -------
+    dict
+    """
     frames = []
     for name in tree.parent_first():
         j = tree._joint[name]
@@ -96,7 +113,18 @@ def tree_to_dict(tree: Any) -> dict:
 
 
 def tree_from_dict(cls: Any, d: Any) -> Any:
-    """Rebuild a tree; every malformed description raises :class:`FrameFileError`, nothing half-built."""
+    """Rebuild a tree; every malformed description raises :class:`FrameFileError`, nothing half-built.
+
+    Parameters
+    ----------
+    cls : type
+        :class:`FrameTree` or a subclass.
+    d : mapping
+
+    Returns
+    -------
+    FrameTree
+    """
     if not isinstance(d, Mapping):
         raise FrameFileError(f"a tree description must be a mapping, got {type(d).__name__}")
     if d.get("format", FORMAT) != FORMAT:
@@ -168,6 +196,11 @@ def save_json(d: dict, path: Any) -> None:
 
     The file keeps the permission bits of the file it replaces (new files get the
     usual ``0o666 & ~umask``); a symbolic link is kept and its target replaced.
+
+    Parameters
+    ----------
+    d : dict
+    path : str or path-like
     """
     path = os.path.realpath(os.fspath(path))  # write through a link, keep the link
     folder, base = os.path.split(path)
@@ -228,6 +261,7 @@ def _no_constant(s: str) -> float:
 
 
 def load_json(path: Any) -> Any:
+    """Read a tree file's JSON; every defect (encoding, nesting, numbers, syntax) is a FrameFileError."""
     where = repr(os.fspath(path))
     text = read_text(path, FrameFileError, "tree")
     _depth_limited(text, where)
@@ -242,6 +276,7 @@ def load_json(path: Any) -> Any:
 
 
 def tree_to_dot(tree: Any) -> str:
+    """Graphviz text of a tree: one node a frame, one edge parent → child labelled with its joint."""
     lines = ["digraph frames {", "  rankdir=TB;", "  node [shape=box];"]
     for name in tree._parent:
         lines.append(f"  {json.dumps(name)};")

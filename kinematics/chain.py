@@ -104,6 +104,7 @@ class Chain:
 
     @property
     def size(self) -> int:
+        """Number of joints on the chain (mimic joints count; fixed edges do not)."""
         return len(self.revolute)
 
     def values(self, q: np.ndarray) -> np.ndarray:
@@ -302,6 +303,17 @@ def chain_items(tree, source: str, target: str, index_of) -> list:
     """Edges from ``source`` to ``target`` as items for :meth:`Chain.from_edges`.
 
     ``index_of(joint)`` returns ``(index, multiplier, offset)`` for a joint.
+
+    Parameters
+    ----------
+    tree : FrameTree
+    source, target : str
+        The chain runs from ``source`` to ``target`` (it evaluates ``T_source_target``).
+    index_of : callable
+
+    Returns
+    -------
+    list of items
     """
     up, down = tree._split_path(source, target)
     items: list = []

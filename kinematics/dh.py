@@ -30,14 +30,38 @@ DH_KEYS = ("d", "a", "alpha", "offset")
 
 
 def dh_matrix(d, a, alpha, theta, modified: bool = False) -> np.ndarray:
-    """The 4×4 of one DH row at joint angle ``theta`` (batched)."""
+    """The 4×4 of one DH row at joint angle ``theta`` (batched).
+
+    Parameters
+    ----------
+    d, a, alpha, theta : float or array_like
+        The row's offset along z, length along x (m), twist and joint angle (rad); broadcast together.
+    modified : bool
+        Craig's convention instead of the standard one.
+
+    Returns
+    -------
+    ndarray, shape (..., 4, 4)
+    """
     if modified:
         return rot_x(alpha) @ translation([a, 0.0, 0.0]) @ rot_z(theta) @ translation([0.0, 0.0, d])
     return rot_z(theta) @ translation([0.0, 0.0, d]) @ translation([a, 0.0, 0.0]) @ rot_x(alpha)
 
 
 def dh_row(r: Any, i: int = 0) -> tuple[float, float, float, float]:
-    """One row ``(d, a, alpha, offset)`` from a sequence of 3–4 numbers or a mapping with those keys."""
+    """One row ``(d, a, alpha, offset)`` from a sequence of 3–4 numbers or a mapping with those keys.
+
+    Parameters
+    ----------
+    r : sequence of 3-4 numbers, or mapping
+        ``(d, a, alpha[, offset])`` or ``{"d": .., "a": .., "alpha": .., "offset": ..}``.
+    i : int
+        The row's number, for messages.
+
+    Returns
+    -------
+    tuple of 4 floats
+    """
     what = f"DH row {i}"
     if isinstance(r, Mapping):
         unknown = [k for k in r if k not in DH_KEYS]
@@ -76,6 +100,25 @@ def dh_description(
     ``link1..linkN``: DH frame i), then optionally ``tool`` at ``tool_pose`` in the last.
     ``limits``: one ``(lower, upper)`` or ``None`` per row. With ``tree`` the frames
     are added to that tree (which must hold ``base``).
+
+    Parameters
+    ----------
+    rows : sequence of rows
+        Each ``(d, a, alpha[, theta_offset])`` or a mapping with those keys (m, rad).
+    modified : bool
+        Craig's (modified) convention instead of the standard one.
+    base, tool : str
+        Frame names; ``tool`` (optional) is added at ``tool_pose`` (4×4) in the last link.
+    link_names, joint_names : sequence of str, optional
+    limits : sequence of (lower, upper) or None, optional
+        One per row.
+    name : str
+    tree : FrameTree, optional
+        Add the frames to this tree (it must hold ``base``).
+
+    Returns
+    -------
+    RobotDescription
     """
     if isinstance(rows, (str, bytes)) or not isinstance(rows, (Sequence, np.ndarray)):
         raise KinematicsError(f"DH rows must be a sequence of rows, got {type(rows).__name__}")

@@ -60,6 +60,19 @@ def newton_refine(chain, q: np.ndarray, target: np.ndarray, tol: float = 1e-10, 
     ``chain`` is a compiled :class:`~kinematics.chain.Chain`; ``q (n, dof)``, ``target (n, 4, 4)``.
     A row stops once both errors are within ``tol / 4``, once its squared error exceeds 1
     (hopeless: left for a damped solver) or after ``iterations`` steps.
+
+    Parameters
+    ----------
+    chain : Chain
+    q : ndarray, shape (n, dof)
+        Seeds.
+    target : ndarray, shape (n, 4, 4)
+    tol : float
+    iterations : int
+
+    Returns
+    -------
+    ndarray, shape (n, dof)
     """
     q = q.copy()
     active = np.arange(len(q))

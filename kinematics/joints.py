@@ -94,9 +94,11 @@ class Joint:
         self.mimic = _mimic(mimic, name)
 
     def transform(self, q) -> np.ndarray:  # pragma: no cover - abstract
+        """The edge's motion ``(..., 4, 4)`` at joint values ``q (...)`` (batched)."""
         raise NotImplementedError
 
     def to_dict(self) -> dict[str, Any]:
+        """Plain data for tree files: ``type`` (registered), ``name``, limits, mimic, geometry."""
         d: dict[str, Any] = {"type": self.kind, "name": self.name}
         if self.limits is not None:
             d["limits"] = list(self.limits)
@@ -131,6 +133,7 @@ class Revolute(Joint):
         return self._terms
 
     def transform(self, q) -> np.ndarray:
+        """``T(P)·M(q)·T(−P)`` with 7.2.3's ``M = Â + cos q (I − Â) + sin q·A*``, shape ``(..., 4, 4)``."""
         hat, rest, star = self._rodrigues_terms()
         q = np.asarray(q, dtype=np.float64)
         c = np.cos(q)[..., None, None]
@@ -143,6 +146,7 @@ class Revolute(Joint):
         return T
 
     def to_dict(self) -> dict[str, Any]:
+        """As :meth:`Joint.to_dict`, with ``axis`` and ``point``."""
         d = super().to_dict()
         d["axis"] = self.axis.tolist()
         d["point"] = self.point.tolist()
@@ -159,6 +163,7 @@ class Prismatic(Joint):
         self.axis = _unit_vector(axis, f"joint {name!r} axis")
 
     def transform(self, q) -> np.ndarray:
+        """Translation ``T(q·axis)`` (seed 7.2.1 (1)), shape ``(..., 4, 4)``."""
         q = np.asarray(q, dtype=np.float64)
         T = np.zeros(q.shape + (4, 4))
         T[..., [0, 1, 2, 3], [0, 1, 2, 3]] = 1.0
@@ -166,6 +171,7 @@ class Prismatic(Joint):
         return T
 
     def to_dict(self) -> dict[str, Any]:
+        """As :meth:`Joint.to_dict`, with ``axis``."""
         d = super().to_dict()
         d["axis"] = self.axis.tolist()
         return d
@@ -181,6 +187,7 @@ class Fixed(Joint):
         super().__init__(name)
 
     def transform(self, q=0.0) -> np.ndarray:
+        """Identities of shape ``q.shape + (4, 4)``."""
         q = np.asarray(q, dtype=np.float64)
         T = np.zeros(q.shape + (4, 4))
         T[..., [0, 1, 2, 3], [0, 1, 2, 3]] = 1.0
@@ -188,7 +195,17 @@ class Fixed(Joint):
 
 
 def joint_from_dict(d: Mapping) -> Joint:
-    """Rebuild a joint from :meth:`Joint.to_dict` output."""
+    """Rebuild a joint from :meth:`Joint.to_dict` output.
+
+    Parameters
+    ----------
+    d : mapping
+        ``{"type": "revolute", "name": ..., "axis": ..., ...}``.
+
+    Returns
+    -------
+    Joint
+    """
     kind = d.get("type")
     cls = JOINT_TYPES.get(kind)  # type: ignore[arg-type]
     if cls is None:

@@ -34,7 +34,26 @@ def plot_robot(
     """Draw ``robot`` at ``q``: links as tubes between joint origins, joint axes as arrows,
     base and tool triads; ``ghosts`` (more configurations) drawn translucent; ``path``
     (an ``(n, dof)`` trajectory) draws the tool path as a polyline. ``base_pose`` places
-    the robot's base in the plotter's frame (e.g. ``world.lookup("world", "base")``)."""
+    the robot's base in the plotter's frame (e.g. ``world.lookup("world", "base")``).
+
+    Parameters
+    ----------
+    robot : Robot
+    q : array_like, shape (dof,), optional
+        Joint values (rad); zeros when omitted.
+    plotter : pyvista.Plotter, optional
+    ghosts : sequence of (dof,) arrays, optional
+    path : array_like, shape (n, dof), optional
+    labels : bool
+    off_screen : bool, optional
+    window_size : (int, int)
+    color : str
+    base_pose : array_like, shape (4, 4), optional
+
+    Returns
+    -------
+    pyvista.Plotter
+    """
     pv = pyvista_module()
     q = np.zeros(robot.dof) if q is None else robot.check_q(q)
     W = np.eye(4) if base_pose is None else np.asarray(base_pose, float)
@@ -96,6 +115,22 @@ def animate(
 
     ``.gif`` is written with Pillow (a pyvista dependency); ``.mp4`` needs
     imageio with imageio-ffmpeg (``pip install imageio imageio-ffmpeg``).
+
+    Parameters
+    ----------
+    robot : Robot
+    trajectory : array_like, shape (n, dof)
+    path : str or path-like
+        ``.gif`` or ``.mp4``.
+    fps : float
+    window_size : (int, int)
+    camera : str or camera position
+    trail : bool
+        Draw the tool path so far.
+
+    Returns
+    -------
+    int
     """
     traj = robot.check_q(trajectory)
     if traj.ndim != 2 or len(traj) < 1:
@@ -141,7 +176,18 @@ def animate(
 
 
 def plot_reachability(m, path=None, **kw):
-    """Occupied voxels of a :class:`~kinematics.workspace.ReachabilityMap` coloured by best manipulability."""
+    """Occupied voxels of a :class:`~kinematics.workspace.ReachabilityMap` coloured by best manipulability.
+
+    Parameters
+    ----------
+    m : ReachabilityMap
+    path : str, optional
+        A PNG to write.
+
+    Returns
+    -------
+    pyvista.Plotter
+    """
     from frames.plot import plot_points
 
     idx = np.argwhere(m.counts > 0)

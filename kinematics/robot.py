@@ -105,6 +105,7 @@ class Robot:
     # ---------------------------------------------------------------- basics
     @property
     def dof(self) -> int:
+        """Number of joint values in ``q`` (movable joints that mimic none)."""
         return len(self.joint_names)
 
     def __repr__(self) -> str:
@@ -241,6 +242,7 @@ class Robot:
 
     # --------------------------------------------------------- persistence
     def to_dict(self) -> dict:
+        """Plain data: name, base, tool, joint order and the tree (see :meth:`FrameTree.to_dict`)."""
         return {
             "name": self.name,
             "base": self.base,
@@ -251,4 +253,5 @@ class Robot:
 
     @classmethod
     def from_dict(cls, d: Mapping) -> Robot:
+        """Rebuild from :meth:`to_dict` output."""
         return cls(FrameTree.from_dict(d["tree"]), d["base"], d["tool"], d.get("joint_names"), d.get("name", "robot"))

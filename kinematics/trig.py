@@ -13,6 +13,16 @@ def half_angle_cos_sin(v: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     numpy's float64 tan is SIMD-vectorized while cos and sin are not, so this is
     ~3x cheaper than calling both; the error stays within a few ulp (tested).
     At ``v = ±π`` the tangent is ~1.6e16 and the formulas still give −1 and ~0.
+
+    Parameters
+    ----------
+    v : ndarray
+        Angles (rad), any shape.
+
+    Returns
+    -------
+    cos, sin : ndarray
+        Same shape as ``v``.
     """
     t = np.tan(v * 0.5)
     w = t * t

@@ -98,6 +98,15 @@ def read_calibration(path_or_text) -> Calibration:
     Anything else (a decimal comma, a sign apart from its number, five or seven
     values) is a :class:`KinematicsError` naming the line: a calibration read wrong
     would move the model by millimetres without a word.
+
+    Parameters
+    ----------
+    path_or_text : str or path-like
+        The file, or its text.
+
+    Returns
+    -------
+    Calibration
     """
     text = str(path_or_text)
     if "\n" not in text and "[" not in text:
@@ -135,7 +144,18 @@ def _line_of(text: str, key: str) -> int:
 
 
 def dh_params(name: str, calibration: Calibration | None = None) -> np.ndarray:
-    """DH rows ``(6, 4)``: ``d, a, alpha, theta_offset`` per joint, calibrated if given."""
+    """DH rows ``(6, 4)``: ``d, a, alpha, theta_offset`` per joint, calibrated if given.
+
+    Parameters
+    ----------
+    name : str
+        A catalog model.
+    calibration : Calibration, optional
+
+    Returns
+    -------
+    ndarray, shape (6, 4)
+    """
     d1, a2, a3, d4, d5, d6 = DH_TABLES[_key(name)]
     rows = np.array(
         [
@@ -211,6 +231,19 @@ def ik(name_or_model, T, q_ref=None, tol: float = 1e-10):
     """All analytic inverse-kinematics solutions; see :func:`kinematics.ur_ik.ik_all`.
 
     ``name_or_model`` is a catalog name (``"ur5e"``) or a :class:`URRobot` from :func:`model`.
+
+    Parameters
+    ----------
+    name_or_model : str or URRobot
+    T : array_like, shape (..., 4, 4)
+        Tool poses in ``base``.
+    q_ref : array_like, shape (..., 6), optional
+    tol : float
+
+    Returns
+    -------
+    URIKResult
+        ``q (..., 8, 6)`` and ``valid (..., 8)``.
     """
     from .ur_ik import ik_all
 

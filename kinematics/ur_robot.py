@@ -84,8 +84,10 @@ class URRobot(Robot):
     # The names of the first release.
     @property
     def ur_model(self) -> str:
+        """The first release's name of :attr:`model_name`."""
         return self.model_name
 
     @property
     def ur_dh(self) -> np.ndarray:
+        """The first release's name of :attr:`dh`."""
         return self.dh

@@ -18,7 +18,17 @@ __all__ = ["ros_urdf"]
 
 
 def ros_urdf(name: str) -> str:
-    """URDF of UR model ``name`` with ROS link and joint names."""
+    """URDF of UR model ``name`` with ROS link and joint names.
+
+    Parameters
+    ----------
+    name : str
+        A catalog model.
+
+    Returns
+    -------
+    str
+    """
     key = _key(name)
     d1, a2, a3, d4, d5, d6 = DH_TABLES[key]
     links = [

@@ -80,6 +80,16 @@ def parse_xml(path_or_text: Any) -> tuple[ET.Element, _Lines]:
 
     A string that starts with ``<`` (after white space) is URDF text; anything else
     is a path. Bytes of a file are decoded as the XML declaration says.
+
+    Parameters
+    ----------
+    path_or_text : str or path-like
+
+    Returns
+    -------
+    root : xml.etree.ElementTree.Element
+    lines : callable
+        ``lines(tag, k)``: the line of the k-th ``<link>`` / ``<joint>`` (0 when unknown).
     """
     if isinstance(path_or_text, str) and path_or_text.lstrip().startswith("<"):
         data: bytes | str = path_or_text  # already decoded: its declaration no longer applies
@@ -204,7 +214,17 @@ def _parse_joint(j: ET.Element, line: int) -> URDFJoint:
 
 
 def parse_urdf(path_or_text: Any) -> URDFDocument:
-    """Links and joints of a URDF, in file order, each checked."""
+    """Links and joints of a URDF, in file order, each checked.
+
+    Parameters
+    ----------
+    path_or_text : str or path-like
+        URDF text (starting with ``<``) or a file.
+
+    Returns
+    -------
+    URDFDocument
+    """
     root, lines = parse_xml(path_or_text)
     doc = _document(root, lines)
     return doc
@@ -303,6 +323,22 @@ def urdf_description(path_or_text: Any, base: str | None = None, tool: str | Non
     framekin-written file names, else the leaf at the end of the longest chain of
     movable joints (ties: the last such leaf in the file). Joints are ordered as in
     the file (mimic and fixed joints excluded).
+
+    Parameters
+    ----------
+    path_or_text : str or path-like
+        URDF text or a file.
+    base, tool : str, optional
+        Override the base (root link) and the tool.
+
+    Returns
+    -------
+    RobotDescription
+
+    Raises
+    ------
+    URDFError
+        For every malformed input, naming the element and, where known, the line.
     """
     doc = parse_urdf(path_or_text)
     root, children = _check_structure(doc)
@@ -367,7 +403,17 @@ def _origin(T: np.ndarray, where: str) -> str:
 def urdf_text(d: RobotDescription) -> str:
     """URDF text of a robot description. Names are XML-escaped; movable joints are written in
     ``joint_names`` order and the base and tool in a comment, so reading it back gives the same robot.
-    A revolute joint about a line off the frame origin gets a helper link ``<frame>__axis``."""
+    A revolute joint about a line off the frame origin gets a helper link ``<frame>__axis``.
+
+    Parameters
+    ----------
+    d : RobotDescription
+        E.g. ``robot.description``.
+
+    Returns
+    -------
+    str
+    """
     t = d.tree
     q = quoteattr
     out = [

@@ -37,13 +37,36 @@ CHUNK = 100_000
 
 
 def sample_joints(robot, n: int, seed: int = 0, chunk_index: int = 0) -> np.ndarray:
-    """``n`` configurations uniform within the limits (continuous joints: ±π), from ``rng([seed, chunk_index])``."""
+    """``n`` configurations uniform within the limits (continuous joints: ±π), from ``rng([seed, chunk_index])``.
+
+    Parameters
+    ----------
+    robot : Robot
+        The model (built once).
+    n : int
+    seed, chunk_index : int
+
+    Returns
+    -------
+    ndarray, shape (n, dof)
+    """
     lo, hi = robot.sampling_limits()
     return np.random.default_rng([seed, chunk_index]).uniform(lo, hi, size=(n, robot.dof))
 
 
 def grid_joints(robot, steps) -> np.ndarray:
-    """A regular grid over the limits: ``steps`` values per joint (an int or one per joint)."""
+    """A regular grid over the limits: ``steps`` values per joint (an int or one per joint).
+
+    Parameters
+    ----------
+    robot : Robot
+        The model (built once).
+    steps : int or sequence of int
+
+    Returns
+    -------
+    ndarray, shape (prod(steps), dof)
+    """
     lo, hi = robot.sampling_limits()
     steps = np.broadcast_to(np.asarray(steps, int), (robot.dof,))
     axes = [np.linspace(a, b, int(k)) for a, b, k in zip(lo, hi, steps)]
@@ -55,6 +78,14 @@ def manipulability(J: np.ndarray) -> np.ndarray:
 
     ``|det J|`` when square; for an arm with fewer joints than rows (``n < m``) the
     smaller Gram matrix ``JᵀJ`` is used, since ``J·Jᵀ`` is then singular by construction.
+
+    Parameters
+    ----------
+    J : ndarray, shape (..., m, n)
+
+    Returns
+    -------
+    ndarray, shape (...)
     """
     m, n = J.shape[-2:]
     if m == n:
@@ -64,7 +95,17 @@ def manipulability(J: np.ndarray) -> np.ndarray:
 
 
 def default_bounds(robot) -> tuple[np.ndarray, np.ndarray]:
-    """A cube around the base that holds every reachable tool position (sum of link offsets)."""
+    """A cube around the base that holds every reachable tool position (sum of link offsets).
+
+    Parameters
+    ----------
+    robot : Robot
+        The model (built once).
+
+    Returns
+    -------
+    lower, upper : ndarray, shape (3,)
+    """
     ch = robot.chain()
     reach = float(np.sum(np.linalg.norm(ch.consts[:, :3, 3], axis=1)))
     return np.full(3, -reach), np.full(3, reach)
@@ -85,6 +126,7 @@ class SparseCounts:
 
     @classmethod
     def of(cls, points: np.ndarray, w: np.ndarray, lower: np.ndarray, voxel: float, shape) -> SparseCounts:
+        """Voxels hit by ``points (n, 3)`` with values ``w (n,)`` on the grid ``lower + voxel·index``."""
         idx = np.floor((points - lower) / voxel).astype(np.int64)
         inside = np.all((idx >= 0) & (idx < shape), axis=1)
         flat = np.ravel_multi_index(idx[inside].T, shape)
@@ -99,6 +141,7 @@ class SparseCounts:
         return cls(flat[first], np.add.reduceat(counts, starts) if len(starts) else counts[:0], w[first], outside)
 
     def merge(self, other: SparseCounts) -> SparseCounts:
+        """The union of two chunks' voxels (counts added, best values kept)."""
         return SparseCounts._reduce(
             np.concatenate([self.index, other.index]),
             np.concatenate([self.counts, other.counts]),
@@ -119,6 +162,7 @@ class ReachabilityMap:
 
     @classmethod
     def empty(cls, lower, upper, voxel: float) -> ReachabilityMap:
+        """An empty map of the box ``[lower, upper)`` (m) with voxels of edge ``voxel`` (m)."""
         lower, upper = np.asarray(lower, float), np.asarray(upper, float)
         if voxel <= 0 or not np.all(upper > lower):
             raise KinematicsError(f"reachability map: voxel {voxel} must be > 0 and bounds {lower}..{upper} non-empty")
@@ -127,6 +171,7 @@ class ReachabilityMap:
 
     @property
     def shape(self) -> tuple[int, int, int]:
+        """Voxels along x, y, z."""
         return self.counts.shape
 
     def add(self, points: np.ndarray, w: np.ndarray) -> ReachabilityMap:
@@ -172,6 +217,7 @@ class ReachabilityMap:
 
     @classmethod
     def load(cls, path) -> ReachabilityMap:
+        """Read a map written by :meth:`save`."""
         with np.load(path) as z:
             return cls(z["lower"], float(z["voxel"]), z["counts"], z["best"], int(z["outside"]))
 
@@ -234,6 +280,23 @@ def reachability(
     ``q`` (a numpy or dask array ``(n, dof)``). With a dask array, or with
     ``use_dask=True`` for sampling, the result is a lazy ``dask.delayed`` object:
     call ``.compute()`` (on a ``distributed.Client`` if one is active).
+
+    Parameters
+    ----------
+    robot : Robot
+        The model (built once).
+    samples : int, optional
+    voxel : float
+        Voxel edge (m).
+    bounds : (lower, upper), optional
+    seed, chunk : int
+    q : array_like or dask array, shape (n, dof), optional
+    use_dask : bool
+    progress : bool, optional
+
+    Returns
+    -------
+    ReachabilityMap or dask.delayed
     """
     lower, upper = (
         default_bounds(robot) if bounds is None else (np.asarray(bounds[0], float), np.asarray(bounds[1], float))
@@ -290,6 +353,18 @@ def label(robot, q_log, frame: str | None = None, as_pose: bool = True):
     """TCP poses of a recorded joint log ``(n, dof)``: UR pose vectors ``(n, 6)`` (or 4×4s).
 
     A dask array gives a lazy dask array with the same chunks.
+
+    Parameters
+    ----------
+    robot : Robot
+        The model (built once).
+    q_log : array_like or dask array, shape (n, dof)
+    frame : str, optional
+    as_pose : bool
+
+    Returns
+    -------
+    ndarray, shape (n, 6) or (n, 4, 4)
     """
 
     def f(block):
@@ -314,6 +389,19 @@ def ik_batch(robot, targets, **options):
     """Numerical IK of many targets ``(n, 4, 4)``; returns ``(q (n, dof), success (n,))``.
 
     A dask array of targets is solved chunk by chunk, lazily.
+
+    Parameters
+    ----------
+    robot : Robot
+        The model (built once).
+    targets : array_like or dask array, shape (n, 4, 4)
+    **options
+        Passed to :func:`kinematics.ik.solve`.
+
+    Returns
+    -------
+    q : ndarray, shape (n, dof)
+    success : ndarray, shape (n,)
     """
 
     def solve(block):

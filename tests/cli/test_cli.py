@@ -223,3 +223,20 @@ def test_workspace_rejects_bad_numbers_and_names_the_real_file(tmp_path, capsys)
 def test_device_file_is_refused(capsys):
     assert main(["lookup", "/dev/zero", "a", "b"]) == 2
     assert "not a regular file" in capsys.readouterr().err
+
+
+def test_render_prints_no_vtk_noise(tmp_path):
+    import os
+
+    import pytest
+
+    pytest.importorskip("pyvista", reason="pictures need the viz extra")
+    env = dict(os.environ, DISPLAY=":99")  # a display that is not there: VTK would complain about it
+    out = subprocess.run(
+        [sys.executable, "-m", "framekin", "render", "ur3e", "-o", str(tmp_path / "a.png")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env=env,
+    )
+    assert out.returncode == 0 and out.stderr == "", out.stderr
