@@ -1,4 +1,4 @@
-"""Run the benchmarks: ``python -m bench [frames] [kinematics] [workspace] [--quick]``."""
+"""Run the benchmarks: ``python -m bench [frames] [buffer] [kinematics] [urdf] [workspace] [--quick]``."""
 
 from __future__ import annotations
 
@@ -7,7 +7,13 @@ import os
 import platform
 import sys
 
-SUITES = {"frames": "bench.frames_bench", "kinematics": "bench.kinematics_bench", "workspace": "bench.workspace_bench"}
+SUITES = {
+    "frames": "bench.frames_bench",
+    "buffer": "bench.buffer_bench",
+    "kinematics": "bench.kinematics_bench",
+    "urdf": "bench.urdf_bench",
+    "workspace": "bench.workspace_bench",
+}
 
 
 def main(argv: list[str]) -> int:

@@ -87,6 +87,24 @@ def parser() -> argparse.ArgumentParser:
     lk.add_argument("--json", action="store_true")
     lk.set_defaults(fn=cmd_frames.cmd_lookup)
 
+    ec = sub.add_parser(
+        "echo",
+        help="a transform from a ROS bag or tree file, like tf2_echo",
+        description="Prints translation (m), quaternion (x, y, z, w), RPY (rad) and the 4x4 "
+        "T_target_source at --time (default: the latest common time).",
+    )
+    ec.add_argument("source_file", metavar="BAG_OR_TREE", help="a ROS 1/2 bag (needs the ros extra) or a tree .json")
+    ec.add_argument("target", help="the frame to express the pose in")
+    ec.add_argument("source", help="the frame whose pose is wanted")
+    ec.add_argument("--time", type=float, help="seconds (the bag's header stamps)")
+    ec.add_argument("--json", action="store_true")
+    ec.set_defaults(fn=cmd_frames.cmd_echo)
+
+    vf = sub.add_parser("view-frames", help="draw the frames of a bag or tree file with each edge's rate and span")
+    vf.add_argument("source_file", metavar="BAG_OR_TREE")
+    vf.add_argument("-o", "--output", default="frames.dot", help=".dot (always written), .png, .pdf or .svg")
+    vf.set_defaults(fn=cmd_frames.cmd_view_frames)
+
     rd = sub.add_parser("render", help="PNG of an arm (framekin render ur5e q1..q6 -o arm.png) or a tree.json")
     rd.add_argument("what", help=ROBOT + ", or a tree .json file")
     rd.add_argument("q", nargs="*", type=float, help="joint values (rad; default all 0)")

@@ -37,3 +37,65 @@ def cmd_render(a) -> int:
     pl.close()
     print(f"wrote {os.path.abspath(out)}")
     return 0
+
+
+def load_buffer(path: str):
+    """A TransformBuffer from a ROS bag, or from a tree file (its edges static)."""
+    from frames import FrameTree, TransformBuffer
+
+    if path.endswith(".json"):
+        b = TransformBuffer(cache_time=None)
+        b.add_tree(FrameTree.load(path))
+        return b
+    return TransformBuffer.from_bag(path)
+
+
+def cmd_echo(a) -> int:
+    b = load_buffer(a.source_file)
+    t = a.time if a.time is not None else b.latest_common_time(a.target, a.source)
+    T = b.lookup(a.target, a.source, t)
+    print_pose(T, a.json, target=a.target, source=a.source, time=t)
+    return 0
+
+
+def frames_dot(b) -> str:
+    """Graphviz text of a buffer: one edge per child, labelled static or with its rate and time span."""
+    import json
+
+    lines = ["digraph frames {", "  rankdir=TB;", "  node [shape=box];"]
+    for e in b.edges():
+        if e["static"]:
+            label = "static"
+        else:
+            rate = f"{e['rate']:.4g} Hz" if e["rate"] else "1 sample"
+            label = f"{rate}\n{e['first']:.3f} .. {e['last']:.3f} s ({e['samples']} samples)"
+        lines.append(f"  {json.dumps(e['parent'])} -> {json.dumps(e['child'])} [label={json.dumps(label)}];")
+    lines.append("}")
+    return "\n".join(lines) + "\n"
+
+
+def cmd_view_frames(a) -> int:
+    import shutil
+    import subprocess
+
+    b = load_buffer(a.source_file)
+    text = frames_dot(b)
+    out = a.output
+    stem, ext = os.path.splitext(out)
+    dot_path = out if ext == ".dot" else stem + ".dot"
+    with open(dot_path, "w", encoding="utf-8") as fh:
+        fh.write(text)
+    if ext == ".dot":
+        print(f"wrote {os.path.abspath(dot_path)}")
+        return 0
+    if ext not in (".png", ".pdf", ".svg"):
+        raise ValueError(f"-o must end in .dot, .png, .pdf or .svg, got {out!r}")
+    exe = shutil.which("dot")
+    if exe is None:
+        raise RuntimeError(
+            f"Graphviz 'dot' is not installed (apt-get install graphviz); the graph text is in "
+            f"{os.path.abspath(dot_path)}"
+        )
+    subprocess.run([exe, f"-T{ext[1:]}", dot_path, "-o", out], check=True, capture_output=True, timeout=60)
+    print(f"wrote {os.path.abspath(out)} (and {os.path.abspath(dot_path)})")
+    return 0

@@ -1,4 +1,4 @@
-"""frames: homogeneous transforms of the seed chapter, rotations and named frame trees.
+"""frames: homogeneous transforms of the seed chapter, rotations, named frame trees and frames in time.
 
 Conventions: metres and radians; column vectors, ``p_A = T_A_B @ p_B``; the seed's
 row-vector matrices are the transposes (``M_seed == T.T``, see :mod:`frames.textbook`);
@@ -6,12 +6,16 @@ quaternions ``(x, y, z, w)``; UR pose vectors ``[x, y, z, rx, ry, rz]``.
 """
 
 from . import rotations, textbook, transforms
+from .buffer import TransformBuffer
 from .errors import (
+    ConnectivityError,
     CycleError,
     DuplicateFrameError,
+    ExtrapolationError,
     FrameError,
     FrameFileError,
     InvalidTransformError,
+    LookupTimeoutError,
     UnknownFrameError,
     UnknownJointError,
 )
@@ -44,6 +48,10 @@ from .tree import FrameTree
 
 __all__ = [
     "FrameTree",
+    "TransformBuffer",
+    "ConnectivityError",
+    "ExtrapolationError",
+    "LookupTimeoutError",
     "FrameError",
     "UnknownFrameError",
     "UnknownJointError",

@@ -51,3 +51,23 @@ class UnknownJointError(_UnknownName):
 
 class FrameFileError(FrameError, ValueError):
     """A tree file or dictionary that is corrupt, truncated or of the wrong form."""
+
+
+class ConnectivityError(FrameError, LookupError):
+    """Both frames exist but no chain of transforms joins them (at the requested time)."""
+
+
+class ExtrapolationError(FrameError, ValueError):
+    """A lookup before the first or after the last sample of an edge (or between none).
+
+    ``direction`` is ``"past"`` or ``"future"``; the message gives the requested time
+    and the span of the data.
+    """
+
+    def __init__(self, message: str, direction: str) -> None:
+        super().__init__(message)
+        self.direction = direction
+
+
+class LookupTimeoutError(FrameError, TimeoutError):
+    """``wait_for`` ran out of time before the transform became available."""

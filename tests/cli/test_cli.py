@@ -240,3 +240,45 @@ def test_render_prints_no_vtk_noise(tmp_path):
         env=env,
     )
     assert out.returncode == 0 and out.stderr == "", out.stderr
+
+
+def _bag(tmp_path):
+    import pytest
+
+    pytest.importorskip("rosbags", reason="the ros extra is installed by .ci/run")
+    from frames import TransformBuffer, rot_z
+
+    b = TransformBuffer(cache_time=None)
+    b.set_static("world", "odom", translation([1, 0, 0]))
+    t = np.linspace(0, 2, 21)
+    b.set_transform("odom", "base", translation(np.c_[t, 0 * t, 0 * t]) @ rot_z(t), t)
+    p = tmp_path / "tf_bag"
+    b.to_bag(p, "mcap")
+    return p
+
+
+def test_echo_a_bag_like_tf2_echo(tmp_path, capsys):
+    p = _bag(tmp_path)
+    assert main(["echo", str(p), "world", "base", "--time", "0.5", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    # at 0.5 s base is at x = 0.5 in odom, turned 0.5 rad: worked by hand
+    np.testing.assert_allclose(d["translation"], [1.5, 0, 0], atol=1e-9)
+    np.testing.assert_allclose(d["quaternion_xyzw"], [0, 0, np.sin(0.25), np.cos(0.25)], atol=1e-9)
+    np.testing.assert_allclose(d["rpy"], [0, 0, 0.5], atol=1e-9)
+    assert main(["echo", str(p), "world", "base"]) == 0  # latest common time: 2 s
+    assert "[3. 0. 0.]" in capsys.readouterr().out
+
+
+def test_view_frames(tmp_path, capsys):
+    import shutil
+
+    p = _bag(tmp_path)
+    assert main(["view-frames", str(p), "-o", str(tmp_path / "f.dot")]) == 0
+    text = (tmp_path / "f.dot").read_text()
+    assert '"world" -> "odom" [label="static"]' in text and "10 Hz" in text and "(21 samples)" in text
+    if shutil.which("dot"):  # .ci/run installs graphviz
+        assert main(["view-frames", str(p), "-o", str(tmp_path / "f.png")]) == 0
+        assert (tmp_path / "f.png").read_bytes()[:4] == b"\x89PNG"
+    else:
+        assert main(["view-frames", str(p), "-o", str(tmp_path / "f.png")]) == 2
+        assert "apt-get install graphviz" in capsys.readouterr().err

@@ -1,0 +1,845 @@
+"""TransformBuffer: frames that move in time, looked up with tf2's semantics, without ROS.
+
+Every child frame has one edge to a parent: static (:meth:`TransformBuffer.set_static`)
+or a time series of samples (:meth:`TransformBuffer.set_transform`, see
+:mod:`frames.time_cache`). ``lookup(target, source, time)`` is tf2's
+``lookupTransform``: ``T_target_source`` at ``time``, where ``time=None`` is the
+latest time at which every dynamic edge of the path has data (static edges do not
+limit it). An array of times gives ``(..., 4, 4)`` in one call: the path is walked
+once for all of them (split only where an edge changes parent or runs out of data
+inside the requested times).
+
+One lock guards the buffer; a condition variable wakes :meth:`wait_for` when data
+arrives. Any number of reader and writer threads may share a buffer.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import threading
+import time as _time
+from collections.abc import Iterable
+from typing import Any
+
+import numpy as np
+
+from ._backend import use_numba
+from ._checks import as_finite_array, check_rigid
+from .errors import (
+    ConnectivityError,
+    CycleError,
+    ExtrapolationError,
+    FrameError,
+    InvalidTransformError,
+    LookupTimeoutError,
+    UnknownFrameError,
+)
+from .rotations import _matrix_to_quat
+from .time_cache import EdgeCache
+
+__all__ = ["TransformBuffer"]
+
+_CHUNK = 2048  # times per walk of a batched lookup: ~16 KiB per temporary column
+MAX_DEPTH = 1000  # tf2's MAX_GRAPH_DEPTH: a walk longer than this means the data hold a loop
+_IDENTITY = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0)
+
+
+def _compose(a: Any, b: Any) -> Any:
+    """``a ∘ b`` for poses as ``(x, y, z, qx, qy, qz, qw)``: ``t = ta + R(qa)·tb``, ``q = qa·qb``.
+
+    Plain tuples, or numpy columns ``(7,)`` / ``(7, n)`` (then the result is an array): one formula
+    for one time and for many.
+    """
+    ax, ay, az, qx, qy, qz, qw = a
+    bx, by, bz, rx, ry, rz, rw = b
+    # R(qa)·tb via t' = tb + 2w(v × tb) + 2 v × (v × tb)
+    cx, cy, cz = qy * bz - qz * by, qz * bx - qx * bz, qx * by - qy * bx
+    cx, cy, cz = cx * 2.0, cy * 2.0, cz * 2.0
+    dx, dy, dz = qy * cz - qz * cy, qz * cx - qx * cz, qx * cy - qy * cx
+    out = (
+        ax + bx + qw * cx + dx,
+        ay + by + qw * cy + dy,
+        az + bz + qw * cz + dz,
+        qw * rx + qx * rw + qy * rz - qz * ry,
+        qw * ry - qx * rz + qy * rw + qz * rx,
+        qw * rz + qx * ry - qy * rx + qz * rw,
+        qw * rw - qx * rx - qy * ry - qz * rz,
+    )
+    if isinstance(a, tuple) and isinstance(b, tuple):
+        return out
+    return np.stack(out)
+
+
+def _inverse(a: Any) -> Any:
+    x, y, z, qx, qy, qz, qw = a
+    if isinstance(a, tuple):
+        return _compose((0.0, 0.0, 0.0, -qx, -qy, -qz, qw), (-x, -y, -z, 0.0, 0.0, 0.0, 1.0))
+    zero, one = np.zeros_like(x), np.ones_like(x)
+    return _compose(np.stack([zero, zero, zero, -qx, -qy, -qz, qw]), np.stack([-x, -y, -z, zero, zero, zero, one]))
+
+
+def _matrix(p: tuple) -> np.ndarray:
+    x, y, z, qx, qy, qz, qw = p
+    return np.array(
+        [
+            [1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qz * qw), 2 * (qx * qz + qy * qw), x],
+            [2 * (qx * qy + qz * qw), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qx * qw), y],
+            [2 * (qx * qz - qy * qw), 2 * (qy * qz + qx * qw), 1 - 2 * (qx * qx + qy * qy), z],
+            [0.0, 0.0, 0.0, 1.0],
+        ]
+    )
+
+
+def _matrices(v: np.ndarray) -> np.ndarray:
+    """Poses ``(n, 7)`` as 4×4s ``(n, 4, 4)`` (the same formulas as :func:`_matrix`)."""
+    x, y, z, qx, qy, qz, qw = v.T
+    T = np.zeros((len(v), 4, 4))
+    T[:, 0, 0], T[:, 0, 1], T[:, 0, 2] = 1 - 2 * (qy * qy + qz * qz), 2 * (qx * qy - qz * qw), 2 * (qx * qz + qy * qw)
+    T[:, 1, 0], T[:, 1, 1], T[:, 1, 2] = 2 * (qx * qy + qz * qw), 1 - 2 * (qx * qx + qz * qz), 2 * (qy * qz - qx * qw)
+    T[:, 2, 0], T[:, 2, 1], T[:, 2, 2] = 2 * (qx * qz - qy * qw), 2 * (qy * qz + qx * qw), 1 - 2 * (qx * qx + qy * qy)
+    T[:, :3, 3] = v[:, :3]
+    T[:, 3, 3] = 1.0
+    return T
+
+
+def _one_sample(T: Any, stamp: Any) -> tuple[float, tuple] | None:
+    """``(stamp, pose tuple)`` when ``T`` is one valid rigid 4×4 and ``stamp`` one finite number, else None
+    (the general, batched path then checks everything and says what is wrong)."""
+    if (
+        not isinstance(stamp, (float, int))
+        or isinstance(stamp, bool)
+        or not isinstance(T, np.ndarray)
+        or T.shape != (4, 4)
+        or T.dtype != np.float64
+    ):
+        return None
+    t = float(stamp)
+    (a, b, c, x), (d, e, f, y), (g, h, i, z), last = T.tolist()
+    if last != [0.0, 0.0, 0.0, 1.0] or not math.isfinite(t + x + y + z):
+        return None
+    tol = 1e-9  # frames._checks.ORTHONORMAL_TOL
+    if not (
+        abs(a * a + d * d + g * g - 1) <= tol
+        and abs(b * b + e * e + h * h - 1) <= tol
+        and abs(c * c + f * f + i * i - 1) <= tol
+        and abs(a * b + d * e + g * h) <= tol
+        and abs(a * c + d * f + g * i) <= tol
+        and abs(b * c + e * f + h * i) <= tol
+    ):
+        return None
+    if a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g) < 0:
+        return None  # a reflection: the general path says so
+    # Shepperd's method, as frames.rotations.matrix_to_quat: the largest of w, x, y, z from the diagonal
+    tr = a + e + i
+    k, best = 0, tr  # the first of equal candidates, as numpy's argmax
+    for kk, cand in ((1, a), (2, e), (3, i)):
+        if cand > best:
+            k, best = kk, cand
+    if k == 0:
+        r = math.sqrt(max(1.0 + tr, 0.0)) * 2
+        q = ((h - f) / r, (c - g) / r, (d - b) / r, r / 4)
+    elif k == 1:
+        r = math.sqrt(max(1.0 + a - e - i, 0.0)) * 2
+        q = (r / 4, (b + d) / r, (c + g) / r, (h - f) / r)
+    elif k == 2:
+        r = math.sqrt(max(1.0 - a + e - i, 0.0)) * 2
+        q = ((b + d) / r, r / 4, (f + h) / r, (c - g) / r)
+    else:
+        r = math.sqrt(max(1.0 - a - e + i, 0.0)) * 2
+        q = ((c + g) / r, (f + h) / r, r / 4, (d - b) / r)
+    if q[3] < 0:
+        q = (-q[0], -q[1], -q[2], -q[3])
+    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    return t, (x, y, z, q[0] / n, q[1] / n, q[2] / n, q[3] / n)
+
+
+class _Stop(Exception):
+    """A walk up the tree that cannot go on (no data at that time)."""
+
+    def __init__(self, error: ExtrapolationError) -> None:
+        self.error = error
+
+
+class TransformBuffer:
+    """Time-stamped frames with tf2's lookup semantics.
+
+    Parameters
+    ----------
+    cache_time : float or None
+        Seconds of history kept behind each edge's newest sample (tf2's cache time,
+        10 s by default). ``None`` keeps everything.
+    """
+
+    def __init__(self, cache_time: float | None = 10.0) -> None:
+        if cache_time is not None and not (isinstance(cache_time, (int, float)) and cache_time > 0):
+            raise FrameError(f"cache_time must be a positive number of seconds or None, got {cache_time!r}")
+        self.cache_time = None if cache_time is None else float(cache_time)
+        self._ids: dict[str, int] = {}
+        self._names: list[str] = []
+        self._static: dict[int, tuple[int, tuple]] = {}  # child -> (parent, pose)
+        self._dynamic: dict[int, EdgeCache] = {}
+        self._ever_parents: dict[int, set[int]] = {}
+        self._lock = threading.RLock()
+        self._changed = threading.Condition(self._lock)
+        self._robots: dict[int, Any] = {}
+
+    # ------------------------------------------------------------------ frames
+    def _id(self, name: str) -> int:
+        i = self._ids.get(name)
+        if i is None:
+            i = self._ids[name] = len(self._names)
+            self._names.append(name)
+        return i
+
+    def _known(self, name: str) -> int:
+        if not isinstance(name, str):
+            raise FrameError(f"frame names are strings, got {name!r}")
+        i = self._ids.get(name)
+        if i is None:
+            close = difflib.get_close_matches(name, self._names, n=3, cutoff=0.5)
+            raise UnknownFrameError(name, close or self._names)
+        return i
+
+    @property
+    def frames(self) -> list[str]:
+        """Every frame name the buffer has heard of."""
+        with self._lock:
+            return list(self._names)
+
+    def __contains__(self, name: object) -> bool:
+        return name in self._ids
+
+    def __repr__(self) -> str:
+        return (
+            f"TransformBuffer(frames={len(self._names)}, static={len(self._static)}, "
+            f"dynamic={len(self._dynamic)}, cache_time={self.cache_time})"
+        )
+
+    # ----------------------------------------------------------------- writing
+    @staticmethod
+    def _check_names(parent: str, child: str) -> None:
+        for what, n in (("parent", parent), ("child", child)):
+            if not isinstance(n, str) or not n:
+                raise FrameError(f"{what} frame must be a non-empty string, got {n!r}")
+        if parent == child:
+            raise CycleError(f"frame {child!r} cannot be its own parent")
+
+    @staticmethod
+    def _poses(T: Any, what: str) -> np.ndarray:
+        """``(n, 7)`` translations and quaternions of rigid, right-handed ``T (n, 4, 4)``."""
+        T = check_rigid(T, what, allow_reflection=False)
+        flat = T.reshape(-1, 4, 4)
+        return np.concatenate([flat[:, :3, 3], _matrix_to_quat(flat[:, :3, :3])], axis=1)
+
+    def set_transform(self, parent: str, child: str, T: Any, stamp: Any) -> int:
+        """Store ``T_parent_child`` at ``stamp`` (tf2's ``setTransform``).
+
+        Parameters
+        ----------
+        parent, child : str
+        T : array_like, shape (4, 4) or (n, 4, 4)
+            Rigid, right-handed poses of ``child`` in ``parent``.
+        stamp : float or array_like, shape (n,)
+            Seconds; finite.
+
+        Returns
+        -------
+        int
+            Samples stored (repeated stamps and samples older than the cache are not).
+
+        Raises
+        ------
+        InvalidTransformError, CycleError, FrameError
+            Nothing is stored when any sample is bad.
+        """
+        self._check_names(parent, child)
+        one = _one_sample(T, stamp)
+        if one is not None:
+            return self._insert_one(parent, child, one[0], one[1])
+        v = self._poses(T, f"transform {parent!r} -> {child!r}")
+        stamps = as_finite_array(stamp, f"stamp of {parent!r} -> {child!r}").reshape(-1)
+        if len(stamps) != len(v):
+            raise InvalidTransformError(f"transform {parent!r} -> {child!r}: {len(v)} poses but {len(stamps)} stamps")
+        order = np.argsort(stamps, kind="stable")
+        stamps, v = stamps[order], v[order]
+        with self._changed:
+            c, p = self._id(child), self._id(parent)
+            if c in self._static:
+                raise FrameError(
+                    f"frame {child!r} has a static parent {self._names[self._static[c][0]]!r}; "
+                    "it cannot also have time-stamped samples"
+                )
+            self._check_no_cycle(p, c, stamps)
+            cache = self._dynamic.get(c)
+            if cache is None:
+                cache = self._dynamic[c] = EdgeCache(child, self.cache_time)
+            if self.cache_time is not None and cache.stamps:  # tf2 drops data older than the cache window
+                keep = stamps >= cache.latest - self.cache_time
+                stamps, v = stamps[keep], v[keep]
+            kept = cache.insert(stamps, p, v) if len(stamps) else 0
+            self._ever_parents.setdefault(c, set()).add(p)
+            self._changed.notify_all()
+            return kept
+
+    def _insert_one(self, parent: str, child: str, t: float, value: tuple) -> int:
+        # The latency path of a live publisher: one checked sample, plain floats, no numpy.
+        with self._changed:
+            c, p = self._id(child), self._id(parent)
+            cache = self._dynamic.get(c)
+            if cache is None or p not in cache.parent_ids:  # a new edge or a new parent: the full checks
+                if c in self._static:
+                    raise FrameError(
+                        f"frame {child!r} has a static parent {self._names[self._static[c][0]]!r}; "
+                        "it cannot also have time-stamped samples"
+                    )
+                self._check_no_cycle(p, c, np.array([t]))
+                if cache is None:
+                    cache = self._dynamic[c] = EdgeCache(child, self.cache_time)
+                self._ever_parents.setdefault(c, set()).add(p)
+            if self.cache_time is not None and cache.stamps and t < cache.stamps[-1] - self.cache_time:
+                return 0
+            kept = cache.insert_one(t, p, value)
+            self._changed.notify_all()
+            return kept
+
+    def set_static(self, parent: str, child: str, T: Any) -> None:
+        """Store ``T_parent_child`` for every time (tf2's static transforms)."""
+        self._check_names(parent, child)
+        v = self._poses(T, f"static transform {parent!r} -> {child!r}")
+        if len(v) != 1:
+            raise InvalidTransformError(f"static transform {parent!r} -> {child!r}: expected one 4×4")
+        with self._changed:
+            c, p = self._id(child), self._id(parent)
+            if c in self._dynamic:
+                raise FrameError(f"frame {child!r} has time-stamped samples; it cannot also be static")
+            self._check_no_cycle(p, c, None)
+            self._static[c] = (p, tuple(v[0].tolist()))
+            self._ever_parents[c] = {p}
+            self._changed.notify_all()
+
+    def _check_no_cycle(self, parent: int, child: int, stamps: np.ndarray | None) -> None:
+        # Cheap first: can child be reached upwards from parent through any parent ever recorded?
+        seen, todo = set(), [parent]
+        while todo:
+            x = todo.pop()
+            if x == child:
+                break
+            if x not in seen:
+                seen.add(x)
+                todo.extend(self._ever_parents.get(x, ()))
+        else:
+            return
+        # Then exactly: at which of the new stamps (or ever, for a static edge) would it be its own ancestor?
+        times = [None] if stamps is None else stamps.tolist()
+        for t in times:
+            f: int | None = parent
+            depth = 0
+            while f is not None and depth < MAX_DEPTH:
+                if f == child:
+                    when = "" if t is None else f" at time {t:.6f}"
+                    raise CycleError(
+                        f"{self._names[child]!r} would be its own ancestor{when} (through {self._names[parent]!r})"
+                    )
+                f = self._parent_at(f, t)
+                depth += 1
+
+    def _parent_at(self, f: int, t: float | None) -> int | None:
+        s = self._static.get(f)
+        if s is not None:
+            return s[0]
+        c = self._dynamic.get(f)
+        if c is None or not c.stamps:
+            return None
+        if t is None:
+            return next(iter(c.parent_ids)) if len(c.parent_ids) == 1 else c.parents[-1]
+        return c.parent_at(t)
+
+    # ----------------------------------------------------------------- lookups
+    def _edge(self, f: int, t: float) -> tuple[int, tuple] | None:
+        """``(parent, T_parent_f)`` at ``t``; None for a root; _Stop where the edge has no data."""
+        s = self._static.get(f)
+        if s is not None:
+            return s
+        c = self._dynamic.get(f)
+        if c is None:
+            return None
+        got = c.at(t)
+        if got is None:
+            parent = self._names[c.parents[-1]] if c.parents else "?"
+            raise _Stop(c._extrapolation(t, parent))
+        return got
+
+    def _lookup_one(self, target: int, source: int, t: float) -> tuple:
+        if target == source:
+            return _IDENTITY
+        acc = {source: _IDENTITY}  # frame -> T_frame_source, up the source's chain
+        f, pose, stop = source, _IDENTITY, None
+        for _ in range(MAX_DEPTH):
+            try:
+                e = self._edge(f, t)
+            except _Stop as s:
+                stop = s.error
+                break
+            if e is None:
+                break
+            f, pose = e[0], _compose(e[1], pose)
+            if f == target:
+                return pose
+            acc[f] = pose
+        else:
+            raise CycleError(f"the transforms at time {t} form a loop through {self._names[f]!r}")
+        g, up = target, _IDENTITY  # T_g_target, up the target's chain
+        for _ in range(MAX_DEPTH):
+            if g in acc:
+                return _compose(_inverse(up), acc[g])
+            try:
+                e = self._edge(g, t)
+            except _Stop as s:
+                raise s.error from None
+            if e is None:
+                break
+            g, up = e[0], _compose(e[1], up)
+        if stop is not None:
+            raise stop
+        raise ConnectivityError(
+            f"frames {self._names[target]!r} and {self._names[source]!r} are not connected "
+            f"at time {t:.6f}: they belong to different trees"
+        )
+
+    def _lookup_times(self, target: int, source: int, t: np.ndarray, out: np.ndarray, idx: np.ndarray) -> None:
+        """Fill the columns ``out[:, idx]`` with ``T_target_source`` at the sorted times ``t[idx]``: one
+        walk for all of them, composed with the formulas of :meth:`_lookup_one`, column-wise.
+
+        A pose up a chain is kept as ``L ∘ base``: ``base`` holds the time-varying part (columns
+        ``(7, n)``, or a tuple while there is none), ``L`` the static edges above it (a tuple). Runs
+        of static edges so cost plain-float work only, and the columns are composed once per
+        dynamic edge.
+        """
+        tt = t[idx]
+        if target == source:
+            out[:, idx] = np.array(_IDENTITY)[:, None]
+            return
+        acc: dict[int, tuple[Any, tuple]] = {source: (_IDENTITY, _IDENTITY)}
+        stop: ExtrapolationError | None = None
+        f, base, L = source, _IDENTITY, _IDENTITY
+        for _ in range(MAX_DEPTH):
+            e = self._edge_times(f, tt)
+            if e is None:
+                break
+            if e[0] == "split":
+                self._split(target, source, t, out, idx, e[1])
+                return
+            if e[0] == "stop":
+                stop = e[1]
+                break
+            f = e[0]
+            if isinstance(e[1], tuple):
+                L = _compose(e[1], L)
+            else:  # a dynamic edge: fold the statics below it into the base
+                base, L = _compose(e[1], _compose(L, base)), _IDENTITY
+            if f == target:
+                self._put(out, idx, _compose(L, base))
+                return
+            acc[f] = (base, L)
+        g, up_base, up_L = target, _IDENTITY, _IDENTITY
+        for _ in range(MAX_DEPTH):
+            if g in acc:
+                base, L = acc[g]
+                M = _compose(_inverse(up_L), L)  # plain floats
+                self._put(out, idx, _compose(_inverse(up_base), _compose(M, base)))
+                return
+            e = self._edge_times(g, tt)
+            if e is None:
+                break
+            if e[0] == "split":
+                self._split(target, source, t, out, idx, e[1])
+                return
+            if e[0] == "stop":
+                raise e[1]
+            g = e[0]
+            if isinstance(e[1], tuple):
+                up_L = _compose(e[1], up_L)
+            else:
+                up_base, up_L = _compose(e[1], _compose(up_L, up_base)), _IDENTITY
+        if stop is not None:
+            raise stop
+        raise ConnectivityError(
+            f"frames {self._names[target]!r} and {self._names[source]!r} are not connected "
+            "at the requested times: they belong to different trees"
+        )
+
+    @staticmethod
+    def _put(out: np.ndarray, idx: np.ndarray, pose: Any) -> None:
+        out[:, idx] = np.asarray(pose)[:, None] if isinstance(pose, tuple) else pose
+
+    def _compiled(self, target: int, source: int, ts: np.ndarray, out: np.ndarray, order: np.ndarray) -> bool:
+        """The numba kernel, where one walk serves every time (each dynamic edge of the path has one parent
+        and data over the whole span); False leaves the call to the numpy path (and its error messages)."""
+        plan = self._plan(target, source, float(ts[0]), float(ts[-1]))
+        if plan is None:
+            return False
+        from ._buffer_kernel import lookup_sorted
+
+        src_ops, tgt_ops = plan
+        kinds: list[int] = []
+        args: list[int] = []
+        statics: list[tuple] = []
+        caches: list[EdgeCache] = []
+        for op in src_ops + tgt_ops:
+            if isinstance(op, EdgeCache):
+                kinds.append(1)
+                args.append(len(caches))
+                caches.append(op)
+            else:
+                kinds.append(0)
+                args.append(len(statics))
+                statics.append(op)
+        rows = [c.rows() for c in caches]
+        offsets = np.cumsum([0] + [len(r) for r in rows])
+        stamps = np.concatenate([c.arrays()[0] for c in caches]) if caches else np.zeros(1)
+        values = np.concatenate(rows) if caches else np.zeros((1, 7))
+        lookup_sorted(
+            ts,
+            order,
+            np.array(kinds, np.int64),
+            np.array(args, np.int64),
+            np.array(statics).reshape(-1, 7) if statics else np.zeros((1, 7)),
+            stamps,
+            values,
+            offsets.astype(np.int64),
+            len(src_ops),
+            out,
+        )
+        return True
+
+    def _plan(self, target: int, source: int, t0: float, t1: float) -> tuple[list, list] | None:
+        """The edges from the source and from the target up to their common ancestor, when the same for
+        every time in ``[t0, t1]``; None otherwise."""
+
+        def up(f: int):
+            s = self._static.get(f)
+            if s is not None:
+                return s[0], s[1]
+            c = self._dynamic.get(f)
+            if c is None:
+                return None
+            if len(c.parent_ids) != 1 or not c.stamps or t0 < c.earliest or t1 > c.latest:
+                return False
+            return c.parents[0], c
+
+        pos, src, f = {source: 0}, [], source
+        for _ in range(MAX_DEPTH):
+            e = up(f)
+            if e is None or e is False:
+                break
+            src.append(e[1])
+            f = e[0]
+            if f in pos:
+                return None  # a loop in the data: the numpy path reports it
+            pos[f] = len(src)
+        tgt: list[Any] = []
+        g = target
+        for _ in range(MAX_DEPTH):
+            if g in pos:
+                return src[: pos[g]], tgt
+            e = up(g)
+            if not e:
+                return None
+            tgt.append(e[1])
+            g = e[0]
+        return None
+
+    def _split(
+        self, target: int, source: int, t: np.ndarray, out: np.ndarray, idx: np.ndarray, key: np.ndarray
+    ) -> None:
+        for k in np.unique(key):  # each group is uniform on the edge that split it
+            self._lookup_times(target, source, t, out, idx[key == k])
+
+    def _edge_times(self, f: int, tt: np.ndarray) -> Any:
+        """``(parent, pose columns)`` of the edge into ``f`` at times ``tt``; ``("split", key)`` where the
+        times need different walks; ``("stop", error)`` where none has data; None for a root."""
+        s = self._static.get(f)
+        if s is not None:
+            return s
+        c = self._dynamic.get(f)
+        if c is None:
+            return None
+        ok, parents, values = c.at_times(tt)
+        key = np.where(ok, parents, -1)
+        if key.min() != key.max():
+            return ("split", key)  # some times lack data, or the parent changes: one walk per group
+        if not ok[0]:
+            return ("stop", c._extrapolation(float(tt[0]), self._names[c.parents[-1]] if c.parents else "?"))
+        return int(parents[0]), values
+
+    def lookup(
+        self, target: str, source: str, time: Any = None, *, source_time: Any = None, fixed: str | None = None
+    ) -> np.ndarray:
+        """``T_target_source`` at ``time`` (tf2's ``lookupTransform``).
+
+        Parameters
+        ----------
+        target, source : str
+            ``p_target = lookup(target, source) @ p_source`` (tf2's argument order).
+        time : float or array_like, optional
+            Seconds. ``None``: the latest time every dynamic edge of the path has data.
+            An array of times ``(...)`` gives ``(..., 4, 4)``.
+        source_time : float or array_like, optional
+            With ``fixed``: tf2's time travel, ``T_target_fixed(time) @ T_fixed_source(source_time)``.
+        fixed : str, optional
+            A frame that does not move between the two times (e.g. ``"odom"``, ``"world"``).
+
+        Returns
+        -------
+        ndarray, shape (4, 4) or (..., 4, 4)
+
+        Raises
+        ------
+        UnknownFrameError, ConnectivityError, ExtrapolationError
+        """
+        if (source_time is None) != (fixed is None):
+            raise FrameError("time travel needs both source_time and fixed")
+        with self._lock:
+            if fixed is not None:
+                A = self.lookup(target, fixed, time)
+                B = self.lookup(fixed, source, source_time)
+                return A @ B
+            tid, sid = self._known(target), self._known(source)
+            if time is None:
+                time = self._latest_common(tid, sid)
+            if isinstance(time, (int, float)) and not isinstance(time, bool):
+                if not math.isfinite(time):
+                    raise FrameError(f"lookup time must be finite, got {time!r}")
+                return _matrix(self._lookup_one(tid, sid, float(time)))
+            t = as_finite_array(time, "lookup time")
+            if t.ndim == 0:
+                return _matrix(self._lookup_one(tid, sid, float(t)))
+            flat = t.reshape(-1)
+            order = np.argsort(flat, kind="stable")  # sorted times: one pass through each edge's samples
+            ts = flat[order]
+            out = np.empty((len(flat), 4, 4))
+            if len(flat) and use_numba() and self._compiled(tid, sid, ts, out, order):
+                return out.reshape(t.shape + (4, 4))
+            cols = np.empty((7, min(len(flat), _CHUNK)))
+            for s in range(0, len(flat), _CHUNK):  # chunks keep the temporaries in cache
+                e = min(len(flat), s + _CHUNK)
+                self._lookup_times(tid, sid, ts[s:e], cols, np.arange(e - s))
+                out[order[s:e]] = _matrices(cols[:, : e - s].T)
+            return out.reshape(t.shape + (4, 4))
+
+    def can_transform(
+        self, target: str, source: str, time: Any = None, *, source_time: Any = None, fixed: str | None = None
+    ) -> bool:
+        """True when :meth:`lookup` with the same arguments would succeed."""
+        try:
+            self.lookup(target, source, time, source_time=source_time, fixed=fixed)
+        except (UnknownFrameError, ConnectivityError, ExtrapolationError, CycleError):
+            return False
+        return True
+
+    def latest_common_time(self, target: str, source: str) -> float:
+        """The latest time at which every dynamic edge between the frames has data (tf2's ``time 0``).
+
+        A path of static edges only gives 0.0 (they hold at every time).
+        """
+        with self._lock:
+            return self._latest_common(self._known(target), self._known(source))
+
+    def _latest_common(self, target: int, source: int) -> float:
+        if target == source:
+            c = self._dynamic.get(source)
+            return c.latest if c is not None and c.stamps else 0.0
+        chain: dict[int, float] = {}  # frame -> min latest stamp from the source up to it
+        f, latest = source, math.inf
+        for _ in range(MAX_DEPTH):
+            chain[f] = latest
+            p = self._latest_parent(f)
+            if p is None:
+                break
+            f, latest = p[0], min(latest, p[1])
+        g, latest_t = target, math.inf
+        for _ in range(MAX_DEPTH):
+            if g in chain:
+                common = min(latest_t, chain[g])
+                return 0.0 if common == math.inf else common
+            p = self._latest_parent(g)
+            if p is None:
+                break
+            g, latest_t = p[0], min(latest_t, p[1])
+        raise ConnectivityError(
+            f"frames {self._names[target]!r} and {self._names[source]!r} are not connected: "
+            "they belong to different trees"
+        )
+
+    def _latest_parent(self, f: int) -> tuple[int, float] | None:
+        s = self._static.get(f)
+        if s is not None:
+            return s[0], math.inf
+        c = self._dynamic.get(f)
+        if c is None or not c.stamps:
+            return None
+        return c.parents[-1], c.latest
+
+    def wait_for(self, target: str, source: str, time: Any = None, timeout: float = 1.0) -> np.ndarray:
+        """Block until ``lookup(target, source, time)`` can be answered, then return it.
+
+        Wakes on every new sample (a condition variable, no polling).
+
+        Raises
+        ------
+        LookupTimeoutError
+            After ``timeout`` seconds without an answer; says why the last try failed.
+        """
+        deadline = _time.monotonic() + timeout
+        with self._changed:
+            while True:
+                try:
+                    return self.lookup(target, source, time)
+                except (UnknownFrameError, ConnectivityError, ExtrapolationError) as exc:
+                    left = deadline - _time.monotonic()
+                    if left <= 0:
+                        raise LookupTimeoutError(
+                            f"no transform {target!r} <- {source!r} at time {time} within {timeout} s (last: {exc})"
+                        ) from None
+                    self._changed.wait(left)
+
+    # --------------------------------------------------------- trees and robots
+    def add_tree(self, tree: Any, parent: str | None = None) -> None:
+        """Add a :class:`~frames.FrameTree`'s edges (at its stored joint values) as static ones.
+
+        With ``parent``, the tree's root hangs under that frame (identity pose).
+        """
+        with self._lock:
+            if parent is not None and parent != tree.root:
+                self.set_static(parent, tree.root, np.eye(4))
+            for name in tree.parent_first():
+                p = tree.parent(name)
+                self.set_static(p, name, tree.lookup(p, name))
+
+    def add_robot(self, robot: Any, parent: str | None = None, pose: Any = None) -> None:
+        """Publish a robot's frames (ROS's robot_state_publisher): fixed edges static, joint edges
+        from :meth:`set_joints`. With ``parent`` the robot's root frame hangs under it at ``pose``."""
+        tree = robot.tree
+        with self._lock:
+            if parent is not None:
+                self.set_static(parent, tree.root, np.eye(4) if pose is None else pose)
+            moving = []
+            for name in tree.parent_first():
+                j = tree.joint(name)
+                if j is None or j.dof == 0:
+                    self.set_static(tree.parent(name), name, tree.pose(name))
+                else:
+                    moving.append((name, tree.parent(name), tree.pose(name), j, robot._index_of(j)))
+            self._robots[id(robot)] = moving
+
+    def set_joints(self, robot: Any, q: Any, stamp: Any) -> None:
+        """Store every moving link frame of ``robot`` (added with :meth:`add_robot`) at joint values
+        ``q (dof,)`` or ``(n, dof)`` and stamps ``(n,)``."""
+        moving = self._robots.get(id(robot))
+        if moving is None:
+            raise FrameError(f"robot {getattr(robot, 'name', robot)!r} was not added: call add_robot first")
+        qq = robot.check_q(q).reshape(-1, robot.dof)
+        stamps = as_finite_array(stamp, "stamp").reshape(-1)
+        if len(stamps) != len(qq):
+            raise InvalidTransformError(f"{len(qq)} joint vectors but {len(stamps)} stamps")
+        with self._lock:
+            for name, parent, P, joint, (i, mult, off) in moving:
+                self.set_transform(parent, name, P @ joint.transform(qq[:, i] * mult + off), stamps)
+
+    def snapshot(self, time: float | None = None, root: str | None = None):
+        """A :class:`~frames.FrameTree` of every frame that has data at ``time`` (default: the newest).
+
+        ``root`` picks the tree when the buffer holds several.
+        """
+        from .tree import FrameTree
+
+        with self._lock:
+            if time is None:
+                stamps = [c.latest for c in self._dynamic.values() if c.stamps]
+                time = min(stamps) if stamps else 0.0
+            parent_of: dict[int, tuple[int, tuple]] = {}
+            for f in range(len(self._names)):
+                try:
+                    e = self._edge(f, float(time))
+                except _Stop:
+                    continue
+                if e is not None:
+                    parent_of[f] = e
+            roots = sorted({p for p, _ in parent_of.values() if p not in parent_of})
+            if root is None:
+                if len(roots) != 1:
+                    raise FrameError(
+                        f"the buffer holds {len(roots)} trees at time {time} (roots "
+                        f"{[self._names[r] for r in roots]}); pass root="
+                    )
+                r = roots[0]
+            else:
+                r = self._known(root)
+            tree = FrameTree(self._names[r])
+            children: dict[int, list[int]] = {}
+            for c, (p, _) in parent_of.items():
+                children.setdefault(p, []).append(c)
+            todo = [r]
+            while todo:
+                p = todo.pop()
+                for c in children.get(p, []):
+                    tree.add_frame(self._names[c], self._names[p], _matrix(parent_of[c][1]))
+                    todo.append(c)
+            return tree
+
+    # ------------------------------------------------------------- inspection
+    def edges(self) -> Iterable[dict]:
+        """One record per edge: child, parent(s), static or not, sample count, time span and rate (Hz)."""
+        with self._lock:
+            for c, (p, _) in self._static.items():
+                yield {
+                    "child": self._names[c],
+                    "parent": self._names[p],
+                    "static": True,
+                    "samples": 1,
+                    "first": None,
+                    "last": None,
+                    "rate": None,
+                }
+            for c, cache in self._dynamic.items():
+                n = len(cache.stamps)
+                span = cache.latest - cache.earliest if n else 0.0
+                yield {
+                    "child": self._names[c],
+                    "parent": self._names[cache.parents[-1]] if n else None,
+                    "parents": sorted(self._names[p] for p in cache.parent_ids),
+                    "static": False,
+                    "samples": n,
+                    "first": cache.earliest if n else None,
+                    "last": cache.latest if n else None,
+                    "rate": (n - 1) / span if span > 0 else None,
+                }
+
+    def samples(self, child: str) -> tuple[np.ndarray, list[str], np.ndarray]:
+        """The stored samples of a dynamic edge: stamps ``(n,)``, parent names, poses ``(n, 4, 4)``."""
+        with self._lock:
+            c = self._dynamic.get(self._known(child))
+            if c is None:
+                raise FrameError(f"frame {child!r} has no time-stamped samples")
+            stamps, parents, values = c.arrays()
+            return stamps.copy(), [self._names[p] for p in parents.tolist()], _matrices(values.T)
+
+    def statics(self) -> list[tuple[str, str, np.ndarray]]:
+        """``(parent, child, T_parent_child)`` of every static edge."""
+        with self._lock:
+            return [(self._names[p], self._names[c], _matrix(v)) for c, (p, v) in self._static.items()]
+
+    # ------------------------------------------------------------------ bags
+    @classmethod
+    def from_bag(cls, path: Any, cache_time: float | None = None) -> TransformBuffer:
+        """Read ``/tf`` and ``/tf_static`` of a ROS 2 (MCAP, sqlite3) or ROS 1 bag (extra ``ros``)."""
+        from .rosbag import read_bag
+
+        return read_bag(path, cls(cache_time))
+
+    def to_bag(self, path: Any, storage: str = "mcap") -> None:
+        """Write the buffer as ``/tf`` and ``/tf_static``; ``storage``: ``mcap``, ``sqlite3`` or ``ros1``."""
+        from .rosbag import write_bag
+
+        write_bag(self, path, storage)
