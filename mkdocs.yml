@@ -11,6 +11,7 @@ nav:
   - Conventions: conventions.md
   - The seed chapter: seed.md
   - Frames: frames.md
+  - Frames in time: time.md
   - Kinematics: kinematics.md
   - Drivers: drivers.md
   - Command line: cli.md
