@@ -35,10 +35,14 @@ class Comparison:
 class MonitorSummary:
     """What :meth:`URDriver.monitor` measured."""
 
-    rows: int = 0
-    rejected: int = 0
-    gaps: int = 0
+    rows: int = 0  #: ok rows: one per controller package received
+    stale: int = 0  #: readings of a package already received
+    backward: int = 0  #: readings whose timestamp ran backwards
+    bad: int = 0  #: non-finite or absurd readings
+    gaps: int = 0  #: outages (each one gap row, with its duration)
+    lost: int = 0  #: scheduled readings that fell into outages
     reconnects: int = 0
+    interrupted: bool = False
     position_error_max: float = math.nan
     position_error_mean: float = math.nan
     position_error_p95: float = math.nan
@@ -72,8 +76,34 @@ def _open(out) -> tuple[str, str]:
     return out, out
 
 
+def _status_of(driver, pkg: dict, last_ts: float | None) -> str:
+    """``ok``, or why the reading is not one: ``stale`` (a package already received), ``backward``,
+    ``bad`` (non-finite or absurd values)."""
+    ts = float(pkg["timestamp"])
+    if last_ts is not None and ts == last_ts:
+        return f"stale (timestamp {ts} already received)"
+    if last_ts is not None and ts < last_ts:
+        return f"backward (timestamp {ts} < {last_ts})"
+    try:
+        driver.compare(pkg)
+    except DriverDataError as exc:
+        return f"bad ({exc})"
+    return "ok"
+
+
 def run_monitor(driver, duration: float, rate: float, out, max_retries: int, backoff, stale_after: float):
-    """The loop behind :meth:`drivers.ur.URDriver.monitor` (see there); returns its :class:`MonitorSummary`."""
+    """The loop behind :meth:`drivers.ur.URDriver.monitor` (see there); returns its :class:`MonitorSummary`.
+
+    One ``ok`` row per controller package received (a package read twice is a ``stale`` row, not
+    data), one ``gap`` row per outage with its duration, rows with backward timestamps or absurd
+    values marked as such. After a reconnect the schedule resumes from the wall clock: no catch-up
+    burst. The summary is written beside the file (``.summary.json``) however the loop ends,
+    SIGINT and SIGTERM included.
+    """
+    import json
+    import signal
+    import threading
+
     csv_path, final = _open(out)
     summary = MonitorSummary(path=final)
     period = 1.0 / rate
@@ -82,54 +112,92 @@ def run_monitor(driver, duration: float, rate: float, out, max_retries: int, bac
     w.writerow(COLUMNS)
     fh.flush()
     nan_row = [float("nan")] * (len(COLUMNS) - 3)
-    last_ts, last_change = None, time.monotonic()
+    last_ts: float | None = None
+    last_new = time.monotonic()
     t0 = time.monotonic()
     next_t = t0
+    old_term = None
+    if threading.current_thread() is threading.main_thread():  # SIGTERM ends the loop like Ctrl-C does
+
+        def _term(signum, frame):
+            raise KeyboardInterrupt
+
+        old_term = signal.signal(signal.SIGTERM, _term)
+
+    def outage(why: str) -> None:
+        nonlocal last_ts, last_new, next_t
+        start = time.monotonic()
+        try:
+            _reconnect(driver, max_retries, backoff, summary)
+        finally:
+            lost = time.monotonic() - start
+            summary.gaps += 1
+            summary.lost += int(lost / period)
+            w.writerow([start - t0, f"gap ({why}; {lost:.3f} s)", float("nan"), *nan_row])
+            fh.flush()
+        last_ts, last_new = None, time.monotonic()  # a restarted controller may start its clock again
+        next_t = time.monotonic()  # resume on the wall clock: no burst of catch-up readings
+
     try:
         while time.monotonic() - t0 < duration:
             now = time.monotonic()
             try:
-                r = driver.receive
-                connected = bool(r.isConnected()) if hasattr(r, "isConnected") else True
-                ts = float(r.getTimestamp())
-                if ts != last_ts:
-                    last_ts, last_change = ts, now
-                stale = now - last_change > stale_after
-                if not connected or stale:
-                    why = (
-                        "disconnected"
-                        if not connected
-                        else f"stale: timestamp {ts} unchanged for {now - last_change:.2f} s"
-                    )
-                    w.writerow([now - t0, f"gap ({why})", ts, *nan_row])
-                    fh.flush()
-                    summary.gaps += 1
-                    _reconnect(driver, max_retries, backoff, summary)
-                    last_change = time.monotonic()
-                    continue
-                c = driver.compare()
-                w.writerow([now - t0, "ok", *c.row()])
-                summary.rows += 1
+                pkg = driver.read_package()
             except DriverDataError as exc:
-                w.writerow([now - t0, f"rejected ({exc})", float("nan"), *nan_row])
-                summary.rejected += 1
-            except DriverConnectionError:
-                w.writerow([now - t0, "gap (connection error)", float("nan"), *nan_row])
-                fh.flush()
-                summary.gaps += 1
-                _reconnect(driver, max_retries, backoff, summary)
+                w.writerow([now - t0, f"bad ({exc})", float("nan"), *nan_row])
+                summary.bad += 1
+            except DriverConnectionError as exc:
+                outage(f"connection error: {exc}")
                 continue
+            else:
+                if not pkg.get("connected", True):
+                    outage("disconnected")
+                    continue
+                status = _status_of(driver, pkg, last_ts)
+                if status.startswith("stale") and now - last_new > stale_after:
+                    outage(f"no new package for {now - last_new:.2f} s")
+                    continue
+                row = _row(driver, pkg)
+                w.writerow([now - t0, status, *row])
+                if status == "ok":
+                    summary.rows += 1
+                    last_ts, last_new = float(pkg["timestamp"]), now
+                elif status.startswith("stale"):
+                    summary.stale += 1
+                elif status.startswith("backward"):
+                    summary.backward += 1
+                else:
+                    summary.bad += 1
             fh.flush()  # every row reaches the disk before the next reading
             next_t += period
             time.sleep(max(0.0, next_t - time.monotonic()))
+    except KeyboardInterrupt:
+        summary.notes.append("interrupted")
+        summary.interrupted = True
     finally:
+        if old_term is not None:
+            signal.signal(signal.SIGTERM, old_term)
         fh.close()
         data = read_monitor(csv_path)
         summarize(data, summary)
         if final != csv_path:
             np.savez(final, **data)  # type: ignore[arg-type]  # numpy's stub mistypes **arrays
             os.unlink(csv_path)
+        with open(os.path.splitext(final)[0] + ".summary.json", "w", encoding="utf-8") as sf:
+            json.dump(summary.as_dict(), sf, indent=1, default=float)
     return summary
+
+
+def _row(driver, pkg: dict) -> list:
+    """The CSV columns after ``time`` and ``status`` for a package (NaN where a value is unusable)."""
+    ts = float(pkg["timestamp"])
+    try:
+        return driver.compare(pkg).row()
+    except DriverDataError:
+        nan = float("nan")
+        q = list(pkg.get("actual_q") or [nan] * 6)[:6]
+        q = [float(x) for x in q] + [nan] * (6 - len(q))
+        return [ts, *q, *([nan] * (len(COLUMNS) - 3 - 6))]
 
 
 def _reconnect(driver, max_retries: int, backoff, summary: MonitorSummary) -> None:

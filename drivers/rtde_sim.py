@@ -13,6 +13,7 @@ malformed package, or never answer at all).
 from __future__ import annotations
 
 import contextlib
+import logging
 import os
 import select
 import socket
@@ -29,6 +30,8 @@ from . import rtde_protocol as rp
 from .rtde_protocol import MessageType as MT
 
 __all__ = ["RTDESimulator", "load_trajectory", "free_loopback_host"]
+
+_LOG = logging.getLogger("framekin.sim")
 
 HOME = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
 
@@ -125,6 +128,8 @@ class RTDESimulator:
         silent: bool = False,
         controller_version: Sequence[int] = (5, 15, 0, 0),
         seed: int = 0,
+        log_path: str | os.PathLike | None = None,
+        max_frequency: float | None = None,
     ) -> None:
         from kinematics import ur
 
@@ -138,6 +143,10 @@ class RTDESimulator:
         self.trajectory_rate = trajectory_rate
         self.noise = noise
         self.drop_after, self.stall_after, self.malformed_after = drop_after, stall_after, malformed_after
+        # e-Series controllers stream at up to 500 Hz, CB3 at 125 Hz (UR's RTDE guide)
+        name = getattr(self.robot, "model_name", "ur5e")
+        self.max_frequency = max_frequency or (500.0 if name.endswith("e") or name in ("ur20", "ur30") else 125.0)
+        self._log = None if log_path is None else open(log_path, "a", encoding="utf-8")  # noqa: SIM115
         self.silent = silent
         self.controller_version = tuple(int(x) for x in controller_version)
         self._rng = np.random.default_rng(seed)
@@ -186,7 +195,7 @@ class RTDESimulator:
         s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
         s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         s.bind((self.host, self.port))
-        s.listen(8)
+        s.listen(socket.SOMAXCONN)  # many idle clients must not queue behind each other
         s.settimeout(0.1)
         self._sock = s
         self._t0 = time.monotonic()
@@ -241,6 +250,10 @@ class RTDESimulator:
             self._threads.append(th)
 
     def _serve(self, conn: socket.socket) -> None:
+        try:
+            peer = "{}:{}".format(*conn.getpeername()[:2])
+        except OSError:
+            peer = "?"
         recipe: list[str] = []
         period = 1 / 125.0
         streaming = False
@@ -248,7 +261,7 @@ class RTDESimulator:
         next_t = time.monotonic()
         try:
             while not self._stop.is_set():
-                timeout = max(0.0, next_t - time.monotonic()) if streaming else 0.05
+                timeout = max(0.0, next_t - time.monotonic()) if streaming else 0.25
                 ready, _, _ = select.select([conn], [], [], timeout)
                 if ready:
                     msg = rp.read_message(conn)
@@ -262,9 +275,16 @@ class RTDESimulator:
                     elif kind == MT.GET_URCONTROL_VERSION:
                         conn.sendall(rp.pack(MT.GET_URCONTROL_VERSION, struct.pack(">IIII", *self.controller_version)))
                     elif kind == MT.CONTROL_PACKAGE_SETUP_OUTPUTS:
+                        if len(body) < 8:
+                            raise ValueError(f"output setup of {len(body)} bytes, expected a frequency and names")
                         freq = struct.unpack(">d", body[:8])[0]
-                        period = 1.0 / freq if freq > 0 else 1 / 125.0
                         recipe = [n for n in body[8:].decode().split(",") if n]
+                        if not (0 < freq <= self.max_frequency):  # the controller refuses such a recipe
+                            _LOG.info("%s: refused output frequency %g Hz (1..%g)", peer, freq, self.max_frequency)
+                            recipe = []
+                            conn.sendall(rp.pack(MT.CONTROL_PACKAGE_SETUP_OUTPUTS, b"\x00"))
+                            continue
+                        period = 1.0 / freq
                         types = [rp.OUTPUTS.get(n, "NOT_FOUND") for n in recipe]
                         conn.sendall(rp.pack(MT.CONTROL_PACKAGE_SETUP_OUTPUTS, b"\x01" + ",".join(types).encode()))
                     elif kind == MT.CONTROL_PACKAGE_SETUP_INPUTS:
@@ -293,13 +313,20 @@ class RTDESimulator:
                     conn.sendall(struct.pack(">HB", 3 + 5, MT.DATA_PACKAGE) + b"\x01\xff\xff\xff\xff")
                     sent += 1
                     continue
-                conn.sendall(self._package(recipe, time.monotonic() - self._t0))
+                t_pkg = time.monotonic() - self._t0
+                conn.sendall(self._package(recipe, t_pkg))
                 sent += 1
                 self.packages_sent += 1
+                if self._log is not None:
+                    self._log.write(f"{t_pkg!r}\n")
+                    self._log.flush()
                 next_t += period
                 if next_t < time.monotonic() - 0.5:  # fell far behind (a paused debugger): resync
                     next_t = time.monotonic()
         except OSError:
+            return
+        except Exception as exc:  # a malformed client message: one line, this client only
+            _LOG.warning("%s: closed, bad client message (%s: %s)", peer, type(exc).__name__, exc)
             return
         finally:
             with contextlib.suppress(OSError):

@@ -6,29 +6,30 @@ comparisons to CSV or NPZ, reconnecting (with bounded backoff) when the robot
 drops the connection, and flushing every row as it goes.
 
 ur_rtde's C++ client blocks without a timeout on a host that accepts and never
-answers, and holds Python's lock while it does, so no thread can rescue it.
-Before every connect the driver therefore makes its own RTDE handshake (a
-protocol-version request) with a timeout, and only then hands over to ur_rtde.
+answers, and holds Python's lock while it does, so no thread can rescue it. So
+the driver makes its own RTDE handshake with one deadline
+(:mod:`drivers.rtde_probe`), and ur_rtde's interface lives in a worker process
+(:mod:`drivers.rtde_worker`) that is killed when a call misses its deadline.
 """
 
 from __future__ import annotations
 
 import contextlib
-import socket
-import struct
+import time
 
 import numpy as np
 
 from frames.rotations import matrix_to_pose, pose_error, pose_to_matrix
 
-from . import rtde_protocol as rp
 from .errors import DriverConnectionError, DriverDataError, MissingDependencyError
 from .monitor import COLUMNS, Comparison, MonitorSummary, run_monitor
-from .rtde_protocol import MessageType as MT
+from .rtde_probe import RTDE_PORT, probe
+from .rtde_worker import ReceiveWorker
 
 __all__ = ["URDriver", "Comparison", "MonitorSummary", "COLUMNS", "probe", "RECEIVE_VARIABLES", "RTDE_PORT"]
 
-RTDE_PORT = 30004
+ABSURD = 1e3  # |value| beyond this is no reading of an arm (metres, radians)
+Q_ABSURD = 4 * np.pi  # UR joints turn ±2π; more than 2π beyond that is no reading
 RECEIVE_VARIABLES = [
     "timestamp",
     "actual_q",
@@ -38,51 +39,6 @@ RECEIVE_VARIABLES = [
     "robot_mode",
     "safety_mode",
 ]
-
-
-def probe(host: str, port: int = RTDE_PORT, timeout: float = 2.0) -> None:
-    """Check that an RTDE server answers at ``host:port`` within ``timeout`` s, or raise.
-
-    Parameters
-    ----------
-    host : str
-    port : int
-    timeout : float
-        Seconds.
-
-    Raises
-    ------
-    DriverConnectionError
-    """
-    where = f"{host}:{port}"
-    try:
-        s = socket.create_connection((host, port), timeout=timeout)
-    except ConnectionRefusedError:
-        raise DriverConnectionError(
-            f"nothing is listening at {where} (connection refused): check that the robot "
-            "is on, the IP address is right and RTDE is enabled"
-        ) from None
-    except TimeoutError:
-        raise DriverConnectionError(
-            f"no answer from {where} within {timeout} s: check the IP address and the network route to the robot"
-        ) from None
-    except OSError as exc:
-        raise DriverConnectionError(f"cannot reach {where}: {exc.strerror or exc}") from None
-    try:
-        s.settimeout(timeout)
-        s.sendall(rp.pack(MT.REQUEST_PROTOCOL_VERSION, struct.pack(">H", 2)))
-        msg = rp.read_message(s)
-        if msg is None:
-            raise DriverConnectionError(f"{where} closed the connection during the RTDE handshake")
-    except TimeoutError:
-        raise DriverConnectionError(
-            f"{where} accepted the connection but did not answer the RTDE handshake "
-            f"within {timeout} s: is it a UR controller, and is it responsive?"
-        ) from None
-    except OSError as exc:
-        raise DriverConnectionError(f"RTDE handshake with {where} failed: {exc}") from None
-    finally:
-        s.close()
 
 
 class URDriver:
@@ -128,21 +84,20 @@ class URDriver:
     # ------------------------------------------------------------ connection
     @property
     def receive(self):
-        """The ur_rtde receive interface, connected on first use."""
+        """The receive interface: ur_rtde's in a worker process (connected on first use), or the injected one."""
         if self._receive is None:
             self._receive = self._connect_receive()
         return self._receive
 
-    def _connect_receive(self):
+    def _connect_receive(self) -> ReceiveWorker:
         try:
-            import rtde_receive
+            import rtde_receive  # noqa: F401  (what is missing is said before any network traffic)
         except ImportError:
             raise MissingDependencyError('reading a UR robot needs ur_rtde: pip install "framekin[ur]"') from None
+        deadline = time.monotonic() + self.timeout  # one deadline for the handshake and ur_rtde's connect
         probe(self.host, self.port, self.timeout)
-        try:
-            return rtde_receive.RTDEReceiveInterface(self.host, self.frequency, RECEIVE_VARIABLES)
-        except RuntimeError as exc:
-            raise DriverConnectionError(f"ur_rtde could not connect to {self.host}:{self.port}: {exc}") from None
+        left = max(deadline - time.monotonic(), 0.2)
+        return ReceiveWorker(self.host, self.frequency, RECEIVE_VARIABLES, left)
 
     @property
     def control(self):
@@ -160,24 +115,40 @@ class URDriver:
         return self._control
 
     def reconnect(self) -> None:
-        """Probe, then ask ur_rtde to reconnect (or make a new interface)."""
-        probe(self.host, self.port, self.timeout)
+        """Drop the receive interface and connect afresh (handshake first).
+
+        ur_rtde's own ``reconnect()`` on a still-connected interface crashes the process, so a
+        worker is stopped and a new one started; an injected interface is disconnected, then asked
+        to reconnect.
+        """
         r = self._receive
-        if r is not None and hasattr(r, "reconnect"):
-            try:
-                if r.reconnect():
-                    return
-            except RuntimeError:
-                pass
-        self._receive = None
-        _ = self.receive
+        if isinstance(r, ReceiveWorker) or r is None:
+            if r is not None:
+                r.kill()
+            self._receive = None
+            self._receive = self._connect_receive()
+            return
+        probe(self.host, self.port, self.timeout)
+        try:
+            if hasattr(r, "disconnect"):
+                r.disconnect()
+            if hasattr(r, "reconnect") and r.reconnect():
+                return
+        except RuntimeError:
+            pass
+        raise DriverConnectionError(f"could not reconnect to {self.host}")
 
     def close(self) -> None:
-        """Disconnect every ur_rtde interface this driver opened."""
-        for iface in (self._receive, self._control):
-            if iface is not None and hasattr(iface, "disconnect"):
-                with contextlib.suppress(RuntimeError):
-                    iface.disconnect()
+        """Disconnect every interface this driver opened (bounded by the timeout)."""
+        r, self._receive = self._receive, None
+        if isinstance(r, ReceiveWorker):
+            r.close()
+        elif r is not None and hasattr(r, "disconnect"):
+            with contextlib.suppress(RuntimeError):
+                r.disconnect()
+        if self._control is not None and hasattr(self._control, "disconnect"):
+            with contextlib.suppress(RuntimeError):
+                self._control.disconnect()
 
     def __enter__(self) -> URDriver:
         return self
@@ -187,7 +158,7 @@ class URDriver:
 
     # --------------------------------------------------------------- reading
     @staticmethod
-    def _vector(values, n: int, what: str) -> np.ndarray:
+    def _vector(values, n: int, what: str, bound: float = ABSURD) -> np.ndarray:
         try:
             a = np.asarray(values, dtype=float)
         except (TypeError, ValueError):
@@ -196,30 +167,39 @@ class URDriver:
             raise DriverDataError(f"{what}: expected {n} values, got shape {a.shape}")
         if not np.all(np.isfinite(a)):
             raise DriverDataError(f"{what}: contains NaN or infinity ({a.tolist()})")
+        if np.any(np.abs(a) > bound):
+            raise DriverDataError(f"{what}: absurd value {a.tolist()} (|value| > {bound:g})")
         return a
+
+    def read_package(self) -> dict:
+        """The newest RTDE package: ``timestamp``, ``actual_q``, ``actual_TCP_pose``, ``connected``."""
+        r = self.receive
+        if isinstance(r, ReceiveWorker):
+            return r.read()
+        for _ in range(3):  # an injected interface: q and pose from one package, as the worker reads them
+            ts = float(r.getTimestamp())
+            q, pose = r.getActualQ(), r.getActualTCPPose()
+            if float(r.getTimestamp()) == ts:
+                break
+        connected = bool(r.isConnected()) if hasattr(r, "isConnected") else True
+        return {"timestamp": ts, "actual_q": q, "actual_TCP_pose": pose, "connected": connected}
 
     def read_joints(self) -> np.ndarray:
         """The measured joint positions (rad), controller order."""
-        return self._vector(self.receive.getActualQ(), 6, "actual_q")
+        return self._vector(self.read_package()["actual_q"], 6, "actual_q", Q_ABSURD)
 
     def read_tcp_pose(self) -> np.ndarray:
         """The controller's TCP pose, UR pose vector ``[x, y, z, rx, ry, rz]`` in base."""
-        return self._vector(self.receive.getActualTCPPose(), 6, "actual_TCP_pose")
+        return self._vector(self.read_package()["actual_TCP_pose"], 6, "actual_TCP_pose")
 
-    def compare(self) -> Comparison:
+    def compare(self, package: dict | None = None) -> Comparison:
         """Read q and the TCP pose (from one RTDE package), predict the pose by FK, and report the difference."""
-        r = self.receive
-        for _ in range(3):
-            # q and the pose must come from the same RTDE package: a package landing between the
-            # two reads would pair joints and pose from different instants (millimetres when moving).
-            ts = float(r.getTimestamp())
-            q = self.read_joints()
-            measured = self.read_tcp_pose()
-            if float(r.getTimestamp()) == ts:
-                break
+        pkg = self.read_package() if package is None else package
+        q = self._vector(pkg["actual_q"], 6, "actual_q", Q_ABSURD)
+        measured = self._vector(pkg["actual_TCP_pose"], 6, "actual_TCP_pose")
         T = self.robot.fk(q)
         dp, dr = pose_error(pose_to_matrix(measured), T)
-        return Comparison(ts, q, measured, matrix_to_pose(T), float(dp), float(dr))
+        return Comparison(float(pkg["timestamp"]), q, measured, matrix_to_pose(T), float(dp), float(dr))
 
     def robot_fk(self, q) -> np.ndarray:
         """The controller's own (calibrated) FK of ``q`` with this driver's TCP offset, as a pose vector.

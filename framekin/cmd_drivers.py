@@ -6,7 +6,11 @@ import contextlib
 
 
 def cmd_sim(a) -> int:
+    import logging
+
     from drivers.rtde_sim import RTDESimulator
+
+    logging.basicConfig(level=logging.INFO, format="framekin sim: %(message)s")  # one line per bad client
 
     sim = RTDESimulator(
         a.model,

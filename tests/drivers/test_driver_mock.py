@@ -148,8 +148,8 @@ def test_monitor_rejects_garbage_rows(tmp_path):
     rec.getActualQ = sometimes_bad
     s = driver(receive=rec).monitor(0.2, rate=100, out=tmp_path / "m.csv")
     data = read_monitor(tmp_path / "m.csv")
-    assert s.rejected >= 2 and s.rows >= 5
-    assert all("NaN" in st for st in data["status"] if st.startswith("rejected"))
+    assert s.bad >= 2 and s.rows >= 5
+    assert all("NaN" in st for st in data["status"] if st.startswith("bad"))
 
 
 def test_probe_nothing_listening():
@@ -167,7 +167,7 @@ def test_probe_silent_host_times_out():
     srv.listen(1)
     port = srv.getsockname()[1]
     t0 = time.monotonic()
-    with pytest.raises(DriverConnectionError, match="did not answer the RTDE handshake within 0.5 s"):
+    with pytest.raises(DriverConnectionError, match="did not answer the RTDE handshake .*within 0.5 s"):
         probe("127.0.0.1", port, timeout=0.5)
     assert time.monotonic() - t0 < 3
     srv.close()
