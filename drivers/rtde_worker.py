@@ -36,12 +36,21 @@ def _child(conn, keep: int) -> None:
             return
         try:
             if cmd == "connect":
-                import rtde_receive
+                host, frequency, variables = args
+                if variables is None:  # the control interface (uploads UR's control script)
+                    import rtde_control
 
-                host, frequency, variables, patience = args
-                iface = rtde_receive.RTDEReceiveInterface(host, frequency, variables)
+                    iface = rtde_control.RTDEControlInterface(host)
+                else:
+                    import rtde_receive
+
+                    iface = rtde_receive.RTDEReceiveInterface(host, frequency, variables)
                 conn.send(("ok", None))
+            elif cmd == "call":
+                name, call_args = args
+                conn.send(("ok", getattr(iface, name)(*call_args)))
             elif cmd == "read":
+                patience = args
                 pkg = _read(iface)
                 waited = time.monotonic() + patience
                 while not pkg["actual_q"] and time.monotonic() < waited:  # no package yet after the handshake
@@ -72,31 +81,32 @@ def _read(iface) -> Package:
 
 
 class ReceiveWorker:
-    """An ``RTDEReceiveInterface`` in a child process; every call ends within its deadline.
+    """An ur_rtde interface in a child process; every call ends within its deadline.
 
     Parameters
     ----------
     host : str
     frequency : float
         RTDE output frequency (Hz).
-    variables : list of str
-        The output recipe.
+    variables : list of str or None
+        The output recipe of an ``RTDEReceiveInterface``; None makes an ``RTDEControlInterface``.
     timeout : float
-        Seconds a call may take before the worker is killed.
+        Seconds the connect may take before the worker is killed (and the default for later calls).
     """
 
-    def __init__(self, host: str, frequency: float, variables: list[str], timeout: float) -> None:
+    def __init__(self, host: str, frequency: float, variables: list[str] | None, timeout: float) -> None:
+        module = "rtde_receive" if variables is not None else "rtde_control"
         try:
-            import rtde_receive  # noqa: F401  (say what is missing here, not in the child)
+            __import__(module)  # say what is missing here, not in the child
         except ImportError:
-            raise MissingDependencyError('reading a UR robot needs ur_rtde: pip install "framekin[ur]"') from None
+            raise MissingDependencyError(f'{module} is part of ur_rtde: pip install "framekin[ur]"') from None
         self.host, self.timeout = host, timeout
         ctx = mp.get_context("fork") if "fork" in mp.get_all_start_methods() else mp.get_context("spawn")
         self._conn, child = ctx.Pipe()
         self._proc = ctx.Process(target=_child, args=(child, child.fileno()), daemon=True)
         self._proc.start()
         child.close()
-        self._call("connect", (host, frequency, variables, 0.8 * timeout), what="connect")
+        self._call("connect", (host, frequency, variables), what="connect")
 
     def _call(self, cmd: str, args: Any = None, what: str = "read", timeout: float | None = None) -> Any:
         t = self.timeout if timeout is None else timeout
@@ -126,9 +136,14 @@ class ReceiveWorker:
             raise DriverConnectionError(f"ur_rtde could not {what} {self.host}: {value}")
         return value
 
-    def read(self) -> Package:
+    def read(self, timeout: float | None = None) -> Package:
         """The newest package's timestamp, ``actual_q``, ``actual_TCP_pose`` and the connection state."""
-        return self._call("read")
+        t = self.timeout if timeout is None else timeout
+        return self._call("read", 0.8 * t, timeout=t)
+
+    def call(self, name: str, *args: Any, timeout: float | None = None) -> Any:
+        """``interface.name(*args)`` in the worker (e.g. ``getForwardKinematics``)."""
+        return self._call("call", (name, args), what=name, timeout=timeout)
 
     @property
     def alive(self) -> bool:

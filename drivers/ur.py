@@ -80,6 +80,7 @@ class URDriver:
         self.tcp_offset = np.zeros(6) if tcp_offset is None else np.asarray(tcp_offset, float)
         self._receive = receive
         self._control = control
+        self._deadline = 0.0  # the deadline of the public call under way (0: none)
 
     # ------------------------------------------------------------ connection
     @property
@@ -89,29 +90,27 @@ class URDriver:
             self._receive = self._connect_receive()
         return self._receive
 
+    def _left(self) -> float:
+        """Seconds left of the current call's deadline (one deadline per public call)."""
+        return max(self._deadline - time.monotonic(), 0.05) if self._deadline else self.timeout
+
     def _connect_receive(self) -> ReceiveWorker:
+        return self._connect(RECEIVE_VARIABLES, "reading a UR robot")
+
+    def _connect(self, variables: list[str] | None, purpose: str) -> ReceiveWorker:
+        module = "rtde_receive" if variables is not None else "rtde_control"
         try:
-            import rtde_receive  # noqa: F401  (what is missing is said before any network traffic)
+            __import__(module)  # what is missing is said before any network traffic
         except ImportError:
-            raise MissingDependencyError('reading a UR robot needs ur_rtde: pip install "framekin[ur]"') from None
-        deadline = time.monotonic() + self.timeout  # one deadline for the handshake and ur_rtde's connect
-        probe(self.host, self.port, self.timeout)
-        left = max(deadline - time.monotonic(), 0.2)
-        return ReceiveWorker(self.host, self.frequency, RECEIVE_VARIABLES, left)
+            raise MissingDependencyError(f'{purpose} needs ur_rtde: pip install "framekin[ur]"') from None
+        probe(self.host, self.port, self._left())
+        return ReceiveWorker(self.host, self.frequency, variables, self._left())
 
     @property
     def control(self):
-        """The ur_rtde control interface (uploads UR's control script), connected on first use."""
+        """The ur_rtde control interface (in a worker process), connected on first use."""
         if self._control is None:
-            try:
-                import rtde_control
-            except ImportError:
-                raise MissingDependencyError('controller FK needs ur_rtde: pip install "framekin[ur]"') from None
-            probe(self.host, self.port, self.timeout)
-            try:
-                self._control = rtde_control.RTDEControlInterface(self.host)
-            except RuntimeError as exc:
-                raise DriverConnectionError(f"ur_rtde control could not connect to {self.host}: {exc}") from None
+            self._control = self._connect(None, "controller FK")
         return self._control
 
     def reconnect(self) -> None:
@@ -126,7 +125,11 @@ class URDriver:
             if r is not None:
                 r.kill()
             self._receive = None
-            self._receive = self._connect_receive()
+            self._deadline = time.monotonic() + self.timeout
+            try:
+                self._receive = self._connect_receive()
+            finally:
+                self._deadline = 0.0
             return
         probe(self.host, self.port, self.timeout)
         try:
@@ -173,9 +176,20 @@ class URDriver:
 
     def read_package(self) -> dict:
         """The newest RTDE package: ``timestamp``, ``actual_q``, ``actual_TCP_pose``, ``connected``."""
-        r = self.receive
-        if isinstance(r, ReceiveWorker):
-            return r.read()
+        fresh = not self._deadline
+        if fresh:
+            self._deadline = time.monotonic() + self.timeout
+        try:
+            r = self.receive
+            if isinstance(r, ReceiveWorker):
+                return r.read(self._left())
+            return self._read_injected(r)
+        finally:
+            if fresh:
+                self._deadline = 0.0
+
+    @staticmethod
+    def _read_injected(r) -> dict:
         for _ in range(3):  # an injected interface: q and pose from one package, as the worker reads them
             ts = float(r.getTimestamp())
             q, pose = r.getActualQ(), r.getActualTCPPose()
@@ -207,9 +221,18 @@ class URDriver:
         Both arguments are always passed: with ``q`` alone ur_rtde reuses stale registers.
         """
         q = self._vector(q, 6, "q")
-        return self._vector(
-            self.control.getForwardKinematics(q.tolist(), self.tcp_offset.tolist()), 6, "getForwardKinematics"
-        )
+        self._deadline = time.monotonic() + self.timeout
+        try:
+            ctl = self.control
+            args = (q.tolist(), self.tcp_offset.tolist())
+            pose = (
+                ctl.call("getForwardKinematics", *args, timeout=self._left())
+                if isinstance(ctl, ReceiveWorker)
+                else ctl.getForwardKinematics(*args)
+            )
+        finally:
+            self._deadline = 0.0
+        return self._vector(pose, 6, "getForwardKinematics")
 
     # ------------------------------------------------------------- streaming
     def monitor(

@@ -195,3 +195,54 @@ def test_compare_pairs_q_and_pose_from_one_package():
 
     c = driver(receive=Torn()).compare()
     assert c.position_error < 1e-12 and np.allclose(c.q, q_new)
+
+
+def test_monitor_marks_backward_stale_and_absurd_readings(tmp_path):
+    import json
+
+    rec = FakeReceive()
+    clock = iter([0.008 * k for k in range(1, 6)] + [0.008 * 5, 0.008] + [0.1 + 0.008 * k for k in range(200)])
+    state = {"t": 0.0, "n": 0}
+
+    def ts():  # called twice per reading: advance once per reading
+        state["n"] += 1
+        if state["n"] % 2:
+            state["t"] = next(clock)
+        return state["t"]
+
+    rec.getTimestamp = ts
+    good = rec.getActualQ
+    rec.getActualQ = lambda: [1e300] * 6 if 9 <= state["n"] // 2 <= 10 else good()
+    s = driver(receive=rec).monitor(0.3, rate=100, out=tmp_path / "m.csv")
+    d = read_monitor(tmp_path / "m.csv")
+    st = list(d["status"])
+    assert st[:5] == ["ok"] * 5
+    assert st[5].startswith("stale") and st[6].startswith("backward")  # 0.04 again, then 0.008
+    assert sum(x.startswith("bad") and "absurd" in x for x in st) == 2
+    assert s.backward == 1 and s.stale == 1 and s.bad == 2 and s.rows == st.count("ok")
+    ok_ts = d["timestamp"][np.char.startswith(d["status"], "ok")]
+    assert len(set(ok_ts)) == len(ok_ts)  # one ok row per package
+    assert json.loads((tmp_path / "m.summary.json").read_text())["rows"] == s.rows
+
+
+def test_monitor_writes_its_summary_on_sigterm(tmp_path):
+    import json
+    import signal
+    import subprocess
+
+    code = (
+        "import sys, time\n"
+        "sys.path.insert(0, {!r})\n"
+        "from test_driver_mock import driver\n"
+        "driver().monitor(60, rate=50, out={!r})\n"
+    ).format(str(__import__("pathlib").Path(__file__).parent), str(tmp_path / "m.npz"))
+    p = subprocess.Popen([sys.executable, "-c", code])
+    deadline = time.monotonic() + 60
+    while not (tmp_path / "m.partial.csv").exists() and time.monotonic() < deadline:
+        time.sleep(0.05)
+    time.sleep(1.0)
+    p.send_signal(signal.SIGTERM)
+    assert p.wait(30) == 0
+    summary = json.loads((tmp_path / "m.summary.json").read_text())
+    assert summary["interrupted"] and summary["rows"] >= 10
+    assert read_monitor(tmp_path / "m.npz")["status"].size >= summary["rows"]

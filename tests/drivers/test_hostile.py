@@ -232,3 +232,16 @@ def test_emulator_survives_bad_clients_and_refuses_absurd_frequencies(caplog):
         time.sleep(0.3)
     assert sim.connections >= 303
     assert any("bad client message" in r.getMessage() for r in caplog.records)
+
+
+@pytest.mark.parametrize("fault", ["version then silence", "handshake, then silence", "header size < 3"])
+def test_controller_fk_call_ends_within_the_timeout_too(fault):
+    pytest.importorskip("rtde_control")
+    srv = Hostile(FAULTS[fault][0])
+    try:
+        t0 = time.monotonic()
+        with pytest.raises(DriverConnectionError):
+            URDriver(srv.host, timeout=TIMEOUT).robot_fk(np.zeros(6))
+        assert time.monotonic() - t0 < TIMEOUT + 2.0
+    finally:
+        srv.close()
