@@ -19,12 +19,27 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from frames._backend import use_numba
 from frames.transforms import align_z, rigid_inverse
 
 from .joints import Prismatic, Revolute
 from .trig import half_angle_cos_sin
 
 CHUNK = 2048  # configurations per chunk: ~12·2048 doubles per temporary, well inside L2
+JCHUNK = 8192  # configurations per compiled Jacobian chunk (its joint axes: 8192·m·48 bytes)
+_NO_AXES = np.empty((0, 1, 2, 3))
+_KERNELS: list = []
+
+
+def _kernels():
+    """The compiled kernels module, imported once (numba compiles or loads its cache then)."""
+    if not _KERNELS:
+        from . import _chain_kernels
+
+        _KERNELS.append(_chain_kernels)
+    return _KERNELS[0]
+
+
 SMALL = 32  # up to this many configurations, evaluate whole 4×4 products instead
 
 
@@ -113,7 +128,15 @@ class Chain:
 
     # ----------------------------------------------------------- evaluation
     def fk_single(self, q: np.ndarray) -> np.ndarray:
-        """One configuration ``(dof,)`` → ``(4, 4)`` (few numpy calls: the latency path)."""
+        """One configuration ``(dof,)`` → ``(4, 4)``: the compiled kernel, or few numpy calls."""
+        if use_numba():
+            out = np.empty((4, 4))
+            _kernels().fk_one(q, self.packed, out)
+            return out
+        return self.fk_single_numpy(q)
+
+    def fk_single_numpy(self, q: np.ndarray) -> np.ndarray:
+        """:meth:`fk_single` on the numpy path (the latency path without numba)."""
         v = q[self.index] * self.mult + self.offset
         coef = np.empty((len(v), 3))  # local: fk_single may run in several threads at once
         coef[:, 0] = 1.0
@@ -172,8 +195,46 @@ class Chain:
                     J[:, :, self.index[k]] += cols[:, :, k]
         return T, J
 
+    # ------------------------------------------------------ compiled kernels
+    @property
+    def packed(self) -> np.ndarray:
+        """The chain as one float array for the compiled kernels (:mod:`kinematics._chain_kernels`)."""
+        P = self.__dict__.get("_packed")
+        if P is None:
+            P = self._packed = _kernels().pack(self)
+        return P
+
+    def fk_compiled(self, q: np.ndarray, out: np.ndarray, axes: np.ndarray | None = None) -> np.ndarray:
+        """:meth:`fk` through the compiled kernel (serial below ``PARALLEL`` configurations)."""
+        k = _kernels()
+        q = np.ascontiguousarray(q)
+        (k.fk_parallel if len(q) >= k.PARALLEL else k.fk_serial)(
+            q, self.packed, out, _NO_AXES if axes is None else axes
+        )
+        return out
+
+    def jacobian_compiled(self, q: np.ndarray, out: np.ndarray, pose_out: np.ndarray | None = None) -> np.ndarray:
+        """:meth:`jacobian` through the compiled kernels, in chunks (the per-joint axes stay small)."""
+        jacobian_from_axes = _kernels().jacobian_from_axes
+        n, m = len(q), self.size
+        T = np.empty((min(n, JCHUNK), 4, 4)) if pose_out is None else None
+        axes = np.empty((min(n, JCHUNK), m, 2, 3))
+        for s in range(0, n, JCHUNK):
+            e = min(n, s + JCHUNK)
+            Ts = pose_out[s:e] if pose_out is not None else T[: e - s]  # type: ignore[index]
+            self.fk_compiled(q[s:e], Ts, axes[: e - s])
+            jacobian_from_axes(self.packed, Ts, axes[: e - s], self.dof, out[s:e])
+        return out
+
     def fk(self, q: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """Batched forward kinematics: ``q (n, dof)`` → ``(n, 4, 4)``, chunked."""
+        n = q.shape[0]
+        if use_numba():
+            return self.fk_compiled(q, np.empty((n, 4, 4)) if out is None else out)
+        return self.fk_numpy(q, out)
+
+    def fk_numpy(self, q: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+        """:meth:`fk` on the numpy path (the fallback, and the check of the kernels)."""
         n = q.shape[0]
         if n <= SMALL and out is None:
             return self._small(q, False)[0]
@@ -216,6 +277,12 @@ class Chain:
 
     def jacobian(self, q: np.ndarray, out: np.ndarray | None = None, pose_out: np.ndarray | None = None):
         """Geometric Jacobian ``(n, 6, dof)`` (linear rows first) in the chain's first frame."""
+        if use_numba():
+            return self.jacobian_compiled(q, np.empty((len(q), 6, self.dof)) if out is None else out, pose_out)
+        return self.jacobian_numpy(q, out, pose_out)
+
+    def jacobian_numpy(self, q: np.ndarray, out: np.ndarray | None = None, pose_out: np.ndarray | None = None):
+        """:meth:`jacobian` on the numpy path."""
         n = q.shape[0]
         if n <= SMALL and out is None:
             T, J = self._small(q, True)

@@ -13,14 +13,18 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from frames import FrameTree
+from frames._backend import use_numba
 from frames._checks import as_float_array
 from frames.errors import UnknownFrameError
 
-from .chain import Chain, chain_items
+from .chain import Chain, _kernels, chain_items
 from .description import RobotDescription
 from .errors import JointValueError, KinematicsError
 
 __all__ = ["Robot"]
+
+_F64 = np.dtype(np.float64)
+_FK_ONE: list = []  # the compiled single-configuration FK, once loaded
 
 
 def _check_mimics(joints: Mapping, robot: str) -> None:
@@ -88,6 +92,8 @@ class Robot:
         self.limits: np.ndarray = lim
         self._chains: dict[tuple[str, str], Chain] = {}
         self._tree_version = tree.version
+        self._q_shape = (self.dof,)
+        self._packed_tool: np.ndarray | None = None  # the default chain for the compiled latency path
         self.notes: list[str] = []  # how a builder chose what its source did not say
 
     @classmethod
@@ -132,6 +138,7 @@ class Robot:
         key = (base or self.base, frame or self.tool)
         if self._tree_version != self.tree.version:  # the tree was edited: recompile
             self._chains.clear()
+            self._packed_tool = None
             self._tree_version = self.tree.version
         ch = self._chains.get(key)
         if ch is None:
@@ -140,6 +147,8 @@ class Robot:
                     raise UnknownFrameError(f, self.tree.names)
             ch = Chain.from_edges(chain_items(self.tree, key[0], key[1], self._index_of), self.dof)
             self._chains[key] = ch
+            if key == (self.base, self.tool) and use_numba():
+                self._packed_tool = ch.packed
         return ch
 
     def check_q(self, q) -> np.ndarray:
@@ -169,18 +178,40 @@ class Robot:
         return np.all((q >= self.limits[:, 0] - tol) & (q <= self.limits[:, 1] + tol), axis=-1)
 
     # -------------------------------------------------------------- kinematics
-    def fk(self, q, frame: str | None = None, base: str | None = None) -> np.ndarray:
+    def fk(self, q, frame: str | None = None, base: str | None = None, out: np.ndarray | None = None) -> np.ndarray:
         """Pose of ``frame`` (default: the tool) in ``base`` (default: the robot's base).
 
         ``q (..., dof)`` gives ``(..., 4, 4)``. Values outside the limits are
         evaluated as given (nothing is clipped; see :meth:`within_limits`).
         """
-        q = self.check_q(q)
+        if type(q) is np.ndarray and q.dtype is _F64 and q.shape == self._q_shape and out is None:
+            # the latency path: one kernel call, which checks finiteness itself
+            P = (
+                self._packed_tool
+                if frame is None and base is None and self._tree_version == self.tree.version
+                else (self.chain(frame, base).packed if use_numba() else None)
+            )
+            if P is not None:
+                if not _FK_ONE:
+                    _FK_ONE.append(_kernels().fk_one)
+                T = np.empty((4, 4))
+                if _FK_ONE[0](q, P, T):
+                    return T
         ch = self.chain(frame, base)
-        if q.ndim == 1:
+        q = self.check_q(q)
+        if q.ndim == 1 and out is None:
             return ch.fk_single(q)
-        flat = q.reshape(math.prod(q.shape[:-1]), self.dof)  # not -1: a 0-dof robot has size 0
-        return ch.fk(flat).reshape(q.shape[:-1] + (4, 4))
+        lead = q.shape[:-1]
+        flat = q.reshape(math.prod(lead), self.dof)  # not -1: a 0-dof robot has size 0
+        if out is not None:
+            if out.shape != lead + (4, 4) or out.dtype != np.float64 or not out.flags.c_contiguous:
+                raise JointValueError(
+                    f"robot {self.name!r}: out must be a C-contiguous float64 array of shape "
+                    f"{lead + (4, 4)}, got {out.dtype} {out.shape}"
+                )
+            ch.fk(flat, out.reshape(-1, 4, 4))
+            return out
+        return ch.fk(flat).reshape(lead + (4, 4))
 
     def fk_all(self, q, frames: Sequence[str] | None = None) -> dict[str, np.ndarray]:
         """Poses in the base of every frame (or of ``frames``): name → ``(..., 4, 4)``."""
@@ -191,12 +222,27 @@ class Robot:
             out[f] = self.chain(f).fk(flat).reshape(q.shape[:-1] + (4, 4))
         return out
 
-    def jacobian(self, q, frame: str | None = None, base: str | None = None) -> np.ndarray:
+    def jacobian(
+        self, q, frame: str | None = None, base: str | None = None, out: np.ndarray | None = None
+    ) -> np.ndarray:
         """Geometric Jacobian ``(..., 6, dof)``: rows ``v_x, v_y, v_z, ω_x, ω_y, ω_z`` of ``frame``'s
         origin, expressed in ``base``."""
+        if type(q) is np.ndarray and q.dtype is _F64 and q.shape == self._q_shape and out is None and use_numba():
+            J, T = np.empty((6, self.dof)), np.empty((4, 4))  # the latency path
+            if _kernels().jacobian_one(q, self.chain(frame, base).packed, self.dof, J, T):
+                return J
         q = self.check_q(q)
-        flat = q.reshape(math.prod(q.shape[:-1]), self.dof)  # not -1: a 0-dof robot has size 0
-        return self.chain(frame, base).jacobian(flat).reshape(q.shape[:-1] + (6, self.dof))
+        lead = q.shape[:-1]
+        flat = q.reshape(math.prod(lead), self.dof)  # not -1: a 0-dof robot has size 0
+        if out is not None:
+            if out.shape != lead + (6, self.dof) or out.dtype != np.float64 or not out.flags.c_contiguous:
+                raise JointValueError(
+                    f"robot {self.name!r}: out must be a C-contiguous float64 array of shape "
+                    f"{lead + (6, self.dof)}, got {out.dtype} {out.shape}"
+                )
+            self.chain(frame, base).jacobian(flat, out.reshape(-1, 6, self.dof))
+            return out
+        return self.chain(frame, base).jacobian(flat).reshape(lead + (6, self.dof))
 
     def lookup(self, target: str, source: str, q) -> np.ndarray:
         """``T_target_source`` at joint values ``q`` (a compiled chain between any two frames)."""

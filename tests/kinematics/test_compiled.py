@@ -1,0 +1,99 @@
+"""The compiled evaluator (numba, extra ``fast``) against the numpy path and independent references."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+pytest.importorskip("numba", reason="the fast extra (numba) is installed by .ci/run")
+
+from published import reference_fk  # noqa: E402
+
+from frames import FrameTree  # noqa: E402
+from frames.rotations import pose_to_matrix  # noqa: E402
+from kinematics import Prismatic, Revolute, Robot, ur  # noqa: E402
+from kinematics._chain_kernels import BIG, PARALLEL, sincos_array  # noqa: E402
+
+
+def _branchy():
+    # revolute joints about lines off the origin, a prismatic joint, a mimic, and a branch
+    t = FrameTree("base")
+    t.add_frame(
+        "a", "base", pose_to_matrix([0.1, 0.2, 0.3, 0.2, -0.1, 0.4]), joint=Revolute("j1", [0, 1, 1], [0.1, 0, 0])
+    )
+    t.add_frame("b", "a", pose_to_matrix([0.3, 0, 0, 0, 0.5, 0]), joint=Prismatic("j2", [1, 0.5, 0]))
+    t.add_frame(
+        "c", "b", pose_to_matrix([0, 0.2, 0, 0.3, 0, 0]), joint=Revolute("j3", [1, 0, 0], mimic=("j1", -0.5, 0.1))
+    )
+    t.add_frame("d", "a", pose_to_matrix([0, 0, 0.4, 0, 0, 0]), joint=Revolute("j4", [0, 0, 1], [0, 0.1, 0]))
+    return Robot(t, "base", "c")
+
+
+def test_sincos_within_an_ulp_of_numpy(rng):
+    v = np.concatenate([rng.uniform(-100, 100, 200_000), rng.uniform(-1e4, 1e4, 1000), [0.0, np.pi, -np.pi / 2]])
+    c, s = np.empty_like(v), np.empty_like(v)
+    sincos_array(v, c, s)
+    assert np.abs(c - np.cos(v)).max() <= 2.3e-16 and np.abs(s - np.sin(v)).max() <= 2.3e-16
+
+
+@pytest.mark.parametrize("n", [1, 7, 255, 257, PARALLEL - 1, PARALLEL + 1])
+@pytest.mark.parametrize("make", [lambda: ur.model("ur5e"), _branchy], ids=["ur5e", "mimic-prismatic-branch"])
+def test_compiled_equals_numpy_fk_and_jacobian(make, n, rng):
+    r = make()
+    q = rng.uniform(-3, 3, (n, r.dof))
+    for frame, base in ((None, None), ("d", "c") if r.name != "ur5e" else ("flange", "base_link")):
+        ch = r.chain(frame, base)
+        np.testing.assert_allclose(ch.fk(q), ch.fk_numpy(q), atol=1e-14)
+        np.testing.assert_allclose(ch.jacobian(q), ch.jacobian_numpy(q), atol=1e-14)
+        np.testing.assert_allclose(r.fk(q[0], frame=frame, base=base), ch.fk_single_numpy(q[0]), atol=1e-14)
+    np.testing.assert_allclose(r.jacobian(q[0]), r.chain().jacobian_numpy(q[:1])[0], atol=1e-14)
+
+
+def test_compiled_against_the_published_table(rng):
+    r = ur.model("ur10e")
+    q = rng.uniform(-3, 3, (300, 6))
+    T = r.fk(q)
+    for i in (0, 150, 299):
+        np.testing.assert_allclose(T[i], reference_fk("ur10e", q[i]), atol=1e-12)
+        np.testing.assert_allclose(r.fk(q[i]), reference_fk("ur10e", q[i]), atol=1e-12)
+
+
+def test_huge_angles_take_the_library_sine(rng):
+    r = ur.model("ur5e")
+    q = rng.uniform(-3, 3, (40, 6))
+    q[3] = BIG * 3.3
+    ch = r.chain()
+    np.testing.assert_allclose(ch.fk(q), ch.fk_numpy(q), atol=1e-9)
+    np.testing.assert_allclose(r.fk(q[3]), ch.fk_single_numpy(q[3]), atol=1e-9)
+
+
+def test_out_writes_into_the_callers_array(rng):
+    r = ur.model("ur5e")
+    q = rng.uniform(-3, 3, (4, 5, 6))
+    out = np.empty((4, 5, 4, 4))
+    assert r.fk(q, out=out) is out
+    np.testing.assert_allclose(out, r.fk(q), atol=0)
+    J = np.empty((4, 5, 6, 6))
+    assert r.jacobian(q, out=J) is J
+    np.testing.assert_allclose(J, r.jacobian(q), atol=0)
+    from kinematics import JointValueError
+
+    with pytest.raises(JointValueError, match="out must be"):
+        r.fk(q, out=np.empty((4, 5, 3, 4)))
+
+
+def test_numpy_backend_can_be_forced():
+    code = (
+        "from frames._backend import use_numba; import numpy as np; from kinematics import ur\n"
+        "r = ur.model('ur5e'); print(use_numba(), r.fk(np.zeros(6))[0, 3])"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        env={**__import__("os").environ, "FRAMEKIN_BACKEND": "numpy"},
+    )
+    flag, x = out.stdout.split()
+    assert flag == "False" and abs(float(x) + 0.8172) < 1e-12, out.stderr
