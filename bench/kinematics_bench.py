@@ -17,6 +17,34 @@ from kinematics.ur_urdf import ros_urdf
 from ._timing import best_s, median_us, optional, row
 
 
+def _compile_time() -> None:
+    """First use of the compiled kernels in a fresh process with an empty numba cache."""
+    import subprocess
+    import sys
+    import time
+
+    code = (
+        "import time, numpy as np; from kinematics import ur; r = ur.model('ur5e'); t = time.perf_counter(); "
+        "r.fk(np.zeros((20000, 6))); r.fk(np.zeros((10, 6))); r.fk(np.zeros(6)); r.jacobian(np.zeros((10, 6))); "
+        "r.jacobian(np.zeros(6)); print(time.perf_counter() - t)"
+    )
+    with tempfile.TemporaryDirectory() as d:
+        env = {**os.environ, "NUMBA_CACHE_DIR": d}
+        s = time.perf_counter()
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
+        cold = float(out.stdout.strip() or "nan")
+        warm = float(
+            subprocess.run(
+                [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300
+            ).stdout.strip()
+            or "nan"
+        )
+    print(
+        f"  compiled kernels, first use: {cold:.2f} s compiling, {warm:.2f} s loading from the disk cache "
+        f"({time.perf_counter() - s:.0f} s with both processes)"
+    )
+
+
 def run(quick: bool = False) -> None:
     text = ros_urdf("ur5")
     ours = ur.model("ur5")
@@ -42,7 +70,26 @@ def run(quick: bool = False) -> None:
     )
     fk_u = best_s(lambda: ours_urdf.fk(qb), 3)
     row("framekin (same arm from URDF)", f"{median_us(lambda: ours_urdf.fk(q1)):.1f}", f"{N / fk_u / 1e6:.2f}")
-    print(f"  framekin batched FK = {floor / fk_b * 100:.0f}% of the numpy floor")
+    ch = ours.chain()
+    fk_np = best_s(lambda: ch.fk_numpy(qb), 3)
+    j_np = best_s(lambda: ch.jacobian_numpy(qb[:nj]), 3)
+    row(
+        "framekin numpy path (FRAMEKIN_BACKEND=numpy)",
+        f"{median_us(lambda: ch.fk_single_numpy(q1)):.1f}",
+        f"{N / fk_np / 1e6:.2f}",
+        "",
+        f"{nj / j_np / 1e6:.2f}",
+    )
+    out = np.empty((N, 4, 4))
+    out.fill(0.0)
+    fill = best_s(lambda: out.fill(1.0), 3)
+    fk_out = best_s(lambda: ours.fk(qb, out=out), 3)
+    row("fill an existing (N, 4, 4) array (the write floor)", "", f"{N / fill / 1e6:.2f}")
+    print(
+        f"  framekin batched FK: {fk_np / fk_b:.1f}x its numpy path, {fill / fk_out:.2f}x the write floor "
+        f"(with out=), {floor / fk_b:.1f}x the numpy sin/cos floor"
+    )
+    _compile_time()
 
     pin = optional("pinocchio")
     if pin is None:

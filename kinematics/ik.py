@@ -15,6 +15,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from frames._backend import use_numba
 from frames._checks import as_array
 from frames.rotations import _matrix_to_quat, _quat_to_rotvec
 
@@ -195,6 +196,26 @@ def _lm_runs(
     return _Runs(out_q, out_cost, out_conv, out_steps)
 
 
+def _lm_runs_compiled(ch, targets, q, lo, hi, tol2, max_iter, lam0, factor, respect) -> _Runs:
+    """:func:`_lm_runs` through the compiled kernel (:mod:`kinematics._ik_kernels`)."""
+    from . import _ik_kernels as k
+
+    q = np.array(q, dtype=np.float64, order="C")
+    targets = np.ascontiguousarray(targets)
+    lo, hi = np.ascontiguousarray(lo, dtype=float), np.ascontiguousarray(hi, dtype=float)
+    m = len(q)
+    if m == 1:  # one run: no parallel launch
+        c, ok, st = k.lm_run_one(
+            ch.packed, ch.dof, targets[0], q[0], lo, hi, tol2[0], tol2[1], max_iter, lam0, factor, respect
+        )
+        return _Runs(q, np.array([c]), np.array([ok]), np.array([st]))
+    cost, conv, steps = np.empty(m), np.empty(m, np.bool_), np.empty(m, np.int64)
+    k.lm_runs(
+        ch.packed, ch.dof, targets, q, lo, hi, tol2[0], tol2[1], max_iter, lam0, factor, respect, cost, conv, steps
+    )
+    return _Runs(q, cost, conv, steps)
+
+
 def solve(
     robot,
     T_target,
@@ -256,17 +277,39 @@ def solve(
     best_q, best_cost = start.copy(), np.full(n, np.inf)
     solved = np.zeros(n, bool)
     iterations = np.zeros(n, int)
-    rng = np.random.default_rng(seed)
-    for attempt in range(restarts + 1):
+    rng = None
+    first = 0
+    if n == 1 and use_numba():  # the latency path: one compiled run from q0 usually solves it
+        runs = _lm_runs_compiled(chain, targets, start, lo, hi, tol2, max_iter, lam0, factor, respect_limits)
+        if runs.converged[0]:
+            from ._ik_kernels import errors
+
+            pe1, re1 = errors(chain.fk_single(runs.q[0]), targets[0])
+            return IKResult(
+                runs.q[0].reshape(shape + (dof,)),
+                np.full(shape, True),
+                np.full(shape, pe1),
+                np.full(shape, re1),
+                np.full(shape, int(runs.steps[0])),
+            )
+        iterations += runs.steps
+        _keep_best(np.zeros(1, int), runs.q, runs.cost, runs.converged, best_q, best_cost, solved)
+        first = 1
+    for attempt in range(first, restarts + 1):
         todo = np.flatnonzero(~solved)
         if not len(todo):
             break
         k = 1 if attempt == 0 else per_target  # first q0 alone (usually enough), then k random starts
         group = np.repeat(todo, k)  # the target of each run
+        if attempt and rng is None:
+            rng = np.random.default_rng(seed)  # made only when needed: it costs tens of microseconds
         q = start[todo].copy() if attempt == 0 else _sample(robot, len(group), rng)
-        runs = _lm_runs(
-            chain, targets[group], q, lo, hi, tol2, max_iter, lam0, factor, respect_limits, group, solved.copy()
-        )
+        if use_numba():
+            runs = _lm_runs_compiled(chain, targets[group], q, lo, hi, tol2, max_iter, lam0, factor, respect_limits)
+        else:
+            runs = _lm_runs(
+                chain, targets[group], q, lo, hi, tol2, max_iter, lam0, factor, respect_limits, group, solved.copy()
+            )
         iterations += np.bincount(group, weights=runs.steps, minlength=n).astype(int)
         _keep_best(group, runs.q, runs.cost, runs.converged, best_q, best_cost, solved)
     T_best = chain.fk(best_q)

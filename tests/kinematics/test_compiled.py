@@ -97,3 +97,27 @@ def test_numpy_backend_can_be_forced():
     )
     flag, x = out.stdout.split()
     assert flag == "False" and abs(float(x) + 0.8172) < 1e-12, out.stderr
+
+
+@pytest.mark.parametrize("make", [lambda: ur.model("ur5e"), _branchy], ids=["ur5e", "mimic-prismatic-branch"])
+def test_compiled_lm_solves_and_agrees_with_the_numpy_loop(make, rng, monkeypatch):
+    import kinematics.ik as ik
+
+    r = make()
+    lo, hi = r.sampling_limits()
+    q_true = rng.uniform(lo, hi, (300, r.dof))
+    T = r.fk(q_true)
+    fast = r.ik(T)
+    single = [r.ik(T[i]) for i in range(20)]
+    monkeypatch.setattr(ik, "use_numba", lambda: False)
+    slow = r.ik(T)
+    assert fast.success.mean() >= 0.99 and slow.success.mean() >= 0.99
+    from frames.rotations import pose_error
+
+    dp, dr = pose_error(r.fk(fast.q[fast.success]), T[fast.success])  # checked by FK, not by the solver
+    assert dp.max() <= 1e-10 and dr.max() <= 1e-10
+    for i, s in enumerate(single):
+        assert s.success == fast.success[i]
+        if s.success:
+            dp, dr = pose_error(r.fk(s.q), T[i])
+            assert dp <= 1e-10 and dr <= 1e-10

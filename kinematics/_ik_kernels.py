@@ -1,0 +1,164 @@
+"""Compiled Levenberg–Marquardt runs for :func:`kinematics.ik.solve` (numba, extra ``fast``).
+
+The same method as the numpy loop of :mod:`kinematics.ik` (one step
+``(JᵀJ + λ·diag(JᵀJ) + 1e-12·I)·Δq = Jᵀe``, λ shrinking after a better step and growing
+after a worse one, iterates kept inside the limits, the same stopping rules), one run per
+start, the runs side by side on all cores.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from ._chain_kernels import jacobian_one
+
+
+@njit(cache=True)
+def _error(T, G, e):
+    """``e (6,)``: position error, then the rotation vector of ``R*·Rᵀ`` (as :func:`kinematics.ik._error`)."""
+    for i in range(3):
+        e[i] = G[i, 3] - T[i, 3]
+    d = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            d[i, j] = G[i, 0] * T[j, 0] + G[i, 1] * T[j, 1] + G[i, 2] * T[j, 2]
+    vx, vy, vz = 0.5 * (d[2, 1] - d[1, 2]), 0.5 * (d[0, 2] - d[2, 0]), 0.5 * (d[1, 0] - d[0, 1])
+    s = math.sqrt(vx * vx + vy * vy + vz * vz)
+    c = 0.5 * (d[0, 0] + d[1, 1] + d[2, 2] - 1.0)
+    if c < -0.99 and s < 0.1:  # near π the axis from sin θ is inaccurate: Shepperd's quaternion
+        tr = d[0, 0] + d[1, 1] + d[2, 2]
+        k, best = 0, tr
+        if d[0, 0] > best:
+            k, best = 1, d[0, 0]
+        if d[1, 1] > best:
+            k, best = 2, d[1, 1]
+        if d[2, 2] > best:
+            k = 3
+        if k == 0:
+            r = math.sqrt(max(1.0 + tr, 0.0)) * 2
+            x, y, z, w = (d[2, 1] - d[1, 2]) / r, (d[0, 2] - d[2, 0]) / r, (d[1, 0] - d[0, 1]) / r, r / 4
+        elif k == 1:
+            r = math.sqrt(max(1.0 + d[0, 0] - d[1, 1] - d[2, 2], 0.0)) * 2
+            x, y, z, w = r / 4, (d[0, 1] + d[1, 0]) / r, (d[0, 2] + d[2, 0]) / r, (d[2, 1] - d[1, 2]) / r
+        elif k == 2:
+            r = math.sqrt(max(1.0 - d[0, 0] + d[1, 1] - d[2, 2], 0.0)) * 2
+            x, y, z, w = (d[0, 1] + d[1, 0]) / r, r / 4, (d[1, 2] + d[2, 1]) / r, (d[0, 2] - d[2, 0]) / r
+        else:
+            r = math.sqrt(max(1.0 - d[0, 0] - d[1, 1] + d[2, 2], 0.0)) * 2
+            x, y, z, w = (d[0, 2] + d[2, 0]) / r, (d[1, 2] + d[2, 1]) / r, r / 4, (d[1, 0] - d[0, 1]) / r
+        if w < 0:
+            x, y, z, w = -x, -y, -z, -w
+        n = math.sqrt(x * x + y * y + z * z)
+        f = 2.0 * math.atan2(n, w) / n if n > 1e-300 else 2.0
+        e[3], e[4], e[5] = x * f, y * f, z * f
+        return
+    f = math.atan2(s, c) / s if s > 0 else 1.0
+    e[3], e[4], e[5] = vx * f, vy * f, vz * f
+
+
+@njit(cache=True)
+def _solve_spd(A, b, x):
+    """``A x = b`` for a small symmetric positive definite ``A`` (Cholesky, in place of A)."""
+    n = A.shape[0]
+    for j in range(n):
+        s = A[j, j]
+        for k in range(j):
+            s -= A[j, k] * A[j, k]
+        if s <= 0.0:
+            return False
+        A[j, j] = math.sqrt(s)
+        for i in range(j + 1, n):
+            t = A[i, j]
+            for k in range(j):
+                t -= A[i, k] * A[j, k]
+            A[i, j] = t / A[j, j]
+    for i in range(n):
+        t = b[i]
+        for k in range(i):
+            t -= A[i, k] * x[k]
+        x[i] = t / A[i, i]
+    for i in range(n - 1, -1, -1):
+        t = x[i]
+        for k in range(i + 1, n):
+            t -= A[k, i] * x[k]
+        x[i] = t / A[i, i]
+    return True
+
+
+@njit(cache=True)
+def _run(P, dof, G, q, lo, hi, tol2p, tol2r, max_iter, lam0, factor, respect):
+    """One LM run from ``q`` (overwritten with the result); returns (cost, converged, steps)."""
+    J, T, e = np.empty((6, dof)), np.empty((4, 4)), np.empty(6)
+    Jn, Tn, en = np.empty((6, dof)), np.empty((4, 4)), np.empty(6)
+    A, g, dq, qn = np.empty((dof, dof)), np.empty(dof), np.empty(dof), np.empty(dof)
+    jacobian_one(q, P, dof, J, T)
+    _error(T, G, e)
+    cost = 0.0
+    for i in range(6):
+        cost += e[i] * e[i]
+    lam = lam0
+    steps = 0
+    while True:
+        pe = e[0] * e[0] + e[1] * e[1] + e[2] * e[2]
+        re = e[3] * e[3] + e[4] * e[4] + e[5] * e[5]
+        if pe <= tol2p and re <= tol2r:
+            return cost, True, steps
+        if lam >= 1e6 or steps == max_iter:
+            return cost, False, steps
+        for i in range(dof):
+            gi = 0.0
+            for a in range(6):
+                gi += J[a, i] * e[a]
+            g[i] = gi
+            for j in range(dof):
+                s = 0.0
+                for a in range(6):
+                    s += J[a, i] * J[a, j]
+                A[i, j] = s
+            A[i, i] = A[i, i] * (1.0 + lam) + 1e-12
+        if not _solve_spd(A, g, dq):
+            return cost, False, steps
+        for i in range(dof):
+            v = q[i] + dq[i]
+            if respect:
+                v = min(max(v, lo[i]), hi[i])
+            qn[i] = v
+        jacobian_one(qn, P, dof, Jn, Tn)
+        _error(Tn, G, en)
+        cn = 0.0
+        for i in range(6):
+            cn += en[i] * en[i]
+        steps += 1
+        if cn < cost:
+            q[:] = qn
+            J[:, :] = Jn
+            e[:] = en
+            cost = cn
+            lam = max(lam / factor, 1e-9)
+        else:
+            lam = lam * factor
+
+
+@njit(cache=True, parallel=True)
+def lm_runs(P, dof, targets, q, lo, hi, tol2p, tol2r, max_iter, lam0, factor, respect, cost, conv, steps):
+    """Independent runs, one per row of ``q`` (overwritten), side by side."""
+    for r in prange(q.shape[0]):
+        c, ok, st = _run(P, dof, targets[r], q[r], lo, hi, tol2p, tol2r, max_iter, lam0, factor, respect)
+        cost[r], conv[r], steps[r] = c, ok, st
+
+
+@njit(cache=True)
+def lm_run_one(P, dof, target, q, lo, hi, tol2p, tol2r, max_iter, lam0, factor, respect):
+    """One run without the parallel launch (the latency path of a single target)."""
+    return _run(P, dof, target, q, lo, hi, tol2p, tol2r, max_iter, lam0, factor, respect)
+
+
+@njit(cache=True)
+def errors(T, G):
+    """Position error (m) and rotation angle (rad) of ``T`` against ``G``, as :func:`kinematics.ik.solve` reports."""
+    e = np.empty(6)
+    _error(T, G, e)
+    return math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]), math.sqrt(e[3] * e[3] + e[4] * e[4] + e[5] * e[5])
