@@ -264,7 +264,8 @@ def solve(
     n, dof = len(targets), robot.dof
     per_target = seeds if seeds is not None else (4 if n <= 4 else 1)
     lo, hi = robot.limits[:, 0], robot.limits[:, 1]
-    mid = np.where(np.isfinite(lo + hi), (lo + hi) / 2, 0.0)
+    finite = np.isfinite(lo) & np.isfinite(hi)  # continuous joints (±inf) start at 0
+    mid = np.where(finite, (np.where(finite, lo, 0.0) + np.where(finite, hi, 0.0)) / 2, 0.0)
     start = (
         np.broadcast_to(mid, (n, dof))
         if q0 is None
