@@ -171,6 +171,21 @@ def run(quick: bool = False) -> None:
         f"{len(T) / a:,.0f}",
         f"{sol.valid.any(-1).mean() * 100:.1f}%",
     )
+    T1 = T[7].copy()
+    row("framekin ur.ik analytic, one pose", f"{median_us(lambda: ur.ik(ours, T1)):.2f}", "", "")
+    uai = optional("ur_analytic_ik")
+    if uai is None:
+        row("ur-analytic-ik (C++)", "not installed")
+    else:
+        s = __import__("time").perf_counter()
+        got = [uai.ur5.inverse_kinematics(np.ascontiguousarray(Ti)) for Ti in T[:20_000]]
+        dt = __import__("time").perf_counter() - s
+        row(
+            "ur-analytic-ik (C++), one pose",
+            f"{median_us(lambda: uai.ur5.inverse_kinematics(T1)):.2f}",
+            f"{20_000 / dt:,.0f}",
+            f"{np.mean([len(g) > 0 for g in got]) * 100:.1f}%",
+        )
     n_ik = 200 if not quick else 50
     Ts = ours.fk(qb[:n_ik])
     it = iter(range(10**9))

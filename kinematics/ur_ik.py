@@ -13,10 +13,12 @@ a few Newton steps on the calibrated model.
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
 
+from frames._backend import use_numba
 from frames._checks import as_array
 
 from .errors import KinematicsError
@@ -154,6 +156,18 @@ def _residual_nominal(rows: np.ndarray, QT: np.ndarray, T: np.ndarray) -> tuple[
     return np.sqrt(dp2).reshape(-1), 2.0 * np.arcsin(np.minimum(np.sqrt(dr2).reshape(-1) / np.sqrt(8.0), 1.0))
 
 
+_ZERO1 = np.zeros(1)
+_KERNELS: list = []
+
+
+def _kernels():
+    if not _KERNELS:
+        from . import _ur_ik_kernels
+
+        _KERNELS.append(_ur_ik_kernels)
+    return _KERNELS[0]
+
+
 def ik_all(robot: URRobot, T, q_ref=None, tol: float = 1e-10) -> URIKResult:
     """All closed-form solutions for the pose ``T`` of the robot's tool in ``base``.
 
@@ -181,6 +195,22 @@ def ik_all(robot: URRobot, T, q_ref=None, tol: float = 1e-10) -> URIKResult:
             f"robot {getattr(robot, 'name', robot)!r} is not a UR catalog model "
             "(kinematics.ur.model); use robot.ik for numerical IK"
         )
+    if (
+        type(T) is np.ndarray
+        and T.shape == (4, 4)
+        and T.dtype == np.float64
+        and q_ref is None
+        and robot.tool == "tool0"
+        and robot.is_nominal
+        and use_numba()
+        and math.isfinite(T.sum())
+    ):
+        k = _kernels()  # the latency path of one pose
+        q1, v1 = np.empty((1, 8, 6)), np.empty((1, 8), bool)
+        k.ik_serial(robot.nominal_dh, T.reshape(1, 4, 4), _ZERO1, tol, q1, v1)
+        if v1.any():
+            q1[~v1] = 0.0
+            return URIKResult(q1[0], v1[0])
     T = as_array(T, (4, 4), "target pose")
     shape = T.shape[:-2]
     Tf = T.reshape(-1, 4, 4)
@@ -192,6 +222,17 @@ def ik_all(robot: URRobot, T, q_ref=None, tol: float = 1e-10) -> URIKResult:
         else _wrap(np.broadcast_to(np.asarray(q_ref, float)[..., 5], shape).reshape(-1))
     )
     nominal = robot.is_nominal
+    if nominal and use_numba():
+        k = _kernels()
+        q = np.empty((len(Tf), 8, 6))
+        valid = np.empty((len(Tf), 8), bool)
+        Tc = np.ascontiguousarray(Tf)
+        (k.ik_batch if len(Tf) >= 256 else k.ik_serial)(robot.nominal_dh, Tc, np.ascontiguousarray(q6), tol, q, valid)
+        none = np.flatnonzero(~valid.any(axis=1))
+        if len(none):
+            _rescue(robot, Tf[none], q, q[none].copy(), valid, none, tol)
+        q[~valid] = 0.0
+        return URIKResult(q.reshape(shape + (8, 6)), valid.reshape(shape + (8,)))
     rows = robot.nominal_dh if nominal else _closed_form_rows(robot.dh)
     offsets = robot.dh[:, 3, None]
     ch = robot.chain("tool0")

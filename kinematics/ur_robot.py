@@ -73,13 +73,14 @@ class URRobot(Robot):
         self.dh = np.array(dh, dtype=float)
         self.nominal_dh = np.array(nominal_dh, dtype=float)
         self.dh.flags.writeable = self.nominal_dh.flags.writeable = False
+        self._nominal = bool(np.array_equal(self.dh, self.nominal_dh))
         self.calibration = calibration
         self.tcp_offset = None if tcp_offset is None else np.array(tcp_offset, dtype=float)
 
     @property
     def is_nominal(self) -> bool:
         """True when the DH rows are UR's published ones (the closed form is then exact)."""
-        return bool(np.array_equal(self.dh, self.nominal_dh))
+        return self._nominal
 
     # The names of the first release.
     @property
