@@ -306,9 +306,12 @@ def _rescue(
             seeds=2,
             max_iter=400,
         )
-        sol = _wrap(res.q).reshape(len(idx), 8, 6)
+        # LM stalls just short of the tolerance where the Jacobian is ill-conditioned; Gauss–Newton
+        # from where it stopped finishes the job (it converges there, only slowly)
+        polished = newton_refine(ch, res.q, np.repeat(targets[idx], 8, axis=0), tol=tol, iterations=60)
+        sol = _wrap(polished).reshape(len(idx), 8, 6)
         dp, dr = ch.residual(sol.reshape(-1, 6), targets[idx], repeat=8)  # wrapping moved nothing: check again
-        good = (res.success & (dp <= tol) & (dr <= tol)).reshape(len(idx), 8)
+        good = ((dp <= tol) & (dr <= tol)).reshape(len(idx), 8)
         cand[idx, :8] = sol
         ok[idx, :8] = good
     for i, r in enumerate(rows):  # few poses: place up to 8 distinct solutions in the branch slots

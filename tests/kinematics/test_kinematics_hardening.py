@@ -242,7 +242,8 @@ def test_ur_ik_solves_every_reachable_pose_nominal(name, rng):
 def test_ur_ik_solves_every_reachable_pose_calibrated(name, rng):
     r = ur.model(name, calibration=_random_calibration(rng))
     assert isinstance(r, URRobot) and not r.is_nominal
-    q = rng.uniform(-np.pi, np.pi, (10_000, 6))
+    q = rng.uniform(-np.pi, np.pi, (100_000, 6))
+    q[:500, 4] = 0.0  # the wrist singularity of the nominal arm (no longer exact on a calibrated one)
     T = r.fk(q)
     res = ur.ik(r, T)
     assert res.valid.any(-1).all()
