@@ -99,6 +99,23 @@ def run_monitor(driver, duration: float, rate: float, out, max_retries: int, bac
     values marked as such. After a reconnect the schedule resumes from the wall clock: no catch-up
     burst. The summary is written beside the file (``.summary.json``) however the loop ends,
     SIGINT and SIGTERM included.
+
+    Parameters
+    ----------
+    driver : URDriver
+    duration, rate : float
+        Seconds and readings per second.
+    out : str or path-like
+        ``.csv`` or ``.npz``.
+    max_retries : int
+    backoff : (float, float)
+        First and longest wait between reconnect attempts (s).
+    stale_after : float
+        Seconds without a new package that count as an outage.
+
+    Returns
+    -------
+    MonitorSummary
     """
     import json
     import signal
@@ -170,6 +187,9 @@ def run_monitor(driver, duration: float, rate: float, out, max_retries: int, bac
                     summary.bad += 1
             fh.flush()  # every row reaches the disk before the next reading
             next_t += period
+            late = time.monotonic() - next_t
+            if late > period:  # a slow reading: skip the missed ticks rather than burst to catch up
+                next_t += period * math.floor(late / period)
             time.sleep(max(0.0, next_t - time.monotonic()))
     except KeyboardInterrupt:
         summary.notes.append("interrupted")
@@ -231,7 +251,9 @@ def read_monitor(path) -> dict[str, np.ndarray]:
     -------
     dict of str to ndarray
     """
-    path = os.fspath(path)
+    from frames._checks import check_input_file
+
+    path = check_input_file(path, DriverDataError, "monitor")
     if path.endswith(".npz"):
         with np.load(path) as z:
             return {k: z[k] for k in z.files}

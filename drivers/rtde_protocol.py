@@ -142,7 +142,18 @@ def _read_exact(sock, n: int) -> bytes | None:
 
 
 def field_bytes(rtde_type: str, value) -> bytes:
-    """One field of a data package, big-endian, as the RTDE type names it (``VECTOR6D`` ...)."""
+    """One field of a data package, big-endian, as the RTDE type names it (``VECTOR6D`` ...).
+
+    Parameters
+    ----------
+    rtde_type : str
+        ``"VECTOR6D"``, ``"DOUBLE"``, ...
+    value : float, int, bool or sequence
+
+    Returns
+    -------
+    bytes
+    """
     fmt = TYPE_FORMATS[rtde_type]
     if fmt[0].isdigit():
         return struct.pack(">" + fmt, *value)

@@ -47,7 +47,9 @@ def load_trajectory(path) -> np.ndarray:
     -------
     ndarray, shape (n, 6)
     """
-    path = os.fspath(path)
+    from frames._checks import check_input_file
+
+    path = check_input_file(path, ValueError, "trajectory")
     if path.endswith(".npz"):
         with np.load(path) as z:
             q = np.asarray(z["q"] if "q" in z else z[z.files[0]], float)

@@ -147,6 +147,7 @@ class ReceiveWorker:
 
     @property
     def alive(self) -> bool:
+        """Whether the worker process is still running."""
         return self._proc.is_alive()
 
     def kill(self) -> None:

@@ -103,11 +103,10 @@ def check_rigid(T: Any, what: str = "pose", allow_reflection: bool = True) -> np
     return T
 
 
-def read_bytes(path: Any, error: type[Exception], what: str, limit: int = MAX_INPUT_BYTES) -> bytes:
-    """The bytes of a regular file ``path``, or ``error`` saying why it cannot be read.
+def check_input_file(path: Any, error: type[Exception], what: str, limit: int = MAX_INPUT_BYTES) -> str:
+    """``path`` as a string when it is a regular file of at most ``limit`` bytes, else ``error``.
 
-    Devices, pipes, folders and files over ``limit`` bytes are refused before any read
-    (reading ``/dev/zero`` would never end).
+    Devices, pipes and folders are refused before any read (reading ``/dev/zero`` would never end).
     """
     p = os.fspath(path)
     try:
@@ -120,6 +119,12 @@ def read_bytes(path: Any, error: type[Exception], what: str, limit: int = MAX_IN
         raise error(f"{what} file {p!r} is not a regular file (a folder, device or pipe)")
     if st.st_size > limit:
         raise error(f"{what} file {p!r} is {st.st_size:,} bytes; the limit is {limit:,}")
+    return p
+
+
+def read_bytes(path: Any, error: type[Exception], what: str, limit: int = MAX_INPUT_BYTES) -> bytes:
+    """The bytes of a regular file ``path`` (see :func:`check_input_file`), or ``error`` saying why not."""
+    p = check_input_file(path, error, what, limit)
     try:
         with open(p, "rb") as fh:
             return fh.read(limit + 1)

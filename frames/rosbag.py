@@ -62,6 +62,17 @@ def read_bag(path: Any, buffer):
     ------
     FrameFileError
         A missing, corrupt or unreadable bag, or one without ``/tf`` / ``/tf_static``.
+
+    Parameters
+    ----------
+    path : str or path-like
+        A ROS 2 bag folder (MCAP or sqlite3) or a ROS 1 ``.bag`` file.
+    buffer : TransformBuffer
+        Filled in place.
+
+    Returns
+    -------
+    TransformBuffer
     """
     _rosbags()
     from rosbags.highlevel import AnyReader
@@ -99,7 +110,16 @@ def read_bag(path: Any, buffer):
 
 
 def write_bag(buffer, path: Any, storage: str = "mcap") -> None:
-    """Write ``buffer`` to a new bag: ``storage`` ``"mcap"`` or ``"sqlite3"`` (ROS 2), or ``"ros1"``."""
+    """Write ``buffer`` to a new bag: ``storage`` ``"mcap"`` or ``"sqlite3"`` (ROS 2), or ``"ros1"``.
+
+    Parameters
+    ----------
+    buffer : TransformBuffer
+    path : str or path-like
+        A new bag (it must not exist).
+    storage : str
+        ``"mcap"``, ``"sqlite3"`` or ``"ros1"``.
+    """
     _rosbags()
     from rosbags.typesys import Stores, get_typestore
 

@@ -27,7 +27,17 @@ _LERP_DOT = 0.9995  # above this quaternion dot product slerp's sin(θ) is tiny:
 
 
 def slerp_floats(q0: tuple, q1: tuple, u: float) -> tuple[float, float, float, float]:
-    """Shortest-path slerp of unit quaternions ``(x, y, z, w)`` at fraction ``u`` (plain floats)."""
+    """Shortest-path slerp of unit quaternions ``(x, y, z, w)`` at fraction ``u`` (plain floats).
+
+    Parameters
+    ----------
+    q0, q1 : tuple of 4 floats
+    u : float
+
+    Returns
+    -------
+    tuple of 4 floats
+    """
     dot = q0[0] * q1[0] + q0[1] * q1[1] + q0[2] * q1[2] + q0[3] * q1[3]
     s1 = 1.0
     if dot < 0.0:
@@ -48,7 +58,19 @@ def slerp_floats(q0: tuple, q1: tuple, u: float) -> tuple[float, float, float, f
 
 def slerp_columns(q0: np.ndarray, q1: np.ndarray, u: np.ndarray) -> np.ndarray:
     """:func:`slerp_floats` for quaternion columns ``(4, n)``, ``(4, n)`` and fractions ``(n,)``: the same
-    arithmetic, so one time and many times give the same numbers. Sines only where they are needed."""
+    arithmetic, so one time and many times give the same numbers. Sines only where they are needed.
+
+    Parameters
+    ----------
+    q0, q1 : ndarray, shape (4, n)
+        Unit quaternions ``(x, y, z, w)`` as columns.
+    u : ndarray, shape (n,)
+        Fractions in ``[0, 1]``.
+
+    Returns
+    -------
+    ndarray, shape (4, n)
+    """
     dot = q0[0] * q1[0] + q0[1] * q1[1] + q0[2] * q1[2] + q0[3] * q1[3]
     s1 = np.where(dot < 0.0, -1.0, 1.0)
     dot = np.abs(dot)
@@ -161,10 +183,12 @@ class EdgeCache:
     # ---------------------------------------------------------------- reading
     @property
     def latest(self) -> float:
+        """The newest stamp."""
         return self.stamps[-1]
 
     @property
     def earliest(self) -> float:
+        """The oldest stamp kept."""
         return self.stamps[0]
 
     def _extrapolation(self, t: float, parent_name: str) -> ExtrapolationError:

@@ -261,7 +261,16 @@ def _no_constant(s: str) -> float:
 
 
 def load_json(path: Any) -> Any:
-    """Read a tree file's JSON; every defect (encoding, nesting, numbers, syntax) is a FrameFileError."""
+    """Read a tree file's JSON; every defect (encoding, nesting, numbers, syntax) is a FrameFileError.
+
+    Parameters
+    ----------
+    path : str or path-like
+
+    Returns
+    -------
+    object
+    """
     where = repr(os.fspath(path))
     text = read_text(path, FrameFileError, "tree")
     _depth_limited(text, where)
@@ -276,7 +285,16 @@ def load_json(path: Any) -> Any:
 
 
 def tree_to_dot(tree: Any) -> str:
-    """Graphviz text of a tree: one node a frame, one edge parent → child labelled with its joint."""
+    """Graphviz text of a tree: one node a frame, one edge parent → child labelled with its joint.
+
+    Parameters
+    ----------
+    tree : FrameTree
+
+    Returns
+    -------
+    str
+    """
     lines = ["digraph frames {", "  rankdir=TB;", "  node [shape=box];"]
     for name in tree._parent:
         lines.append(f"  {json.dumps(name)};")

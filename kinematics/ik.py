@@ -300,8 +300,8 @@ def solve(
         todo = np.flatnonzero(~solved)
         if not len(todo):
             break
-        k = 1 if attempt == 0 else per_target  # first q0 alone (usually enough), then k random starts
-        group = np.repeat(todo, k)  # the target of each run
+        runs_each = 1 if attempt == 0 else per_target  # first q0 alone (usually enough), then random starts
+        group = np.repeat(todo, runs_each)  # the target of each run
         if attempt and rng is None:
             rng = np.random.default_rng(seed)  # made only when needed: it costs tens of microseconds
         q = start[todo].copy() if attempt == 0 else _sample(robot, len(group), rng)

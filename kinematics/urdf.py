@@ -117,6 +117,10 @@ class _Lines:
         self._data = data
         self._lines: dict[str, list[int]] | None = None
 
+    def mentions_xacro(self) -> bool:
+        """Whether the text holds the word xacro at all."""
+        return (b"xacro" in self._data) if isinstance(self._data, bytes) else ("xacro" in self._data)
+
     def __call__(self, tag: str, k: int) -> int:
         if self._lines is None:
             self._lines = {"link": [], "joint": []}
@@ -232,15 +236,9 @@ def parse_urdf(path_or_text: Any) -> URDFDocument:
 
 def _document(root: ET.Element, lines: _Lines) -> URDFDocument:
     tag = root.tag
-    if any(
-        isinstance(e.tag, str)
-        and (
-            e.tag.startswith("xacro:")
-            or e.tag.startswith("{http://www.ros.org/wiki/xacro}")
-            or e.tag.startswith("{http://wiki.ros.org/xacro}")
-        )
-        for e in root.iter()
-    ):
+    if lines.mentions_xacro() and any(
+        isinstance(e.tag, str) and (e.tag.startswith("xacro:") or "xacro}" in e.tag) for e in root.iter()
+    ):  # a cheap text search first: walking 100,000 elements costs more than the rest of the checks
         raise URDFError("this is a xacro file, not URDF: expand it first (xacro model.urdf.xacro > model.urdf)")
     if tag != "robot":
         raise URDFError(f"the root element is <{tag}>, expected <robot>")

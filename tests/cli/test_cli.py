@@ -282,3 +282,15 @@ def test_view_frames(tmp_path, capsys):
     else:
         assert main(["view-frames", str(p), "-o", str(tmp_path / "f.png")]) == 2
         assert "apt-get install graphviz" in capsys.readouterr().err
+
+
+def test_cli_lookup_after_reparent(tmp_path, capsys):
+    t = FrameTree("world")
+    t.add_frame("camera", "world", translation([0, 0, 1]))
+    t.add_frame("robot", "world", translation([1, 0, 0]))
+    t.reparent("camera", "robot")
+    p = tmp_path / "t.json"
+    t.save(p)
+    assert main(["lookup", str(p), "world", "camera", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert np.allclose(np.array(out["matrix"])[:3, 3], [1, 0, 1])  # camera 1 m up in robot, 1 m along x

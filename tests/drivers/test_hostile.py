@@ -181,12 +181,12 @@ def test_monitor_rows_match_what_the_emulator_sent_across_a_restart(tmp_path):
 
     def run():
         result["s"] = URDriver(host, timeout=TIMEOUT).monitor(
-            5.5, rate=20, out=tmp_path / "m.csv", max_retries=8, backoff=(0.2, 0.5)
+            6.5, rate=20, out=tmp_path / "m.csv", max_retries=8, backoff=(0.2, 0.5)
         )
 
     th = threading.Thread(target=run)
     th.start()
-    time.sleep(1.2)
+    time.sleep(2.0)  # (the first reading also loads the compiled kernels)
     sim.stop()  # killed ...
     time.sleep(3.0)
     sim2 = SimulatorProcess(model="ur5e", host=host, log_path=str(log2)).start()  # ... and back 3 s later
@@ -201,7 +201,7 @@ def test_monitor_rows_match_what_the_emulator_sent_across_a_restart(tmp_path):
     sent = [set(np.loadtxt(p, ndmin=1).tolist()) for p in (log1, log2)]
     ok = np.char.startswith(status, "ok")
     gaps = np.flatnonzero(np.char.startswith(status, "gap"))
-    assert len(gaps) == 1 and s.gaps == 1  # one outage, one row, with its duration
+    assert len(gaps) == 1 and s.gaps == 1, list(status[:20])  # one outage, one row, with its duration
     dur = float(status[gaps[0]].split(";")[-1].split()[0])
     assert 2.0 < dur < 6.0
     before, after = ok & (np.arange(len(ok)) < gaps[0]), ok & (np.arange(len(ok)) > gaps[0])

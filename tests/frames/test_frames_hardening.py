@@ -40,16 +40,6 @@ def test_tree_saved_after_reparent_loads(tmp_path):
     assert t.copy().parent("camera") == "robot"
 
 
-def test_cli_lookup_after_reparent(tmp_path, capsys):
-    from framekin.cli import main
-
-    p = tmp_path / "t.json"
-    _reparented().save(p)
-    assert main(["lookup", str(p), "world", "camera", "--json"]) == 0
-    out = json.loads(capsys.readouterr().out)
-    assert np.allclose(np.array(out["matrix"])[:3, 3], [1, 0, 1])
-
-
 def test_loading_never_imports_a_module_named_by_the_file(tmp_path, monkeypatch):
     marker = tmp_path / "ran"
     (tmp_path / "evil_joint_mod.py").write_text(f"open({str(marker)!r}, 'w').write('x')\n")
