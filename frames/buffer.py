@@ -183,6 +183,8 @@ class TransformBuffer:
         self._lock = threading.RLock()
         self._changed = threading.Condition(self._lock)
         self._robots: dict[int, Any] = {}
+        self._structure = 0  # bumped whenever an edge or a parent is new: cached paths then expire
+        self._paths: dict[tuple[int, int], tuple[int, list, list] | None] = {}
 
     # ------------------------------------------------------------------ frames
     def _id(self, name: str) -> int:
@@ -278,7 +280,9 @@ class TransformBuffer:
                 keep = stamps >= cache.latest - self.cache_time
                 stamps, v = stamps[keep], v[keep]
             kept = cache.insert(stamps, p, v) if len(stamps) else 0
-            self._ever_parents.setdefault(c, set()).add(p)
+            if p not in self._ever_parents.setdefault(c, set()):
+                self._ever_parents[c].add(p)
+                self._structure += 1
             self._changed.notify_all()
             return kept
 
@@ -297,6 +301,7 @@ class TransformBuffer:
                 if cache is None:
                     cache = self._dynamic[c] = EdgeCache(child, self.cache_time)
                 self._ever_parents.setdefault(c, set()).add(p)
+                self._structure += 1
             if self.cache_time is not None and cache.stamps and t < cache.stamps[-1] - self.cache_time:
                 return 0
             kept = cache.insert_one(t, p, value)
@@ -316,6 +321,7 @@ class TransformBuffer:
             self._check_no_cycle(p, c, None)
             self._static[c] = (p, tuple(v[0].tolist()))
             self._ever_parents[c] = {p}
+            self._structure += 1
             self._changed.notify_all()
 
     def _check_no_cycle(self, parent: int, child: int, stamps: np.ndarray | None) -> None:
@@ -370,9 +376,76 @@ class TransformBuffer:
             raise _Stop(c._extrapolation(t, parent))
         return got
 
+    def _path(self, target: int, source: int) -> tuple[list, list] | None:
+        """The edges from the source and from the target up to their common ancestor (statics as pose
+        tuples, dynamic edges as caches), cached until the structure changes; None where a dynamic edge
+        of the way has had more than one parent (its path depends on the time)."""
+        got = self._paths.get((target, source))
+        if got is not None and got[0] == self._structure:
+            return got[1], got[2]
+
+        def up(f: int):
+            st = self._static.get(f)
+            if st is not None:
+                return st
+            c = self._dynamic.get(f)
+            if c is None or not c.parents:
+                return None
+            return (c.parents[0], c) if len(c.parent_ids) == 1 else False
+
+        src, pos, f = [], {source: 0}, source
+        for _ in range(MAX_DEPTH):
+            e = up(f)
+            if e is False:
+                return None
+            if e is None:
+                break
+            src.append(e[1])
+            f = e[0]
+            if f in pos:
+                return None
+            pos[f] = len(src)
+        tgt, g = [], target
+        for _ in range(MAX_DEPTH):
+            if g in pos:
+                self._paths[(target, source)] = (self._structure, src[: pos[g]], tgt)
+                return src[: pos[g]], tgt
+            e = up(g)
+            if not e:
+                return None
+            tgt.append(e[1])
+            g = e[0]
+        return None
+
+    def _lookup_fast(self, target: int, source: int, t: float) -> tuple | None:
+        """:meth:`_lookup_one` along a cached path; None where an edge has no data at ``t`` (the full walk
+        then says what is missing)."""
+        path = self._path(target, source)
+        if path is None:
+            return None
+        pose = up = _IDENTITY
+        for e in path[0]:
+            if type(e) is not tuple:
+                got = e.at(t)
+                if got is None:
+                    return None
+                e = got[1]
+            pose = _compose(e, pose)
+        for e in path[1]:
+            if type(e) is not tuple:
+                got = e.at(t)
+                if got is None:
+                    return None
+                e = got[1]
+            up = _compose(e, up)
+        return _compose(_inverse(up), pose) if path[1] else pose
+
     def _lookup_one(self, target: int, source: int, t: float) -> tuple:
         if target == source:
             return _IDENTITY
+        fast = self._lookup_fast(target, source, t)
+        if fast is not None:
+            return fast
         acc = {source: _IDENTITY}  # frame -> T_frame_source, up the source's chain
         f, pose, stop = source, _IDENTITY, None
         for _ in range(MAX_DEPTH):
