@@ -393,7 +393,8 @@ class TransformBuffer:
                 return None
             return (c.parents[0], c) if len(c.parent_ids) == 1 else False
 
-        src, pos, f = [], {source: 0}, source
+        src: list[Any] = []
+        pos, f = {source: 0}, source
         for _ in range(MAX_DEPTH):
             e = up(f)
             if e is False:
@@ -405,7 +406,8 @@ class TransformBuffer:
             if f in pos:
                 return None
             pos[f] = len(src)
-        tgt, g = [], target
+        tgt: list[Any] = []
+        g = target
         for _ in range(MAX_DEPTH):
             if g in pos:
                 self._paths[(target, source)] = (self._structure, src[: pos[g]], tgt)
