@@ -27,7 +27,10 @@ else:
         t = time.perf_counter()
         m = ws.reachability(r, samples=n, voxel=0.05, seed=0, use_dask=True).compute()
 wall = time.perf_counter() - t
-print(json.dumps({"wall": wall, "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+# VmHWM is this process's own peak (ru_maxrss would also count the benchmark process it was forked from)
+hwm = [int(l.split()[1]) for l in open("/proc/self/status") if l.startswith("VmHWM")]
+peak = hwm[0] / 1024 if hwm else resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+print(json.dumps({"wall": wall, "peak_mb": peak,
                   "voxels": int((m.counts > 0).sum()), "total": int(m.counts.sum() + m.outside)}))
 """
 

@@ -589,41 +589,15 @@ class TransformBuffer:
         return True
 
     def _plan(self, target: int, source: int, t0: float, t1: float) -> tuple[list, list] | None:
-        """The edges from the source and from the target up to their common ancestor, when the same for
-        every time in ``[t0, t1]``; None otherwise."""
-
-        def up(f: int):
-            s = self._static.get(f)
-            if s is not None:
-                return s[0], s[1]
-            c = self._dynamic.get(f)
-            if c is None:
+        """The cached path (:meth:`_path`) when every dynamic edge on it has data over ``[t0, t1]``; None
+        otherwise (the numpy path then splits the times or reports what is missing)."""
+        path = self._path(target, source)
+        if path is None:
+            return None
+        for e in path[0] + path[1]:
+            if type(e) is not tuple and (not e.stamps or t0 < e.earliest or t1 > e.latest):
                 return None
-            if len(c.parent_ids) != 1 or not c.stamps or t0 < c.earliest or t1 > c.latest:
-                return False
-            return c.parents[0], c
-
-        pos, src, f = {source: 0}, [], source
-        for _ in range(MAX_DEPTH):
-            e = up(f)
-            if e is None or e is False:
-                break
-            src.append(e[1])
-            f = e[0]
-            if f in pos:
-                return None  # a loop in the data: the numpy path reports it
-            pos[f] = len(src)
-        tgt: list[Any] = []
-        g = target
-        for _ in range(MAX_DEPTH):
-            if g in pos:
-                return src[: pos[g]], tgt
-            e = up(g)
-            if not e:
-                return None
-            tgt.append(e[1])
-            g = e[0]
-        return None
+        return path
 
     def _split(
         self, target: int, source: int, t: np.ndarray, out: np.ndarray, idx: np.ndarray, key: np.ndarray
