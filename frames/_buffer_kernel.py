@@ -7,29 +7,14 @@ one pass over sorted times: each dynamic edge keeps a pointer into its samples.
 
 from __future__ import annotations
 
-import math
-
 from numba import njit
 
-_LERP_DOT = 0.9995
+from ._pose7 import compose7, inverse7
+from .time_cache import slerp_floats
 
-
-@njit(cache=True, inline="always")
-def _compose(a, b):
-    ax, ay, az, qx, qy, qz, qw = a
-    bx, by, bz, rx, ry, rz, rw = b
-    cx, cy, cz = qy * bz - qz * by, qz * bx - qx * bz, qx * by - qy * bx
-    cx, cy, cz = cx * 2.0, cy * 2.0, cz * 2.0
-    dx, dy, dz = qy * cz - qz * cy, qz * cx - qx * cz, qx * cy - qy * cx
-    return (
-        ax + bx + qw * cx + dx,
-        ay + by + qw * cy + dy,
-        az + bz + qw * cz + dz,
-        qw * rx + qx * rw + qy * rz - qz * ry,
-        qw * ry - qx * rz + qy * rw + qz * rx,
-        qw * rz + qx * ry - qy * rx + qz * rw,
-        qw * rw - qx * rx - qy * ry - qz * rz,
-    )
+_compose = njit(cache=True, inline="always")(compose7)  # the plain-float formula, compiled
+_inverse = njit(cache=True, inline="always")(inverse7)
+_slerp = njit(cache=True, inline="always")(slerp_floats)
 
 
 @njit(cache=True)
@@ -88,29 +73,13 @@ def lookup_sorted(times, order, kinds, args, statics, stamps, values, offsets, n
                         values[j, 6],
                     )
                     u = (t - stamps[i]) / (stamps[j] - stamps[i])
-                    dot = a3 * b3 + a4 * b4 + a5 * b5 + a6 * b6
-                    s1 = 1.0
-                    if dot < 0.0:
-                        dot, s1 = -dot, -1.0
-                    if dot > _LERP_DOT:
-                        w0, w1 = 1.0 - u, u * s1
-                    else:
-                        th = math.acos(dot)
-                        sn = math.sin(th)
-                        w0, w1 = math.sin((1.0 - u) * th) / sn, math.sin(u * th) / sn * s1
-                    x = w0 * a3 + w1 * b3
-                    y = w0 * a4 + w1 * b4
-                    z = w0 * a5 + w1 * b5
-                    w = w0 * a6 + w1 * b6
-                    nn = math.sqrt(x * x + y * y + z * z + w * w)
-                    e = (a0 + u * (b0 - a0), a1 + u * (b1 - a1), a2 + u * (b2 - a2), x / nn, y / nn, z / nn, w / nn)
+                    x, y, z, w = _slerp((a3, a4, a5, a6), (b3, b4, b5, b6), u)
+                    e = (a0 + u * (b0 - a0), a1 + u * (b1 - a1), a2 + u * (b2 - a2), x, y, z, w)
             if k < n_source:
                 src = _compose(e, src)
             else:
                 tgt = _compose(e, tgt)
-        x, y, z, qx, qy, qz, qw = tgt
-        inv = _compose((0.0, 0.0, 0.0, -qx, -qy, -qz, qw), (-x, -y, -z, 0.0, 0.0, 0.0, 1.0))
-        x, y, z, qx, qy, qz, qw = _compose(inv, src)
+        x, y, z, qx, qy, qz, qw = _compose(_inverse(tgt), src)
         o = order[m]
         out[o, 0, 0] = 1 - 2 * (qy * qy + qz * qz)
         out[o, 0, 1] = 2 * (qx * qy - qz * qw)

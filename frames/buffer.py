@@ -26,6 +26,7 @@ import numpy as np
 
 from ._backend import use_numba
 from ._checks import as_finite_array, check_rigid
+from ._pose7 import compose7, inverse7
 from .errors import (
     ConnectivityError,
     CycleError,
@@ -46,35 +47,18 @@ _IDENTITY = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0)
 
 
 def _compose(a: Any, b: Any) -> Any:
-    """``a ∘ b`` for poses as ``(x, y, z, qx, qy, qz, qw)``: ``t = ta + R(qa)·tb``, ``q = qa·qb``.
-
-    Plain tuples, or numpy columns ``(7,)`` / ``(7, n)`` (then the result is an array): one formula
-    for one time and for many.
-    """
-    ax, ay, az, qx, qy, qz, qw = a
-    bx, by, bz, rx, ry, rz, rw = b
-    # R(qa)·tb via t' = tb + 2w(v × tb) + 2 v × (v × tb)
-    cx, cy, cz = qy * bz - qz * by, qz * bx - qx * bz, qx * by - qy * bx
-    cx, cy, cz = cx * 2.0, cy * 2.0, cz * 2.0
-    dx, dy, dz = qy * cz - qz * cy, qz * cx - qx * cz, qx * cy - qy * cx
-    out = (
-        ax + bx + qw * cx + dx,
-        ay + by + qw * cy + dy,
-        az + bz + qw * cz + dz,
-        qw * rx + qx * rw + qy * rz - qz * ry,
-        qw * ry - qx * rz + qy * rw + qz * rx,
-        qw * rz + qx * ry - qy * rx + qz * rw,
-        qw * rw - qx * rx - qy * ry - qz * rz,
-    )
+    """``a ∘ b`` (:func:`frames._pose7.compose7`): plain tuples, or numpy columns ``(7,)`` / ``(7, n)``
+    (then the result is an array): one formula for one time and for many."""
+    out = compose7(a, b)
     if isinstance(a, tuple) and isinstance(b, tuple):
         return out
     return np.stack(out)
 
 
 def _inverse(a: Any) -> Any:
-    x, y, z, qx, qy, qz, qw = a
     if isinstance(a, tuple):
-        return _compose((0.0, 0.0, 0.0, -qx, -qy, -qz, qw), (-x, -y, -z, 0.0, 0.0, 0.0, 1.0))
+        return inverse7(a)
+    x, y, z, qx, qy, qz, qw = a
     zero, one = np.zeros_like(x), np.ones_like(x)
     return _compose(np.stack([zero, zero, zero, -qx, -qy, -qz, qw]), np.stack([-x, -y, -z, zero, zero, zero, one]))
 

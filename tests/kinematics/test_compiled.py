@@ -9,25 +9,10 @@ import pytest
 pytest.importorskip("numba", reason="the fast extra (numba) is installed by .ci/run")
 
 from published import reference_fk  # noqa: E402
+from robots import branchy_robot as _branchy  # noqa: E402
 
-from frames import FrameTree  # noqa: E402
-from frames.rotations import pose_to_matrix  # noqa: E402
-from kinematics import Prismatic, Revolute, Robot, ur  # noqa: E402
+from kinematics import ur  # noqa: E402
 from kinematics._chain_kernels import BIG, PARALLEL, sincos_array  # noqa: E402
-
-
-def _branchy():
-    # revolute joints about lines off the origin, a prismatic joint, a mimic, and a branch
-    t = FrameTree("base")
-    t.add_frame(
-        "a", "base", pose_to_matrix([0.1, 0.2, 0.3, 0.2, -0.1, 0.4]), joint=Revolute("j1", [0, 1, 1], [0.1, 0, 0])
-    )
-    t.add_frame("b", "a", pose_to_matrix([0.3, 0, 0, 0, 0.5, 0]), joint=Prismatic("j2", [1, 0.5, 0]))
-    t.add_frame(
-        "c", "b", pose_to_matrix([0, 0.2, 0, 0.3, 0, 0]), joint=Revolute("j3", [1, 0, 0], mimic=("j1", -0.5, 0.1))
-    )
-    t.add_frame("d", "a", pose_to_matrix([0, 0, 0.4, 0, 0, 0]), joint=Revolute("j4", [0, 0, 1], [0, 0.1, 0]))
-    return Robot(t, "base", "c")
 
 
 def test_sincos_within_an_ulp_of_numpy(rng):

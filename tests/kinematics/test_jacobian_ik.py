@@ -142,20 +142,9 @@ def test_numerical_ik_respects_limits_and_reports_failure():
 
 def test_jacobian_prismatic_mimic_branches(rng):
     # Prismatic and mimic joints off the base's z, and a chain that goes up then down the tree.
-    from frames import FrameTree
-    from frames.rotations import pose_to_matrix
-    from kinematics import Prismatic, Revolute
+    from robots import branchy_robot
 
-    t = FrameTree("base")
-    t.add_frame(
-        "a", "base", pose_to_matrix([0.1, 0.2, 0.3, 0.2, -0.1, 0.4]), joint=Revolute("j1", [0, 1, 1], [0.1, 0, 0])
-    )
-    t.add_frame("b", "a", pose_to_matrix([0.3, 0, 0, 0, 0.5, 0]), joint=Prismatic("j2", [1, 0.5, 0]))
-    t.add_frame(
-        "c", "b", pose_to_matrix([0, 0.2, 0, 0.3, 0, 0]), joint=Revolute("j3", [1, 0, 0], mimic=("j1", -0.5, 0.1))
-    )
-    t.add_frame("d", "a", pose_to_matrix([0, 0, 0.4, 0, 0, 0]), joint=Revolute("j4", [0, 0, 1], [0, 0.1, 0]))
-    r = Robot(t, "base", "c")
+    r = branchy_robot()
     assert r.joint_names == ["j1", "j2", "j4"]
     q = rng.uniform(-1, 1, size=(40, 3))
     for frame, base in (("c", "base"), ("c", "d")):
