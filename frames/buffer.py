@@ -87,6 +87,19 @@ def _matrices(v: np.ndarray) -> np.ndarray:
     return T
 
 
+def _fold(edges: list, t: float) -> tuple | None:
+    """``E_top ∘ … ∘ E_bottom`` of a path's edges (listed bottom first) at ``t``; None where one has no data."""
+    pose = _IDENTITY
+    for e in edges:
+        if type(e) is not tuple:
+            got = e.at(t)
+            if got is None:
+                return None
+            e = got[1]
+        pose = compose7(e, pose)
+    return pose
+
+
 def _one_sample(T: Any, stamp: Any) -> tuple[float, tuple] | None:
     """``(stamp, pose tuple)`` when ``T`` is one valid rigid 4×4 and ``stamp`` one finite number, else None
     (the general, batched path then checks everything and says what is wrong)."""
@@ -409,22 +422,10 @@ class TransformBuffer:
         path = self._path(target, source)
         if path is None:
             return None
-        pose = up = _IDENTITY
-        for e in path[0]:
-            if type(e) is not tuple:
-                got = e.at(t)
-                if got is None:
-                    return None
-                e = got[1]
-            pose = _compose(e, pose)
-        for e in path[1]:
-            if type(e) is not tuple:
-                got = e.at(t)
-                if got is None:
-                    return None
-                e = got[1]
-            up = _compose(e, up)
-        return _compose(_inverse(up), pose) if path[1] else pose
+        pose, up = _fold(path[0], t), _fold(path[1], t)
+        if pose is None or up is None:
+            return None
+        return compose7(inverse7(up), pose) if path[1] else pose
 
     def _lookup_one(self, target: int, source: int, t: float) -> tuple:
         if target == source:
