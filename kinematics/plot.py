@@ -136,25 +136,44 @@ def animate(
     if traj.ndim != 2 or len(traj) < 1:
         raise KinematicsError(f"animate: trajectory must be (n, {robot.dof}), got shape {traj.shape}")
     path = os.fspath(path)
+    pv = pyvista_module()
+    n = len(traj)
+    chain_frames = _chain_frames(robot)
+    joints = np.stack([robot.fk(traj, f)[:, :3, 3] for f in chain_frames], 1)  # (n, m, 3), batched FK
+    tool = robot.fk(traj)[:, :3, 3]
+    # One plotter for every frame: the scene (first pose drawn in full, camera fitted to the whole
+    # motion) is built once; per frame only the arm's tubes, the trail and the counter are replaced.
+    reach = scene_scale(joints.reshape(-1, 3))
+    pl = new_plotter(None, True, window_size)
+    add_triad(pl, robot.fk(traj[0], robot.base), 1.5 * reach, robot.base, False)
+    pl.add_mesh(pv.lines_from_points(tool), color="#b0b0b0", line_width=1)  # the whole tool path, faint
+    pl.add_mesh(pv.PolyData(joints.reshape(-1, 3)), opacity=0.0)  # invisible: fits the camera to the motion
+    pl.camera_position = camera
     images = []
-    # One fixed camera for all frames: fit it to the whole motion first.
-    pl0 = plot_robot(
-        robot, traj[0], ghosts=[traj[-1]], path=traj, labels=False, off_screen=True, window_size=window_size
-    )
-    pl0.camera_position = camera
-    cam = pl0.camera_position
-    pl0.close()
-    for k in range(len(traj)):
-        pl = plot_robot(
-            robot,
-            traj[k],
-            path=traj[: k + 1] if trail and k else None,
-            labels=False,
-            off_screen=True,
-            window_size=window_size,
-        )
-        pl.camera_position = cam
-        images.append(np.asarray(pl.screenshot(return_img=True)))
+    bar = _progress(n)
+    try:
+        for k in range(n):
+            pts = joints[k]
+            keep = np.r_[True, np.linalg.norm(np.diff(pts, axis=0), axis=1) > 1e-9]
+            arm = pv.lines_from_points(pts[keep]).tube(radius=0.25 * reach, n_sides=16) if keep.sum() > 1 else None
+            if arm is not None:
+                pl.add_mesh(arm, color="#f0a030", smooth_shading=True, name="arm", reset_camera=False, render=False)
+            if trail and k:
+                pl.add_mesh(
+                    pv.lines_from_points(tool[: k + 1]),
+                    color="#c02080",
+                    line_width=4,
+                    name="trail",
+                    reset_camera=False,
+                    render=False,
+                )
+            pl.add_text(f"frame {k + 1}/{n}   t = {k / fps:.2f} s", position="upper_left", font_size=10, name="counter")
+            images.append(np.asarray(pl.screenshot(return_img=True)))
+            if bar is not None:
+                bar.update(1)
+    finally:
+        if bar is not None:
+            bar.close()
         pl.close()
     if path.endswith(".mp4"):
         try:
@@ -170,9 +189,23 @@ def animate(
     else:
         from PIL import Image
 
-        frames = [Image.fromarray(im) for im in images]
+        # a fast octree palette per frame: Pillow's default (median cut) would take longer than the rendering
+        frames = [Image.fromarray(im).quantize(colors=256, method=Image.Quantize.FASTOCTREE) for im in images]
         frames[0].save(path, save_all=True, append_images=frames[1:], duration=int(round(1000 / fps)), loop=0)
     return len(images)
+
+
+def _progress(n: int):
+    """A tqdm bar on a terminal (stderr), else None."""
+    import sys
+
+    if not sys.stderr.isatty():
+        return None
+    try:
+        from tqdm import tqdm
+    except ImportError:
+        return None
+    return tqdm(total=n, unit="frame", file=sys.stderr)
 
 
 def plot_reachability(m, path=None, **kw):
