@@ -77,9 +77,9 @@ def _const(P, m, k, r, j):
 
 
 @njit(cache=True)
-def _block(q, P, n0, n1, out, axes):
-    """Rows ``n0:n1`` of ``q (n, dof)`` → ``out (n, 4, 4)``; with ``axes (n, m, 2, 3)`` (not empty)
-    each joint's z axis and origin in the chain's first frame (for the Jacobian)."""
+def _block(q, P, n0, n1, out, axes, a0=0):
+    """Rows ``n0:n1`` of ``q (n, dof)`` → ``out (n, 4, 4)``; with ``axes`` (not empty) each joint's z axis
+    and origin in the chain's first frame (for the Jacobian), row ``n0 + b`` at ``axes[n0 + b - a0]``."""
     m = int(P[0])
     nb = n1 - n0
     T = np.empty((12, nb))
@@ -101,8 +101,8 @@ def _block(q, P, n0, n1, out, axes):
         if want_axes:
             for b in range(nb):
                 for r in range(3):
-                    axes[n0 + b, k, 0, r] = T[4 * r + 2, b]
-                    axes[n0 + b, k, 1, r] = T[4 * r + 3, b]
+                    axes[n0 + b - a0, k, 0, r] = T[4 * r + 2, b]
+                    axes[n0 + b - a0, k, 1, r] = T[4 * r + 3, b]
         if rev:
             big = False
             for b in range(nb):
@@ -158,6 +158,54 @@ def _block(q, P, n0, n1, out, axes):
         o[3, 1] = 0.0
         o[3, 2] = 0.0
         o[3, 3] = 1.0
+
+
+@njit(cache=True)
+def _block_jacobian(q, P, n0, n1, T, J, dof):
+    """Rows ``n0:n1``: poses into ``T`` and Jacobians into ``J``, the joint axes kept in a block scratch."""
+    m = int(P[0])
+    nb = n1 - n0
+    axes = np.empty((nb, m, 2, 3))  # this block's joint axes only: they stay in cache
+    _block(q, P, n0, n1, T, axes, n0)
+    for b in range(n0, n1):
+        for a in range(6):
+            for d in range(dof):
+                J[b, a, d] = 0.0
+        px, py, pz = T[b, 0, 3], T[b, 1, 3], T[b, 2, 3]
+        for k in range(m):
+            idx = int(P[2 + 4 * k])
+            mult = P[3 + 4 * k]
+            zx, zy, zz = axes[b - n0, k, 0, 0], axes[b - n0, k, 0, 1], axes[b - n0, k, 0, 2]
+            if P[1 + 4 * k] > 0.5:
+                dx, dy, dz = px - axes[b - n0, k, 1, 0], py - axes[b - n0, k, 1, 1], pz - axes[b - n0, k, 1, 2]
+                J[b, 0, idx] += mult * (zy * dz - zz * dy)
+                J[b, 1, idx] += mult * (zz * dx - zx * dz)
+                J[b, 2, idx] += mult * (zx * dy - zy * dx)
+                J[b, 3, idx] += mult * zx
+                J[b, 4, idx] += mult * zy
+                J[b, 5, idx] += mult * zz
+            else:
+                J[b, 0, idx] += mult * zx
+                J[b, 1, idx] += mult * zy
+                J[b, 2, idx] += mult * zz
+    return nb
+
+
+@njit(cache=True, parallel=True)
+def jacobian_parallel(q, P, T, J, dof):
+    """Poses ``T (n, 4, 4)`` and Jacobians ``J (n, 6, dof)`` of ``q (n, dof)``, blocks on all cores."""
+    n = q.shape[0]
+    nblocks = (n + BLOCK - 1) // BLOCK
+    for i in prange(nblocks):
+        n0 = i * BLOCK
+        _block_jacobian(q, P, n0, min(n, n0 + BLOCK), T, J, dof)
+
+
+@njit(cache=True)
+def jacobian_serial(q, P, T, J, dof):
+    n = q.shape[0]
+    for n0 in range(0, n, BLOCK):
+        _block_jacobian(q, P, n0, min(n, n0 + BLOCK), T, J, dof)
 
 
 @njit(cache=True)

@@ -26,7 +26,7 @@ from .joints import Prismatic, Revolute
 from .trig import half_angle_cos_sin
 
 CHUNK = 2048  # configurations per chunk: ~12·2048 doubles per temporary, well inside L2
-JCHUNK = 8192  # configurations per compiled Jacobian chunk (its joint axes: 8192·m·48 bytes)
+JCHUNK = 16384  # configurations per compiled Jacobian chunk without pose_out (2 MiB of scratch poses)
 _NO_AXES = np.empty((0, 1, 2, 3))
 _KERNELS: list = []
 
@@ -214,16 +214,18 @@ class Chain:
         return out
 
     def jacobian_compiled(self, q: np.ndarray, out: np.ndarray, pose_out: np.ndarray | None = None) -> np.ndarray:
-        """:meth:`jacobian` through the compiled kernels, in chunks (the per-joint axes stay small)."""
-        jacobian_from_axes = _kernels().jacobian_from_axes
-        n, m = len(q), self.size
-        T = np.empty((min(n, JCHUNK), 4, 4)) if pose_out is None else None
-        axes = np.empty((min(n, JCHUNK), m, 2, 3))
+        """:meth:`jacobian` through the compiled kernel (blocks whose joint axes stay in cache)."""
+        k = _kernels()
+        q = np.ascontiguousarray(q)
+        n = len(q)
+        run = k.jacobian_parallel if n >= k.PARALLEL else k.jacobian_serial
+        if pose_out is not None:
+            run(q, self.packed, pose_out, out, self.dof)
+            return out
+        T = np.empty((min(n, JCHUNK), 4, 4))  # the poses are scratch here: a chunk's worth, reused
         for s in range(0, n, JCHUNK):
             e = min(n, s + JCHUNK)
-            Ts = pose_out[s:e] if pose_out is not None else T[: e - s]  # type: ignore[index]
-            self.fk_compiled(q[s:e], Ts, axes[: e - s])
-            jacobian_from_axes(self.packed, Ts, axes[: e - s], self.dof, out[s:e])
+            run(q[s:e], self.packed, T[: e - s], out[s:e], self.dof)
         return out
 
     def fk(self, q: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:

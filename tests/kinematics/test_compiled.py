@@ -106,3 +106,17 @@ def test_compiled_lm_solves_and_agrees_with_the_numpy_loop(make, rng, monkeypatc
         if s.success:
             dp, dr = pose_error(r.fk(s.q), T[i])
             assert dp <= 1e-10 and dr <= 1e-10
+
+
+def test_calls_allocate_their_output_and_a_few_mib_only(rng):
+    import tracemalloc
+
+    r = ur.model("ur5e")
+    q = rng.uniform(-3, 3, (200_000, 6))
+    r.fk(q[:20]), r.jacobian(q[:20]), r.fk(q), r.jacobian(q)  # kernels loaded before measuring
+    for f, out_bytes in ((lambda: r.fk(q), 200_000 * 16 * 8), (lambda: r.jacobian(q), 200_000 * 36 * 8)):
+        tracemalloc.start()
+        x = f()
+        peak = tracemalloc.get_traced_memory()[1]
+        tracemalloc.stop()
+        assert x.nbytes == out_bytes and peak < out_bytes + 4 * 2**20
