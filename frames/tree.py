@@ -66,18 +66,40 @@ def _check_pose(pose, name: str) -> np.ndarray:
     if a.shape != (4, 4):
         return check_rigid(a, f"pose of frame {name!r}")
     # Plain-float arithmetic: ~5x faster than numpy calls on a 4×4, which matters for big trees.
-    r0, r1, r2, r3 = a.tolist()
-    worst = 0.0
-    for i, j in ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2)):
-        d = abs(r0[i] * r0[j] + r1[i] * r1[j] + r2[i] * r2[j] - (1.0 if i == j else 0.0))
-        if d > worst:
-            worst = d
-    finite = all(math.isfinite(x) for x in r0 + r1 + r2)  # entry by entry: a sum of finite values can overflow
-    if not (worst <= ORTHONORMAL_TOL and finite and r3 == [0.0, 0.0, 0.0, 1.0]):
+    (a0, b0, c0, x), (a1, b1, c1, y), (a2, b2, c2, z), r3 = a.tolist()
+    tol = ORTHONORMAL_TOL
+    # Each comparison is written so that NaN fails it: a NaN or infinite rotation entry makes its
+    # column's squared norm NaN or infinite. The translation is checked entry by entry (a sum of
+    # finite values can overflow).
+    ok = (
+        abs(a0 * a0 + a1 * a1 + a2 * a2 - 1.0) <= tol
+        and abs(b0 * b0 + b1 * b1 + b2 * b2 - 1.0) <= tol
+        and abs(c0 * c0 + c1 * c1 + c2 * c2 - 1.0) <= tol
+        and abs(a0 * b0 + a1 * b1 + a2 * b2) <= tol
+        and abs(a0 * c0 + a1 * c1 + a2 * c2) <= tol
+        and abs(b0 * c0 + b1 * c1 + b2 * c2) <= tol
+        and math.isfinite(x)
+        and math.isfinite(y)
+        and math.isfinite(z)
+    )
+    if not (ok and r3 == [0.0, 0.0, 0.0, 1.0]):
         check_rigid(a, f"pose of frame {name!r}")  # raises with the precise reason
         raise InvalidTransformError(f"pose of frame {name!r}: last row must be exactly [0, 0, 0, 1], got {r3}")
     a.flags.writeable = False
     return a
+
+
+def _rigid_inverse_4x4(T: np.ndarray) -> np.ndarray:
+    """``[Rᵀ, −Rᵀt]`` of one 4×4 in plain floats (numpy's calls cost more than the arithmetic here)."""
+    (a0, b0, c0, x), (a1, b1, c1, y), (a2, b2, c2, z), _ = T.tolist()
+    return np.array(
+        [
+            [a0, a1, a2, -(a0 * x + a1 * y + a2 * z)],
+            [b0, b1, b2, -(b0 * x + b1 * y + b2 * z)],
+            [c0, c1, c2, -(c0 * x + c1 * y + c2 * z)],
+            [0.0, 0.0, 0.0, 1.0],
+        ]
+    )
 
 
 def _check_joint(joint: Any, frame: str) -> None:
@@ -492,7 +514,7 @@ class FrameTree:
             return T
         Ti = self._cache_inv.get(name)
         if Ti is None:
-            Ti = rigid_inverse(T)
+            Ti = _rigid_inverse_4x4(T)
             Ti.flags.writeable = False
             self._cache_inv[name] = Ti
         return Ti
