@@ -12,6 +12,8 @@ import math
 import numpy as np
 from numba import njit, prange
 
+from ._chain_kernels import _sincos
+
 _PI = math.pi
 
 
@@ -37,7 +39,7 @@ def _one(rows, T, q6_ref, tol, Q, V):
     b = 0
     for si in range(2):
         t1 = base + (phi if si == 0 else -phi) + _PI / 2
-        s1, c1 = math.sin(t1), math.cos(t1)
+        c1, s1 = _sincos(t1)
         num = -(y0 * s1 - y1 * c1)
         den = x0 * s1 - x1 * c1
         c5r = z0 * s1 - z1 * c1
@@ -50,7 +52,7 @@ def _one(rows, T, q6_ref, tol, Q, V):
             s5, c5 = sg * (h / rr), c5r / rr
             if sing:
                 t6 = q6_ref
-                s6, c6 = math.sin(q6_ref), math.cos(q6_ref)
+                c6, s6 = _sincos(q6_ref)
             else:
                 t6 = math.atan2(sg * num, sg * den)
                 s6, c6 = sg * num / h, sg * den / h
@@ -83,12 +85,12 @@ def _reaches(rows, q, T, tol):
     """The hand-multiplied UR FK of ``q`` (as :func:`kinematics.ur_ik.fk_nominal`) within ``tol`` of ``T``."""
     d1, d4, d5, d6 = rows[0, 0], rows[3, 0], rows[4, 0], rows[5, 0]
     a2, a3 = rows[1, 1], rows[2, 1]
-    c1, s1 = math.cos(q[0]), math.sin(q[0])
-    c2, s2 = math.cos(q[1]), math.sin(q[1])
-    c3, s3 = math.cos(q[2]), math.sin(q[2])
-    c4, s4 = math.cos(q[3]), math.sin(q[3])
-    c5, s5 = math.cos(q[4]), math.sin(q[4])
-    c6, s6 = math.cos(q[5]), math.sin(q[5])
+    c1, s1 = _sincos(q[0])  # the chain kernels' sine and cosine: one reduction for both
+    c2, s2 = _sincos(q[1])
+    c3, s3 = _sincos(q[2])
+    c4, s4 = _sincos(q[3])
+    c5, s5 = _sincos(q[4])
+    c6, s6 = _sincos(q[5])
     c23, s23 = c2 * c3 - s2 * s3, s2 * c3 + c2 * s3
     c234, s234 = c23 * c4 - s23 * s4, s23 * c4 + c23 * s4
     r00, r01, r02 = c234 * c5 * c6 - s234 * s6, -c234 * c5 * s6 - s234 * c6, -c234 * s5
