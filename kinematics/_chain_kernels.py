@@ -14,7 +14,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
+
+from ._threads import split_run
 
 BLOCK = 256  # configurations per block: the columns of one block stay in L1
 PARALLEL = 10_000  # below this, one thread (a parallel launch costs more than it saves)
@@ -191,37 +193,28 @@ def _block_jacobian(q, P, n0, n1, T, J, dof):
     return nb
 
 
-@njit(cache=True, parallel=True)
 def jacobian_parallel(q, P, T, J, dof):
-    """Poses ``T (n, 4, 4)`` and Jacobians ``J (n, 6, dof)`` of ``q (n, dof)``, blocks on all cores."""
-    n = q.shape[0]
-    nblocks = (n + BLOCK - 1) // BLOCK
-    for i in prange(nblocks):
-        n0 = i * BLOCK
-        _block_jacobian(q, P, n0, min(n, n0 + BLOCK), T, J, dof)
+    """:func:`jacobian_serial` on slices of the batch, one per thread."""
+    split_run(jacobian_serial, len(q), lambda s, e: (q[s:e], P, T[s:e], J[s:e], dof), BLOCK)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def jacobian_serial(q, P, T, J, dof):
     n = q.shape[0]
     for n0 in range(0, n, BLOCK):
         _block_jacobian(q, P, n0, min(n, n0 + BLOCK), T, J, dof)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def fk_serial(q, P, out, axes):
     n = q.shape[0]
     for n0 in range(0, n, BLOCK):
         _block(q, P, n0, min(n, n0 + BLOCK), out, axes)
 
 
-@njit(cache=True, parallel=True)
 def fk_parallel(q, P, out, axes):
-    n = q.shape[0]
-    nblocks = (n + BLOCK - 1) // BLOCK
-    for i in prange(nblocks):
-        n0 = i * BLOCK
-        _block(q, P, n0, min(n, n0 + BLOCK), out, axes)
+    """:func:`fk_serial` on slices of the batch, one per thread (``axes`` must be empty)."""
+    split_run(fk_serial, len(q), lambda s, e: (q[s:e], P, out[s:e], axes), BLOCK)
 
 
 @njit(cache=True)

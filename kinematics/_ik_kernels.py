@@ -11,9 +11,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from ._chain_kernels import jacobian_one
+from ._threads import split_run
 
 
 @njit(cache=True)
@@ -142,12 +143,38 @@ def _run(P, dof, G, q, lo, hi, tol2p, tol2r, max_iter, lam0, factor, respect):
             lam = lam * factor
 
 
-@njit(cache=True, parallel=True)
-def lm_runs(P, dof, targets, q, lo, hi, tol2p, tol2r, max_iter, lam0, factor, respect, cost, conv, steps):
-    """Independent runs, one per row of ``q`` (overwritten), side by side."""
-    for r in prange(q.shape[0]):
+@njit(cache=True, nogil=True)
+def lm_runs_serial(P, dof, targets, q, lo, hi, tol2p, tol2r, max_iter, lam0, factor, respect, cost, conv, steps):
+    """Independent runs, one per row of ``q`` (overwritten)."""
+    for r in range(q.shape[0]):
         c, ok, st = _run(P, dof, targets[r], q[r], lo, hi, tol2p, tol2r, max_iter, lam0, factor, respect)
         cost[r], conv[r], steps[r] = c, ok, st
+
+
+def lm_runs(P, dof, targets, q, lo, hi, tol2p, tol2r, max_iter, lam0, factor, respect, cost, conv, steps):
+    """:func:`lm_runs_serial` on slices of the runs, one per thread."""
+    split_run(
+        lm_runs_serial,
+        len(q),
+        lambda s, e: (
+            P,
+            dof,
+            targets[s:e],
+            q[s:e],
+            lo,
+            hi,
+            tol2p,
+            tol2r,
+            max_iter,
+            lam0,
+            factor,
+            respect,
+            cost[s:e],
+            conv[s:e],
+            steps[s:e],
+        ),
+        1,
+    )
 
 
 @njit(cache=True)

@@ -10,9 +10,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from ._chain_kernels import _sincos
+from ._threads import split_run
 
 _PI = math.pi
 
@@ -115,14 +116,12 @@ def _reaches(rows, q, T, tol):
     return math.sqrt(dp2) <= tol and dr <= tol
 
 
-@njit(cache=True, parallel=True)
 def ik_batch(rows, T, q6_ref, tol, Q, V):
-    """All 8 branches of every pose ``T (n, 4, 4)`` into ``Q (n, 8, 6)`` and ``V (n, 8)``."""
-    for i in prange(T.shape[0]):
-        _one(rows, T[i], q6_ref[i], tol, Q[i], V[i])
+    """All 8 branches of every pose ``T (n, 4, 4)`` into ``Q (n, 8, 6)`` and ``V (n, 8)``, on all cores."""
+    split_run(ik_serial, len(T), lambda s, e: (rows, T[s:e], q6_ref[s:e], tol, Q[s:e], V[s:e]), 64)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def ik_serial(rows, T, q6_ref, tol, Q, V):
     for i in range(T.shape[0]):
         _one(rows, T[i], q6_ref[i], tol, Q[i], V[i])
