@@ -1,0 +1,270 @@
+"""Trajectories as a UR controller moves: trapezoidal joint moves, straight TCP lines, quintic and
+Cartesian interpolation, waypoint paths with blends — sampled at a rate, batched where it helps.
+
+Every function returns a :class:`Trajectory`: times ``t (n,)`` from 0, joint values ``q (n, dof)``,
+speeds ``qd`` and accelerations ``qdd`` (and poses ``T (n, 4, 4)`` where the path is Cartesian).
+
+UR's semantics (URScript manual): ``movej`` is a synchronised trapezoidal move — the joint that needs
+longest moves at speed ``v`` with acceleration ``a``, the others are scaled to start and finish with
+it; ``movel`` moves the TCP on a straight line with a trapezoidal path speed (m/s, m/s²) and the
+orientation slerped along with it.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from frames._checks import as_array, as_finite_array
+from frames.rotations import matrix_to_quat, quat_to_matrix
+
+from .errors import KinematicsError
+
+__all__ = ["Trajectory", "trapezoid_profile", "trapezoid", "move_j", "move_l", "jtraj", "ctraj", "path_j"]
+
+
+class Trajectory(NamedTuple):
+    t: np.ndarray  #: (n,) seconds from the start
+    q: np.ndarray  #: (n, dof) joint values (or (n, 1) path positions for a bare profile)
+    qd: np.ndarray  #: (n, dof) speeds
+    qdd: np.ndarray  #: (n, dof) accelerations
+    T: np.ndarray | None = None  #: (n, 4, 4) tool poses, for Cartesian moves
+
+    @property
+    def duration(self) -> float:
+        return float(self.t[-1]) if len(self.t) else 0.0
+
+
+def _positive(x: float, what: str) -> float:
+    x = float(x)
+    if not (math.isfinite(x) and x > 0):
+        raise KinematicsError(f"{what} must be a positive number, got {x!r}")
+    return x
+
+
+def _times(duration: float, rate: float) -> np.ndarray:
+    """Samples at ``rate`` Hz from 0, the last one exactly at ``duration``."""
+    rate = _positive(rate, "rate")
+    n = max(int(math.ceil(duration * rate - 1e-9)), 1)
+    t = np.arange(n + 1) / rate
+    t[-1] = duration
+    return t
+
+
+def trapezoid_profile(distance: float, v: float, a: float) -> tuple[float, float, float]:
+    """The phases of a trapezoidal move over ``distance`` ≥ 0 with top speed ``v`` and acceleration ``a``.
+
+    Returns ``(t_accel, t_cruise, peak_speed)``: accelerate for ``t_accel``, cruise for ``t_cruise``,
+    decelerate for ``t_accel``. When ``v²/a > distance`` the top speed is never reached: a triangle
+    with peak ``√(distance·a)``.
+    """
+    d, v, a = float(distance), _positive(v, "speed v"), _positive(a, "acceleration a")
+    if d < 0 or not math.isfinite(d):
+        raise KinematicsError(f"distance must be finite and >= 0, got {d!r}")
+    if d * a >= v * v:
+        return v / a, d / v - v / a, v
+    peak = math.sqrt(d * a)
+    return peak / a, 0.0, peak
+
+
+def _profile_samples(t: np.ndarray, distance: float, v: float, a: float) -> tuple[np.ndarray, ...]:
+    """Position, speed and acceleration of the trapezoid at times ``t`` (closed form per phase)."""
+    ta, tc, vp = trapezoid_profile(distance, v, a)
+    total = 2 * ta + tc
+    s, sd, sdd = np.empty_like(t), np.empty_like(t), np.empty_like(t)
+    acc, dec = t < ta, t > ta + tc
+    cru = ~acc & ~dec
+    s[acc], sd[acc], sdd[acc] = 0.5 * a * t[acc] ** 2, a * t[acc], a
+    s[cru], sd[cru], sdd[cru] = 0.5 * a * ta * ta + vp * (t[cru] - ta), vp, 0.0
+    r = np.maximum(total - t[dec], 0.0)
+    s[dec], sd[dec], sdd[dec] = distance - 0.5 * a * r * r, a * r, -a
+    if tc == 0.0 and len(t):  # a triangle: the peak instant belongs to neither side
+        s[t == ta], sd[t == ta], sdd[t == ta] = 0.5 * a * ta * ta, vp, 0.0
+    return s, sd, sdd
+
+
+def trapezoid(q0, q1, v: float, a: float, rate: float = 500.0) -> Trajectory:
+    """A synchronised trapezoidal move from ``q0`` to ``q1`` (scalars or ``(dof,)``).
+
+    The coordinate with the longest way (``max |q1 − q0|``) moves with top speed ``v`` and
+    acceleration ``a``; the others are scaled to start and finish with it (UR's ``movej``).
+    """
+    p0 = np.atleast_1d(as_finite_array(q0, "q0")).astype(float)
+    p1 = np.atleast_1d(as_finite_array(q1, "q1")).astype(float)
+    if p0.shape != p1.shape or p0.ndim != 1:
+        raise KinematicsError(f"q0 and q1 must have the same shape (dof,), got {p0.shape} and {p1.shape}")
+    delta = p1 - p0
+    d = float(np.max(np.abs(delta))) if delta.size else 0.0
+    ta, tc, _ = trapezoid_profile(d, v, a)
+    t = _times(2 * ta + tc, rate)
+    if d == 0.0:
+        z = np.zeros((len(t), len(p0)))
+        return Trajectory(t, np.broadcast_to(p0, z.shape).copy(), z, z.copy())
+    s, sd, sdd = _profile_samples(t, d, v, a)
+    u = delta / d  # per coordinate: its share of the longest way
+    return Trajectory(t, p0 + s[:, None] * u, sd[:, None] * u, sdd[:, None] * u)
+
+
+def move_j(q0, q1, v: float = 1.05, a: float = 1.4, rate: float = 500.0) -> Trajectory:
+    """UR's ``movej(q1, a, v)`` from ``q0``: :func:`trapezoid` with UR's default speed and acceleration
+    (1.05 rad/s, 1.4 rad/s²)."""
+    return trapezoid(q0, q1, v, a, rate)
+
+
+def _quintic(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``s = 10τ³ − 15τ⁴ + 6τ⁵`` and its first two derivatives in τ (zero speed and acceleration at both ends)."""
+    s = tau**3 * (10 - 15 * tau + 6 * tau**2)
+    sd = 30 * tau**2 * (1 - tau) ** 2
+    sdd = 60 * tau * (1 - tau) * (1 - 2 * tau)
+    return s, sd, sdd
+
+
+def jtraj(q0, q1, duration: float, rate: float = 500.0) -> Trajectory:
+    """A quintic joint trajectory over ``duration`` s: rest to rest, zero acceleration at both ends."""
+    p0 = np.atleast_1d(as_finite_array(q0, "q0")).astype(float)
+    p1 = np.atleast_1d(as_finite_array(q1, "q1")).astype(float)
+    if p0.shape != p1.shape or p0.ndim != 1:
+        raise KinematicsError(f"q0 and q1 must have the same shape (dof,), got {p0.shape} and {p1.shape}")
+    T = _positive(duration, "duration")
+    t = _times(T, rate)
+    s, sd, sdd = _quintic(t / T)
+    d = p1 - p0
+    return Trajectory(t, p0 + s[:, None] * d, sd[:, None] * d / T, sdd[:, None] * d / T**2)
+
+
+def _slerp(q0: np.ndarray, q1: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Shortest-path slerp of unit quaternions at fractions ``s (n,)``: ``(n, 4)``."""
+    dot = float(q0 @ q1)
+    if dot < 0:
+        q1, dot = -q1, -dot
+    if dot > 1 - 1e-12:
+        q = (1 - s)[:, None] * q0 + s[:, None] * q1
+    else:
+        th = math.acos(min(dot, 1.0))
+        q = (np.sin((1 - s) * th)[:, None] * q0 + np.sin(s * th)[:, None] * q1) / math.sin(th)
+    return q / np.linalg.norm(q, axis=1, keepdims=True)
+
+
+def _line(T0: np.ndarray, T1: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Poses on the straight line from ``T0`` to ``T1`` at fractions ``s``: translation linear, rotation slerp."""
+    out = np.zeros((len(s), 4, 4))
+    out[:, :3, :3] = quat_to_matrix(_slerp(matrix_to_quat(T0), matrix_to_quat(T1), s))
+    out[:, :3, 3] = T0[:3, 3] + s[:, None] * (T1[:3, 3] - T0[:3, 3])
+    out[:, 3, 3] = 1.0
+    return out
+
+
+def ctraj(T0, T1, duration: float, rate: float = 500.0) -> Trajectory:
+    """A Cartesian trajectory: poses from ``T0`` to ``T1`` on a straight line with slerped rotation,
+    quintic time scaling. ``q`` holds the path fraction ``s (n, 1)``; the poses are in ``T``."""
+    A, B = as_array(T0, (4, 4), "T0"), as_array(T1, (4, 4), "T1")
+    T = _positive(duration, "duration")
+    t = _times(T, rate)
+    s, sd, sdd = _quintic(t / T)
+    return Trajectory(t, s[:, None], sd[:, None] / T, sdd[:, None] / T**2, _line(A, B, s))
+
+
+def move_l(
+    robot, q0, T1, v: float = 0.25, a: float = 1.2, rate: float = 500.0, max_joint_step: float = 0.2
+) -> Trajectory:
+    """UR's ``movel``: the tool on a straight line from ``FK(q0)`` to the pose ``T1`` (in the base),
+    trapezoidal path speed ``v`` (m/s) and acceleration ``a`` (m/s²), orientation slerped along with
+    it (a pure rotation takes ``v``, ``a`` as rad/s, rad/s²). Joint values come from IK at every
+    sample, each seeded with the one before.
+
+    Raises
+    ------
+    KinematicsError
+        Where the line leaves the workspace (no IK solution) or a joint would have to jump by more
+        than ``max_joint_step`` rad between samples (a singularity needs infinite joint speed).
+    """
+    q_start = robot.check_q(q0)
+    A = robot.fk(q_start)
+    B = as_array(T1, (4, 4), "target pose")
+    dist = float(np.linalg.norm(B[:3, 3] - A[:3, 3]))
+    R = A[:3, :3].T @ B[:3, :3]
+    angle = float(
+        math.atan2(
+            0.5 * math.sqrt(max(0.0, (R[2, 1] - R[1, 2]) ** 2 + (R[0, 2] - R[2, 0]) ** 2 + (R[1, 0] - R[0, 1]) ** 2)),
+            0.5 * (np.trace(R) - 1),
+        )
+    )
+    length = dist if dist > 1e-12 else angle
+    ta, tc, _ = trapezoid_profile(length, v, a)
+    t = _times(2 * ta + tc, rate)
+    if length == 0.0:
+        s = np.zeros_like(t)
+    else:
+        s = _profile_samples(t, length, v, a)[0] / length
+    poses = _line(A, B, s)
+    q = np.empty((len(t), robot.dof))
+    q[0] = q_start
+    for k in range(1, len(t)):  # each sample seeds the next: the branch stays the same
+        res = robot.ik(poses[k], q0=q[k - 1], restarts=0)
+        if not res.success:
+            raise KinematicsError(
+                f"move_l: no IK solution at t = {t[k]:.4f} s (s = {s[k]:.4f} of the line): "
+                "the line leaves the workspace"
+            )
+        step = float(np.max(np.abs(res.q - q[k - 1])))
+        if step > max_joint_step:
+            raise KinematicsError(
+                f"move_l: a joint jumps {step:.3f} rad between samples at t = {t[k]:.4f} s: "
+                "the line passes a singularity"
+            )
+        q[k] = res.q
+    qd = np.gradient(q, t, axis=0) if len(t) > 1 else np.zeros_like(q)
+    qdd = np.gradient(qd, t, axis=0) if len(t) > 1 else np.zeros_like(q)
+    return Trajectory(t, q, qd, qdd, poses)
+
+
+def path_j(waypoints, v: float = 1.05, a: float = 1.4, blend: float = 0.0, rate: float = 500.0) -> Trajectory:
+    """Synchronised trapezoidal moves through ``waypoints (k, dof)``; with ``blend`` > 0 (seconds) the
+    arm does not stop at the interior waypoints: each corner is replaced by a constant-acceleration
+    blend of ``2·blend`` seconds between the speeds of the two segments (linear segments with
+    parabolic blends). Without blends every segment is a full :func:`move_j`.
+    """
+    W = np.asarray(as_finite_array(waypoints, "waypoints"), float)
+    if W.ndim != 2 or len(W) < 2:
+        raise KinematicsError(f"waypoints must be (k >= 2, dof), got shape {W.shape}")
+    blend = float(blend)
+    if blend < 0 or not math.isfinite(blend):
+        raise KinematicsError(f"blend must be >= 0 seconds, got {blend!r}")
+    if blend == 0.0 or len(W) == 2:
+        parts = [move_j(W[i], W[i + 1], v, a, rate) for i in range(len(W) - 1)]
+        ts, qs, qds, qdds, t0 = [], [], [], [], 0.0
+        for i, p in enumerate(parts):
+            sl = slice(0 if i == 0 else 1, None)  # the shared waypoint once
+            ts.append(p.t[sl] + t0)
+            qs.append(p.q[sl])
+            qds.append(p.qd[sl])
+            qdds.append(p.qdd[sl])
+            t0 += p.duration
+        return Trajectory(np.concatenate(ts), np.concatenate(qs), np.concatenate(qds), np.concatenate(qdds))
+    # Linear segments at constant speed (each as long as a synchronised move at speed v would cruise),
+    # joined by parabolic blends: the speed changes from one segment's to the next's over 2·blend.
+    durations = np.array(
+        [max(float(np.max(np.abs(W[i + 1] - W[i]))) / _positive(v, "speed v"), 2 * blend) for i in range(len(W) - 1)]
+    )
+    vel = (W[1:] - W[:-1]) / durations[:, None]  # (k-1, dof)
+    starts = np.concatenate([[0.0], np.cumsum(durations)])  # the waypoints' nominal times
+    total = starts[-1] + blend  # the last segment ends in a blend to rest, as does the first begin
+    t = _times(total + blend, rate)
+    tt = np.clip(t - blend, -blend, starts[-1] + blend)  # nominal time: the first blend starts at −blend
+    speeds = np.vstack([np.zeros(W.shape[1]), vel, np.zeros(W.shape[1])])  # before, during, after
+    near = np.abs(tt[:, None] - starts[None, :]).argmin(axis=1)  # the nearest waypoint of each sample
+    dt = tt - starts[near]
+    in_blend = np.abs(dt) <= blend * (1 + 1e-12)  # blends never overlap: every segment lasts >= 2·blend
+    v_in, v_out = speeds[near], speeds[near + 1]
+    acc = (v_out - v_in) / (2 * blend)
+    tau = (dt + blend)[:, None]
+    seg = np.clip(np.where(dt > 0, near, near - 1), 0, len(vel) - 1)
+    q_lin = W[seg] + vel[seg] * (tt - starts[seg])[:, None]
+    q_bl = W[near] - v_in * blend + v_in * tau + 0.5 * acc * tau * tau
+    m = in_blend[:, None]
+    q = np.where(m, q_bl, q_lin)
+    qd = np.where(m, v_in + acc * tau, vel[seg])
+    qdd = np.where(m, acc, 0.0)
+    return Trajectory(t, q, qd, qdd)
