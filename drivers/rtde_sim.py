@@ -132,6 +132,7 @@ class RTDESimulator:
         seed: int = 0,
         log_path: str | os.PathLike | None = None,
         max_frequency: float | None = None,
+        time_scale: float = 1.0,
     ) -> None:
         from kinematics import ur
 
@@ -145,6 +146,9 @@ class RTDESimulator:
         self.trajectory_rate = trajectory_rate
         self.noise = noise
         self.drop_after, self.stall_after, self.malformed_after = drop_after, stall_after, malformed_after
+        if not (isinstance(time_scale, (int, float)) and time_scale > 0):
+            raise ValueError(f"time_scale must be a positive number, got {time_scale!r}")
+        self.time_scale = float(time_scale)  # the controller clock runs this many times faster than real time
         # e-Series controllers stream at up to 500 Hz, CB3 at 125 Hz (UR's RTDE guide)
         name = getattr(self.robot, "model_name", "ur5e")
         self.max_frequency = max_frequency or (500.0 if name.endswith("e") or name in ("ur20", "ur30") else 125.0)
@@ -315,7 +319,7 @@ class RTDESimulator:
                     conn.sendall(struct.pack(">HB", 3 + 5, MT.DATA_PACKAGE) + b"\x01\xff\xff\xff\xff")
                     sent += 1
                     continue
-                t_pkg = time.monotonic() - self._t0
+                t_pkg = (time.monotonic() - self._t0) * self.time_scale  # the controller's (scaled) clock
                 conn.sendall(self._package(recipe, t_pkg))
                 sent += 1
                 self.packages_sent += 1

@@ -121,6 +121,19 @@ def parser() -> argparse.ArgumentParser:
     sm.add_argument("--noise", type=float, default=0.0, help="std of joint measurement noise (rad)")
     sm.add_argument("--drop-after", type=positive_int, help="close the connection after N packages")
     sm.add_argument("--stall-after", type=positive_int, help="stop sending after N packages")
+    sm.add_argument(
+        "--time-scale",
+        type=positive_float,
+        default=1.0,
+        help="run the controller clock S times faster than real time (timestamps scaled to match)",
+    )
+    sm.add_argument(
+        "--tcp-offset",
+        nargs=6,
+        type=float,
+        metavar=("X", "Y", "Z", "RX", "RY", "RZ"),
+        help="the TCP in tool0 as a UR pose vector (m, rad)",
+    )
     sm.set_defaults(fn=cmd_drivers.cmd_sim)
 
     mp = sub.add_parser("plot-monitor", help="PNG of position/rotation error over time from a monitor file")

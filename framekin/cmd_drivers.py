@@ -21,6 +21,8 @@ def cmd_sim(a) -> int:
         noise=a.noise,
         drop_after=a.drop_after,
         stall_after=a.stall_after,
+        time_scale=a.time_scale,
+        tcp_offset=a.tcp_offset,
     )
     sim.start()
     print(f"RTDE emulator of a {sim.robot.name} on {a.host}:{a.port}; Ctrl-C stops it", flush=True)

@@ -30,6 +30,7 @@ def plot_robot(
     window_size=(1024, 768),
     color: str = "#f0a030",
     base_pose=None,
+    style: str = "solid",
 ):
     """Draw ``robot`` at ``q``: links as tubes between joint origins, joint axes as arrows,
     base and tool triads; ``ghosts`` (more configurations) drawn translucent; ``path``
@@ -49,11 +50,15 @@ def plot_robot(
     window_size : (int, int)
     color : str
     base_pose : array_like, shape (4, 4), optional
+    style : str
+        ``"solid"`` (shaded tubes and joint axes) or ``"lines"`` (a stick figure).
 
     Returns
     -------
     pyvista.Plotter
     """
+    if style not in ("solid", "lines"):
+        raise KinematicsError(f"style must be 'solid' or 'lines', got {style!r}")
     pv = pyvista_module()
     q = np.zeros(robot.dof) if q is None else robot.check_q(q)
     W = np.eye(4) if base_pose is None else np.asarray(base_pose, float)
@@ -69,6 +74,10 @@ def plot_robot(
         poses = [fk(qq, f) for f in chain_frames]
         pts = np.array([P[:3, 3] for P in poses])
         opacity = 1.0 if k == 0 else 0.25
+        if style == "lines":
+            keep = np.r_[True, np.linalg.norm(np.diff(pts, axis=0), axis=1) > 1e-9]
+            pl.add_mesh(pv.lines_from_points(pts[keep]), color=color, line_width=4, opacity=opacity)
+            continue
         for a, b in zip(pts[:-1], pts[1:]):
             if np.linalg.norm(b - a) > 1e-9:
                 pl.add_mesh(

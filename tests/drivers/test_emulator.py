@@ -171,3 +171,16 @@ def test_framekin_sim_command(tmp_path):
         proc.terminate()
         proc.wait(timeout=10)
     assert "RTDE emulator of a ur5e" in proc.stdout.read()
+
+
+def test_time_scale_runs_the_controller_clock_faster():
+    host = free_loopback_host()
+    with SimulatorProcess(model="ur5e", host=host, time_scale=10.0) as sim:
+        d = URDriver(sim.host, timeout=2.0)
+        d.read_package()
+        time.sleep(0.3)  # past the first packages of the stream
+        t1, w1 = d.read_package()["timestamp"], time.monotonic()
+        time.sleep(0.5)
+        t2, w2 = d.read_package()["timestamp"], time.monotonic()
+        d.close()
+    assert 6.0 < (t2 - t1) / (w2 - w1) < 14.0  # ten controller seconds per second, within the sampling

@@ -58,3 +58,23 @@ def test_map_picture(tmp_path):
     pl.close()
     im = np.asarray(Image.open(tmp_path / "map.png").convert("RGB")).astype(int)
     assert im.shape == (200, 300, 3) and im.std() > 5
+
+
+def test_lines_style_draws_a_stick_figure(tmp_path):
+    r = ur.model("ur5e")
+    q = np.array([0, -np.pi / 2, np.pi / 2, -np.pi / 2, -np.pi / 2, 0])
+    pl = plot_robot(r, q, off_screen=True, window_size=(480, 360), labels=False, style="lines")
+    pl.camera_position = [(2.0, -2.5, 1.5), (-0.3, -0.1, 0.4), (0, 0, 1)]
+    img = screenshot(pl, tmp_path / "lines.png")
+    p1, p2, p3 = (r.fk(q, frame=f)[:3, 3] for f in ("link1", "link2", "link3"))
+    for a, b in ((p1, p2), (p2, p3)):  # the link lines pass the FK-projected midpoints
+        assert _orange_near(img, world_to_pixel(pl, 0.5 * (a + b)), radius=3), (a, b)
+    dark = ((img < 90).all(-1)).sum()  # the solid style's joint-axis arrows are dark grey; lines have none
+    pl.close()
+    pl = plot_robot(r, q, off_screen=True, window_size=(480, 360), labels=False)
+    pl.camera_position = [(2.0, -2.5, 1.5), (-0.3, -0.1, 0.4), (0, 0, 1)]
+    dark_solid = ((screenshot(pl, tmp_path / "solid.png") < 90).all(-1)).sum()
+    pl.close()
+    assert dark < dark_solid
+    with pytest.raises(Exception, match="style"):
+        plot_robot(r, q, off_screen=True, style="mesh")
