@@ -76,19 +76,22 @@ def _open(out) -> tuple[str, str]:
     return out, out
 
 
-def _status_of(driver, pkg: dict, last_ts: float | None) -> str:
-    """``ok``, or why the reading is not one: ``stale`` (a package already received), ``backward``,
-    ``bad`` (non-finite or absurd values)."""
+def _status_and_row(driver, pkg: dict, last_ts: float | None) -> tuple[str, list]:
+    """``ok``, or why the reading is not one — ``stale`` (a package already received), ``backward``,
+    ``bad`` (non-finite or absurd values) — and its CSV columns; the comparison is made once."""
     ts = float(pkg["timestamp"])
+    status = "ok"
     if last_ts is not None and ts == last_ts:
-        return f"stale (timestamp {ts} already received)"
-    if last_ts is not None and ts < last_ts:
-        return f"backward (timestamp {ts} < {last_ts})"
+        status = f"stale (timestamp {ts} already received)"
+    elif last_ts is not None and ts < last_ts:
+        status = f"backward (timestamp {ts} < {last_ts})"
     try:
-        driver.compare(pkg)
+        return status, driver.compare(pkg).row()
     except DriverDataError as exc:
-        return f"bad ({exc})"
-    return "ok"
+        nan = float("nan")
+        q = list(pkg.get("actual_q") or [nan] * 6)[:6]
+        q = [float(x) for x in q] + [nan] * (6 - len(q))
+        return (f"bad ({exc})" if status == "ok" else status), [ts, *q, *([nan] * (len(COLUMNS) - 3 - 6))]
 
 
 def run_monitor(driver, duration: float, rate: float, out, max_retries: int, backoff, stale_after: float):
@@ -170,11 +173,10 @@ def run_monitor(driver, duration: float, rate: float, out, max_retries: int, bac
                 if not pkg.get("connected", True):
                     outage("disconnected")
                     continue
-                status = _status_of(driver, pkg, last_ts)
+                status, row = _status_and_row(driver, pkg, last_ts)
                 if status.startswith("stale") and now - last_new > stale_after:
                     outage(f"no new package for {now - last_new:.2f} s")
                     continue
-                row = _row(driver, pkg)
                 w.writerow([now - t0, status, *row])
                 if status == "ok":
                     summary.rows += 1
@@ -206,18 +208,6 @@ def run_monitor(driver, duration: float, rate: float, out, max_retries: int, bac
         with open(os.path.splitext(final)[0] + ".summary.json", "w", encoding="utf-8") as sf:
             json.dump(summary.as_dict(), sf, indent=1, default=float)
     return summary
-
-
-def _row(driver, pkg: dict) -> list:
-    """The CSV columns after ``time`` and ``status`` for a package (NaN where a value is unusable)."""
-    ts = float(pkg["timestamp"])
-    try:
-        return driver.compare(pkg).row()
-    except DriverDataError:
-        nan = float("nan")
-        q = list(pkg.get("actual_q") or [nan] * 6)[:6]
-        q = [float(x) for x in q] + [nan] * (6 - len(q))
-        return [ts, *q, *([nan] * (len(COLUMNS) - 3 - 6))]
 
 
 def _reconnect(driver, max_retries: int, backoff, summary: MonitorSummary) -> None:

@@ -198,6 +198,7 @@ class RTDESimulator:
     # ---------------------------------------------------------- the server
     def start(self) -> RTDESimulator:
         """Listen on ``host:port`` and serve in background threads; returns self."""
+        self.robot.fk(np.zeros(self.robot.dof))  # load the compiled kernels now, not in the first package
         s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
         s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
         s.bind((self.host, self.port))

@@ -218,34 +218,6 @@ def fk_parallel(q, P, out, axes):
 
 
 @njit(cache=True)
-def jacobian_from_axes(P, T, axes, dof, J):
-    """Geometric Jacobians ``J (n, 6, dof)`` from the tool poses and each joint's axis and origin."""
-    m = int(P[0])
-    n = T.shape[0]
-    for i in range(n):
-        for a in range(6):
-            for d in range(dof):
-                J[i, a, d] = 0.0
-        px, py, pz = T[i, 0, 3], T[i, 1, 3], T[i, 2, 3]
-        for k in range(m):
-            idx = int(P[2 + 4 * k])
-            mult = P[3 + 4 * k]
-            zx, zy, zz = axes[i, k, 0, 0], axes[i, k, 0, 1], axes[i, k, 0, 2]
-            if P[1 + 4 * k] > 0.5:
-                dx, dy, dz = px - axes[i, k, 1, 0], py - axes[i, k, 1, 1], pz - axes[i, k, 1, 2]
-                J[i, 0, idx] += mult * (zy * dz - zz * dy)
-                J[i, 1, idx] += mult * (zz * dx - zx * dz)
-                J[i, 2, idx] += mult * (zx * dy - zy * dx)
-                J[i, 3, idx] += mult * zx
-                J[i, 4, idx] += mult * zy
-                J[i, 5, idx] += mult * zz
-            else:
-                J[i, 0, idx] += mult * zx
-                J[i, 1, idx] += mult * zy
-                J[i, 2, idx] += mult * zz
-
-
-@njit(cache=True)
 def fk_one(q, P, out):
     """One configuration ``q (dof,)`` → ``out (4, 4)``; returns False when q holds NaN or infinity."""
     return _one(q, P, out, np.empty((0, 6)))

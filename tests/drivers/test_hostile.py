@@ -22,6 +22,16 @@ from drivers.ur import URDriver  # noqa: E402
 TIMEOUT = 1.0
 
 
+@pytest.fixture(scope="module", autouse=True)
+def compiled_kernels_on_disk():
+    # The emulators run in child processes: with the kernels compiled (and cached on disk) here first,
+    # they load them in a fraction of a second instead of compiling for seconds while the test waits.
+    from kinematics import ur
+
+    ur.model("ur5e").fk(np.zeros(6))
+    ur.model("ur5e").fk(np.zeros((3, 6)))
+
+
 class Hostile:
     """A TCP server on a free 127.0.0.N:30004 whose ``behave(conn)`` misbehaves."""
 
@@ -181,7 +191,7 @@ def test_monitor_rows_match_what_the_emulator_sent_across_a_restart(tmp_path):
 
     def run():
         result["s"] = URDriver(host, timeout=TIMEOUT).monitor(
-            6.5, rate=20, out=tmp_path / "m.csv", max_retries=8, backoff=(0.2, 0.5)
+            8.0, rate=20, out=tmp_path / "m.csv", max_retries=20, backoff=(0.2, 0.5)
         )
 
     th = threading.Thread(target=run)
