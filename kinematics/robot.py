@@ -228,8 +228,15 @@ class Robot:
         """Geometric Jacobian ``(..., 6, dof)``: rows ``v_x, v_y, v_z, ω_x, ω_y, ω_z`` of ``frame``'s
         origin, expressed in ``base``."""
         if type(q) is np.ndarray and q.dtype is _F64 and q.shape == self._q_shape and out is None and use_numba():
-            J, T = np.empty((6, self.dof)), np.empty((4, 4))  # the latency path
-            if _kernels().jacobian_one(q, self.chain(frame, base).packed, self.dof, J, T):
+            P = (
+                self._packed_tool
+                if frame is None and base is None and self._tree_version == self.tree.version
+                else None
+            )  # the latency path
+            if P is None:
+                P = self.chain(frame, base).packed
+            J, T = np.empty((6, self.dof)), np.empty((4, 4))
+            if _kernels().jacobian_one(q, P, self.dof, J, T):
                 return J
         q = self.check_q(q)
         lead = q.shape[:-1]

@@ -120,3 +120,17 @@ def test_calls_allocate_their_output_and_a_few_mib_only(rng):
         peak = tracemalloc.get_traced_memory()[1]
         tracemalloc.stop()
         assert x.nbytes == out_bytes and peak < out_bytes + 4 * 2**20
+
+
+def test_latency_paths_work_in_any_order(rng):
+    q = rng.uniform(-3, 3, 6)
+    ref = ur.model("ur5e")
+    J_ref, T_ref = ref.chain().jacobian_numpy(q[None])[0], ref.chain().fk_single_numpy(q)
+    r = ur.model("ur5e")  # a fresh robot: its default chain not compiled yet
+    np.testing.assert_allclose(r.jacobian(q), J_ref, atol=1e-14)
+    np.testing.assert_allclose(r.fk(q), T_ref, atol=1e-14)
+    r2 = ur.model("ur5e")
+    np.testing.assert_allclose(r2.fk(q, frame="flange"), ref.fk(q, frame="flange"), atol=1e-14)
+    np.testing.assert_allclose(r2.jacobian(q, frame="flange"), ref.jacobian(q[None], frame="flange")[0], atol=1e-14)
+    r2.tree.set_pose("base_link", r2.tree.pose("base_link"))  # an edit: the cached chains must follow
+    np.testing.assert_allclose(r2.fk(q), T_ref, atol=1e-14)
