@@ -21,6 +21,7 @@ import numpy as np
 from .errors import FrameError
 
 __all__ = [
+    "plot_trajectory",
     "RenderingUnavailable",
     "check_opengl",
     "plot_tree",
@@ -290,4 +291,64 @@ def plot_points(
     if path is not None:
         pl.camera_position = "iso"
         screenshot(pl, path)
+    return pl
+
+
+def plot_trajectory(
+    source,
+    frame: str | None = None,
+    reference: str | None = None,
+    times=None,
+    every: int = 10,
+    plotter=None,
+    scale: float | None = None,
+    color: str = "#8030c0",
+    off_screen: bool | None = None,
+    window_size=(1024, 768),
+):
+    """A frame's path through time: a polyline of its origin and an axis triad every ``every`` samples.
+
+    Parameters
+    ----------
+    source : TransformBuffer or array_like, shape (n, 4, 4)
+        A buffer (then ``frame``, ``reference`` and ``times`` say what to draw) or the poses themselves.
+    frame, reference : str, optional
+        With a buffer: the frame to follow and the frame to draw it in (``T_reference_frame``).
+    times : array_like, shape (n,), optional
+        With a buffer: the times to sample (default: 200 between the first and the newest common time).
+    every : int
+        A triad every this many samples (the first and the last always).
+    plotter, scale, color, off_screen, window_size
+        As :func:`plot_tree`.
+
+    Returns
+    -------
+    pyvista.Plotter
+    """
+    from .buffer import TransformBuffer
+
+    if isinstance(source, TransformBuffer):
+        if frame is None or reference is None:
+            raise FrameError("plot_trajectory of a buffer needs frame= and reference=")
+        if times is None:
+            t1 = source.latest_common_time(reference, frame)
+            spans = [e["first"] for e in source.edges() if not e["static"] and e["first"] is not None]
+            t0 = max(min(spans), t1 - 10.0) if spans else t1
+            times = np.linspace(t0, t1, 200) if t1 > t0 else np.array([t1])
+        poses = source.lookup(reference, frame, np.asarray(times, float))
+    else:
+        from ._checks import as_array
+
+        poses = as_array(source, (4, 4), "poses of plot_trajectory").reshape(-1, 4, 4)
+    if every < 1:
+        raise FrameError(f"every must be >= 1, got {every}")
+    pv = pyvista_module()
+    pts = poses[:, :3, 3]
+    s = scale or scene_scale(pts)
+    pl = new_plotter(plotter, off_screen, window_size)
+    if len(pts) > 1:
+        pl.add_mesh(pv.lines_from_points(pts), color=color, line_width=3)
+    marks = sorted(set(range(0, len(poses), every)) | {len(poses) - 1})
+    for k in marks:
+        add_triad(pl, poses[k], s, None, False, line_width=3.0)
     return pl

@@ -5,7 +5,7 @@ import pytest
 
 pv = pytest.importorskip("pyvista", reason="the viz extra is installed by .ci/run; this guards bare installs")
 
-from frames import FrameTree, translation  # noqa: E402
+from frames import FrameError, FrameTree, translation  # noqa: E402
 from frames.plot import AXIS_COLORS, plot_tree, screenshot, world_to_pixel  # noqa: E402
 
 
@@ -75,3 +75,23 @@ def test_own_plotter_and_map_picture(tmp_path):
     assert plot_tree(t, plotter=pl) is pl  # drawn into the user's plotter
     assert screenshot(pl, tmp_path / "own.png").std() > 5
     pl.close()
+
+
+def test_plot_trajectory_of_a_buffer(tmp_path):
+    from frames import TransformBuffer
+    from frames.plot import plot_trajectory
+
+    b = TransformBuffer(cache_time=None)
+    t = np.linspace(0, 2, 21)
+    b.set_transform("world", "robot", translation(np.c_[t, 0 * t, 0 * t]), t)  # 1 m/s along x
+    pl = plot_trajectory(
+        b, "robot", "world", times=np.linspace(0, 2, 21), every=10, scale=0.3, off_screen=True, window_size=(400, 300)
+    )
+    pl.camera_position = [(1.0, -4.0, 3.0), (1.0, 0.0, 0.0), (0, 0, 1)]
+    img = screenshot(pl, tmp_path / "traj.png")
+    # the triads at t = 0, 1, 2 s sit at x = 0, 1, 2 m: their z axes (blue) half way up
+    for x in (0.0, 1.0, 2.0):
+        assert _colour_near(img, world_to_pixel(pl, [x, 0, 0.15]), AXIS_COLORS[2]), x
+    pl.close()
+    with pytest.raises(FrameError, match="frame= and reference="):
+        plot_trajectory(b)
