@@ -18,7 +18,7 @@ from typing import Any
 
 from .errors import DriverConnectionError, MissingDependencyError
 
-__all__ = ["ReceiveWorker", "Package"]
+__all__ = ["ReceiveWorker", "Package", "read_package"]
 
 Package = dict  # {"timestamp": float, "actual_q": list, "actual_TCP_pose": list, "connected": bool}
 
@@ -51,11 +51,11 @@ def _child(conn, keep: int) -> None:
                 conn.send(("ok", getattr(iface, name)(*call_args)))
             elif cmd == "read":
                 patience = args
-                pkg = _read(iface)
+                pkg = read_package(iface)
                 waited = time.monotonic() + patience
                 while not pkg["actual_q"] and time.monotonic() < waited:  # no package yet after the handshake
                     time.sleep(0.002)
-                    pkg = _read(iface)
+                    pkg = read_package(iface)
                 if not pkg["actual_q"]:
                     conn.send(("error", f"no RTDE data package within {patience:.2g} s: the controller went silent"))
                 else:
@@ -69,15 +69,16 @@ def _child(conn, keep: int) -> None:
             conn.send(("error", f"{type(exc).__name__}: {exc}"))
 
 
-def _read(iface) -> Package:
-    # q and the pose from one RTDE package: re-read when a package lands between the two reads.
+def read_package(iface) -> Package:
+    """The newest package of an interface with ur_rtde's getters: q and the pose from one RTDE package
+    (re-read when a package lands between the two reads), and the connection state."""
     for _ in range(3):
         ts = float(iface.getTimestamp())
-        q = list(iface.getActualQ())
-        pose = list(iface.getActualTCPPose())
+        q, pose = iface.getActualQ(), iface.getActualTCPPose()
         if float(iface.getTimestamp()) == ts:
             break
-    return {"timestamp": ts, "actual_q": q, "actual_TCP_pose": pose, "connected": bool(iface.isConnected())}
+    connected = bool(iface.isConnected()) if hasattr(iface, "isConnected") else True
+    return {"timestamp": ts, "actual_q": q, "actual_TCP_pose": pose, "connected": connected}
 
 
 class ReceiveWorker:

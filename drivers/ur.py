@@ -24,7 +24,7 @@ from frames.rotations import matrix_to_pose, pose_error, pose_to_matrix
 from .errors import DriverConnectionError, DriverDataError, MissingDependencyError
 from .monitor import COLUMNS, Comparison, MonitorSummary, run_monitor
 from .rtde_probe import RTDE_PORT, probe
-from .rtde_worker import ReceiveWorker
+from .rtde_worker import ReceiveWorker, read_package
 
 __all__ = ["URDriver", "Comparison", "MonitorSummary", "COLUMNS", "probe", "RECEIVE_VARIABLES", "RTDE_PORT"]
 
@@ -183,20 +183,10 @@ class URDriver:
             r = self.receive
             if isinstance(r, ReceiveWorker):
                 return r.read(self._left())
-            return self._read_injected(r)
+            return read_package(r)  # an injected interface: read as the worker reads ur_rtde's
         finally:
             if fresh:
                 self._deadline = 0.0
-
-    @staticmethod
-    def _read_injected(r) -> dict:
-        for _ in range(3):  # an injected interface: q and pose from one package, as the worker reads them
-            ts = float(r.getTimestamp())
-            q, pose = r.getActualQ(), r.getActualTCPPose()
-            if float(r.getTimestamp()) == ts:
-                break
-        connected = bool(r.isConnected()) if hasattr(r, "isConnected") else True
-        return {"timestamp": ts, "actual_q": q, "actual_TCP_pose": pose, "connected": connected}
 
     def read_joints(self) -> np.ndarray:
         """The measured joint positions (rad), controller order."""

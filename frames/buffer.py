@@ -87,6 +87,14 @@ def _matrices(v: np.ndarray) -> np.ndarray:
     return T
 
 
+def _up(edge: Any, base: Any, L: tuple) -> tuple[Any, tuple]:
+    """One edge up a chain kept as ``L ∘ base`` (see ``_lookup_times``): a static edge joins ``L``
+    (plain floats); a dynamic one takes ``L`` into the base (one column-wise composition)."""
+    if isinstance(edge, tuple):
+        return base, _compose(edge, L)
+    return _compose(edge, _compose(L, base)), _IDENTITY
+
+
 def _fold(edges: list, t: float) -> tuple | None:
     """``E_top ∘ … ∘ E_bottom`` of a path's edges (listed bottom first) at ``t``; None where one has no data."""
     pose = _IDENTITY
@@ -494,10 +502,7 @@ class TransformBuffer:
                 stop = e[1]
                 break
             f = e[0]
-            if isinstance(e[1], tuple):
-                L = _compose(e[1], L)
-            else:  # a dynamic edge: fold the statics below it into the base
-                base, L = _compose(e[1], _compose(L, base)), _IDENTITY
+            base, L = _up(e[1], base, L)
             if f == target:
                 self._put(out, idx, _compose(L, base))
                 return
@@ -518,10 +523,7 @@ class TransformBuffer:
             if e[0] == "stop":
                 raise e[1]
             g = e[0]
-            if isinstance(e[1], tuple):
-                up_L = _compose(e[1], up_L)
-            else:
-                up_base, up_L = _compose(e[1], _compose(up_L, up_base)), _IDENTITY
+            up_base, up_L = _up(e[1], up_base, up_L)
         if stop is not None:
             raise stop
         raise ConnectivityError(

@@ -120,15 +120,9 @@ class EdgeCache:
             self.parents.extend([parent] * len(stamps))
             self.values.extend(map(tuple, values.tolist()))
             kept = len(stamps)
-        else:
+        else:  # out of order or overlapping: one sample at a time, each where it belongs
             for t, v in zip(stamps.tolist(), values.tolist()):
-                i = bisect.bisect_left(st, t)
-                if i < len(st) and st[i] == t:
-                    continue  # a repeated stamp is ignored, as tf2 does
-                st.insert(i, t)
-                self.parents.insert(i, parent)
-                self.values.insert(i, tuple(v))
-                kept += 1
+                kept += self.insert_one(t, parent, tuple(v))
         if kept:
             self.parent_ids.add(parent)
             self._prune()

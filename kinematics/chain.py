@@ -204,13 +204,11 @@ class Chain:
             P = self._packed = _kernels().pack(self)
         return P
 
-    def fk_compiled(self, q: np.ndarray, out: np.ndarray, axes: np.ndarray | None = None) -> np.ndarray:
+    def fk_compiled(self, q: np.ndarray, out: np.ndarray) -> np.ndarray:
         """:meth:`fk` through the compiled kernel (serial below ``PARALLEL`` configurations)."""
         k = _kernels()
         q = np.ascontiguousarray(q)
-        (k.fk_parallel if len(q) >= k.PARALLEL else k.fk_serial)(
-            q, self.packed, out, _NO_AXES if axes is None else axes
-        )
+        (k.fk_parallel if len(q) >= k.PARALLEL else k.fk_serial)(q, self.packed, out, _NO_AXES)
         return out
 
     def jacobian_compiled(self, q: np.ndarray, out: np.ndarray, pose_out: np.ndarray | None = None) -> np.ndarray:
