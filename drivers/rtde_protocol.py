@@ -91,6 +91,32 @@ for _i in range(48):
     OUTPUTS[f"output_bit_register_{64 + _i}"] = "BOOL"
 OUTPUTS["output_bit_registers0_to_31"] = "UINT32"
 OUTPUTS["output_bit_registers32_to_63"] = "UINT32"
+for _i in range(48):
+    OUTPUTS[f"input_int_register_{_i}"] = "INT32"  # the controller echoes its input registers too
+    OUTPUTS[f"input_double_register_{_i}"] = "DOUBLE"
+
+# The controller's input variables (RTDE guide), name -> type.
+INPUTS = {
+    "speed_slider_mask": "UINT32",
+    "speed_slider_fraction": "DOUBLE",
+    "standard_digital_output_mask": "UINT8",
+    "standard_digital_output": "UINT8",
+    "configurable_digital_output_mask": "UINT8",
+    "configurable_digital_output": "UINT8",
+    "tool_digital_output_mask": "UINT8",
+    "tool_digital_output": "UINT8",
+    "standard_analog_output_mask": "UINT8",
+    "standard_analog_output_type": "UINT8",
+    "standard_analog_output_0": "DOUBLE",
+    "standard_analog_output_1": "DOUBLE",
+    "input_bit_registers0_to_31": "UINT32",
+    "input_bit_registers32_to_63": "UINT32",
+    "external_force_torque": "VECTOR6D",
+}
+for _i in range(48):
+    INPUTS[f"input_int_register_{_i}"] = "INT32"
+    INPUTS[f"input_double_register_{_i}"] = "DOUBLE"
+    INPUTS[f"input_bit_register_{64 + _i}"] = "BOOL"
 
 
 def pack(kind: int, payload: bytes = b"") -> bytes:
@@ -158,3 +184,35 @@ def field_bytes(rtde_type: str, value) -> bytes:
     if fmt[0].isdigit():
         return struct.pack(">" + fmt, *value)
     return struct.pack(">" + fmt, value)
+
+
+def unpack_fields(types: list[str], payload: bytes) -> list:
+    """The fields of a data package's payload (after the recipe id), as the RTDE types name them.
+
+    Parameters
+    ----------
+    types : list of str
+    payload : bytes
+
+    Returns
+    -------
+    list
+        Scalars, or lists for vector types.
+
+    Raises
+    ------
+    ValueError
+        When the payload is shorter or longer than the types say.
+    """
+    fmt = ">" + "".join(TYPE_FORMATS[t] for t in types)
+    size = struct.calcsize(fmt)
+    if len(payload) != size:
+        raise ValueError(f"a data package of {len(payload)} bytes for a recipe of {size} ({','.join(types)})")
+    flat = list(struct.unpack(fmt, payload))
+    out, i = [], 0
+    for t in types:
+        f = TYPE_FORMATS[t]
+        n = int(f[0]) if f[0].isdigit() else 1
+        out.append(flat[i] if n == 1 else flat[i : i + n])
+        i += n
+    return out

@@ -1,13 +1,18 @@
-"""A loopback RTDE emulator: a virtual UR arm that the real ``ur_rtde`` client can connect to.
+"""A simulated UR controller on a loopback address, driven by ur_rtde's clients unchanged.
 
-``RTDESimulator("ur5e").start()`` listens on ``127.0.0.1:30004`` (ur_rtde
-always dials 30004; use another loopback address such as 127.0.0.2 to run
-several side by side) and streams ``U`` data packages at the frequency the
-client asks for. The arm is a framekin :class:`~kinematics.Robot` following a
-smooth built-in motion or joint values from a CSV/NPZ file; it can carry a
-calibration (so it disagrees with the nominal model the way a real arm does),
-measurement noise, and faults for tests (drop the connection, stall, send a
-malformed package, or never answer at all).
+``RTDESimulator("ur5e", host="127.0.0.2").start()`` serves, on that address, what a UR controller
+serves: the dashboard server (29999), the script ports (30001–30003) that ur_rtde's
+``RTDEControlInterface`` uploads its control script to, and RTDE (30004) with output recipes (the
+arm's state at the client's frequency) and input recipes (registers, speed slider, standard and
+tool outputs). The arm is a :class:`~drivers.sim_controller.Controller` stepping at the
+controller's rate (500 Hz e-Series, 125 Hz CB3) with framekin's kinematics; the commands of the
+control script are carried out by :class:`~drivers.sim_script.ControlScript`. ur_rtde dials fixed
+ports, so several simulators run side by side on 127.0.0.2, 127.0.0.3, ...
+
+The arm can instead play back joint values (a CSV/NPZ file, or ``trajectory="demo"``: a smooth
+built-in motion), carry a calibration (its FK then differs from the nominal model as a real arm's
+does), measurement noise, and faults for tests (drop the connection, stall, send a malformed
+package, or never answer).
 """
 
 from __future__ import annotations
@@ -15,6 +20,7 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
+import re
 import select
 import socket
 import struct
@@ -28,83 +34,41 @@ from frames.rotations import matrix_to_pose
 
 from . import rtde_protocol as rp
 from .rtde_protocol import MessageType as MT
+from .sim_controller import Controller
+from .sim_dashboard import WELCOME, dashboard_reply
+from .sim_process import CONTROLLER_PORTS, SimulatorProcess, free_loopback_host, load_trajectory
+from .sim_script import ControlScript
 
-__all__ = ["RTDESimulator", "load_trajectory", "free_loopback_host"]
+__all__ = ["RTDESimulator", "SimulatorProcess", "load_trajectory", "free_loopback_host", "HOME", "CONTROLLER_PORTS"]
 
 _LOG = logging.getLogger("framekin.sim")
 
 HOME = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
-
-
-def load_trajectory(path) -> np.ndarray:
-    """Joint values ``(n, 6)`` from a CSV (one row each, optional header) or an NPZ (array ``q``).
-
-    Parameters
-    ----------
-    path : str or path-like
-
-    Returns
-    -------
-    ndarray, shape (n, 6)
-    """
-    from frames._checks import check_input_file
-
-    path = check_input_file(path, ValueError, "trajectory")
-    if path.endswith(".npz"):
-        with np.load(path) as z:
-            q = np.asarray(z["q"] if "q" in z else z[z.files[0]], float)
-    else:
-        q = np.loadtxt(path, delimiter=",", ndmin=2, comments="#", skiprows=1 if not _first_is_numeric(path) else 0)
-    if q.ndim != 2 or q.shape[1] < 6:
-        raise ValueError(f"trajectory {path!r}: expected rows of 6 joint values, got shape {q.shape}")
-    return q[:, -6:]
-
-
-def _first_is_numeric(path: str) -> bool:
-    with open(path, encoding="utf-8") as fh:
-        first = fh.readline().split(",")[0].strip()
-    try:
-        float(first)
-        return True
-    except ValueError:
-        return False
-
-
-def free_loopback_host(port: int = 30004, start: int = 2) -> str:
-    """A loopback address ``127.0.0.N`` whose ``port`` is free (for emulators side by side).
-
-    Parameters
-    ----------
-    port : int
-    start : int
-        The first N of 127.0.0.N to try.
-
-    Returns
-    -------
-    str
-    """
-    for n in list(range(start, 255)):
-        host = f"127.0.0.{n}"
-        s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-        try:
-            s.bind((host, port))
-            return host
-        except OSError:
-            continue
-        finally:
-            s.close()
-    raise OSError(f"no free loopback address for port {port}")
+_PROGRAM = re.compile(r"^def\s+(\w+)\s*\(\s*\)\s*:\s*$(.*?)^end\s*$", re.M | re.S)
 
 
 class RTDESimulator:
-    """A virtual UR controller's RTDE interface.
+    """A simulated UR controller.
 
     Parameters
     ----------
-    model : str or Robot
-        The arm whose kinematics produce ``actual_TCP_pose`` (``calibration`` is applied to it).
-    trajectory : array (n, 6), path, or None
-        Joint values played back at ``trajectory_rate`` Hz (looping); None: a smooth built-in motion.
+    model : str or URRobot
+        The arm (``calibration`` and ``tcp_offset`` are applied to a catalog name).
+    host : str
+        The loopback address to serve on.
+    port : int
+        The RTDE port (30004; 0 picks a free one and serves RTDE only, for protocol tests).
+    trajectory : array (n, 6), path, "demo" or None
+        Play back joint values at ``trajectory_rate`` Hz (looping) instead of obeying commands;
+        ``"demo"``: a smooth built-in motion; None: the arm obeys ur_rtde's commands.
+    time_scale : float
+        The controller clock runs this many times faster than real time (timestamps too).
+    floor : float or None
+        A TCP below ``z = floor`` (m, in the base) is a protective stop; None switches it off.
+    powered : bool
+        Start RUNNING (default); False: POWER_OFF (the dashboard's power on and brake release start it).
+    q0 : array (6,)
+        Joint values at start (UR's home pose by default).
     noise : float
         Standard deviation (rad) of the noise added to the published ``actual_q``.
     drop_after, stall_after, malformed_after : int, optional
@@ -112,6 +76,8 @@ class RTDESimulator:
         malformed package, after that many data packages.
     silent : bool
         Accept connections and never answer (a host that hangs).
+    log_path : path, optional
+        Append the controller timestamp of every data package sent to this file.
     """
 
     def __init__(
@@ -133,6 +99,9 @@ class RTDESimulator:
         log_path: str | os.PathLike | None = None,
         max_frequency: float | None = None,
         time_scale: float = 1.0,
+        floor: float | None = 0.0,
+        powered: bool = True,
+        q0=None,
     ) -> None:
         from kinematics import ur
 
@@ -140,25 +109,31 @@ class RTDESimulator:
             ur.model(model, tcp_offset=tcp_offset, calibration=calibration) if isinstance(model, str) else model
         )
         self.host, self.port = host, port
-        if isinstance(trajectory, (str, os.PathLike)):
+        self.demo = isinstance(trajectory, str) and trajectory == "demo"
+        if isinstance(trajectory, (str, os.PathLike)) and not self.demo:
             trajectory = load_trajectory(trajectory)
-        self.trajectory = None if trajectory is None else np.asarray(trajectory, float)
+        self.trajectory = None if trajectory is None or self.demo else np.asarray(trajectory, float)
         self.trajectory_rate = trajectory_rate
         self.noise = noise
         self.drop_after, self.stall_after, self.malformed_after = drop_after, stall_after, malformed_after
         if not (isinstance(time_scale, (int, float)) and time_scale > 0):
             raise ValueError(f"time_scale must be a positive number, got {time_scale!r}")
-        self.time_scale = float(time_scale)  # the controller clock runs this many times faster than real time
-        # e-Series controllers stream at up to 500 Hz, CB3 at 125 Hz (UR's RTDE guide)
+        self.time_scale = float(time_scale)
         name = getattr(self.robot, "model_name", "ur5e")
-        self.max_frequency = max_frequency or (500.0 if name.endswith("e") or name in ("ur20", "ur30") else 125.0)
+        e_series = name.endswith("e") or name in ("ur20", "ur30")
+        # e-Series controllers run and stream at 500 Hz, CB3 at 125 Hz (UR's RTDE guide)
+        self.max_frequency = max_frequency or (500.0 if e_series else 125.0)
+        start_q = HOME if q0 is None else np.asarray(q0, float)
+        self.controller = Controller(self.robot, 1.0 / (500.0 if e_series else 125.0), start_q, floor, powered)
         self._log = None if log_path is None else open(log_path, "a", encoding="utf-8")  # noqa: SIM115
         self.silent = silent
         self.controller_version = tuple(int(x) for x in controller_version)
         self._rng = np.random.default_rng(seed)
-        self._sock: socket.socket | None = None
+        self._socks: list[socket.socket] = []
+        self._sock: socket.socket | None = None  # the RTDE listener
         self._threads: list[threading.Thread] = []
         self._conns: list[socket.socket] = []
+        self._owners: dict[str, socket.socket] = {}  # input field -> the connection whose recipe holds it
         self._stop = threading.Event()
         self._t0 = time.monotonic()
         self.packages_sent = 0
@@ -166,49 +141,52 @@ class RTDESimulator:
 
     # ------------------------------------------------------------ the arm
     def joints_at(self, t: float) -> np.ndarray:
-        """The virtual arm's true joint values at time ``t`` (s since start)."""
+        """The arm's true joint values at controller time ``t`` (s since start)."""
         if self.trajectory is not None:
             i = int(t * self.trajectory_rate) % len(self.trajectory)
             return self.trajectory[i].copy()
-        w = 2 * np.pi * np.array([0.05, 0.07, 0.09, 0.11, 0.13, 0.17])
-        return HOME + 0.4 * np.sin(w * t + np.arange(6))
+        if self.demo:
+            w = 2 * np.pi * np.array([0.05, 0.07, 0.09, 0.11, 0.13, 0.17])
+            return HOME + 0.4 * np.sin(w * t + np.arange(6))
+        return self.controller.q.copy()
 
     def _values(self, names: list[str], t: float) -> dict:
-        q = self.joints_at(t)
-        T = self.robot.fk(q)
-        pose = matrix_to_pose(T)
-        measured = q + (self._rng.normal(0, self.noise, 6) if self.noise else 0.0)
-        return {
-            "timestamp": t,
-            "actual_q": measured,
-            "target_q": q,
-            "actual_TCP_pose": pose,
-            "target_TCP_pose": pose,
-            "robot_mode": 7,
-            "safety_mode": 1,
-            "safety_status": 1,
-            "runtime_state": 2,
-            "speed_scaling": 1.0,
-            "target_speed_fraction": 1.0,
-            "speed_scaling_combined": 1.0,
-            "joint_mode": [253] * 6,
-            "robot_status_bits": 3,
-        }
+        vals = self.controller.values()
+        if self.trajectory is not None or self.demo:  # played back: the recording decides
+            q = self.joints_at(t)
+            pose = matrix_to_pose(self.robot.fk(q))
+            vals.update(timestamp=t, actual_q=q, target_q=q, actual_TCP_pose=pose, target_TCP_pose=pose)
+        if self.noise:
+            vals["actual_q"] = vals["actual_q"] + self._rng.normal(0, self.noise, 6)
+        return vals
 
     # ---------------------------------------------------------- the server
     def start(self) -> RTDESimulator:
-        """Listen on ``host:port`` and serve in background threads; returns self."""
+        """Listen and serve in background threads; returns self."""
         self.robot.fk(np.zeros(self.robot.dof))  # load the compiled kernels now, not in the first package
-        s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-        s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        s.bind((self.host, self.port))
-        s.listen(socket.SOMAXCONN)  # many idle clients must not queue behind each other
-        s.settimeout(0.1)
-        self._sock = s
+        servers = [(self.port, self._serve_rtde)]
+        if self.port != 0:  # a full controller; port 0 is the bare RTDE server of protocol tests
+            servers += [(29999, self._serve_dashboard)] + [(p, self._serve_script) for p in (30001, 30002, 30003)]
+        try:
+            for port, handler in servers:
+                s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+                s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+                s.bind((self.host, port))
+                s.listen(socket.SOMAXCONN)  # many idle clients must not queue behind each other
+                s.settimeout(0.1)
+                self._socks.append(s)
+                th = threading.Thread(target=self._accept_loop, args=(s, handler), name=f"sim-{port}", daemon=True)
+                self._threads.append(th)
+        except OSError as exc:
+            for s in self._socks:
+                s.close()
+            raise OSError(f"simulated controller: cannot listen on {self.host}:{port} ({exc})") from exc
+        self._sock = self._socks[0]
         self._t0 = time.monotonic()
-        th = threading.Thread(target=self._accept_loop, name="rtde-sim-accept", daemon=True)
-        th.start()
-        self._threads.append(th)
+        clock = threading.Thread(target=self._clock, name="sim-clock", daemon=True)
+        self._threads.append(clock)
+        for th in self._threads:
+            th.start()
         return self
 
     def stop(self) -> None:
@@ -220,9 +198,9 @@ class RTDESimulator:
             c.close()
         for th in self._threads:
             th.join(timeout=5)
-        if self._sock is not None:
-            self._sock.close()
-            self._sock = None
+        for s in self._socks:
+            s.close()
+        self._socks, self._sock = [], None
 
     def __enter__(self) -> RTDESimulator:
         return self.start() if self._sock is None else self
@@ -240,9 +218,21 @@ class RTDESimulator:
         finally:
             self.stop()
 
-    def _accept_loop(self) -> None:
-        sock = self._sock
-        assert sock is not None  # start() sets it before this thread runs
+    def _clock(self) -> None:
+        """Step the controller so that its time keeps up with ``time_scale`` × the wall clock."""
+        ctrl, period = self.controller, self.controller.period
+        t_wall0, t_ctrl0 = time.monotonic(), ctrl.t
+        while not self._stop.is_set():
+            goal = t_ctrl0 + (time.monotonic() - t_wall0) * self.time_scale
+            n = 0
+            while ctrl.t + 0.5 * period < goal and n < 2000:
+                ctrl.step()
+                n += 1
+            if n == 2000:  # the machine cannot keep up: the controller clock slows instead of jumping
+                t_wall0, t_ctrl0 = time.monotonic(), ctrl.t
+            time.sleep(min(period / self.time_scale, 0.002))
+
+    def _accept_loop(self, sock: socket.socket, handler) -> None:
         while not self._stop.is_set():
             try:
                 conn, _ = sock.accept()
@@ -252,97 +242,188 @@ class RTDESimulator:
             conn.settimeout(None)  # accepted sockets inherit the listener's 0.1 s timeout
             conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
             self._conns.append(conn)
-            th = threading.Thread(target=self._serve, args=(conn,), name="rtde-sim-conn", daemon=True)
+            th = threading.Thread(target=self._guard, args=(conn, handler), name="sim-conn", daemon=True)
             th.start()
             self._threads.append(th)
 
-    def _serve(self, conn: socket.socket) -> None:
+    def _guard(self, conn: socket.socket, handler) -> None:
+        """Run one connection's handler; whatever the client does, only this connection ends."""
         try:
             peer = "{}:{}".format(*conn.getpeername()[:2])
         except OSError:
             peer = "?"
-        recipe: list[str] = []
-        period = 1 / 125.0
-        streaming = False
-        sent = 0
-        next_t = time.monotonic()
         try:
-            while not self._stop.is_set():
-                timeout = max(0.0, next_t - time.monotonic()) if streaming else 0.25
-                ready, _, _ = select.select([conn], [], [], timeout)
-                if ready:
-                    msg = rp.read_message(conn)
-                    if msg is None:
-                        return
-                    if self.silent:
-                        continue
-                    kind, body = msg
-                    if kind == MT.REQUEST_PROTOCOL_VERSION:
-                        conn.sendall(rp.pack(MT.REQUEST_PROTOCOL_VERSION, b"\x01"))
-                    elif kind == MT.GET_URCONTROL_VERSION:
-                        conn.sendall(rp.pack(MT.GET_URCONTROL_VERSION, struct.pack(">IIII", *self.controller_version)))
-                    elif kind == MT.CONTROL_PACKAGE_SETUP_OUTPUTS:
-                        if len(body) < 8:
-                            raise ValueError(f"output setup of {len(body)} bytes, expected a frequency and names")
-                        freq = struct.unpack(">d", body[:8])[0]
-                        recipe = [n for n in body[8:].decode().split(",") if n]
-                        if not (0 < freq <= self.max_frequency):  # the controller refuses such a recipe
-                            _LOG.info("%s: refused output frequency %g Hz (1..%g)", peer, freq, self.max_frequency)
-                            recipe = []
-                            conn.sendall(rp.pack(MT.CONTROL_PACKAGE_SETUP_OUTPUTS, b"\x00"))
-                            continue
-                        period = 1.0 / freq
-                        types = [rp.OUTPUTS.get(n, "NOT_FOUND") for n in recipe]
-                        conn.sendall(rp.pack(MT.CONTROL_PACKAGE_SETUP_OUTPUTS, b"\x01" + ",".join(types).encode()))
-                    elif kind == MT.CONTROL_PACKAGE_SETUP_INPUTS:
-                        names = [n for n in body.decode().split(",") if n]
-                        conn.sendall(
-                            rp.pack(
-                                MT.CONTROL_PACKAGE_SETUP_INPUTS, b"\x01" + ",".join("IN_USE" for _ in names).encode()
-                            )
-                        )
-                    elif kind == MT.CONTROL_PACKAGE_START:
-                        streaming = bool(recipe) and all(n in rp.OUTPUTS for n in recipe)
-                        conn.sendall(rp.pack(MT.CONTROL_PACKAGE_START, b"\x01" if streaming else b"\x00"))
-                        next_t = time.monotonic()
-                    elif kind == MT.CONTROL_PACKAGE_PAUSE:
-                        streaming = False
-                        conn.sendall(rp.pack(MT.CONTROL_PACKAGE_PAUSE, b"\x01"))
-                    continue
-                if not streaming:
-                    continue
-                if self.drop_after is not None and sent >= self.drop_after:
-                    return
-                if self.stall_after is not None and sent >= self.stall_after:
-                    streaming = False  # keep the socket open, send nothing more
-                    continue
-                if self.malformed_after is not None and sent == self.malformed_after:
-                    conn.sendall(struct.pack(">HB", 3 + 5, MT.DATA_PACKAGE) + b"\x01\xff\xff\xff\xff")
-                    sent += 1
-                    continue
-                t_pkg = (time.monotonic() - self._t0) * self.time_scale  # the controller's (scaled) clock
-                conn.sendall(self._package(recipe, t_pkg))
-                sent += 1
-                self.packages_sent += 1
-                if self._log is not None:
-                    self._log.write(f"{t_pkg!r}\n")
-                    self._log.flush()
-                next_t += period
-                if next_t < time.monotonic() - 0.5:  # fell far behind (a paused debugger): resync
-                    next_t = time.monotonic()
+            handler(conn, peer)
         except OSError:
-            return
+            pass
         except Exception as exc:  # a malformed client message: one line, this client only
             _LOG.warning("%s: closed, bad client message (%s: %s)", peer, type(exc).__name__, exc)
-            return
         finally:
+            for name in [n for n, c in self._owners.items() if c is conn]:
+                del self._owners[name]
             with contextlib.suppress(OSError):
                 conn.close()
             if conn in self._conns:
                 self._conns.remove(conn)
 
-    def _package(self, recipe: list[str], t: float) -> bytes:
-        vals = self._values(recipe, t)
+    # ----------------------------------------------------------- dashboard
+    def _serve_dashboard(self, conn: socket.socket, peer: str) -> None:
+        conn.sendall((WELCOME + "\n").encode())
+        buf = b""
+        while not self._stop.is_set():
+            ready, _, _ = select.select([conn], [], [], 0.25)
+            if not ready:
+                continue
+            chunk = conn.recv(4096)
+            if not chunk:
+                return
+            buf += chunk
+            if len(buf) > 65536:
+                raise ValueError("a dashboard line longer than 64 KiB")
+            while b"\n" in buf:
+                line, buf = buf.split(b"\n", 1)
+                reply, close = dashboard_reply(self.controller, line.decode("utf-8", "replace"))
+                conn.sendall((reply + "\n").encode())
+                if close:
+                    return
+
+    # -------------------------------------------------------------- scripts
+    def _serve_script(self, conn: socket.socket, peer: str) -> None:
+        buf = ""
+        while not self._stop.is_set():
+            ready, _, _ = select.select([conn], [], [], 0.25)
+            if not ready:
+                continue
+            chunk = conn.recv(65536)
+            if not chunk:
+                return
+            buf += chunk.decode("utf-8", "replace")
+            if len(buf) > 4_000_000:
+                raise ValueError("a script larger than 4 MB")
+            m = _PROGRAM.search(buf)
+            while m is not None:
+                self._run_program(m.group(1), m.group(0), peer)
+                buf = buf[m.end() :]
+                m = _PROGRAM.search(buf)
+
+    def _run_program(self, name: str, text: str, peer: str) -> None:
+        ctrl = self.controller
+        with ctrl.lock:
+            ctrl.stop_program(f"a new program from {peer}")
+            if "read_input_integer_reg" in text and "signal_done_with_cmd" in text:  # ur_rtde's control script
+                ctrl.script = ControlScript(ctrl, text)
+                ctrl.program_running = True
+                ctrl.program_name = name
+                _LOG.info("%s: program %s (ur_rtde's control script) running", peer, name)
+                return
+        # Any other program: only its register writes are carried out (ur_rtde's custom scripts
+        # signal through output_int_register_0); its motions are not simulated.
+        for reg, value in re.findall(r"write_output_integer_register\(\s*(\d+)[^,]*,\s*(-?\d+)\s*\)", text):
+            ctrl.out_int[int(reg)] = int(value)
+        _LOG.info("%s: program %s received; framekin runs ur_rtde's control script only, not URScript", peer, name)
+
+    # ----------------------------------------------------------------- RTDE
+    def _serve_rtde(self, conn: socket.socket, peer: str) -> None:
+        recipe: list[str] = []
+        inputs: dict[int, tuple[list[str], list[str]]] = {}
+        period = 1 / 125.0
+        streaming = False
+        sent = 0
+        next_t = time.monotonic()
+        while not self._stop.is_set():
+            timeout = max(0.0, next_t - time.monotonic()) if streaming else 0.25
+            ready, _, _ = select.select([conn], [], [], timeout)
+            if ready:
+                msg = rp.read_message(conn)
+                if msg is None:
+                    return
+                if self.silent:
+                    continue
+                kind, body = msg
+                if kind == MT.DATA_PACKAGE:
+                    self._apply_input(inputs, body, peer)
+                elif kind == MT.REQUEST_PROTOCOL_VERSION:
+                    conn.sendall(rp.pack(MT.REQUEST_PROTOCOL_VERSION, b"\x01"))
+                elif kind == MT.GET_URCONTROL_VERSION:
+                    conn.sendall(rp.pack(MT.GET_URCONTROL_VERSION, struct.pack(">IIII", *self.controller_version)))
+                elif kind == MT.CONTROL_PACKAGE_SETUP_OUTPUTS:
+                    if len(body) < 8:
+                        raise ValueError(f"output setup of {len(body)} bytes, expected a frequency and names")
+                    freq = struct.unpack(">d", body[:8])[0]
+                    recipe = [n for n in body[8:].decode().split(",") if n]
+                    if not (0 < freq <= self.max_frequency):  # the controller refuses such a recipe
+                        _LOG.info("%s: refused output frequency %g Hz (1..%g)", peer, freq, self.max_frequency)
+                        recipe = []
+                        conn.sendall(rp.pack(MT.CONTROL_PACKAGE_SETUP_OUTPUTS, b"\x00"))
+                        continue
+                    period = 1.0 / freq
+                    types = [rp.OUTPUTS.get(n, "NOT_FOUND") for n in recipe]
+                    conn.sendall(rp.pack(MT.CONTROL_PACKAGE_SETUP_OUTPUTS, b"\x01" + ",".join(types).encode()))
+                elif kind == MT.CONTROL_PACKAGE_SETUP_INPUTS:
+                    conn.sendall(rp.pack(MT.CONTROL_PACKAGE_SETUP_INPUTS, self._input_setup(conn, inputs, body)))
+                elif kind == MT.CONTROL_PACKAGE_START:
+                    streaming = bool(recipe) and all(n in rp.OUTPUTS for n in recipe)
+                    conn.sendall(rp.pack(MT.CONTROL_PACKAGE_START, b"\x01" if streaming or inputs else b"\x00"))
+                    next_t = time.monotonic()
+                elif kind == MT.CONTROL_PACKAGE_PAUSE:
+                    streaming = False
+                    conn.sendall(rp.pack(MT.CONTROL_PACKAGE_PAUSE, b"\x01"))
+                continue
+            if not streaming:
+                continue
+            if self.drop_after is not None and sent >= self.drop_after:
+                return
+            if self.stall_after is not None and sent >= self.stall_after:
+                streaming = False  # keep the socket open, send nothing more
+                continue
+            if self.malformed_after is not None and sent == self.malformed_after:
+                conn.sendall(struct.pack(">HB", 3 + 5, MT.DATA_PACKAGE) + b"\x01\xff\xff\xff\xff")
+                sent += 1
+                continue
+            t_pkg = self.controller.t
+            if self.trajectory is not None or self.demo:
+                t_pkg = (time.monotonic() - self._t0) * self.time_scale
+            vals = self._values(recipe, t_pkg)
+            t_pkg = vals["timestamp"]  # one snapshot: the controller may have stepped since
+            conn.sendall(self._package(recipe, vals))
+            sent += 1
+            self.packages_sent += 1
+            if self._log is not None:
+                self._log.write(f"{t_pkg!r}\n")
+                self._log.flush()
+            next_t += period
+            if next_t < time.monotonic() - 0.5:  # fell far behind (a paused debugger): resync
+                next_t = time.monotonic()
+
+    def _input_setup(self, conn: socket.socket, inputs: dict, body: bytes) -> bytes:
+        """An input recipe: its id and types, ``IN_USE`` where another client's recipe holds a field."""
+        names = [n for n in body.decode().split(",") if n]
+        types = [rp.INPUTS.get(n, "NOT_FOUND") for n in names]
+        for i, n in enumerate(names):
+            owner = self._owners.get(n)
+            if owner is not None and owner is not conn:
+                types[i] = "IN_USE"
+        rid = len(inputs) + 1
+        if all(t not in ("IN_USE", "NOT_FOUND") for t in types):
+            inputs[rid] = (names, types)
+            for n in names:
+                self._owners[n] = conn
+        else:
+            inputs[rid] = ([], [])  # refused: its packages are ignored, as the controller does
+        return bytes([rid]) + ",".join(types).encode()
+
+    def _apply_input(self, inputs: dict, body: bytes, peer: str) -> None:
+        if not body:
+            raise ValueError("an empty data package")
+        names, types = inputs.get(body[0], (None, None))
+        if names is None:
+            raise ValueError(f"a data package for recipe {body[0]}, which was never set up")
+        if not names:
+            return
+        fields = rp.unpack_fields(types, body[1:])
+        self.controller.apply_inputs(dict(zip(names, fields, strict=True)))
+
+    def _package(self, recipe: list[str], vals: dict) -> bytes:
         out = [b"\x01"]
         for name in recipe:
             typ = rp.OUTPUTS[name]
@@ -351,47 +432,3 @@ class RTDESimulator:
                 default = False
             out.append(rp.field_bytes(typ, vals.get(name, default)))
         return rp.pack(MT.DATA_PACKAGE, b"".join(out))
-
-
-def _serve_in_child(kwargs: dict, ready) -> None:
-    sim = RTDESimulator(**kwargs)
-    sim.start()
-    ready.set()
-    sim.serve_forever()
-
-
-class SimulatorProcess:
-    """Run an :class:`RTDESimulator` in a child process.
-
-    ur_rtde's C++ client holds Python's GIL while it waits for the controller,
-    so an emulator thread in the same process could never answer it. A child
-    process can. Use as a context manager; ``stop()`` terminates and joins it.
-    """
-
-    def __init__(self, **kwargs) -> None:
-        import multiprocessing as mp
-
-        self.kwargs = kwargs
-        self.host = kwargs.get("host", "127.0.0.1")
-        self.port = kwargs.get("port", 30004)
-        ctx = mp.get_context("spawn")
-        self._ready = ctx.Event()
-        self._proc = ctx.Process(target=_serve_in_child, args=(kwargs, self._ready), daemon=True)
-
-    def start(self, timeout: float = 30.0) -> SimulatorProcess:
-        self._proc.start()
-        if not self._ready.wait(timeout):
-            self.stop()
-            raise RuntimeError(f"RTDE emulator did not start on {self.host}:{self.port} within {timeout} s")
-        return self
-
-    def stop(self) -> None:
-        if self._proc.is_alive():
-            self._proc.terminate()
-        self._proc.join(timeout=10)
-
-    def __enter__(self) -> SimulatorProcess:
-        return self.start()
-
-    def __exit__(self, *exc) -> None:
-        self.stop()

@@ -22,7 +22,20 @@ from frames.rotations import matrix_to_quat, quat_to_matrix
 
 from .errors import KinematicsError
 
-__all__ = ["Trajectory", "trapezoid_profile", "trapezoid", "move_j", "move_l", "jtraj", "ctraj", "path_j"]
+__all__ = [
+    "Trajectory",
+    "trapezoid_profile",
+    "trapezoid_at",
+    "trapezoid",
+    "move_j",
+    "move_l",
+    "jtraj",
+    "ctraj",
+    "path_j",
+    "path_l",
+    "sample",
+    "concatenate",
+]
 
 
 class Trajectory(NamedTuple):
@@ -67,6 +80,15 @@ def trapezoid_profile(distance: float, v: float, a: float) -> tuple[float, float
         return v / a, d / v - v / a, v
     peak = math.sqrt(d * a)
     return peak / a, 0.0, peak
+
+
+def trapezoid_at(t, distance: float, v: float, a: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Position, speed and acceleration of the trapezoid of :func:`trapezoid_profile` at times ``t``.
+
+    Closed form per phase: ``s = a·t²/2`` while accelerating, ``s = a·ta²/2 + v·(t − ta)`` while
+    cruising, ``s = d − a·r²/2`` with ``r`` the time left while decelerating.
+    """
+    return _profile_samples(np.atleast_1d(np.asarray(t, dtype=float)), distance, v, a)
 
 
 def _profile_samples(t: np.ndarray, distance: float, v: float, a: float) -> tuple[np.ndarray, ...]:
@@ -198,26 +220,62 @@ def move_l(
         s = np.zeros_like(t)
     else:
         s = _profile_samples(t, length, v, a)[0] / length
-    poses = _line(A, B, s)
+    return _joints_along(robot, q_start, t, _line(A, B, s), max_joint_step)
+
+
+def _ik_step(robot, T: np.ndarray, q_prev: np.ndarray) -> np.ndarray | None:
+    """The IK solution next to ``q_prev``: UR's closed form for a catalog arm, else the numerical solver."""
+    from .ur_robot import URRobot
+
+    if isinstance(robot, URRobot):
+        from .ur import ik_nearest
+
+        return ik_nearest(robot, T, q_prev)
+    res = robot.ik(T, q0=q_prev, restarts=0)
+    return res.q if res.success else None
+
+
+def _joints_along(robot, q_start: np.ndarray, t: np.ndarray, poses: np.ndarray, max_joint_step: float) -> Trajectory:
+    """Joint values reaching ``poses (n, 4, 4)`` at times ``t``, each IK seeded with the one before."""
     q = np.empty((len(t), robot.dof))
     q[0] = q_start
+    if len(t) > 1 and _ik_step(robot, poses[-1], q_start) is None:
+        raise KinematicsError(
+            f"move_l: the end pose {poses[-1][:3, 3].round(4).tolist()} is out of reach: the line leaves the workspace"
+        )
     for k in range(1, len(t)):  # each sample seeds the next: the branch stays the same
-        res = robot.ik(poses[k], q0=q[k - 1], restarts=0)
-        if not res.success:
+        qk = _ik_step(robot, poses[k], q[k - 1])
+        if qk is None:
             raise KinematicsError(
-                f"move_l: no IK solution at t = {t[k]:.4f} s (s = {s[k]:.4f} of the line): "
-                "the line leaves the workspace"
+                f"move_l: no IK solution at t = {t[k]:.4f} s (pose {k} of {len(t)}): the line leaves the workspace"
             )
-        step = float(np.max(np.abs(res.q - q[k - 1])))
+        step = float(np.max(np.abs(qk - q[k - 1])))
         if step > max_joint_step:
             raise KinematicsError(
                 f"move_l: a joint jumps {step:.3f} rad between samples at t = {t[k]:.4f} s: "
                 "the line passes a singularity"
             )
-        q[k] = res.q
+        q[k] = qk
     qd = np.gradient(q, t, axis=0) if len(t) > 1 else np.zeros_like(q)
     qdd = np.gradient(qd, t, axis=0) if len(t) > 1 else np.zeros_like(q)
     return Trajectory(t, q, qd, qdd, poses)
+
+
+def concatenate(parts: list[Trajectory]) -> Trajectory:
+    """Trajectories one after the other in time (each starting where the one before ends), the shared
+    sample once."""
+    ts, qs, qds, qdds, Ts, t0 = [], [], [], [], [], 0.0
+    for i, p in enumerate(parts):
+        sl = slice(0 if i == 0 else 1, None)
+        ts.append(p.t[sl] + t0)
+        qs.append(p.q[sl])
+        qds.append(p.qd[sl])
+        qdds.append(p.qdd[sl])
+        if p.T is not None:
+            Ts.append(p.T[sl])
+        t0 += p.duration
+    T = np.concatenate(Ts) if len(Ts) == len(parts) else None
+    return Trajectory(np.concatenate(ts), np.concatenate(qs), np.concatenate(qds), np.concatenate(qdds), T)
 
 
 def path_j(waypoints, v: float = 1.05, a: float = 1.4, blend: float = 0.0, rate: float = 500.0) -> Trajectory:
@@ -233,21 +291,16 @@ def path_j(waypoints, v: float = 1.05, a: float = 1.4, blend: float = 0.0, rate:
     if blend < 0 or not math.isfinite(blend):
         raise KinematicsError(f"blend must be >= 0 seconds, got {blend!r}")
     if blend == 0.0 or len(W) == 2:
-        parts = [move_j(W[i], W[i + 1], v, a, rate) for i in range(len(W) - 1)]
-        ts, qs, qds, qdds, t0 = [], [], [], [], 0.0
-        for i, p in enumerate(parts):
-            sl = slice(0 if i == 0 else 1, None)  # the shared waypoint once
-            ts.append(p.t[sl] + t0)
-            qs.append(p.q[sl])
-            qds.append(p.qd[sl])
-            qdds.append(p.qdd[sl])
-            t0 += p.duration
-        return Trajectory(np.concatenate(ts), np.concatenate(qs), np.concatenate(qds), np.concatenate(qdds))
+        return concatenate([move_j(W[i], W[i + 1], v, a, rate) for i in range(len(W) - 1)])
     # Linear segments at constant speed (each as long as a synchronised move at speed v would cruise),
     # joined by parabolic blends: the speed changes from one segment's to the next's over 2·blend.
-    durations = np.array(
-        [max(float(np.max(np.abs(W[i + 1] - W[i]))) / _positive(v, "speed v"), 2 * blend) for i in range(len(W) - 1)]
-    )
+    return _blended(W, v, blend, rate, lambda d: float(np.max(np.abs(d))))
+
+
+def _blended(W: np.ndarray, v: float, blend: float, rate: float, length) -> Trajectory:
+    """Linear segments through ``W`` at speed ``v`` (``length`` measures a segment) with parabolic
+    blends of ``2·blend`` s around each waypoint and from and to rest at the ends."""
+    durations = np.array([max(length(W[i + 1] - W[i]) / _positive(v, "speed v"), 2 * blend) for i in range(len(W) - 1)])
     vel = (W[1:] - W[:-1]) / durations[:, None]  # (k-1, dof)
     starts = np.concatenate([[0.0], np.cumsum(durations)])  # the waypoints' nominal times
     total = starts[-1] + blend  # the last segment ends in a blend to rest, as does the first begin
@@ -268,3 +321,67 @@ def path_j(waypoints, v: float = 1.05, a: float = 1.4, blend: float = 0.0, rate:
     qd = np.where(m, v_in + acc * tau, vel[seg])
     qdd = np.where(m, acc, 0.0)
     return Trajectory(t, q, qd, qdd)
+
+
+def sample(traj: Trajectory, t) -> tuple[np.ndarray, np.ndarray]:
+    """Joint values and speeds of ``traj`` at times ``t`` (any shape), linear between its samples
+    and held at the ends.
+
+    Returns
+    -------
+    q, qd : ndarray (t.shape + (dof,))
+    """
+    tt = np.clip(np.asarray(t, dtype=float), traj.t[0], traj.t[-1])
+    i = np.clip(np.searchsorted(traj.t, tt, side="right") - 1, 0, max(len(traj.t) - 2, 0))
+    if len(traj.t) < 2:
+        return np.broadcast_to(traj.q[0], tt.shape + traj.q.shape[1:]).copy(), np.zeros(tt.shape + traj.q.shape[1:])
+    w = ((tt - traj.t[i]) / (traj.t[i + 1] - traj.t[i]))[..., None]
+    return traj.q[i] * (1 - w) + traj.q[i + 1] * w, traj.qd[i] * (1 - w) + traj.qd[i + 1] * w
+
+
+def path_l(robot, q0, poses, v: float = 0.25, a: float = 1.2, blend: float = 0.0, rate: float = 500.0) -> Trajectory:
+    """The tool through the poses ``(k, 4, 4)`` on straight lines, from ``FK(q0)``; joint values by IK.
+
+    With ``blend = 0`` every line is a full :func:`move_l` (the arm stops at each pose). With a blend
+    radius ``blend`` (m) the tool keeps speed ``v`` between the poses and leaves each line ``blend``
+    before the corner on a parabola (``2·blend/v`` s; acceleration and deceleration at the ends take
+    as long), its orientation slerped along each line.
+
+    Raises
+    ------
+    KinematicsError
+        As :func:`move_l`: where a line leaves the workspace or passes a singularity.
+    """
+    P = np.asarray(poses, dtype=float)
+    if P.ndim == 2:
+        P = P[None]
+    q_start = robot.check_q(q0)
+    blend = float(blend)
+    if not (math.isfinite(blend) and blend >= 0):
+        raise KinematicsError(f"blend must be a radius >= 0 m, got {blend!r}")
+    if blend == 0.0 or len(P) == 1:
+        parts, q = [], q_start
+        for T in P:
+            parts.append(move_l(robot, q, T, v, a, rate))
+            q = parts[-1].q[-1]
+        return concatenate(parts)
+    A = robot.fk(q_start)
+    W = np.vstack([A[None, :3, 3], P[:, :3, 3]])
+    lin = _blended(W, v, blend / _positive(v, "speed v"), rate, lambda d: float(np.linalg.norm(d)))
+    # orientation: slerp along the line each sample is nearest to, by its progress on that line
+    frames_ = np.concatenate([A[None], P])
+    seg_len = np.linalg.norm(np.diff(W, axis=0), axis=1)
+    prog = np.zeros(len(lin.t))
+    seg = np.zeros(len(lin.t), dtype=int)
+    for k, p in enumerate(lin.q):
+        d = np.linalg.norm(np.cross(W[1:] - W[:-1], p - W[:-1]), axis=1) / np.maximum(seg_len, 1e-12)
+        seg[k] = int(np.argmin(d))
+        prog[k] = np.clip(((p - W[seg[k]]) @ (W[seg[k] + 1] - W[seg[k]])) / max(seg_len[seg[k]] ** 2, 1e-24), 0, 1)
+    out = np.zeros((len(lin.t), 4, 4))
+    for i in range(len(P)):
+        m = seg == i
+        if m.any():
+            out[m] = _line(frames_[i], frames_[i + 1], prog[m])
+    out[:, :3, 3] = lin.q
+    out[:, 3, 3] = 1.0
+    return _joints_along(robot, q_start, lin.t, out, 0.2)

@@ -40,6 +40,7 @@ __all__ = [
     "read_calibration",
     "Calibration",
     "ik",
+    "ik_nearest",
     "URRobot",
 ]
 
@@ -249,3 +250,34 @@ def ik(name_or_model, T, q_ref=None, tol: float = 1e-10):
 
     robot = model(name_or_model) if isinstance(name_or_model, str) else name_or_model
     return ik_all(robot, T, q_ref=q_ref, tol=tol)
+
+
+def ik_nearest(name_or_model, T, q_ref, tol: float = 1e-10) -> np.ndarray | None:
+    """The IK solution closest to ``q_ref``, as UR's ``get_inverse_kin(x, qnear)`` picks it.
+
+    Every valid branch of :func:`ik` is shifted by whole turns, joint by joint, to lie nearest
+    ``q_ref`` within the joints' ±2π range; the branch with the smallest largest joint change wins.
+
+    Parameters
+    ----------
+    name_or_model : str or URRobot
+    T : array_like (4, 4)
+        One tool pose in ``base``.
+    q_ref : array_like (6,)
+        The joint values to stay near (the arm's present ones).
+    tol : float
+
+    Returns
+    -------
+    ndarray (6,) or None
+        None when no branch reaches the pose.
+    """
+    robot = model(name_or_model) if isinstance(name_or_model, str) else name_or_model
+    ref = np.asarray(q_ref, dtype=float)
+    res = ik(robot, T, q_ref=ref, tol=tol)
+    if not res.valid.any():
+        return None
+    Q = res.q[res.valid]
+    Q = Q + 2 * np.pi * np.round((ref - Q) / (2 * np.pi))  # the nearest turn of each joint
+    Q = np.where(Q > LIMIT, Q - 2 * np.pi, np.where(Q < -LIMIT, Q + 2 * np.pi, Q))
+    return Q[np.argmin(np.abs(Q - ref).max(axis=1))].copy()
