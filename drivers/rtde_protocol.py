@@ -186,6 +186,11 @@ def field_bytes(rtde_type: str, value) -> bytes:
     return struct.pack(">" + fmt, value)
 
 
+def fields_size(types: list[str]) -> int:
+    """Bytes of one data package's fields of these RTDE types."""
+    return struct.calcsize(">" + "".join(TYPE_FORMATS[t] for t in types))
+
+
 def unpack_fields(types: list[str], payload: bytes) -> list:
     """The fields of a data package's payload (after the recipe id), as the RTDE types name them.
 

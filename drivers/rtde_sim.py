@@ -134,6 +134,7 @@ class RTDESimulator:
         self._threads: list[threading.Thread] = []
         self._conns: list[socket.socket] = []
         self._owners: dict[str, socket.socket] = {}  # input field -> the connection whose recipe holds it
+        self._warned: set = set()
         self._stop = threading.Event()
         self._t0 = time.monotonic()
         self.packages_sent = 0
@@ -254,8 +255,8 @@ class RTDESimulator:
             peer = "?"
         try:
             handler(conn, peer)
-        except OSError:
-            pass
+        except OSError as exc:
+            _LOG.debug("%s: connection ended (%s)", peer, exc)
         except Exception as exc:  # a malformed client message: one line, this client only
             _LOG.warning("%s: closed, bad client message (%s: %s)", peer, type(exc).__name__, exc)
         finally:
@@ -410,6 +411,8 @@ class RTDESimulator:
                 self._owners[n] = conn
         else:
             inputs[rid] = ([], [])  # refused: its packages are ignored, as the controller does
+            bad = [f"{n} ({t})" for n, t in zip(names, types, strict=True) if t in ("IN_USE", "NOT_FOUND")]
+            _LOG.info("input recipe %d refused: %s", rid, ", ".join(bad))
         return bytes([rid]) + ",".join(types).encode()
 
     def _apply_input(self, inputs: dict, body: bytes, peer: str) -> None:
@@ -420,15 +423,33 @@ class RTDESimulator:
             raise ValueError(f"a data package for recipe {body[0]}, which was never set up")
         if not names:
             return
-        fields = rp.unpack_fields(types, body[1:])
+        size = rp.fields_size(types)
+        if len(body) - 1 != size:
+            key = (peer, body[0])
+            if key not in self._warned:
+                self._warned.add(key)
+                _LOG.info(
+                    "%s: a package of %d bytes for input recipe %d of %d bytes: %s",
+                    peer,
+                    len(body) - 1,
+                    body[0],
+                    size,
+                    "its recipe's fields are read, the rest ignored" if len(body) - 1 > size else "ignored",
+                )
+            if len(body) - 1 < size:
+                return
+        fields = rp.unpack_fields(types, body[1 : 1 + size])
         self.controller.apply_inputs(dict(zip(names, fields, strict=True)))
 
     def _package(self, recipe: list[str], vals: dict) -> bytes:
         out = [b"\x01"]
         for name in recipe:
             typ = rp.OUTPUTS[name]
-            default = 0 if rp.TYPE_FORMATS[typ][0] not in "36" else [0] * int(rp.TYPE_FORMATS[typ][0])
-            if typ == "BOOL":
-                default = False
-            out.append(rp.field_bytes(typ, vals.get(name, default)))
+            value = vals.get(name)
+            if value is None:
+                value = self.controller.register(name)
+            if value is None:  # a variable the simulation does not model: zero
+                f = rp.TYPE_FORMATS[typ]
+                value = [0] * int(f[0]) if f[0].isdigit() else (False if typ == "BOOL" else 0)
+            out.append(rp.field_bytes(typ, value))
         return rp.pack(MT.DATA_PACKAGE, b"".join(out))

@@ -80,6 +80,7 @@ class Controller:
         self.last_input = 0.0  # controller time of the last RTDE input package (the watchdog)
         self.watchdog: float | None = None  # minimum input frequency, Hz
         self.script = None  # the running control script (drivers.sim_script.ControlScript)
+        self._target_key, self._target_cache = b"", np.zeros(6)
 
     # ------------------------------------------------------------------ time
     def step(self) -> None:
@@ -90,12 +91,16 @@ class Controller:
             m = self.motion
             if m is not None and self.safety_mode == NORMAL and self.robot_mode == RUNNING:
                 q, qd, done = m.step(self.q, self.qd, self.period, self.slider)
+                T = self.robot.fk(q)
+                # a step that would break a limit is not taken: the arm stops where it still was safe
                 if not np.all(np.abs(q) <= self._ur.LIMIT):
                     self.protective_stop(f"joint limit: q = {np.round(q, 4).tolist()} beyond ±2π")
+                elif self.floor is not None and T[2, 3] < self.floor:
+                    self.protective_stop(f"the TCP would go below the floor (z = {T[2, 3]:.4f} m < {self.floor} m)")
                 elif isinstance(m, ToolSpeed) and m.singular:
                     self.protective_stop("speedl needs unbounded joint speed: a singularity")
                 else:
-                    self.q, self.qd = q, qd
+                    self.q, self.qd, self.tcp = q, qd, T
                     if m.target is not None:
                         self.target_q = m.target
                     if done:
@@ -106,20 +111,9 @@ class Controller:
                 _LOG.info("watchdog: no RTDE input for %.3f s: the arm stops", self.t - self.last_input)
                 self.stop_motion(10.0)
                 self.watchdog = None
-            T = self.robot.fk(self.q)
-            dt = self.period
-            self.tcp_speed = np.concatenate([(T[:3, 3] - self.tcp[:3, 3]) / dt, self._angular(self.tcp, T) / dt])
-            self.tcp = T
-            if self.floor is not None and T[2, 3] < self.floor - 1e-9 and self.safety_mode == NORMAL:
-                self.protective_stop(f"the TCP is below the floor (z = {T[2, 3]:.4f} m < {self.floor} m)")
+            self.tcp_speed = self.robot.jacobian(self.q) @ self.qd  # the tool's twist in the base
             self.history.append(self.q.copy())
-            self.t += dt
-
-    @staticmethod
-    def _angular(A: np.ndarray, B: np.ndarray) -> np.ndarray:
-        from frames.rotations import matrix_to_rotvec
-
-        return A[:3, :3] @ matrix_to_rotvec(A[:3, :3].T @ B[:3, :3])
+            self.t += self.period
 
     # --------------------------------------------------------------- safety
     def protective_stop(self, reason: str) -> None:
@@ -231,7 +225,7 @@ class Controller:
                 "actual_qd": self.qd.copy(),
                 "target_qd": self.qd.copy(),
                 "actual_TCP_pose": pose,
-                "target_TCP_pose": matrix_to_pose(self.robot.fk(self.target_q)),
+                "target_TCP_pose": self._target_pose(),
                 "actual_TCP_speed": self.tcp_speed.copy(),
                 "target_TCP_speed": self.tcp_speed.copy(),
                 "robot_mode": self.robot_mode,
@@ -256,15 +250,32 @@ class Controller:
                 "output_bit_registers0_to_31": self.out_bits & 0xFFFFFFFF,
                 "output_bit_registers32_to_63": (self.out_bits >> 32) & 0xFFFFFFFF,
             }
-            for i in range(48):
-                v[f"output_int_register_{i}"] = self.out_int[i]
-                v[f"output_double_register_{i}"] = self.out_double[i]
-            for i in range(64, 128):
-                v[f"output_bit_register_{i}"] = bool((self.out_bits >> i) & 1)
-            for i in range(48):
-                v[f"input_int_register_{i}"] = self.in_int[i]
-                v[f"input_double_register_{i}"] = self.in_double[i]
             return v
+
+    def register(self, name: str):
+        """An RTDE register by its name (``output_int_register_3``, ``input_double_register_0`` ...);
+        None for a name that is no register."""
+        kind, _, index = name.rpartition("_")
+        if not index.isdigit():
+            return None
+        i = int(index)
+        table = {
+            "output_int_register": self.out_int,
+            "output_double_register": self.out_double,
+            "input_int_register": self.in_int,
+            "input_double_register": self.in_double,
+        }.get(kind)
+        if table is not None:
+            return table[i] if i < len(table) else None
+        if kind in ("output_bit_register", "input_bit_register") and i < 128:
+            return bool(((self.out_bits if kind[0] == "o" else self.in_bits) >> i) & 1)
+        return None
+
+    def _target_pose(self) -> np.ndarray:
+        key = self.target_q.tobytes()
+        if self._target_key != key:
+            self._target_key, self._target_cache = key, matrix_to_pose(self.robot.fk(self.target_q))
+        return self._target_cache
 
     def apply_inputs(self, fields: dict) -> None:
         """One RTDE input package: registers, the speed slider, standard and tool outputs."""

@@ -70,8 +70,6 @@ def dashboard_reply(ctrl, line: str, version: str = POLYSCOPE_VERSION) -> tuple[
         if low == "unlock protective stop":
             return ctrl.unlock_protective_stop(), False
         if low == "stop":
-            if not ctrl.program_running:
-                return "Failed to execute: stop", False
             ctrl.stop_program("dashboard stop")
             return "Stopped", False
         if low == "pause":

@@ -6,7 +6,9 @@ thread in the same process could never answer it: :class:`SimulatorProcess` runs
 
 from __future__ import annotations
 
+import os
 import socket
+import sys
 
 import numpy as np
 
@@ -81,13 +83,16 @@ def _free(host: str, port: int) -> bool:
         s.close()
 
 
-
 def _serve_in_child(kwargs: dict, ready) -> None:
     import logging
 
     from .rtde_sim import RTDESimulator
 
-    logging.basicConfig(level=logging.INFO, format="framekin sim: %(message)s")
+    logging.basicConfig(
+        level=logging.DEBUG if os.environ.get("FRAMEKIN_SIM_DEBUG") else logging.INFO,
+        format="framekin sim: %(message)s",
+    )
+    sys.setswitchinterval(0.0005)  # the controller clock thread must not delay the servers' replies
     sim = RTDESimulator(**kwargs)
     sim.start()
     ready.set()

@@ -117,7 +117,8 @@ class ControlScript:
             self._out_int(0, READY)
         elif not self.executing:
             self.executing = True
-            if self._run(cmd) and self.waiting is None and cmd != 255:
+            # a protective stop ends the command without "done", as on the real controller
+            if self._run(cmd) and self.waiting is None and cmd != 255 and self.c.safety_mode == 1:
                 self._out_int(0, DONE)
 
     def on_protective_stop(self) -> None:
@@ -130,6 +131,7 @@ class ControlScript:
     def _run(self, cmd: int) -> bool:
         """Carry out one command; False when the program stopped."""
         fn = _COMMANDS.get(cmd)
+        _LOG.debug("t = %.3f s: command %d", self.c.t, cmd)
         if fn is None:
             if cmd not in self.warned:
                 _LOG.info("command %d is not simulated: answered done, nothing happens", cmd)
@@ -146,6 +148,8 @@ class ControlScript:
     def _move(self, make, async_: bool) -> None:
         """Start a planned move: refused with a protective stop where it cannot be done."""
         c = self.c
+        if c.safety_mode != 1:  # refused without "done": the client sees the protective stop
+            return
         why = c.can_move()
         if why is not None:
             raise _ProgramError(f"cannot move: {why}")
@@ -228,10 +232,13 @@ class ControlScript:
                         raise KinematicsError(f"path waypoint {np.round(tgt, 4).tolist()} cannot be reached")
                     targets.append(qt)
                 W = np.vstack([q, targets])
-                parts.append(tr.path_j(W, v, a, blend=self._joint_blend(W, r, v), rate=self._rate()))
+                blend = _fit_blend(W, v, a, self._joint_blend(W, r, v), lambda d: np.abs(d).max(axis=-1))
+                parts.append(tr.path_j(W, v, a, blend=blend, rate=self._rate()))
             else:
                 poses = [pose_to_matrix(tgt) if is_pose else c.robot.fk(tgt) for _, is_pose, tgt, *_ in run]
-                parts.append(tr.path_l(c.robot, q, np.array(poses), v, a, blend=r, rate=self._rate()))
+                P = np.vstack([c.robot.fk(q)[None, :3, 3], np.array(poses)[:, :3, 3]])
+                blend = _fit_blend(P, v, a, r / v, lambda d: np.linalg.norm(d, axis=-1))
+                parts.append(tr.path_l(c.robot, q, np.array(poses), v, a, blend=blend * v, rate=self._rate()))
             q = parts[-1].q[-1]
             i = j
         traj = tr.concatenate(parts)
@@ -411,6 +418,27 @@ class ControlScript:
 
     def stop_script(self) -> None:
         self.c.stop_program("stopScript() by the client")
+
+
+def _fit_blend(W: np.ndarray, v: float, a: float, blend: float, length) -> float:
+    """The shortest blend (s), at least ``blend``, for a path through ``W`` at speed ``v`` whose speed
+    changes (from rest, through each corner, to rest) need no more than the acceleration ``a``."""
+    if blend <= 0:
+        return 0.0
+    D = np.diff(W, axis=0)
+
+    def need(b: float) -> float:  # a longer blend slows the short segments: need falls as b grows
+        dur = np.maximum(length(D) / v, 2 * b)
+        V = np.vstack([np.zeros(W.shape[1]), D / dur[:, None], np.zeros(W.shape[1])])
+        return float(length(np.diff(V, axis=0)).max()) / (2 * a)
+
+    if need(blend) <= blend:
+        return blend
+    lo, hi = blend, max(blend, v / a)  # need(v/a) <= v/a: no change of speed exceeds 2v
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (lo, mid) if need(mid) <= mid else (mid, hi)
+    return hi
 
 
 class _ProgramError(Exception):

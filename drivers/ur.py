@@ -208,18 +208,23 @@ class URDriver:
     def robot_fk(self, q) -> np.ndarray:
         """The controller's own (calibrated) FK of ``q`` with this driver's TCP offset, as a pose vector.
 
-        Both arguments are always passed: with ``q`` alone ur_rtde reuses stale registers.
+        ur_rtde 1.6 sends ``getForwardKinematics(q, tcp_offset)``'s twelve values in a six-value
+        input recipe, so the control script reads the TCP from input registers 6–11 as they were
+        left. ``poseTrans(0, tcp_offset)`` (a twelve-value recipe) puts the TCP there first.
         """
         q = self._vector(q, 6, "q")
+        tcp = self.tcp_offset.tolist()
         self._deadline = time.monotonic() + self.timeout
         try:
             ctl = self.control
-            args = (q.tolist(), self.tcp_offset.tolist())
-            pose = (
-                ctl.call("getForwardKinematics", *args, timeout=self._left())
-                if isinstance(ctl, ReceiveWorker)
-                else ctl.getForwardKinematics(*args)
-            )
+
+            def call(name, *args):
+                if isinstance(ctl, ReceiveWorker):
+                    return ctl.call(name, *args, timeout=self._left())
+                return getattr(ctl, name)(*args)
+
+            call("poseTrans", [0.0] * 6, tcp)
+            pose = call("getForwardKinematics", q.tolist(), tcp)
         finally:
             self._deadline = 0.0
         return self._vector(pose, 6, "getForwardKinematics")

@@ -7,8 +7,11 @@ import contextlib
 
 def cmd_sim(a) -> int:
     import logging
+    import sys
 
     from drivers.rtde_sim import RTDESimulator
+
+    sys.setswitchinterval(0.0005)  # the controller clock thread must not delay the servers' replies
 
     logging.basicConfig(level=logging.INFO, format="framekin sim: %(message)s")  # one line per bad client
 

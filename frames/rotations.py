@@ -8,6 +8,8 @@ reflection (det −1, a left-handed frame) to a rotation representation raises
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ._checks import ORTHONORMAL_TOL, as_array, orthonormal_error, scaled_norm
@@ -327,8 +329,48 @@ def matrix_to_pose(T) -> np.ndarray:
     -------
     ndarray, shape (..., 6)
     """
+    if type(T) is np.ndarray and T.shape == (4, 4) and T.dtype == np.float64:
+        pose = _pose_one(T)  # the latency path of one pose (a simulator's 500 Hz stream)
+        if pose is not None:
+            return pose
     T = as_array(T, (4, 4), "matrix_to_pose")
     return np.concatenate([T[..., :3, 3], matrix_to_rotvec(T)], -1)
+
+
+def _pose_one(T: np.ndarray) -> np.ndarray | None:
+    """:func:`matrix_to_pose` of one finite rotation in scalar arithmetic (the same Shepperd branch and
+    signs as the batched path); None where the general path must decide (not a rotation, NaN)."""
+    (m00, m01, m02, x), (m10, m11, m12, y), (m20, m21, m22, z) = T[:3].tolist()
+    g = np.array([[m00, m01, m02], [m10, m11, m12], [m20, m21, m22]])
+    if not (np.abs(g.T @ g - _EYE3).max() <= ORTHONORMAL_TOL and np.linalg.det(g) > 0):
+        return None
+    tr = m00 + m11 + m22
+    cand = (tr, m00, m11, m22)
+    k = cand.index(max(cand))
+    if k == 0:
+        r = math.sqrt(max(1.0 + tr, 0.0)) * 2
+        q = ((m21 - m12) / r, (m02 - m20) / r, (m10 - m01) / r, r / 4)
+    elif k == 1:
+        r = math.sqrt(max(1.0 + m00 - m11 - m22, 0.0)) * 2
+        q = (r / 4, (m01 + m10) / r, (m02 + m20) / r, (m21 - m12) / r)
+    elif k == 2:
+        r = math.sqrt(max(1.0 - m00 + m11 - m22, 0.0)) * 2
+        q = ((m01 + m10) / r, r / 4, (m12 + m21) / r, (m02 - m20) / r)
+    else:
+        r = math.sqrt(max(1.0 - m00 - m11 + m22, 0.0)) * 2
+        q = ((m02 + m20) / r, (m12 + m21) / r, r / 4, (m10 - m01) / r)
+    sign = -1.0 if q[3] < 0 else 1.0
+    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    vx, vy, vz, w = (sign * c / n for c in q)
+    s = math.sqrt(vx * vx + vy * vy + vz * vz)
+    if s < 1e-8:
+        f = 2.0 / (w if w != 0 else 1.0) * (1 - s * s / 3.0)
+    else:
+        f = 2.0 * math.atan2(s, w) / s
+    return np.array([x, y, z, vx * f, vy * f, vz * f])
+
+
+_EYE3 = np.eye(3)
 
 
 def rotation_angle(R) -> np.ndarray:

@@ -335,7 +335,8 @@ def sample(traj: Trajectory, t) -> tuple[np.ndarray, np.ndarray]:
     i = np.clip(np.searchsorted(traj.t, tt, side="right") - 1, 0, max(len(traj.t) - 2, 0))
     if len(traj.t) < 2:
         return np.broadcast_to(traj.q[0], tt.shape + traj.q.shape[1:]).copy(), np.zeros(tt.shape + traj.q.shape[1:])
-    w = ((tt - traj.t[i]) / (traj.t[i + 1] - traj.t[i]))[..., None]
+    span = traj.t[i + 1] - traj.t[i]
+    w = np.divide(tt - traj.t[i], span, out=np.ones_like(tt), where=span > 0)[..., None]
     return traj.q[i] * (1 - w) + traj.q[i + 1] * w, traj.qd[i] * (1 - w) + traj.qd[i + 1] * w
 
 

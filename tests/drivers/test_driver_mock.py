@@ -10,7 +10,7 @@ import pytest
 from drivers.errors import DriverConnectionError, DriverDataError, MissingDependencyError
 from drivers.monitor import read_monitor
 from drivers.ur import URDriver, probe
-from frames.rotations import matrix_to_pose
+from frames.rotations import matrix_to_pose, pose_error, pose_to_matrix
 from kinematics import ur
 
 Q = np.array([0.1, -1.2, 1.3, -0.4, 0.5, 0.6])
@@ -51,12 +51,21 @@ class FakeReceive:
 
 
 class FakeControl:
+    """ur_rtde 1.6's control interface as the controller sees it: input registers 0–11, of which
+    getForwardKinematics(q, tcp) writes only 0–5 (its recipe has six values) and poseTrans all twelve."""
+
     def __init__(self):
         self.calls = []
+        self.regs = [9.0] * 12  # stale values left by earlier commands
+
+    def poseTrans(self, p_from, p_from_to):
+        self.regs = list(p_from) + list(p_from_to)
+        return list(p_from_to)
 
     def getForwardKinematics(self, q=(), tcp_offset=()):
         self.calls.append((list(q), list(tcp_offset)))
-        return [0.1, 0.2, 0.3, 0.0, 0.0, 0.0]
+        self.regs[:6] = list(q)
+        return matrix_to_pose(ur.model("ur5e", tcp_offset=self.regs[6:]).fk(np.array(self.regs[:6]))).tolist()
 
 
 def driver(**kw):
@@ -95,10 +104,12 @@ def test_garbage_rejected(q, msg):
         driver(receive=FakeReceive(q=q, pose=[0] * 6)).read_joints()
 
 
-def test_robot_fk_passes_both_arguments():
+def test_robot_fk_puts_the_tcp_where_the_control_script_reads_it():
     ctl = FakeControl()
     d = driver(control=ctl, tcp_offset=[0, 0, 0.1, 0, 0, 0])
-    np.testing.assert_array_equal(d.robot_fk(Q), [0.1, 0.2, 0.3, 0, 0, 0])
+    T = ur.model("ur5e", tcp_offset=[0, 0, 0.1, 0, 0, 0]).fk(Q)
+    dp, dr = pose_error(pose_to_matrix(d.robot_fk(Q)), T)  # not the stale registers' TCP
+    assert dp < 1e-12 and dr < 1e-12
     assert ctl.calls == [(Q.tolist(), [0, 0, 0.1, 0, 0, 0])]
     assert d.robot.tool == "tcp"
 

@@ -69,7 +69,9 @@ def test_move_l_stays_on_the_line():
     off = (tcp - A[:3, 3]) - ((tcp - A[:3, 3]) @ u)[:, None] * u
     assert np.linalg.norm(off, axis=1).max() < 1e-9
     np.testing.assert_allclose(r.fk(m.q[-1]), B, atol=1e-9)
-    ref = Slerp([0, 1], Rotation.from_matrix([A[:3, :3], B[:3, :3]]))(np.clip((tcp - A[:3, 3]) @ u / d, 0, 1)).as_matrix()
+    ref = Slerp([0, 1], Rotation.from_matrix([A[:3, :3], B[:3, :3]]))(
+        np.clip((tcp - A[:3, 3]) @ u / d, 0, 1)
+    ).as_matrix()
     np.testing.assert_allclose(r.fk(m.q)[:, :3, :3], ref, atol=1e-8)
 
 
