@@ -20,10 +20,10 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
-import re
 import select
 import socket
 import struct
+import sys
 import threading
 import time
 from collections.abc import Sequence
@@ -35,16 +35,14 @@ from frames.rotations import matrix_to_pose
 from . import rtde_protocol as rp
 from .rtde_protocol import MessageType as MT
 from .sim_controller import Controller
-from .sim_dashboard import WELCOME, dashboard_reply
-from .sim_process import CONTROLLER_PORTS, SimulatorProcess, free_loopback_host, load_trajectory
-from .sim_script import ControlScript
+from .sim_ports import serve_dashboard, serve_script
+from .sim_support import CONTROLLER_PORTS, free_loopback_host, load_trajectory
 
 __all__ = ["RTDESimulator", "SimulatorProcess", "load_trajectory", "free_loopback_host", "HOME", "CONTROLLER_PORTS"]
 
 _LOG = logging.getLogger("framekin.sim")
 
 HOME = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
-_PROGRAM = re.compile(r"^def\s+(\w+)\s*\(\s*\)\s*:\s*$(.*?)^end\s*$", re.M | re.S)
 
 
 class RTDESimulator:
@@ -267,61 +265,11 @@ class RTDESimulator:
             if conn in self._conns:
                 self._conns.remove(conn)
 
-    # ----------------------------------------------------------- dashboard
     def _serve_dashboard(self, conn: socket.socket, peer: str) -> None:
-        conn.sendall((WELCOME + "\n").encode())
-        buf = b""
-        while not self._stop.is_set():
-            ready, _, _ = select.select([conn], [], [], 0.25)
-            if not ready:
-                continue
-            chunk = conn.recv(4096)
-            if not chunk:
-                return
-            buf += chunk
-            if len(buf) > 65536:
-                raise ValueError("a dashboard line longer than 64 KiB")
-            while b"\n" in buf:
-                line, buf = buf.split(b"\n", 1)
-                reply, close = dashboard_reply(self.controller, line.decode("utf-8", "replace"))
-                conn.sendall((reply + "\n").encode())
-                if close:
-                    return
+        serve_dashboard(conn, self.controller, self._stop)
 
-    # -------------------------------------------------------------- scripts
     def _serve_script(self, conn: socket.socket, peer: str) -> None:
-        buf = ""
-        while not self._stop.is_set():
-            ready, _, _ = select.select([conn], [], [], 0.25)
-            if not ready:
-                continue
-            chunk = conn.recv(65536)
-            if not chunk:
-                return
-            buf += chunk.decode("utf-8", "replace")
-            if len(buf) > 4_000_000:
-                raise ValueError("a script larger than 4 MB")
-            m = _PROGRAM.search(buf)
-            while m is not None:
-                self._run_program(m.group(1), m.group(0), peer)
-                buf = buf[m.end() :]
-                m = _PROGRAM.search(buf)
-
-    def _run_program(self, name: str, text: str, peer: str) -> None:
-        ctrl = self.controller
-        with ctrl.lock:
-            ctrl.stop_program(f"a new program from {peer}")
-            if "read_input_integer_reg" in text and "signal_done_with_cmd" in text:  # ur_rtde's control script
-                ctrl.script = ControlScript(ctrl, text)
-                ctrl.program_running = True
-                ctrl.program_name = name
-                _LOG.info("%s: program %s (ur_rtde's control script) running", peer, name)
-                return
-        # Any other program: only its register writes are carried out (ur_rtde's custom scripts
-        # signal through output_int_register_0); its motions are not simulated.
-        for reg, value in re.findall(r"write_output_integer_register\(\s*(\d+)[^,]*,\s*(-?\d+)\s*\)", text):
-            ctrl.out_int[int(reg)] = int(value)
-        _LOG.info("%s: program %s received; framekin runs ur_rtde's control script only, not URScript", peer, name)
+        serve_script(conn, peer, self.controller, self._stop)
 
     # ----------------------------------------------------------------- RTDE
     def _serve_rtde(self, conn: socket.socket, peer: str) -> None:
@@ -453,3 +401,54 @@ class RTDESimulator:
                 value = [0] * int(f[0]) if f[0].isdigit() else (False if typ == "BOOL" else 0)
             out.append(rp.field_bytes(typ, value))
         return rp.pack(MT.DATA_PACKAGE, b"".join(out))
+
+
+def _serve_in_child(kwargs: dict, ready) -> None:
+    import logging
+
+    logging.basicConfig(
+        level=logging.DEBUG if os.environ.get("FRAMEKIN_SIM_DEBUG") else logging.INFO,
+        format="framekin sim: %(message)s",
+    )
+    sys.setswitchinterval(0.0005)  # the controller clock thread must not delay the servers' replies
+    sim = RTDESimulator(**kwargs)
+    sim.start()
+    ready.set()
+    sim.serve_forever()
+
+
+class SimulatorProcess:
+    """Run an :class:`RTDESimulator` in a child process (keyword arguments as its).
+
+    ur_rtde's C++ client holds Python's lock while it waits for the controller, so a simulator
+    thread in the same process could never answer it; a child process can. Use as a context
+    manager; ``stop()`` terminates and joins it.
+    """
+
+    def __init__(self, **kwargs) -> None:
+        import multiprocessing as mp
+
+        self.kwargs = kwargs
+        self.host = kwargs.get("host", "127.0.0.1")
+        self.port = kwargs.get("port", 30004)
+        ctx = mp.get_context("spawn")
+        self._ready = ctx.Event()
+        self._proc = ctx.Process(target=_serve_in_child, args=(kwargs, self._ready), daemon=True)
+
+    def start(self, timeout: float = 30.0) -> SimulatorProcess:
+        self._proc.start()
+        if not self._ready.wait(timeout):
+            self.stop()
+            raise RuntimeError(f"simulated controller did not start on {self.host}:{self.port} within {timeout} s")
+        return self
+
+    def stop(self) -> None:
+        if self._proc.is_alive():
+            self._proc.terminate()
+        self._proc.join(timeout=10)
+
+    def __enter__(self) -> SimulatorProcess:
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.stop()

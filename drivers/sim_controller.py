@@ -15,6 +15,7 @@ from __future__ import annotations
 import logging
 import threading
 from collections import deque
+from typing import Any
 
 import numpy as np
 
@@ -79,7 +80,7 @@ class Controller:
         self.history: deque[np.ndarray] = deque(maxlen=1000)  # actual_q of the last steps, newest last
         self.last_input = 0.0  # controller time of the last RTDE input package (the watchdog)
         self.watchdog: float | None = None  # minimum input frequency, Hz
-        self.script = None  # the running control script (drivers.sim_script.ControlScript)
+        self.script: Any = None  # the running control script (drivers.sim_script.ControlScript)
         self._target_key, self._target_cache = b"", np.zeros(6)
 
     # ------------------------------------------------------------------ time
@@ -259,12 +260,13 @@ class Controller:
         if not index.isdigit():
             return None
         i = int(index)
-        table = {
+        tables: dict[str, list] = {
             "output_int_register": self.out_int,
             "output_double_register": self.out_double,
             "input_int_register": self.in_int,
             "input_double_register": self.in_double,
-        }.get(kind)
+        }
+        table = tables.get(kind)
         if table is not None:
             return table[i] if i < len(table) else None
         if kind in ("output_bit_register", "input_bit_register") and i < 128:

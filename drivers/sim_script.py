@@ -225,7 +225,7 @@ class ControlScript:
             v, a = run[0][4], run[0][3]
             r = max(w[5] for w in run[:-1]) if len(run) > 1 else 0.0
             if kind == "j":
-                targets = []
+                targets: list[np.ndarray] = []
                 for _, is_pose, tgt, *_ in run:
                     qt = self._ik(tgt, targets[-1] if targets else q) if is_pose else tgt
                     if qt is None or not c.within_limits(qt):

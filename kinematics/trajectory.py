@@ -88,7 +88,8 @@ def trapezoid_at(t, distance: float, v: float, a: float) -> tuple[np.ndarray, np
     Closed form per phase: ``s = a·t²/2`` while accelerating, ``s = a·ta²/2 + v·(t − ta)`` while
     cruising, ``s = d − a·r²/2`` with ``r`` the time left while decelerating.
     """
-    return _profile_samples(np.atleast_1d(np.asarray(t, dtype=float)), distance, v, a)
+    s, sd, sdd = _profile_samples(np.atleast_1d(np.asarray(t, dtype=float)), distance, v, a)
+    return s, sd, sdd
 
 
 def _profile_samples(t: np.ndarray, distance: float, v: float, a: float) -> tuple[np.ndarray, ...]:

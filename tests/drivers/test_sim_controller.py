@@ -316,9 +316,9 @@ def test_calibrated_controller_differs_from_the_nominal_model(tmp_path):
     host = free_loopback_host()
     tcp = [0, 0, 0.05, 0, 0, 0]
     q = np.array([0.3, -1.2, 1.4, -1.7, -1.5, 0.6])
-    with SimulatorProcess(model="ur5e", host=host, time_scale=10.0, calibration=str(path)):
-        with URDriver(host, "ur5e", tcp_offset=tcp) as d:  # the driver's controller FK, in its worker
-            pose = pose_to_matrix(d.robot_fk(q))
+    sim = SimulatorProcess(model="ur5e", host=host, time_scale=10.0, calibration=str(path))
+    with sim, URDriver(host, "ur5e", tcp_offset=tcp) as d:  # the driver's controller FK, in its worker
+        pose = pose_to_matrix(d.robot_fk(q))
     dp, _ = pose_error(pose, ur.model("ur5e", tcp_offset=tcp).fk(q))
     assert 1e-4 < dp < 0.02  # millimetres off the nominal table, as a real arm
     dp, dr = pose_error(pose, ur.model("ur5e", tcp_offset=tcp, calibration=path).fk(q))
