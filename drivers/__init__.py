@@ -1,5 +1,5 @@
 """drivers: real robots. ``drivers.ur.URDriver`` compares a UR arm with the model over ur_rtde;
-``drivers.rtde_sim`` is a loopback RTDE emulator of a virtual arm. ur_rtde is imported only when used."""
+``drivers.rtde_sim`` is a simulated UR controller that ur_rtde's clients drive. ur_rtde is imported only when used."""
 
 from .errors import DriverConnectionError, DriverDataError, DriverError, MissingDependencyError
 

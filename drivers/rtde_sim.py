@@ -238,7 +238,9 @@ class RTDESimulator:
             except (TimeoutError, OSError):
                 continue
             self.connections += 1
-            conn.settimeout(None)  # accepted sockets inherit the listener's 0.1 s timeout
+            # Reads wait for select, so this bounds only a half-sent message or a client that stops
+            # reading what it asked for: either ends that connection, never a thread for good.
+            conn.settimeout(10.0)
             conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
             self._conns.append(conn)
             th = threading.Thread(target=self._guard, args=(conn, handler), name="sim-conn", daemon=True)
@@ -258,8 +260,16 @@ class RTDESimulator:
         except Exception as exc:  # a malformed client message: one line, this client only
             _LOG.warning("%s: closed, bad client message (%s: %s)", peer, type(exc).__name__, exc)
         finally:
-            for name in [n for n, c in self._owners.items() if c is conn]:
+            owned = [n for n, c in self._owners.items() if c is conn]
+            for name in owned:
                 del self._owners[name]
+            ctrl = self.controller
+            if "input_int_register_0" in owned or "input_int_register_24" in owned:
+                with ctrl.lock:  # the client commanding the control script is gone: as the RTDE watchdog does
+                    if ctrl.program_running:
+                        _LOG.info("%s: the control client disconnected: the program stops, the arm too", peer)
+                        ctrl.stop_motion(10.0)
+                        ctrl.stop_program("its control client disconnected")
             with contextlib.suppress(OSError):
                 conn.close()
             if conn in self._conns:

@@ -112,11 +112,20 @@ def parser() -> argparse.ArgumentParser:
     rd.add_argument("-o", "--output", help="the PNG to write (default: <name>.png here)")
     rd.set_defaults(fn=cmd_frames.cmd_render)
 
-    sm = sub.add_parser("sim", help="run a loopback RTDE emulator: framekin sim ur5e --host 127.0.0.2")
+    sm = sub.add_parser(
+        "sim",
+        help="run a simulated UR controller that ur_rtde's clients drive: framekin sim ur5e --host 127.0.0.2",
+    )
     sm.add_argument("model", help="a catalog UR arm")
-    sm.add_argument("--host", default="127.0.0.1", help="a loopback address to listen on")
-    sm.add_argument("--port", type=int, default=30004)
-    sm.add_argument("--trajectory", help="CSV or NPZ of joint values (rad) to play back")
+    sm.add_argument("--host", default="127.0.0.1", help="a loopback address to listen on (127.0.0.N)")
+    sm.add_argument("--port", type=int, default=30004, help="the RTDE port (the dashboard is 29999, scripts 30001-3)")
+    sm.add_argument(
+        "--trajectory", help="CSV or NPZ of joint values (rad) to play back instead of obeying commands; 'demo'"
+    )
+    sm.add_argument("--floor", type=float, default=0.0, help="protective stop below this z of the TCP (m, base)")
+    sm.add_argument("--no-floor", action="store_true", help="no floor plane")
+    sm.add_argument("--power-off", action="store_true", help="start powered off (dashboard: power on, brake release)")
+    sm.add_argument("--q0", nargs=6, type=float, metavar="Q", help="joint values at start (rad; default UR's home)")
     sm.add_argument("--calibration", help="a calibration.conf for the virtual arm")
     sm.add_argument("--noise", type=float, default=0.0, help="std of joint measurement noise (rad)")
     sm.add_argument("--drop-after", type=positive_int, help="close the connection after N packages")

@@ -1,4 +1,4 @@
-"""Commands about robots on the network: sim (a loopback emulator) and plot-monitor."""
+"""Commands about robots on the network: sim (a simulated UR controller) and plot-monitor."""
 
 from __future__ import annotations
 
@@ -26,9 +26,16 @@ def cmd_sim(a) -> int:
         stall_after=a.stall_after,
         time_scale=a.time_scale,
         tcp_offset=a.tcp_offset,
+        floor=None if a.no_floor else a.floor,
+        powered=not a.power_off,
+        q0=a.q0,
     )
     sim.start()
-    print(f"RTDE emulator of a {sim.robot.name} on {a.host}:{a.port}; Ctrl-C stops it", flush=True)
+    print(
+        f"simulated {sim.robot.name} controller on {a.host} (dashboard 29999, scripts 30001-30003, "
+        f"RTDE {a.port}); Ctrl-C stops it",
+        flush=True,
+    )
     with contextlib.suppress(KeyboardInterrupt):
         sim.serve_forever()
     return 0

@@ -170,7 +170,7 @@ def test_framekin_sim_command(tmp_path):
     finally:
         proc.terminate()
         proc.wait(timeout=10)
-    assert "RTDE emulator of a ur5e" in proc.stdout.read()
+    assert "simulated ur5e controller on" in proc.stdout.read()
 
 
 def test_time_scale_runs_the_controller_clock_faster():

@@ -49,7 +49,20 @@ class Arm:
         return np.array(self.r.getActualQ())
 
     def home(self):
-        assert self.c.moveJ(HOME.tolist(), 3.0, 3.0)
+        # After an unlock or a new program the control client's own view of the safety bits may be a
+        # few packages behind (it then refuses at once): retry while the controller says all is well.
+        for _ in range(5):
+            if self.c.moveJ(HOME.tolist(), 3.0, 3.0):
+                break
+            assert self.db.safetystatus() == "Safetystatus: NORMAL" and self.db.running()
+            time.sleep(0.1)
+        else:
+            raise AssertionError("moveJ home refused five times")
+        self.settle(HOME)
+
+    def settle(self, q, tol=1e-6):
+        """Wait for the receive client to see the arm at ``q`` (its view is a few packages behind)."""
+        wait_for(lambda: np.abs(self.q() - q).max() <= tol, what=f"the arm at {np.round(q, 4).tolist()}")
 
 
 @pytest.fixture(scope="module")
@@ -93,7 +106,7 @@ def test_movej_follows_the_synchronised_trapezoid(realtime, tmp_path):
     t0 = time.monotonic()
     rec = _record(arm, tmp_path, ["timestamp", "actual_q"], lambda: arm.c.moveJ(q1.tolist(), v, a))
     wall = time.monotonic() - t0 - 0.1
-    np.testing.assert_allclose(arm.q(), q1, atol=1e-6)
+    arm.settle(q1)
     # by hand: the base joint has the longest way, 0.6 rad: v²/a = 0.7875 > 0.6, a triangle
     ta = math.sqrt(0.6 / a)
     duration = 2 * ta
@@ -125,6 +138,7 @@ def test_movel_tcp_stays_on_the_line(realtime, tmp_path):
     d = P - p0[:3]
     off = d - (d @ u)[:, None] * u
     assert np.linalg.norm(off, axis=1).max() < 1e-6
+    wait_for(lambda: pose_error(pose_to_matrix(arm.r.getActualTCPPose()), pose_to_matrix(p1))[0] < 1e-9)
     dp, dr = pose_error(pose_to_matrix(arm.r.getActualTCPPose()), pose_to_matrix(p1))
     assert dp < 1e-9 and dr < 1e-9
 
@@ -150,7 +164,7 @@ def test_path_with_blends_does_not_stop_at_the_waypoints(fast, tmp_path):
     b = a + [0, -0.3, 0.3, 0, 0, 0]
     path = [list(a) + [1.0, 1.4, 0.05], list(b) + [1.0, 1.4, 0.05], list(HOME) + [1.0, 1.4, 0.0]]
     rec = _record(arm, tmp_path, ["timestamp", "actual_qd"], lambda: arm.c.moveJ(path))
-    np.testing.assert_allclose(arm.q(), HOME, atol=1e-6)
+    arm.settle(HOME)
     t, speed = rec["timestamp"], np.abs(_columns(rec, "actual_qd")).max(axis=1)
     # the runs of motion (the first rows may still show the end of the move before)
     edges = np.flatnonzero(np.diff(np.r_[0, (speed > 1e-3).astype(int), 0]))
@@ -200,6 +214,7 @@ def test_floor_plane_stops_a_move_through_it(fast):
     p[2] = -0.05  # 5 cm below the base plane
     assert arm.c.moveL(p.tolist(), 0.5, 1.2) is False
     wait_for(arm.r.isProtectiveStopped, what="protective stop in the RTDE state")
+    time.sleep(0.05)  # the receive client's view catches up with the stop
     assert 0.0 <= arm.r.getActualTCPPose()[2] < 2e-3  # stopped at the plane, not through it
     time.sleep(0.6)
     arm.db.unlockProtectiveStop()
@@ -241,9 +256,10 @@ def test_speedj_accelerates_as_asked_and_speedstop_stops(fast, tmp_path):
     qd = rec["actual_qd_0"]
     assert qd.max() == pytest.approx(0.2, abs=1e-12)
     t = rec["timestamp"]
-    rising = np.flatnonzero((qd > 0.02) & (qd < 0.18))
-    slope = np.polyfit(t[rising[: len(rising) // 3]], qd[rising[: len(rising) // 3]], 1)[0]
-    assert slope == pytest.approx(0.5, rel=1e-6)  # a = 0.5 rad/s²
+    top = t[qd >= 0.2 - 1e-12]
+    # 0.4 s at a = 0.5 to reach 0.2 rad/s (the ramp itself is held to a·dt per step in test_sim_parts)
+    assert top.min() - t[np.flatnonzero(qd > 0)[0]] == pytest.approx(0.4, abs=0.05)
+    assert qd[-1] == 0.0  # speedStop brought it to rest
     wait_for(lambda: arm.c.isSteady(), what="steady")
 
 
@@ -273,9 +289,8 @@ def test_tcp_offset_payload_and_safety_limit_queries(fast):
     assert not arm.c.isJointsWithinSafetyLimits([7.0, 0, 0, 0, 0, 0])  # beyond ±2π
     assert arm.c.isPoseWithinSafetyLimits(arm.r.getActualTCPPose())
     assert not arm.c.isPoseWithinSafetyLimits([2.0, 0, 0.3, 0, 3.14, 0])  # out of reach
-    arm.c.getJointTorques()  # fire-and-forget in ur_rtde 1.6: a later call reads what this one wrote
-    time.sleep(0.02)
-    assert arm.c.getJointTorques() == [0.0] * 6
+    # fire-and-forget in ur_rtde 1.6: a call reads what an earlier one wrote
+    wait_for(lambda: arm.c.getJointTorques() == [0.0] * 6, what="zero torques")
 
 
 def test_dashboard_replies_and_power_states(fast):

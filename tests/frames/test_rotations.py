@@ -2,7 +2,7 @@
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
@@ -106,3 +106,32 @@ def test_reflection_is_an_error():
         rot.matrix_to_rotvec(np.diag([1.0, 2.0, 1.0]))
     with pytest.raises(InvalidTransformError, match="zero norm"):
         rot.quat_to_matrix([0, 0, 0, 0])
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(0, 2**31), st.floats(-5, 5))
+def test_matrix_to_pose_of_one_matrix_matches_the_batched_path_and_scipy(seed, x):
+    from frames.rotations import matrix_to_pose
+
+    rng = np.random.default_rng(seed)
+    T = np.eye(4)
+    T[:3, :3] = Rotation.random(random_state=seed).as_matrix()
+    T[:3, 3] = [x, rng.normal(), rng.normal()]
+    one = matrix_to_pose(T)  # the scalar latency path
+    batched = matrix_to_pose(T[None])[0]
+    np.testing.assert_allclose(one, batched, atol=1e-15)
+    np.testing.assert_allclose(Rotation.from_rotvec(one[3:]).as_matrix(), T[:3, :3], atol=1e-12)
+
+
+@pytest.mark.parametrize("angle", [0.0, 1e-12, 1e-5, np.pi / 2, np.pi - 1e-9, np.pi])
+@pytest.mark.parametrize("axis", [[1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 1]])
+def test_matrix_to_pose_of_one_matrix_at_zero_and_pi(angle, axis):
+    from frames.rotations import matrix_to_pose
+
+    T = np.eye(4)
+    T[:3, :3] = Rotation.from_rotvec(np.array(axis) / np.linalg.norm(axis) * angle).as_matrix()
+    np.testing.assert_allclose(matrix_to_pose(T), matrix_to_pose(T[None])[0], atol=1e-15)
+    bad = T.copy()
+    bad[0, :3] *= -1  # a reflection: the general path's error, not a number
+    with pytest.raises(InvalidTransformError, match="reflection"):
+        matrix_to_pose(bad)

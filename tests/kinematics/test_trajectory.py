@@ -103,3 +103,62 @@ def test_bad_parameters(bad):
     kw = dict(v=1.0, a=1.0, rate=100.0) | bad
     with pytest.raises(KinematicsError):
         tr.trapezoid(0.0, 1.0, **kw)
+
+
+def test_trapezoid_at_phase_boundaries_by_hand():
+    # d = 1, v = 1.05, a = 1.4: ta = 0.75, s(ta) = 0.39375, cruise to 1 − 0.39375, end at 1
+    ta, tc, _ = tr.trapezoid_profile(1.0, 1.05, 1.4)
+    s, sd, sdd = tr.trapezoid_at([0.0, ta, ta + tc, 2 * ta + tc, 10.0], 1.0, 1.05, 1.4)
+    np.testing.assert_allclose(s, [0, 0.39375, 1 - 0.39375, 1, 1], atol=1e-12)
+    np.testing.assert_allclose(sd, [0, 1.05, 1.05, 0, 0], atol=1e-12)
+
+
+def test_sample_and_concatenate():
+    m = tr.move_j(np.zeros(2), [1.0, 0.5], rate=100)
+    q, qd = tr.sample(m, [0.0, m.t[3], 0.5 * (m.t[3] + m.t[4]), 99.0])
+    np.testing.assert_allclose(q[1], m.q[3])
+    np.testing.assert_allclose(q[2], 0.5 * (m.q[3] + m.q[4]))  # linear between samples
+    np.testing.assert_allclose(q[3], m.q[-1])  # held at the end
+    both = tr.concatenate([m, tr.move_j([1.0, 0.5], [0.0, 0.0], rate=100)])
+    assert both.duration == pytest.approx(2 * m.duration)  # the way back is as long
+    assert len(both.t) == 2 * len(m.t) - 1 and np.all(np.diff(both.t) >= 0)  # the shared sample once
+    still = tr.move_j(np.zeros(2), np.zeros(2))
+    np.testing.assert_array_equal(tr.sample(still, [0.0, 1.0])[0], 0.0)  # a zero-length move has no 0/0
+
+
+def test_path_l_stops_at_corners_or_blends_them():
+    r = ur.model("ur5e")
+    q0 = np.array([0.2, -1.4, 1.6, -1.8, -1.5, 0.3])
+    A = r.fk(q0)
+    B, C = A.copy(), A.copy()
+    B[:3, 3] += [0.1, 0, 0]
+    C[:3, 3] += [0.1, 0.1, 0]
+    stop = tr.path_l(r, q0, [B, C], v=0.2, a=1.0, blend=0.0, rate=500)
+    tcp = r.fk(stop.q)[:, :3, 3]
+    k = int(np.argmin(np.linalg.norm(tcp - B[:3, 3], axis=1)))
+    assert np.linalg.norm(tcp[k] - B[:3, 3]) < 1e-9  # on the corner ...
+    near = np.linalg.norm(tcp[k - 1 : k + 2] - B[:3, 3], axis=1)
+    assert near.max() <= 0.5 * 1.0 * 0.002**2 * (1 + 1e-6)  # ... at rest: a step from it is ½·a·dt²
+    bl = tr.path_l(r, q0, [B, C], v=0.2, a=1.0, blend=0.02, rate=500)
+    tcp = r.fk(bl.q)[:, :3, 3]
+    assert np.linalg.norm(tcp - B[:3, 3], axis=1).min() > 0.005  # the corner is cut ...
+    first = tcp[np.linalg.norm(tcp - A[:3, 3], axis=1) < 0.1 - 0.02 - 1e-6]  # ... not before r from it
+    assert np.abs(first[:, 1:] - A[1:3, 3]).max() < 1e-9  # on the first line there
+    np.testing.assert_allclose(r.fk(bl.q[-1]), C, atol=1e-9)
+    assert bl.duration < stop.duration
+
+
+def test_ik_nearest_picks_the_branch_next_to_the_reference():
+    r = ur.model("ur5e")
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        q = rng.uniform(-np.pi, np.pi, 6)
+        T = r.fk(q)
+        got = ur.ik_nearest(r, T, q + rng.normal(0, 0.01, 6))
+        np.testing.assert_allclose(got, q, atol=1e-8)  # the same branch, the same turn of each joint
+        shifted = q.copy()
+        shifted[0] += 2 * np.pi if q[0] < 0 else -2 * np.pi  # a whole turn away: that turn is kept
+        np.testing.assert_allclose(ur.ik_nearest(r, T, shifted), shifted, atol=1e-8)
+    far = r.fk(np.zeros(6))
+    far[0, 3] = 3.0
+    assert ur.ik_nearest(r, far, np.zeros(6)) is None
