@@ -87,21 +87,38 @@ class JointSpeed(Motion):
 
 
 class ToolSpeed(Motion):
-    """``speedl(xd, a)``: the tool's twist (m/s, rad/s, in the base) approaches ``xd`` with ``a``;
-    joint speeds from the Jacobian at every step."""
+    """``speedl(xd, a)``: the tool's twist (m/s, rad/s, in the base) approaches ``xd`` with ``a``.
+
+    The commanded pose is integrated exactly (translation ``v·dt``, rotation ``exp(ω·dt)``) and
+    the joints follow it by IK on the branch they are on, so the tool moves on the twist's line;
+    where that needs more than the joint speed limit (a singularity) it flags ``singular``.
+    """
 
     def __init__(self, robot, xd: np.ndarray, a: float) -> None:
         self.robot, self.xd_target, self.a = robot, np.asarray(xd, float), float(a)
         self.twist = np.zeros(6)
         self.singular = False
+        self.stopping = False  # stopl: the twist falls to zero on the same line, then the motion ends
+        self.pose: np.ndarray | None = None
+
+    def stop(self, a: float) -> None:
+        self.xd_target, self.a, self.stopping = np.zeros(6), float(a), True
 
     def step(self, q, qd, dt, fraction):
+        from frames.rotations import rotvec_to_matrix
+        from kinematics.ur import ik_nearest
+
         self.twist = _approach(self.twist, self.xd_target * fraction, self.a, dt)
-        J = self.robot.jacobian(q)
-        qdn = np.linalg.lstsq(J, self.twist, rcond=1e-6)[0]
-        if np.abs(qdn).max() > MAX_JOINT_SPEED:  # near a singularity the twist needs unbounded joint speed
-            self.singular = True
-        return q + qdn * dt, qdn, False
+        T = (self.robot.fk(q) if self.pose is None else self.pose).copy()
+        T[:3, 3] += self.twist[:3] * dt
+        T[:3, :3] = rotvec_to_matrix(self.twist[3:] * dt) @ T[:3, :3]
+        qn = ik_nearest(self.robot, T, q)
+        if qn is None or float(np.abs(qn - q).max()) > MAX_JOINT_SPEED * dt:
+            self.singular = True  # out of reach, or a joint would need more than its speed limit
+            return q, qd, False
+        self.pose = T
+        done = self.stopping and not self.twist.any()
+        return qn, (np.zeros_like(qn) if done else (qn - q) / dt), done
 
 
 class Servo(Motion):

@@ -306,7 +306,12 @@ class ControlScript:
             self.async_motion = None
             self._async_progress(-1)
         if c.motion is not None:
-            d = c.stop_motion(a, tool)
+            m = c.motion
+            if tool and isinstance(m, ToolSpeed):
+                m.stop(a)  # stopl of a tool motion keeps it on its line
+                d: Motion = m
+            else:
+                d = c.stop_motion(a, tool)
             if self._int(1) != 1:  # asynchronous stop: done at once
                 self.waiting = d
 

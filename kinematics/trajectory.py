@@ -35,6 +35,7 @@ __all__ = [
     "path_l",
     "sample",
     "concatenate",
+    "check_limits",
 ]
 
 
@@ -387,3 +388,42 @@ def path_l(robot, q0, poses, v: float = 0.25, a: float = 1.2, blend: float = 0.0
     out[:, :3, 3] = lin.q
     out[:, 3, 3] = 1.0
     return _joints_along(robot, q_start, lin.t, out, 0.2)
+
+
+def check_limits(traj: Trajectory, v_max, a_max=None, q_limits=None, tol: float = 1e-9) -> None:
+    """Raise where ``traj`` exceeds joint speed ``v_max``, acceleration ``a_max`` or joint limits.
+
+    Parameters
+    ----------
+    traj : Trajectory
+    v_max, a_max : float or array (dof,)
+        Largest |q̇| (rad/s) and |q̈| (rad/s²) per joint; None skips the check.
+    q_limits : array (dof, 2), optional
+        Lower and upper joint limits (e.g. ``robot.limits``).
+    tol : float
+        Relative slack for the sampled values.
+
+    Raises
+    ------
+    KinematicsError
+        Naming the joint, the time and the value of the first violation.
+    """
+    checks = [("speed", traj.qd, v_max, "rad/s"), ("acceleration", traj.qdd, a_max, "rad/s²")]
+    for what, values, limit, unit in checks:
+        if limit is None:
+            continue
+        lim = np.broadcast_to(np.asarray(limit, dtype=float), values.shape[1:])
+        bad = np.abs(values) > lim * (1 + tol)
+        if bad.any():
+            k, j = np.argwhere(bad)[0]
+            raise KinematicsError(
+                f"joint {j} {what} {values[k, j]:.6g} {unit} at t = {traj.t[k]:.4f} s exceeds {lim[j]:.6g} {unit}"
+            )
+    if q_limits is not None:
+        L = np.asarray(q_limits, dtype=float)
+        bad = (traj.q < L[:, 0] - tol) | (traj.q > L[:, 1] + tol)
+        if bad.any():
+            k, j = np.argwhere(bad)[0]
+            raise KinematicsError(
+                f"joint {j} = {traj.q[k, j]:.6g} rad at t = {traj.t[k]:.4f} s is outside [{L[j, 0]:.6g}, {L[j, 1]:.6g}]"
+            )

@@ -258,7 +258,7 @@ def test_speedj_accelerates_as_asked_and_speedstop_stops(fast, tmp_path):
     t = rec["timestamp"]
     top = t[qd >= 0.2 - 1e-12]
     # 0.4 s at a = 0.5 to reach 0.2 rad/s (the ramp itself is held to a·dt per step in test_sim_parts)
-    assert top.min() - t[np.flatnonzero(qd > 0)[0]] == pytest.approx(0.4, abs=0.05)
+    assert top.min() - t[np.flatnonzero(qd > 0)[0]] == pytest.approx(0.4, abs=0.1)  # packages 20 ms apart here
     assert qd[-1] == 0.0  # speedStop brought it to rest
     wait_for(lambda: arm.c.isSteady(), what="steady")
 
@@ -272,6 +272,35 @@ def test_servoj_tracks_streamed_targets(fast):
         time.sleep(0.01)
     arm.c.servoStop(10.0)
     assert np.abs(arm.q() - target).max() < 1e-3
+
+
+def test_speedl_servol_stopl_and_a_triggered_protective_stop(fast):
+    arm = fast
+    arm.home()
+    p0 = np.array(arm.r.getActualTCPPose())
+    arm.c.speedL([0.0, 0.0, -0.05, 0.0, 0.0, 0.0], 0.5, 0.002)  # the TCP down at 5 cm/s
+    time.sleep(0.1)  # 1 s of controller time
+    wait_for(lambda: abs(arm.r.getActualTCPSpeed()[2] + 0.05) < 1e-5, what="tool speed")
+    v = np.array(arm.r.getActualTCPSpeed())  # J·q̇ of the streamed joint speeds
+    assert np.abs(v[[0, 1, 3, 4, 5]]).max() < 1e-5  # straight down, no rotation
+    arm.c.stopL(0.5)
+    wait_for(arm.c.isSteady, what="steady")
+    p1 = np.array(arm.r.getActualTCPPose())
+    assert np.abs(p1[:2] - p0[:2]).max() < 1e-9 and p1[2] < p0[2] - 0.01  # moved down, on the line
+    target = p1.copy()
+    target[0] += 0.01
+    for _ in range(20):
+        arm.c.servoL(target.tolist(), 0.5, 0.5, 0.002, 0.1, 300)
+        time.sleep(0.01)
+    arm.c.servoStop(10.0)
+    wait_for(lambda: np.abs(np.array(arm.r.getActualTCPPose())[:3] - target[:3]).max() < 1e-4, what="servoL")
+    arm.c.triggerProtectiveStop()
+    wait_for(arm.r.isProtectiveStopped, what="the triggered stop")
+    assert arm.db.safetystatus() == "Safetystatus: PROTECTIVE_STOP"
+    time.sleep(0.6)
+    arm.db.unlockProtectiveStop()
+    wait_for(lambda: not arm.r.isProtectiveStopped(), what="unlocked")
+    arm.home()
 
 
 def test_tcp_offset_payload_and_safety_limit_queries(fast):

@@ -162,3 +162,15 @@ def test_ik_nearest_picks_the_branch_next_to_the_reference():
     far = r.fk(np.zeros(6))
     far[0, 3] = 3.0
     assert ur.ik_nearest(r, far, np.zeros(6)) is None
+
+
+def test_check_limits_names_the_joint_time_and_value():
+    m = tr.move_j(np.zeros(2), [1.0, 0.5], v=1.05, a=1.4, rate=1000)
+    tr.check_limits(m, v_max=1.05, a_max=1.4, q_limits=[[-1, 1], [-1, 1]])  # exactly at the limits: fine
+    # by hand: a = 1.4 passes 1.0 rad/s at t = 1.0/1.4 = 0.7143 s, the first sample above is 0.715
+    with pytest.raises(KinematicsError, match=r"joint 0 speed 1.001 rad/s at t = 0.7150 s exceeds 1 rad/s"):
+        tr.check_limits(m, v_max=[1.0, 1.0])
+    with pytest.raises(KinematicsError, match="joint 1 acceleration 0.7 rad/s² at t = 0.0000 s exceeds 0.5"):
+        tr.check_limits(m, v_max=None, a_max=[2.0, 0.5])
+    with pytest.raises(KinematicsError, match=r"joint 0 = 0.9\d* rad at t = .* outside \[-1, 0.9\]"):
+        tr.check_limits(m, v_max=None, q_limits=[[-1, 0.9], [-1, 1]])
