@@ -36,7 +36,7 @@ from .errors import (
     LookupTimeoutError,
     UnknownFrameError,
 )
-from .rotations import _matrix_to_quat
+from .rotations import _matrix_to_quat, _quat_one
 from .time_cache import EdgeCache
 
 __all__ = ["TransformBuffer"]
@@ -123,40 +123,10 @@ def _one_sample(T: Any, stamp: Any) -> tuple[float, tuple] | None:
     (a, b, c, x), (d, e, f, y), (g, h, i, z), last = T.tolist()
     if last != [0.0, 0.0, 0.0, 1.0] or not math.isfinite(t + x + y + z):
         return None
-    tol = 1e-9  # frames._checks.ORTHONORMAL_TOL
-    if not (
-        abs(a * a + d * d + g * g - 1) <= tol
-        and abs(b * b + e * e + h * h - 1) <= tol
-        and abs(c * c + f * f + i * i - 1) <= tol
-        and abs(a * b + d * e + g * h) <= tol
-        and abs(a * c + d * f + g * i) <= tol
-        and abs(b * c + e * f + h * i) <= tol
-    ):
+    q = _quat_one(a, b, c, d, e, f, g, h, i)  # None: not a rotation (the general path says why)
+    if q is None:
         return None
-    if a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g) < 0:
-        return None  # a reflection: the general path says so
-    # Shepperd's method, as frames.rotations.matrix_to_quat: the largest of w, x, y, z from the diagonal
-    tr = a + e + i
-    k, best = 0, tr  # the first of equal candidates, as numpy's argmax
-    for kk, cand in ((1, a), (2, e), (3, i)):
-        if cand > best:
-            k, best = kk, cand
-    if k == 0:
-        r = math.sqrt(max(1.0 + tr, 0.0)) * 2
-        q = ((h - f) / r, (c - g) / r, (d - b) / r, r / 4)
-    elif k == 1:
-        r = math.sqrt(max(1.0 + a - e - i, 0.0)) * 2
-        q = (r / 4, (b + d) / r, (c + g) / r, (h - f) / r)
-    elif k == 2:
-        r = math.sqrt(max(1.0 - a + e - i, 0.0)) * 2
-        q = ((b + d) / r, r / 4, (f + h) / r, (c - g) / r)
-    else:
-        r = math.sqrt(max(1.0 - a - e + i, 0.0)) * 2
-        q = ((c + g) / r, (f + h) / r, r / 4, (d - b) / r)
-    if q[3] < 0:
-        q = (-q[0], -q[1], -q[2], -q[3])
-    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
-    return t, (x, y, z, q[0] / n, q[1] / n, q[2] / n, q[3] / n)
+    return t, (x, y, z, *q)
 
 
 class _Stop(Exception):

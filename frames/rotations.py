@@ -340,37 +340,55 @@ def matrix_to_pose(T) -> np.ndarray:
 def _pose_one(T: np.ndarray) -> np.ndarray | None:
     """:func:`matrix_to_pose` of one finite rotation in scalar arithmetic (the same Shepperd branch and
     signs as the batched path); None where the general path must decide (not a rotation, NaN)."""
-    (m00, m01, m02, x), (m10, m11, m12, y), (m20, m21, m22, z) = T[:3].tolist()
-    g = np.array([[m00, m01, m02], [m10, m11, m12], [m20, m21, m22]])
-    if not (np.abs(g.T @ g - _EYE3).max() <= ORTHONORMAL_TOL and np.linalg.det(g) > 0):
+    (a, b, c, x), (d, e, f, y), (g, h, i, z) = T[:3].tolist()
+    q = _quat_one(a, b, c, d, e, f, g, h, i)
+    if q is None:
         return None
-    tr = m00 + m11 + m22
-    cand = (tr, m00, m11, m22)
-    k = cand.index(max(cand))
-    if k == 0:
-        r = math.sqrt(max(1.0 + tr, 0.0)) * 2
-        q = ((m21 - m12) / r, (m02 - m20) / r, (m10 - m01) / r, r / 4)
-    elif k == 1:
-        r = math.sqrt(max(1.0 + m00 - m11 - m22, 0.0)) * 2
-        q = (r / 4, (m01 + m10) / r, (m02 + m20) / r, (m21 - m12) / r)
-    elif k == 2:
-        r = math.sqrt(max(1.0 - m00 + m11 - m22, 0.0)) * 2
-        q = ((m01 + m10) / r, r / 4, (m12 + m21) / r, (m02 - m20) / r)
-    else:
-        r = math.sqrt(max(1.0 - m00 - m11 + m22, 0.0)) * 2
-        q = ((m02 + m20) / r, (m12 + m21) / r, r / 4, (m10 - m01) / r)
-    sign = -1.0 if q[3] < 0 else 1.0
-    n = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
-    vx, vy, vz, w = (sign * c / n for c in q)
+    vx, vy, vz, w = q
     s = math.sqrt(vx * vx + vy * vy + vz * vz)
-    if s < 1e-8:
-        f = 2.0 / (w if w != 0 else 1.0) * (1 - s * s / 3.0)
-    else:
-        f = 2.0 * math.atan2(s, w) / s
+    f = 2.0 / (w if w != 0 else 1.0) * (1 - s * s / 3.0) if s < 1e-8 else 2.0 * math.atan2(s, w) / s
     return np.array([x, y, z, vx * f, vy * f, vz * f])
 
 
-_EYE3 = np.eye(3)
+def _quat_one(a, b, c, d, e, f, g, h, i) -> tuple[float, float, float, float] | None:
+    """The unit quaternion ``(x, y, z, w)``, ``w >= 0``, of the rotation with rows ``(a b c)(d e f)(g h i)``
+    by Shepperd's method exactly as :func:`matrix_to_quat` (the first of equal candidates, as numpy's
+    argmax); None when it is no rotation within ``ORTHONORMAL_TOL`` (or not finite, or a reflection)."""
+    tol = ORTHONORMAL_TOL
+    if not (
+        abs(a * a + d * d + g * g - 1) <= tol
+        and abs(b * b + e * e + h * h - 1) <= tol
+        and abs(c * c + f * f + i * i - 1) <= tol
+        and abs(a * b + d * e + g * h) <= tol
+        and abs(a * c + d * f + g * i) <= tol
+        and abs(b * c + e * f + h * i) <= tol
+    ):
+        return None
+    if a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g) < 0:
+        return None  # a reflection: the general path says so
+    tr = a + e + i
+    k, best = 0, tr
+    for kk, cand in ((1, a), (2, e), (3, i)):
+        if cand > best:
+            k, best = kk, cand
+    if k == 0:
+        r = math.sqrt(max(1.0 + tr, 0.0)) * 2
+        q = ((h - f) / r, (c - g) / r, (d - b) / r, r / 4)
+    elif k == 1:
+        r = math.sqrt(max(1.0 + a - e - i, 0.0)) * 2
+        q = (r / 4, (b + d) / r, (c + g) / r, (h - f) / r)
+    elif k == 2:
+        r = math.sqrt(max(1.0 - a + e - i, 0.0)) * 2
+        q = ((b + d) / r, r / 4, (f + h) / r, (c - g) / r)
+    else:
+        r = math.sqrt(max(1.0 - a - e + i, 0.0)) * 2
+        q = ((c + g) / r, (f + h) / r, r / 4, (d - b) / r)
+    sign = -1.0 if q[3] < 0 else 1.0
+    n = sign * math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    return q[0] / n, q[1] / n, q[2] / n, q[3] / n
+
+
+
 
 
 def rotation_angle(R) -> np.ndarray:

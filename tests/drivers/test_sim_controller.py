@@ -60,6 +60,12 @@ class Arm:
             raise AssertionError("moveJ home refused five times")
         self.settle(HOME)
 
+    def unlock(self):
+        """Unlock a protective stop: refused for 5 s of controller time (0.5 s at time scale 10)."""
+        time.sleep(0.6)
+        self.db.unlockProtectiveStop()
+        wait_for(lambda: not self.r.isProtectiveStopped(), what="unlocked")
+
     def settle(self, q, tol=1e-6):
         """Wait for the receive client to see the arm at ``q`` (its view is a few packages behind)."""
         wait_for(lambda: np.abs(self.q() - q).max() <= tol, what=f"the arm at {np.round(q, 4).tolist()}")
@@ -200,9 +206,7 @@ def test_out_of_reach_is_a_protective_stop_that_unlock_clears(fast):
     wait_for(arm.r.isProtectiveStopped, what="protective stop in the RTDE state")
     with pytest.raises(RuntimeError, match="5s after occurrence"):
         arm.db.unlockProtectiveStop()  # too soon: a real arm refuses for 5 s
-    time.sleep(0.6)  # 6 s of controller time
-    arm.db.unlockProtectiveStop()
-    wait_for(lambda: not arm.r.isProtectiveStopped(), what="unlocked")
+    arm.unlock()  # 6 s of controller time later
     assert arm.db.safetystatus() == "Safetystatus: NORMAL"
     arm.home()  # moves again
 
@@ -216,9 +220,7 @@ def test_floor_plane_stops_a_move_through_it(fast):
     wait_for(arm.r.isProtectiveStopped, what="protective stop in the RTDE state")
     time.sleep(0.05)  # the receive client's view catches up with the stop
     assert 0.0 <= arm.r.getActualTCPPose()[2] < 2e-3  # stopped at the plane, not through it
-    time.sleep(0.6)
-    arm.db.unlockProtectiveStop()
-    wait_for(lambda: not arm.r.isProtectiveStopped(), what="unlocked")
+    arm.unlock()
     arm.home()
 
 
@@ -297,9 +299,7 @@ def test_speedl_servol_stopl_and_a_triggered_protective_stop(fast):
     arm.c.triggerProtectiveStop()
     wait_for(arm.r.isProtectiveStopped, what="the triggered stop")
     assert arm.db.safetystatus() == "Safetystatus: PROTECTIVE_STOP"
-    time.sleep(0.6)
-    arm.db.unlockProtectiveStop()
-    wait_for(lambda: not arm.r.isProtectiveStopped(), what="unlocked")
+    arm.unlock()
     arm.home()
 
 
