@@ -388,9 +388,6 @@ def _quat_one(a, b, c, d, e, f, g, h, i) -> tuple[float, float, float, float] | 
     return q[0] / n, q[1] / n, q[2] / n, q[3] / n
 
 
-
-
-
 def rotation_angle(R) -> np.ndarray:
     """Angle in ``[0, π]`` of rotation matrices, accurate at 0 and π (atan2 of sin and cos parts).
 
