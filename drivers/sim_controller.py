@@ -94,8 +94,8 @@ class Controller:
                 q, qd, done = m.step(self.q, self.qd, self.period, self.slider)
                 T = self.robot.fk(q)
                 # a step that would break a limit is not taken: the arm stops where it still was safe
-                if not np.all(np.abs(q) <= self._ur.LIMIT):
-                    self.protective_stop(f"joint limit: q = {np.round(q, 4).tolist()} beyond ±2π")
+                if not self._in_range(q):
+                    self.protective_stop(f"joint limit: q = {np.round(q, 4).tolist()} outside the robot's limits")
                 elif self.floor is not None and T[2, 3] < self.floor:
                     self.protective_stop(f"the TCP would go below the floor (z = {T[2, 3]:.4f} m < {self.floor} m)")
                 elif isinstance(m, ToolSpeed) and m.singular:
@@ -112,7 +112,8 @@ class Controller:
                 _LOG.info("watchdog: no RTDE input for %.3f s: the arm stops", self.t - self.last_input)
                 self.stop_motion(10.0)
                 self.watchdog = None
-            self.tcp_speed = self.robot.jacobian(self.q) @ self.qd  # the tool's twist in the base
+            # the tool's twist in the base (zero at rest: no Jacobian then, most steps of an idle arm)
+            self.tcp_speed = self.robot.jacobian(self.q) @ self.qd if self.qd.any() else np.zeros(6)
             self.history.append(self.q.copy())
             self.t += self.period
 
@@ -146,9 +147,15 @@ class Controller:
     def within_limits(self, q) -> bool:
         """``q`` within the joints' range and its TCP above the floor (UR's ``is_within_safety_limits``)."""
         q = np.asarray(q, float)
-        if q.shape != (6,) or not np.all(np.isfinite(q)) or not np.all(np.abs(q) <= self._ur.LIMIT):
+        if q.shape != (6,) or not np.all(np.isfinite(q)) or not self._in_range(q):
             return False
         return self.floor is None or self.robot.fk(q)[2, 3] >= self.floor - 1e-9
+
+    def _in_range(self, q: np.ndarray) -> bool:
+        """``q`` within the robot's joint limits (``robot.limits``; ±2π on a UR), without
+        :meth:`Robot.within_limits`'s input checks: this runs every controller step."""
+        lim = self.robot.limits
+        return bool(np.all((q >= lim[:, 0]) & (q <= lim[:, 1])))
 
     def can_move(self) -> str | None:
         """Why the arm cannot move now, or None."""

@@ -12,7 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from frames.rotations import rotvec_to_matrix
 from kinematics.trajectory import Trajectory, sample
+from kinematics.ur import ik_nearest
 
 __all__ = ["Motion", "Playback", "Decelerate", "JointSpeed", "ToolSpeed", "Servo", "MAX_JOINT_SPEED"]
 
@@ -105,9 +107,6 @@ class ToolSpeed(Motion):
         self.xd_target, self.a, self.stopping = np.zeros(6), float(a), True
 
     def step(self, q, qd, dt, fraction):
-        from frames.rotations import rotvec_to_matrix
-        from kinematics.ur import ik_nearest
-
         self.twist = _approach(self.twist, self.xd_target * fraction, self.a, dt)
         T = (self.robot.fk(q) if self.pose is None else self.pose).copy()
         T[:3, 3] += self.twist[:3] * dt

@@ -64,6 +64,7 @@ class ControlScript:
         self.executing = False
         self.waiting: Motion | None = None  # a synchronous move the script is blocked in
         self.async_motion: Motion | None = None
+        self.progress = 0  # the last waypoint index written to the progress register
         self.wr_count = self.op_id = 0
         self.warned: set[int] = set()
         self._async_progress(-1)
@@ -101,7 +102,8 @@ class ControlScript:
             if c.motion is not a:
                 self.async_motion = None
                 self._async_progress(-1)
-            elif self.path and a.progress > 0:
+            elif self.path and a.progress > 0 and a.progress != self.progress:
+                self.progress = a.progress  # one write per waypoint, as signal_async_progress(i)
                 self._async_progress(a.progress)
         if self.waiting is not None:
             if c.motion is not self.waiting:  # finished (a protective stop drops it: on_protective_stop)
@@ -162,7 +164,7 @@ class ControlScript:
             return
         c.start(motion)
         if async_:
-            self.async_motion = motion
+            self.async_motion, self.progress = motion, 0
             self._async_progress(0)
         else:
             self.waiting = motion
@@ -242,16 +244,18 @@ class ControlScript:
             q = parts[-1].q[-1]
             i = j
         traj = tr.concatenate(parts)
-        wps = np.array([self._target_q(w, traj) for w in self.path])
+        tcp = self.c.robot.fk(traj.q)[:, :3, 3] if any(w[1] for w in self.path) else None  # once for all
+        wps = np.array([self._target_q(w, traj, tcp) for w in self.path])
         times = np.array([traj.t[int(np.argmin(np.abs(traj.q - w).max(axis=1)))] for w in wps])
         return Playback(traj, waypoint_times=np.concatenate([[0.0], np.sort(times)[:-1]]))
 
-    def _target_q(self, w, traj) -> np.ndarray:
+    @staticmethod
+    def _target_q(w, traj, tcp: np.ndarray | None) -> np.ndarray:
+        """A waypoint's joint values: its own, or for a pose the sample whose TCP comes nearest."""
         _, is_pose, tgt, *_ = w
-        if not is_pose:
+        if not is_pose or tcp is None:
             return tgt
-        Ts = self.c.robot.fk(traj.q)
-        return traj.q[int(np.argmin(np.linalg.norm(Ts[:, :3, 3] - tgt[:3], axis=1)))]
+        return traj.q[int(np.argmin(np.linalg.norm(tcp - tgt[:3], axis=1)))]
 
     def _joint_blend(self, W: np.ndarray, r: float, v: float) -> float:
         """A blend radius (m of the TCP) as blend seconds of a joint path: the TCP comes ``r`` from a

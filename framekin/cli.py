@@ -25,17 +25,21 @@ def _version() -> str:
         return "unknown (not installed)"
 
 
+def _tcp_option(p: argparse.ArgumentParser, flag: str) -> None:
+    p.add_argument(
+        flag,
+        nargs=6,
+        type=float,
+        metavar=("X", "Y", "Z", "RX", "RY", "RZ"),
+        help="TCP offset in tool0 as a UR pose vector (m, rad)",
+    )
+
+
 def _robot_args(p: argparse.ArgumentParser, tcp: bool = True) -> None:
     p.add_argument("model", help=ROBOT)
     p.add_argument("--deg", action="store_true", help="angles are in degrees (default radians)")
     if tcp:
-        p.add_argument(
-            "--tcp",
-            nargs=6,
-            type=float,
-            metavar=("X", "Y", "Z", "RX", "RY", "RZ"),
-            help="TCP offset in tool0 as a UR pose vector (m, rad)",
-        )
+        _tcp_option(p, "--tcp")
     p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -136,13 +140,7 @@ def parser() -> argparse.ArgumentParser:
         default=1.0,
         help="run the controller clock S times faster than real time (timestamps scaled to match)",
     )
-    sm.add_argument(
-        "--tcp-offset",
-        nargs=6,
-        type=float,
-        metavar=("X", "Y", "Z", "RX", "RY", "RZ"),
-        help="the TCP in tool0 as a UR pose vector (m, rad)",
-    )
+    _tcp_option(sm, "--tcp-offset")
     sm.set_defaults(fn=cmd_drivers.cmd_sim)
 
     mp = sub.add_parser("plot-monitor", help="PNG of position/rotation error over time from a monitor file")

@@ -225,28 +225,34 @@ def move_l(
     return _joints_along(robot, q_start, t, _line(A, B, s), max_joint_step)
 
 
-def _ik_step(robot, T: np.ndarray, q_prev: np.ndarray) -> np.ndarray | None:
-    """The IK solution next to ``q_prev``: UR's closed form for a catalog arm, else the numerical solver."""
+def _ik_solver(robot):
+    """``solve(T, q_prev) -> q or None``, the IK solution next to ``q_prev``: UR's closed form for a
+    catalog arm, else the numerical solver (chosen once per trajectory, not per sample)."""
     from .ur_robot import URRobot
 
     if isinstance(robot, URRobot):
         from .ur import ik_nearest
 
-        return ik_nearest(robot, T, q_prev)
-    res = robot.ik(T, q0=q_prev, restarts=0)
-    return res.q if res.success else None
+        return lambda T, q_prev: ik_nearest(robot, T, q_prev)
+
+    def numerical(T: np.ndarray, q_prev: np.ndarray) -> np.ndarray | None:
+        res = robot.ik(T, q0=q_prev, restarts=0)
+        return res.q if res.success else None
+
+    return numerical
 
 
 def _joints_along(robot, q_start: np.ndarray, t: np.ndarray, poses: np.ndarray, max_joint_step: float) -> Trajectory:
     """Joint values reaching ``poses (n, 4, 4)`` at times ``t``, each IK seeded with the one before."""
     q = np.empty((len(t), robot.dof))
     q[0] = q_start
-    if len(t) > 1 and _ik_step(robot, poses[-1], q_start) is None:
+    solve = _ik_solver(robot)
+    if len(t) > 1 and solve(poses[-1], q_start) is None:
         raise KinematicsError(
             f"move_l: the end pose {poses[-1][:3, 3].round(4).tolist()} is out of reach: the line leaves the workspace"
         )
     for k in range(1, len(t)):  # each sample seeds the next: the branch stays the same
-        qk = _ik_step(robot, poses[k], q[k - 1])
+        qk = solve(poses[k], q[k - 1])
         if qk is None:
             raise KinematicsError(
                 f"move_l: no IK solution at t = {t[k]:.4f} s (pose {k} of {len(t)}): the line leaves the workspace"

@@ -6,27 +6,15 @@ import time
 import numpy as np
 import pytest
 
+from bench.urdf_bench import chain_urdf  # the benchmark's chain, one generator for both
 from frames.rotations import pose_error
 from kinematics import KinematicsError, Revolute, Robot, URDFError, ur
 from kinematics.ur_robot import Calibration, URRobot
 from kinematics.ur_urdf import ros_urdf
 
 
-def _chain_urdf(n: int, reverse: bool) -> str:
-    links = [f'<link name="l{i}"/>' for i in range(n + 1)]
-    joints = [
-        f'<joint name="j{i}" type="revolute"><parent link="l{i}"/><child link="l{i + 1}"/>'
-        f'<origin xyz="0 0 0.1" rpy="0.1 0 0"/><axis xyz="0 0 1"/><limit lower="-3" upper="3"/></joint>'
-        for i in range(n)
-    ]
-    if reverse:
-        joints.reverse()
-        links.reverse()
-    return "<robot name='c'>" + "".join(links + joints) + "</robot>"
-
-
 def test_joint_order_survives_a_round_trip_when_the_file_lists_children_first(rng):
-    text = _chain_urdf(6, reverse=True)
+    text = chain_urdf(6, reverse=True)
     r = Robot.from_urdf(text)
     assert r.joint_names == [f"j{i}" for i in range(5, -1, -1)]  # the file's own order
     back = Robot.from_urdf(r.to_urdf())
@@ -155,7 +143,7 @@ def test_urdf_loading_is_linear_in_any_order():
     # 20,000 links in reverse file order: the one-pass build (the old loop was quadratic)
     for reverse in (False, True):
         t0 = time.perf_counter()
-        r = Robot.from_urdf(_chain_urdf(20_000, reverse))
+        r = Robot.from_urdf(chain_urdf(20_000, reverse))
         assert r.dof == 20_000 and r.tool == "l20000"
         assert time.perf_counter() - t0 < 60  # a hang guard, not a benchmark (bench: python -m bench urdf)
 
