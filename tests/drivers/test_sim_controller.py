@@ -66,6 +66,11 @@ class Arm:
         self.db.unlockProtectiveStop()
         wait_for(lambda: not self.r.isProtectiveStopped(), what="unlocked")
 
+    def wait_controller(self, seconds):
+        """Wait for ``seconds`` of controller time (its timestamps), whatever the machine's pace."""
+        t0 = self.r.getTimestamp()
+        wait_for(lambda: self.r.getTimestamp() > t0 + seconds, what=f"{seconds} s of controller time")
+
     def settle(self, q, tol=1e-6):
         """Wait for the receive client to see the arm at ``q`` (its view is a few packages behind)."""
         wait_for(lambda: np.abs(self.q() - q).max() <= tol, what=f"the arm at {np.round(q, 4).tolist()}")
@@ -153,9 +158,9 @@ def test_async_move_progress_and_stopj_stops_early(fast):
     arm = fast
     arm.home()
     q1 = HOME + np.array([1.5, 0, 0, 0, 0, 0])
-    assert arm.c.moveJ(q1.tolist(), 0.5, 0.5, True)  # 3.5 s of controller time, 0.35 s here
+    assert arm.c.moveJ(q1.tolist(), 0.5, 0.5, True)  # d/v + v/a = 4 s of controller time
     wait_for(lambda: arm.c.getAsyncOperationProgressEx().isAsyncOperationRunning(), what="async running")
-    time.sleep(0.1)
+    arm.wait_controller(1.0)  # accelerating all the while: 0.25 rad so far
     arm.c.stopJ(2.0)
     wait_for(lambda: arm.c.isSteady(), what="steady")
     q = arm.q()
@@ -251,7 +256,7 @@ def test_speedj_accelerates_as_asked_and_speedstop_stops(fast, tmp_path):
 
     def go():
         arm.c.speedJ([0.2, 0, 0, 0, 0, 0], 0.5, 0.002)
-        time.sleep(0.1)  # 1 s of controller time
+        arm.wait_controller(1.0)
         arm.c.speedStop(1.0)
 
     rec = _record(arm, tmp_path, ["timestamp", "actual_qd"], go)
@@ -281,18 +286,19 @@ def test_speedl_servol_stopl_and_a_triggered_protective_stop(fast):
     arm.home()
     p0 = np.array(arm.r.getActualTCPPose())
     arm.c.speedL([0.0, 0.0, -0.05, 0.0, 0.0, 0.0], 0.5, 0.002)  # the TCP down at 5 cm/s
-    time.sleep(0.1)  # 1 s of controller time
     wait_for(lambda: abs(arm.r.getActualTCPSpeed()[2] + 0.05) < 1e-5, what="tool speed")
     v = np.array(arm.r.getActualTCPSpeed())  # J·q̇ of the streamed joint speeds
     assert np.abs(v[[0, 1, 3, 4, 5]]).max() < 1e-5  # straight down, no rotation
+    arm.wait_controller(0.3)  # 0.3 s at full speed: 1.5 cm more
     arm.c.stopL(0.5)
     wait_for(arm.c.isSteady, what="steady")
     p1 = np.array(arm.r.getActualTCPPose())
     assert np.abs(p1[:2] - p0[:2]).max() < 1e-9 and p1[2] < p0[2] - 0.01  # moved down, on the line
     target = p1.copy()
     target[0] += 0.01
-    for _ in range(20):
-        arm.c.servoL(target.tolist(), 0.5, 0.5, 0.002, 0.1, 300)
+    t0, end = arm.r.getTimestamp(), time.monotonic() + 10
+    while arm.r.getTimestamp() < t0 + 1.0 and time.monotonic() < end:  # 1 s of controller time:
+        arm.c.servoL(target.tolist(), 0.5, 0.5, 0.002, 0.1, 300)  # e^(-10 s⁻¹ · 1 s) of 1 cm is left
         time.sleep(0.01)
     arm.c.servoStop(10.0)
     wait_for(lambda: np.abs(np.array(arm.r.getActualTCPPose())[:3] - target[:3]).max() < 1e-4, what="servoL")
