@@ -207,13 +207,14 @@ class RTDESimulator:
     def __exit__(self, *exc) -> None:
         self.stop()
 
-    def serve_forever(self) -> None:
-        """Block until interrupted (for ``framekin sim``)."""
+    def serve_forever(self, parent_pid: int | None = None) -> None:
+        """Block until interrupted (for ``framekin sim``), or until process ``parent_pid`` has ended."""
         if self._sock is None:
             self.start()
         try:
             while not self._stop.wait(0.5):
-                pass
+                if parent_pid is not None and os.getppid() != parent_pid:
+                    break  # orphaned (the parent was killed): a simulator nobody can stop would eat a core
         finally:
             self.stop()
 
@@ -413,7 +414,7 @@ class RTDESimulator:
         return rp.pack(MT.DATA_PACKAGE, b"".join(out))
 
 
-def _serve_in_child(kwargs: dict, ready) -> None:
+def _serve_in_child(kwargs: dict, ready, parent_pid: int) -> None:
     import logging
 
     logging.basicConfig(
@@ -424,7 +425,7 @@ def _serve_in_child(kwargs: dict, ready) -> None:
     sim = RTDESimulator(**kwargs)
     sim.start()
     ready.set()
-    sim.serve_forever()
+    sim.serve_forever(parent_pid)
 
 
 class SimulatorProcess:
@@ -443,7 +444,7 @@ class SimulatorProcess:
         self.port = kwargs.get("port", 30004)
         ctx = mp.get_context("spawn")
         self._ready = ctx.Event()
-        self._proc = ctx.Process(target=_serve_in_child, args=(kwargs, self._ready), daemon=True)
+        self._proc = ctx.Process(target=_serve_in_child, args=(kwargs, self._ready, os.getpid()), daemon=True)
 
     def start(self, timeout: float = 30.0) -> SimulatorProcess:
         self._proc.start()

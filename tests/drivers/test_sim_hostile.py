@@ -129,3 +129,28 @@ def test_the_readme_user_script_runs_against_framekin_sim():
 
     expect = matrix_to_pose(ur.model("ur5e").fk(HOME))
     np.testing.assert_allclose(tcp, expect - [0, 0, 0.1, 0, 0, 0], atol=1e-4)  # printed to 4 decimals
+
+
+def test_a_simulator_process_ends_when_its_parent_is_killed():
+    # A test run killed by a timeout must not leave simulators behind: each would take a core's
+    # share and slow every later run. The parent hard-exits without stopping its simulator.
+    host = free_loopback_host()
+    code = (
+        "import os, sys\n"
+        "from drivers.rtde_sim import SimulatorProcess\n"
+        f"p = SimulatorProcess(model='ur5e', host={host!r}).start()\n"
+        "print(p._proc.pid, flush=True)\n"
+        "os._exit(0)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=30, cwd=ROOT)
+    pid = int(out.stdout.split()[0])
+    deadline = time.monotonic() + 5.0
+    while time.monotonic() < deadline and Path(f"/proc/{pid}").exists():
+        state = Path(f"/proc/{pid}/stat").read_text().split()[2] if Path(f"/proc/{pid}/stat").exists() else "X"
+        if state == "Z":  # exited, waiting for its reaper
+            break
+        time.sleep(0.1)
+    alive = Path(f"/proc/{pid}/stat").exists() and Path(f"/proc/{pid}/stat").read_text().split()[2] != "Z"
+    assert not alive, f"the orphaned simulator (pid {pid}) still runs 5 s after its parent died"
+    with pytest.raises(OSError):
+        socket.create_connection((host, 29999), timeout=1).close()
