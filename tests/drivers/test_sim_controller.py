@@ -296,12 +296,19 @@ def test_speedl_servol_stopl_and_a_triggered_protective_stop(fast):
     assert np.abs(p1[:2] - p0[:2]).max() < 1e-9 and p1[2] < p0[2] - 0.01  # moved down, on the line
     target = p1.copy()
     target[0] += 0.01
-    t0, end = arm.r.getTimestamp(), time.monotonic() + 10
-    while arm.r.getTimestamp() < t0 + 1.0 and time.monotonic() < end:  # 1 s of controller time:
-        arm.c.servoL(target.tolist(), 0.5, 0.5, 0.002, 0.1, 300)  # e^(-10 s⁻¹ · 1 s) of 1 cm is left
+
+    def error():
+        return np.abs(np.array(arm.r.getActualTCPPose())[:3] - target[:3]).max()
+
+    # Stream until the tool is there (e^(-10 s⁻¹ · t) of 1 cm is left after t s of controller
+    # time), not for a fixed time: under load the first command can take effect late.
+    end = time.monotonic() + 10
+    while error() > 2e-5 and time.monotonic() < end:
+        arm.c.servoL(target.tolist(), 0.5, 0.5, 0.002, 0.1, 300)
         time.sleep(0.01)
     arm.c.servoStop(10.0)
-    wait_for(lambda: np.abs(np.array(arm.r.getActualTCPPose())[:3] - target[:3]).max() < 1e-4, what="servoL")
+    wait_for(arm.c.isSteady, what="steady")
+    assert error() < 1e-4
     arm.c.triggerProtectiveStop()
     wait_for(arm.r.isProtectiveStopped, what="the triggered stop")
     assert arm.db.safetystatus() == "Safetystatus: PROTECTIVE_STOP"
