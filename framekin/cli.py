@@ -116,6 +116,15 @@ def parser() -> argparse.ArgumentParser:
     rd.add_argument("-o", "--output", help="the PNG to write (default: <name>.png here)")
     rd.set_defaults(fn=cmd_frames.cmd_render)
 
+    vw = sub.add_parser("view", help="a window with the arm and one slider per joint (framekin view ur5e)")
+    vw.add_argument("model", help=ROBOT)
+    vw.add_argument("--q", nargs="+", type=float, help="joint values to start at (rad; default all 0)")
+    vw.add_argument("--deg", action="store_true", help="--q in degrees")
+    vw.add_argument("--mesh-path", action="append", default=[], help="a folder with the URDF's meshes (repeatable)")
+    vw.add_argument("--style", choices=("solid", "shapes", "lines"), default="solid")
+    vw.add_argument("--screenshot", metavar="PNG", help="write the viewer's first picture and exit (no window)")
+    vw.set_defaults(fn=cmd_frames.cmd_view)
+
     sm = sub.add_parser(
         "sim",
         help="run a simulated UR controller that ur_rtde's clients drive: framekin sim ur5e --host 127.0.0.2",

@@ -39,6 +39,24 @@ def cmd_render(a) -> int:
     return 0
 
 
+def cmd_view(a) -> int:
+    from kinematics.viewer import Viewer, show
+
+    r = load_robot(a.model)
+    q = joint_values(r, a.q, a.deg) if a.q else np.zeros(r.dof)
+    if a.screenshot:
+        from frames.plot import screenshot
+
+        v = Viewer(r, q, off_screen=True, style=a.style, mesh_path=a.mesh_path)
+        screenshot(v.plotter, a.screenshot)
+        v.plotter.close()
+        print(f"wrote {os.path.abspath(a.screenshot)}")
+        print(v.pose_text)
+        return 0
+    show(r, q, style=a.style, mesh_path=a.mesh_path)  # headless: writes a picture and says so
+    return 0
+
+
 def load_buffer(path: str):
     """A TransformBuffer from a ROS bag, or from a tree file (its edges static)."""
     from frames import FrameTree, TransformBuffer

@@ -47,13 +47,14 @@ def run(out: str = "out") -> int:
         from frames.plot import plot_tree, screenshot
         from kinematics.plot import plot_robot
 
+        # each picture frames its camera on what it draws, with a floor grid, a scale bar and a legend
         pl = plot_robot(robot, home, ghosts=[np.zeros(6)], off_screen=True, window_size=(900, 700))
-        pl.camera_position = "iso"
         screenshot(pl, os.path.join(out, "ur5e.png"))
         pl.close()
-        pl = plot_tree(world, off_screen=True, window_size=(900, 700), scale=0.12)
+        pl = plot_tree(
+            world, off_screen=True, window_size=(900, 700), scale=0.12, title="a UR5e on a table, in 'world'"
+        )
         plot_robot(robot, home, plotter=pl, labels=False, base_pose=world.lookup("world", "base"))
-        pl.camera_position = "iso"
         screenshot(pl, os.path.join(out, "world.png"))
         pl.close()
         print(f"pictures: {out}/ur5e.png, {out}/world.png")

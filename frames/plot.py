@@ -11,14 +11,15 @@ raises :class:`RenderingUnavailable` with the packages to install.
 
 from __future__ import annotations
 
-import ctypes.util
 import os
 from collections.abc import Iterable, Mapping
 from typing import Any
 
 import numpy as np
 
+from ._pyvista import AXIS_COLORS, RenderingUnavailable, check_opengl, pyvista_module, quiet_vtk
 from .errors import FrameError
+from .plot_labels import add_labels
 
 __all__ = [
     "plot_trajectory",
@@ -35,46 +36,7 @@ __all__ = [
     "scene_scale",
 ]
 
-AXIS_COLORS = ((230, 40, 40), (40, 200, 40), (40, 80, 240))  # x red, y green, z blue (RGB)
-
-
-class RenderingUnavailable(FrameError, RuntimeError):
-    """pyvista is missing or no OpenGL library can be found for off-screen rendering."""
-
-
-def pyvista_module():
-    """The pyvista module, or :class:`RenderingUnavailable` saying how to install it."""
-    try:
-        import pyvista as pv
-    except ImportError:
-        raise RenderingUnavailable('pictures need pyvista: pip install "framekin[viz]"') from None
-    return pv
-
-
-def check_opengl() -> str:
-    """Name the OpenGL library off-screen rendering will use, or raise RenderingUnavailable."""
-    for lib in ("EGL", "OSMesa", "GL"):
-        found = ctypes.util.find_library(lib)
-        if found:
-            return found
-    raise RenderingUnavailable(
-        "no OpenGL library found (looked for libEGL, libOSMesa, libGL); VTK would crash without one. "
-        "Install one: apt-get install libegl1 libgl1-mesa-dri (Debian/Ubuntu)"
-    )
-
-
 _LAST: dict = {}  # the plotter made last, for screenshot(path)
-
-
-def _quiet_vtk() -> None:
-    # Off screen, VTK still probes for an X display and logs "bad X server connection" to the
-    # terminal; only errors are worth showing there.
-    try:
-        from vtkmodules.vtkCommonCore import vtkLogger, vtkObject
-    except ImportError:  # pragma: no cover - pyvista always brings vtk
-        return
-    vtkLogger.SetStderrVerbosity(vtkLogger.VERBOSITY_ERROR)
-    vtkObject.GlobalWarningDisplayOff()
 
 
 def new_plotter(plotter=None, off_screen: bool | None = None, window_size=(1024, 768)):
@@ -98,14 +60,16 @@ def new_plotter(plotter=None, off_screen: bool | None = None, window_size=(1024,
         off_screen = not os.environ.get("DISPLAY") or bool(os.environ.get("CI"))
     if off_screen:
         check_opengl()
-        _quiet_vtk()
+        quiet_vtk()
     pl = pv.Plotter(off_screen=off_screen, window_size=list(window_size))
     _LAST["plotter"] = pl
     return pl
 
 
-def add_triad(pl, T: np.ndarray, scale: float, name: str | None, label: bool, line_width: float = 5.0) -> None:
+def add_triad(pl, T: np.ndarray, scale: float, name: str | None, label: bool, line_width: float = 5.0) -> bool:
     """Axes of the frame ``T`` (x red, y green, z blue), a magenta ring when left-handed, its name.
+
+    Returns whether the frame is left-handed (for the legend).
 
     Parameters
     ----------
@@ -117,6 +81,10 @@ def add_triad(pl, T: np.ndarray, scale: float, name: str | None, label: bool, li
     name : str or None
     label : bool
     line_width : float
+
+    Returns
+    -------
+    bool
     """
     pv = pyvista_module()
     o = T[:3, 3]
@@ -127,12 +95,14 @@ def add_triad(pl, T: np.ndarray, scale: float, name: str | None, label: bool, li
             pv.Cone(center=tip, direction=T[:3, i], height=0.25 * scale, radius=0.08 * scale, resolution=16),
             color=AXIS_COLORS[i],
         )
-    if np.linalg.det(T[:3, :3]) < 0:  # left-handed: mark it so it cannot be mistaken
-        pl.add_mesh(
-            pv.Disc(center=o, inner=0.18 * scale, outer=0.3 * scale, normal=T[:3, 2], c_res=32), color="magenta"
-        )
+    left = bool(np.linalg.det(T[:3, :3]) < 0)
+    if left:  # left-handed: mark it so it cannot be mistaken (the legend explains it)
+        ring = pv.Disc(center=o, inner=0.3 * scale, outer=0.5 * scale, normal=T[:3, 2], c_res=48)
+        pl.add_mesh(ring, color="magenta", lighting=False)
+        pl.add_mesh(ring.extract_feature_edges(), color="#800080", line_width=3)
     if label and name:
-        pl.add_point_labels(np.array([o]), [name], font_size=12, point_size=1, shape_opacity=0.3, always_visible=True)
+        add_labels(pl, [o], [name])
+    return left
 
 
 def scene_scale(points: np.ndarray) -> float:
@@ -162,8 +132,13 @@ def plot_tree(
     reference: str | None = None,
     off_screen: bool | None = None,
     window_size=(1024, 768),
+    title: str | None = None,
+    floor: bool = True,
 ):
     """Draw ``tree`` (at ``joints``) in ``reference`` (default the root); returns the plotter.
+
+    The picture gets a floor grid with a scale bar, a title, a legend and a camera framed on
+    the frames (see :func:`frames.plot_scene.dress`).
 
     Parameters
     ----------
@@ -181,11 +156,17 @@ def plot_tree(
         The frame everything is drawn in (default the root).
     off_screen : bool, optional
     window_size : (int, int)
+    title : str, optional
+        Default: the number of frames and the reference frame.
+    floor : bool
+        Draw the floor grid and scale bar.
 
     Returns
     -------
     pyvista.Plotter
     """
+    from .plot_scene import dress
+
     pv = pyvista_module()
     ref = reference or tree.root
     names = list(frames) if frames is not None else tree.names
@@ -194,11 +175,14 @@ def plot_tree(
     s = scale or scene_scale(pts)
     pl = new_plotter(plotter, off_screen, window_size)
     shown = set(names)
+    left = False
     for n in names:
         p = tree.parent(n)
         if p is not None and p in shown and np.linalg.norm(poses[n][:3, 3] - poses[p][:3, 3]) > 1e-12:
             pl.add_mesh(pv.Line(poses[p][:3, 3], poses[n][:3, 3]), color="grey", line_width=1)
-        add_triad(pl, poses[n], s, n, labels)
+        left |= add_triad(pl, poses[n], s, n, labels)
+    tips = np.concatenate([pts] + [pts + s * np.array([poses[n][:3, i] for n in names]) for i in range(3)])
+    dress(pl, tips, title or f"{len(names)} frames, drawn in {ref!r}", floor=floor, left_handed=left)
     return pl
 
 
@@ -260,8 +244,12 @@ def plot_points(
     point_size: float = 6.0,
     off_screen: bool | None = None,
     window_size=(900, 700),
+    title: str | None = None,
 ):
     """Points coloured by ``scalars`` (e.g. a reachability map); ``path`` writes a PNG.
+
+    The colour bar is titled ``label`` (put the unit in it); the picture gets a floor grid,
+    a scale bar and ``title``.
 
     Parameters
     ----------
@@ -270,10 +258,12 @@ def plot_points(
     path : str, optional
         A PNG to write.
     label : str
+        The colour bar's title.
     plotter : pyvista.Plotter, optional
     point_size : float
     off_screen : bool, optional
     window_size : (int, int)
+    title : str, optional
 
     Returns
     -------
@@ -281,15 +271,26 @@ def plot_points(
     """
     pv = pyvista_module()
     pl = new_plotter(plotter, True if path is not None else off_screen, window_size)
-    cloud = pv.PolyData(np.asarray(points, float))
+    from .plot_scene import dress
+
+    P = np.asarray(points, float).reshape(-1, 3)
+    cloud = pv.PolyData(P)
     if scalars is not None:
         cloud[label] = np.asarray(scalars, float)
-        pl.add_mesh(cloud, scalars=label, point_size=point_size, render_points_as_spheres=True, cmap="viridis")
+        bar = {"title": label, "vertical": True, "position_x": 0.86, "position_y": 0.25, "height": 0.5, "width": 0.06}
+        bar |= {"color": "black", "fmt": "%.3g"}
+        pl.add_mesh(
+            cloud,
+            scalars=label,
+            point_size=point_size,
+            render_points_as_spheres=True,
+            cmap="viridis",
+            scalar_bar_args=bar,
+        )
     else:
         pl.add_mesh(cloud, point_size=point_size, render_points_as_spheres=True)
-    pl.add_axes()
+    dress(pl, P, title or f"{len(P)} points", legend=False)
     if path is not None:
-        pl.camera_position = "iso"
         screenshot(pl, path)
     return pl
 
@@ -305,6 +306,7 @@ def plot_trajectory(
     color: str = "#8030c0",
     off_screen: bool | None = None,
     window_size=(1024, 768),
+    title: str | None = None,
 ):
     """A frame's path through time: a polyline of its origin and an axis triad every ``every`` samples.
 
@@ -318,7 +320,7 @@ def plot_trajectory(
         With a buffer: the times to sample (default: 200 between the first and the newest common time).
     every : int
         A triad every this many samples (the first and the last always).
-    plotter, scale, color, off_screen, window_size
+    plotter, scale, color, off_screen, window_size, title
         As :func:`plot_tree`.
 
     Returns
@@ -349,6 +351,12 @@ def plot_trajectory(
     if len(pts) > 1:
         pl.add_mesh(pv.lines_from_points(pts), color=color, line_width=3)
     marks = sorted(set(range(0, len(poses), every)) | {len(poses) - 1})
+    left = False
     for k in marks:
-        add_triad(pl, poses[k], s, None, False, line_width=3.0)
+        left |= add_triad(pl, poses[k], s, None, False, line_width=3.0)
+    from .plot_scene import dress
+
+    if title is None:
+        title = f"{frame} in {reference}: {len(poses)} poses" if frame else f"a path of {len(poses)} poses"
+    dress(pl, pts, title, left_handed=left)
     return pl

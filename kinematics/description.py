@@ -7,6 +7,7 @@ Builders (:mod:`kinematics.dh`, :mod:`kinematics.urdf`) produce this plain data;
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 from frames import FrameTree
 
@@ -29,6 +30,10 @@ class RobotDescription:
         A label for messages.
     notes : list of str
         How the builder chose what the source did not say (e.g. which leaf is the tool).
+    visuals : list of kinematics.visuals.Visual
+        What the links look like (a URDF's ``<visual>`` elements); empty for DH models.
+    source_dir : str or None
+        The folder of the source file, against which mesh file names are resolved.
     """
 
     tree: FrameTree
@@ -37,3 +42,5 @@ class RobotDescription:
     joint_names: list[str]
     name: str = "robot"
     notes: list[str] = field(default_factory=list)
+    visuals: list[Any] = field(default_factory=list)
+    source_dir: str | None = None

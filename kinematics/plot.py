@@ -14,9 +14,12 @@ import numpy as np
 from frames.plot import RenderingUnavailable, add_triad, new_plotter, pyvista_module, scene_scale
 
 from .errors import KinematicsError
-from .joints import Prismatic, Revolute
 
 __all__ = ["plot_robot", "animate", "plot_reachability"]
+
+
+def _q_text(q) -> str:
+    return "[" + ", ".join(f"{v:.2f}" for v in np.asarray(q).ravel()) + "]"
 
 
 def plot_robot(
@@ -31,11 +34,18 @@ def plot_robot(
     color: str = "#f0a030",
     base_pose=None,
     style: str = "solid",
+    title: str | None = None,
+    floor: bool = True,
+    mesh_path: Sequence = (),
 ):
-    """Draw ``robot`` at ``q``: links as tubes between joint origins, joint axes as arrows,
-    base and tool triads; ``ghosts`` (more configurations) drawn translucent; ``path``
-    (an ``(n, dof)`` trajectory) draws the tool path as a polyline. ``base_pose`` places
-    the robot's base in the plotter's frame (e.g. ``world.lookup("world", "base")``).
+    """Draw ``robot`` at ``q`` with base and tool triads, a floor grid, a scale bar and a title.
+
+    ``style="solid"`` draws the URDF's visual geometry (meshes, boxes, cylinders, spheres)
+    when the model has any, and otherwise cylinders and joint housings sized from the link
+    lengths (the UR catalog arms); ``"shapes"`` always draws those; ``"lines"`` a stick
+    figure. ``ghosts`` (more configurations) are drawn pale and translucent, without triads;
+    ``path`` (an ``(n, dof)`` trajectory) draws the tool path. ``base_pose`` places the base
+    in the plotter's frame (e.g. ``world.lookup("world", "base")``).
 
     Parameters
     ----------
@@ -51,64 +61,47 @@ def plot_robot(
     color : str
     base_pose : array_like, shape (4, 4), optional
     style : str
-        ``"solid"`` (shaded tubes and joint axes) or ``"lines"`` (a stick figure).
+        ``"solid"``, ``"shapes"`` or ``"lines"``.
+    title : str, optional
+        Default: the model and ``q`` (in a plotter of its own; a given plotter keeps its title).
+    floor : bool
+    mesh_path : sequence of path-like
+        Folders to find URDF mesh files in (besides the URDF's own folder).
 
     Returns
     -------
     pyvista.Plotter
     """
-    if style not in ("solid", "lines"):
-        raise KinematicsError(f"style must be 'solid' or 'lines', got {style!r}")
-    pv = pyvista_module()
+    from frames.plot_scene import dress
+
+    from .robot_actors import RobotActors
+
+    pyvista_module()
     q = np.zeros(robot.dof) if q is None else robot.check_q(q)
-    W = np.eye(4) if base_pose is None else np.asarray(base_pose, float)
-
-    def fk(qq, frame=None):  # the robot's poses, seen from the plotter's frame
-        return W @ robot.fk(qq, frame)
-
+    if title is None and plotter is None:
+        title = f"{robot.name}   q = {_q_text(q)} rad"
     pl = new_plotter(plotter, off_screen, window_size)
-    chain_frames = _chain_frames(robot)
-    all_q = [q] + [robot.check_q(g) for g in (ghosts or [])]
-    reach = scene_scale(np.array([robot.fk(q, f)[:3, 3] for f in chain_frames] + [[0, 0, 0]]))
-    for k, qq in enumerate(all_q):
-        poses = [fk(qq, f) for f in chain_frames]
-        pts = np.array([P[:3, 3] for P in poses])
-        opacity = 1.0 if k == 0 else 0.25
-        if style == "lines":
-            keep = np.r_[True, np.linalg.norm(np.diff(pts, axis=0), axis=1) > 1e-9]
-            pl.add_mesh(pv.lines_from_points(pts[keep]), color=color, line_width=4, opacity=opacity)
-            continue
-        for a, b in zip(pts[:-1], pts[1:]):
-            if np.linalg.norm(b - a) > 1e-9:
-                pl.add_mesh(
-                    pv.Tube(pointa=a, pointb=b, radius=0.25 * reach, n_sides=20),
-                    color=color,
-                    opacity=opacity,
-                    smooth_shading=True,
-                )
-        if k == 0:
-            for f in chain_frames:
-                j = robot.tree.joint(f)
-                if isinstance(j, (Revolute, Prismatic)):
-                    T_prev = fk(qq, robot.tree.parent(f)) @ robot.tree.pose(f)
-                    axis = T_prev[:3, :3] @ j.axis
-                    point = j.point if isinstance(j, Revolute) else np.zeros(3)
-                    start = T_prev[:3, :3] @ point + T_prev[:3, 3]
-                    pl.add_mesh(
-                        pv.Arrow(
-                            start=start - axis * reach,
-                            direction=axis,
-                            scale=2.2 * reach,
-                            tip_radius=0.15,
-                            shaft_radius=0.05,
-                        ),
-                        color="#444444",
-                    )
-    add_triad(pl, fk(q, robot.base), 1.5 * reach, robot.base, labels)
-    add_triad(pl, fk(q), 1.5 * reach, robot.tool, labels)
+    n_robots = getattr(pl, "_framekin_robots", 0)
+    pl._framekin_robots = n_robots + 1
+    tag = f"robot{n_robots}"
+    arm = RobotActors(pl, robot, style, color, base_pose=base_pose, mesh_path=mesh_path, name=tag)
+    P = arm.poses(q)
+    arm.pose(poses=P)
+    pts = [arm.points(P)]
+    for k, g in enumerate(ghosts or []):  # pale, see-through, no triads: clearly not the arm itself
+        ghost = RobotActors(pl, robot, style, "#d9cbb8", 0.3, base_pose, mesh_path, f"{tag}_ghost{k}", mono=True)
+        G = ghost.poses(robot.check_q(g))
+        ghost.pose(poses=G)
+        pts.append(ghost.points(G))
+    reach = scene_scale(np.concatenate(pts))
+    left = add_triad(pl, P[robot.base], 1.5 * reach, robot.base, labels)
+    left |= add_triad(pl, P[robot.tool], 2.0 * reach, robot.tool, labels)
     if path is not None:
-        P = fk(robot.check_q(path))[:, :3, 3]
-        pl.add_mesh(pv.lines_from_points(P), color="#8030c0", line_width=3)
+        pv = pyvista_module()
+        T = arm.W @ robot.fk(robot.check_q(path))
+        pl.add_mesh(pv.lines_from_points(T[:, :3, 3]), color="#8030c0", line_width=3)
+        pts.append(T[:, :3, 3])
+    dress(pl, np.concatenate(pts), title, floor=floor, left_handed=left)  # a plotter's own title stays
     return pl
 
 
@@ -118,12 +111,24 @@ def _chain_frames(robot) -> list[str]:
 
 
 def animate(
-    robot, trajectory, path, fps: float = 20.0, window_size=(640, 480), camera="iso", trail: bool = True
+    robot,
+    trajectory,
+    path,
+    fps: float = 20.0,
+    window_size=(800, 600),
+    camera="iso",
+    trail: bool = True,
+    style: str = "solid",
+    title: str | None = None,
+    mesh_path: Sequence = (),
 ) -> int:
     """Write a joint trajectory ``(n, dof)`` as an animation; returns the number of frames.
 
-    ``.gif`` is written with Pillow (a pyvista dependency); ``.mp4`` needs
-    imageio with imageio-ffmpeg (``pip install imageio imageio-ffmpeg``).
+    One plotter serves every frame: the arm is built once and moved by its actors' matrices
+    (FK of the whole trajectory in one batched call), with the floor, the whole tool path
+    (faint), the tool's trail so far and a time/frame counter. A tqdm bar shows progress on a
+    terminal. ``.gif`` is written with Pillow (a pyvista dependency); ``.mp4`` needs imageio
+    with imageio-ffmpeg (``pip install "framekin[video]"``).
 
     Parameters
     ----------
@@ -136,72 +141,103 @@ def animate(
     camera : str or camera position
     trail : bool
         Draw the tool path so far.
+    style : str
+        As :func:`plot_robot`.
+    title : str, optional
+        Default: the model's name.
+    mesh_path : sequence of path-like
 
     Returns
     -------
     int
     """
+    from frames.plot_scene import dress
+
+    from .robot_actors import RobotActors
+
     traj = robot.check_q(trajectory)
     if traj.ndim != 2 or len(traj) < 1:
         raise KinematicsError(f"animate: trajectory must be (n, {robot.dof}), got shape {traj.shape}")
     path = os.fspath(path)
+    writer = _video_writer(path, fps)  # before rendering: a missing encoder is an error at once
     pv = pyvista_module()
     n = len(traj)
-    chain_frames = _chain_frames(robot)
-    joints = np.stack([robot.fk(traj, f)[:, :3, 3] for f in chain_frames], 1)  # (n, m, 3), batched FK
-    tool = robot.fk(traj)[:, :3, 3]
-    # One plotter for every frame: the scene (first pose drawn in full, camera fitted to the whole
-    # motion) is built once; per frame only the arm's tubes, the trail and the counter are replaced.
-    reach = scene_scale(joints.reshape(-1, 3))
     pl = new_plotter(None, True, window_size)
-    add_triad(pl, robot.fk(traj[0], robot.base), 1.5 * reach, robot.base, False)
-    pl.add_mesh(pv.lines_from_points(tool), color="#b0b0b0", line_width=1)  # the whole tool path, faint
-    pl.add_mesh(pv.PolyData(joints.reshape(-1, 3)), opacity=0.0)  # invisible: fits the camera to the motion
-    pl.camera_position = camera
-    images = []
+    arm = RobotActors(pl, robot, style, mesh_path=mesh_path)
+    P = arm.poses(traj)  # every drawn frame's pose at every step: one batched FK per frame
+    tool = P[robot.tool][:, :3, 3]
+    ends = [arm.points({f: T[k] for f, T in P.items()}) for k in (0, n // 2, n - 1)]
+    pts = np.concatenate(ends + [tool])
+    reach = scene_scale(pts)
+    add_triad(pl, P[robot.base][0], 1.5 * reach, robot.base, False)
+    if n > 1:
+        pl.add_mesh(pv.lines_from_points(tool), color="#b0b0b0", line_width=1)  # the whole tool path, faint
+    trail_line = pv.lines_from_points(np.repeat(tool[:1], 2, axis=0))
+    if trail:
+        pl.add_mesh(trail_line, color="#c02080", line_width=4, reset_camera=False)
+    dress(pl, pts, title or f"{robot.name}: {n} frames at {fps:g} fps", view=camera)
+    counter = pl.add_text(" ", position=(10, window_size[1] - 50), font_size=10, color="black")
     bar = _progress(n)
     try:
         for k in range(n):
-            pts = joints[k]
-            keep = np.r_[True, np.linalg.norm(np.diff(pts, axis=0), axis=1) > 1e-9]
-            arm = pv.lines_from_points(pts[keep]).tube(radius=0.25 * reach, n_sides=16) if keep.sum() > 1 else None
-            if arm is not None:
-                pl.add_mesh(arm, color="#f0a030", smooth_shading=True, name="arm", reset_camera=False, render=False)
+            arm.pose(poses={f: T[k] for f, T in P.items()})
             if trail and k:
-                pl.add_mesh(
-                    pv.lines_from_points(tool[: k + 1]),
-                    color="#c02080",
-                    line_width=4,
-                    name="trail",
-                    reset_camera=False,
-                    render=False,
-                )
-            pl.add_text(f"frame {k + 1}/{n}   t = {k / fps:.2f} s", position="upper_left", font_size=10, name="counter")
-            images.append(np.asarray(pl.screenshot(return_img=True)))
+                trail_line.copy_from(pv.lines_from_points(tool[: k + 1]))
+            counter.SetInput(f"frame {k + 1}/{n}   t = {k / fps:.2f} s")
+            pl.render()  # the screenshot alone would return the last rendered image
+            writer.append(np.asarray(pl.screenshot(return_img=True)))
             if bar is not None:
                 bar.update(1)
+        writer.close()
     finally:
         if bar is not None:
             bar.close()
         pl.close()
-    if path.endswith(".mp4"):
-        try:
-            import imageio.v2 as imageio
+    return n
 
-            with imageio.get_writer(path, fps=fps) as w:
-                for im in images:
-                    w.append_data(im)
-        except ImportError:
-            raise RenderingUnavailable(
-                "MP4 needs imageio and imageio-ffmpeg: pip install imageio imageio-ffmpeg; or write a .gif"
-            ) from None
-    else:
+
+class _GifWriter:
+    def __init__(self, path: str, fps: float) -> None:
+        self.path, self.fps = path, fps
+        self.frames: list = []
+
+    def append(self, im: np.ndarray) -> None:
         from PIL import Image
 
         # a fast octree palette per frame: Pillow's default (median cut) would take longer than the rendering
-        frames = [Image.fromarray(im).quantize(colors=256, method=Image.Quantize.FASTOCTREE) for im in images]
-        frames[0].save(path, save_all=True, append_images=frames[1:], duration=int(round(1000 / fps)), loop=0)
-    return len(images)
+        self.frames.append(Image.fromarray(im).quantize(colors=256, method=Image.Quantize.FASTOCTREE))
+
+    def close(self) -> None:
+        f = self.frames
+        f[0].save(self.path, save_all=True, append_images=f[1:], duration=int(round(1000 / self.fps)), loop=0)
+
+
+class _Mp4Writer:
+    def __init__(self, path: str, fps: float) -> None:
+        import imageio.v2 as imageio
+
+        self.w = imageio.get_writer(path, fps=fps, macro_block_size=1)
+
+    def append(self, im: np.ndarray) -> None:
+        self.w.append_data(im)
+
+    def close(self) -> None:
+        self.w.close()
+
+
+def _video_writer(path: str, fps: float):
+    if path.lower().endswith(".mp4"):
+        try:
+            import imageio.v2  # noqa: F401
+            import imageio_ffmpeg  # noqa: F401
+        except ImportError:
+            raise RenderingUnavailable(
+                'MP4 needs imageio and imageio-ffmpeg: pip install "framekin[video]"; or write a .gif'
+            ) from None
+        return _Mp4Writer(path, fps)
+    if not path.lower().endswith(".gif"):
+        raise KinematicsError(f"animate: {path!r} must end in .gif or .mp4")
+    return _GifWriter(path, fps)
 
 
 def _progress(n: int):
@@ -217,14 +253,22 @@ def _progress(n: int):
     return tqdm(total=n, unit="frame", file=sys.stderr)
 
 
-def plot_reachability(m, path=None, **kw):
+def plot_reachability(m, path=None, cut: str | None = "y", **kw):
     """Occupied voxels of a :class:`~kinematics.workspace.ReachabilityMap` coloured by best manipulability.
+
+    By default the map is cut open through the base axis (only voxels with ``y ≤ 0`` are
+    drawn), so the inside of the workspace shows; ``cut=None`` draws every voxel, ``"x"``
+    cuts at ``x ≤ 0``. The colour bar gives Yoshikawa's measure ``√det(J·Jᵀ)`` (m³ for an arm
+    with six or more joints); the title gives the sample and voxel counts.
 
     Parameters
     ----------
     m : ReachabilityMap
     path : str, optional
         A PNG to write.
+    cut : {"y", "x", None}
+    **kw
+        Passed to :func:`frames.plot.plot_points`.
 
     Returns
     -------
@@ -233,4 +277,11 @@ def plot_reachability(m, path=None, **kw):
     from frames.plot import plot_points
 
     idx = np.argwhere(m.counts > 0)
-    return plot_points(m.centers(), m.best[tuple(idx.T)], path=path, label="manipulability", **kw)
+    centers, values = m.centers(), m.best[tuple(idx.T)]
+    if cut not in (None, "x", "y"):
+        raise KinematicsError(f"plot_reachability: cut must be 'x', 'y' or None, got {cut!r}")
+    keep = np.ones(len(centers), bool) if cut is None else centers[:, "xy".index(cut)] <= 0.5 * m.voxel
+    samples = int(m.counts.sum()) + int(m.outside)
+    how = f", cut open at {cut} <= 0" if cut else ""
+    title = kw.pop("title", None) or f"reachability: {samples:,} samples, {len(centers):,} voxels of {m.voxel:g} m{how}"
+    return plot_points(centers[keep], values[keep], path=path, label="manipulability (m³)", title=title, **kw)

@@ -95,18 +95,30 @@ class Robot:
         self._q_shape = (self.dof,)
         self._packed_tool: np.ndarray | None = None  # the default chain for the compiled latency path
         self.notes: list[str] = []  # how a builder chose what its source did not say
+        self.visuals: list = []  # a URDF's <visual> elements (kinematics.visuals.Visual)
+        self.source_dir: str | None = None  # where mesh file names are resolved from
 
     @classmethod
     def from_description(cls, d: RobotDescription, **kw) -> Robot:
         """Wrap a builder's :class:`RobotDescription`."""
         r = cls(d.tree, d.base, d.tool, d.joint_names, name=d.name, **kw)
         r.notes = list(d.notes)
+        r.visuals, r.source_dir = list(d.visuals), d.source_dir
         return r
 
     @property
     def description(self) -> RobotDescription:
         """This robot as plain data (the tree is shared, not copied)."""
-        return RobotDescription(self.tree, self.base, self.tool, list(self.joint_names), self.name, list(self.notes))
+        return RobotDescription(
+            self.tree,
+            self.base,
+            self.tool,
+            list(self.joint_names),
+            self.name,
+            list(self.notes),
+            list(self.visuals),
+            self.source_dir,
+        )
 
     # ---------------------------------------------------------------- basics
     @property
@@ -292,6 +304,12 @@ class Robot:
         from .plot import plot_robot
 
         return plot_robot(self, q, **kw)
+
+    def show(self, q=None, **kw):
+        """Look at the arm with joint sliders; see :func:`kinematics.viewer.show`."""
+        from .viewer import show
+
+        return show(self, q, **kw)
 
     # --------------------------------------------------------- persistence
     def to_dict(self) -> dict:

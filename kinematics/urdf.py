@@ -16,10 +16,11 @@ from __future__ import annotations
 import contextlib
 import functools
 import math
+import os
 import re
 import xml.etree.ElementTree as ET
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 from xml.parsers import expat
 from xml.sax.saxutils import quoteattr
@@ -33,6 +34,7 @@ from frames.rotations import matrix_to_rpy, rpy_to_matrix
 from .description import RobotDescription
 from .errors import KinematicsError, URDFError
 from .joints import Prismatic, Revolute
+from .visuals import Visual, parse_visuals
 
 __all__ = ["URDFJoint", "URDFDocument", "parse_xml", "parse_urdf", "urdf_description", "urdf_text"]
 
@@ -65,6 +67,7 @@ class URDFDocument:
     joints: list[URDFJoint]
     hint: tuple[str, str] | None  #: base and tool written by :func:`urdf_text`, if present
     lines: Callable[[str, int], int] = lambda tag, k: 0  #: line of the k-th <link> or <joint>
+    visuals: list[Visual] = field(default_factory=list)  #: the links' <visual> elements
 
     def where(self, j: URDFJoint) -> str:
         """`` (line N)`` for a joint of this document, for messages."""
@@ -258,7 +261,7 @@ def _document(root: ET.Element, lines: _Lines) -> URDFDocument:
         mm = _HINT.fullmatch(c.text or "")
         if mm:
             hint = (_unquote(mm[1]), _unquote(mm[2]))
-    return URDFDocument(root.get("name", "urdf_robot"), links, joints, hint, lines)
+    return URDFDocument(root.get("name", "urdf_robot"), links, joints, hint, lines, parse_visuals(root))
 
 
 def _unquote(q: str) -> str:
@@ -370,7 +373,9 @@ def urdf_description(path_or_text: Any, base: str | None = None, tool: str | Non
             tool = _default_tool(doc.links, children, moves)
             notes.append(f"tool {tool!r} chosen as the end of the longest chain of movable joints ({moves[tool]})")
     joint_names = [j.name for j in doc.joints if j.type != "fixed" and j.mimic is None]
-    return RobotDescription(tree, base, tool, joint_names, doc.name, notes)
+    text = isinstance(path_or_text, str) and path_or_text.lstrip().startswith("<")
+    source_dir = None if text else os.path.dirname(os.path.abspath(os.fspath(path_or_text)))
+    return RobotDescription(tree, base, tool, joint_names, doc.name, notes, doc.visuals, source_dir)
 
 
 def _default_tool(links: list[str], children: dict, moves: dict[str, int]) -> str:
