@@ -231,6 +231,9 @@ def screenshot(plotter_or_path, path=None, camera=None, plotter=None) -> np.ndar
         pl = plotter_or_path
     if camera is not None:
         pl.camera_position = camera
+    # pyvista's screenshot of an off-screen plotter returns the last rendered image; render what
+    # changed since (moved actors, labels placed for this camera) first
+    pl.render()
     img = pl.screenshot(os.fspath(path), return_img=True)
     return np.asarray(img)
 

@@ -37,10 +37,12 @@ class _Labels:
             ren.WorldToDisplay()
             anchors.append(np.array(ren.GetDisplayPoint()[:2]))
         placed: list[tuple[float, float, float, float]] = []
+        self.estimated = False
         order = sorted(range(len(self.items)), key=lambda i: (-anchors[i][1], anchors[i][0]))  # top first
         for i in order:
             it, a = self.items[i], anchors[i]
             bw, bh = _measure(ren, it)
+            self.estimated |= (bw, bh) == it["size"]
             best, best_cost = None, np.inf
             for r in _RADII:
                 for dx, dy in _DIRECTIONS:
@@ -68,6 +70,8 @@ class _Labels:
                 pts.SetPoint(0, a[0], a[1], 0.0)
                 pts.SetPoint(1, near[0], near[1], 0.0)
                 pts.Modified()
+        if self.estimated:  # no font metrics before the first render: place them again at the next
+            self.stamp = ()
 
 
 def _measure(ren, it) -> tuple[float, float]:
@@ -89,9 +93,9 @@ def _overlap(box, placed) -> float:
     return s
 
 
-def _outside(box, w, h) -> float:
-    x0, y0, x1, y1 = box
-    return 1e3 * (max(0.0, -x0) + max(0.0, -y0) + max(0.0, x1 - w) + max(0.0, y1 - h))
+def _outside(box, w, h, pad: float = 4.0) -> float:
+    x0, y0, x1, y1 = box  # the pad keeps the text's frame, drawn around the box, inside the window too
+    return 1e3 * (max(0.0, pad - x0) + max(0.0, pad - y0) + max(0.0, x1 - w + pad) + max(0.0, y1 - h + pad))
 
 
 def _contains(box, p, pad: float) -> bool:
@@ -193,8 +197,9 @@ def label_boxes(pl) -> list[tuple[str, str, tuple[float, float, float, float]]]:
     out = []
     for it in s.items:
         bb = [0.0, 0.0, 0.0, 0.0]
-        it["text"].GetBoundingBox(pl.renderer, bb)
-        out.append((it["name"], it["kind"], (bb[0], bb[2], bb[1], bb[3])))
+        it["text"].GetBoundingBox(pl.renderer, bb)  # the text's extent (with its frame) about its position
+        x, y = it["text"].GetPositionCoordinate().GetComputedDisplayValue(pl.renderer)
+        out.append((it["name"], it["kind"], (x + bb[0], y + bb[2], x + bb[1], y + bb[3])))
     return out
 
 

@@ -69,11 +69,11 @@ def add_floor(pl, points, z: float | None = None, toward=None) -> dict:
     cells = np.column_stack([np.full(len(segs), 2), np.arange(0, 2 * len(segs), 2), np.arange(1, 2 * len(segs), 2)])
     pl.add_mesh(pv.PolyData(pts, lines=cells.ravel()), color=GRID_COLOR, line_width=1, name="floor_grid")
     bar = nice_step(0.5 * (b[0] - a[0]))
-    y = a[1]
-    x0, sign = a[0], 1.0
-    if toward is not None:  # the corner nearest the camera, so the bar is in front of the subject
-        y = b[1] if toward[1] > (a[1] + b[1]) / 2 else a[1]
-        x0, sign = (b[0], -1.0) if toward[0] > (a[0] + b[0]) / 2 else (a[0], 1.0)
+    # the bar lies along the x edge of what is drawn (not of the padded grid) nearest the camera
+    y, x0, sign = lo[1], lo[0], 1.0
+    if toward is not None:
+        y = hi[1] if toward[1] > (lo[1] + hi[1]) / 2 else lo[1]
+        x0, sign = (hi[0], -1.0) if toward[0] > (lo[0] + hi[0]) / 2 else (lo[0], 1.0)
     ends = np.array([[x0, y, z0], [x0 + sign * bar, y, z0]])
     pl.add_mesh(pv.Line(ends[0], ends[1]), color=SCALE_COLOR, line_width=6, name="scale_bar")
     return {"step": step, "bar": bar, "bar_ends": ends, "z": z0}
@@ -85,8 +85,9 @@ def length_text(m: float) -> str:
 
 
 def add_title(pl, text: str, font_size: int = 11) -> None:
-    """A one-line title at the top edge."""
-    pl.add_text(text, position="upper_edge", font_size=font_size, color="black", name="title")
+    """A one-line title at the top edge, its font made smaller until it fits the window's width."""
+    fit = int(0.95 * pl.window_size[0] / max(len(text), 1))  # a character is about one font size wide
+    pl.add_text(text, position="upper_edge", font_size=max(6, min(font_size, fit)), color="black", name="title")
 
 
 def add_legend(pl, left_handed: bool = False, extra: list | None = None) -> None:

@@ -82,7 +82,9 @@ class Viewer:
         self._tool_axes = []
         for i, c in enumerate(((230, 40, 40), (40, 200, 40), (40, 80, 240))):  # a triad moved by its matrix
             d = np.eye(3)[i]
-            self._tool_axes.append(pl.add_mesh(pv.Arrow((0, 0, 0), d, scale=s, shaft_radius=0.02), color=c))
+            self._tool_axes.append(
+                pl.add_mesh(pv.Arrow(start=(0, 0, 0), direction=d, scale=s, shaft_radius=0.02), color=c)
+            )
         self._tool_label = add_labels(pl, [P[robot.tool][:3, 3]], [robot.tool])[0]
         dress(pl, pts, f"{robot.name}: drag the sliders")
         self._pose = pl.add_text(" ", position=(window_size[0] - 540, window_size[1] - 110), font_size=10)

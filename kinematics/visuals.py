@@ -117,7 +117,7 @@ def parse_visuals(root: ET.Element) -> list[Visual]:
                 T[:3, :3] = rpy_to_matrix(np.array(_floats(o.get("rpy"), 3, f"{what} origin rpy", (0.0, 0.0, 0.0))))
                 T[:3, 3] = _floats(o.get("xyz"), 3, f"{what} origin xyz", (0.0, 0.0, 0.0))
             g = v.find("geometry")
-            shape = next(iter(g), None) if g is not None else None
+            shape = next((c for c in g if isinstance(c.tag, str)), None) if g is not None else None  # not comments
             if shape is None:
                 raise URDFError(f"{what} has no <geometry> shape (box, cylinder, sphere or mesh)")
             mat = v.find("material")
