@@ -1,4 +1,4 @@
-"""Run the benchmarks: ``python -m bench [frames] [buffer] [kinematics] [urdf] [workspace] [--quick]``."""
+"""Run the benchmarks: ``python -m bench [frames] [buffer] [kinematics] [urdf] [workspace] [pictures] [--quick]``."""
 
 from __future__ import annotations
 
@@ -13,6 +13,7 @@ SUITES = {
     "kinematics": "bench.kinematics_bench",
     "urdf": "bench.urdf_bench",
     "workspace": "bench.workspace_bench",
+    "pictures": "bench.pictures_bench",
 }
 
 

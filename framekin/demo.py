@@ -57,8 +57,26 @@ def run(out: str = "out") -> int:
         plot_robot(robot, home, plotter=pl, labels=False, base_pose=world.lookup("world", "base"))
         screenshot(pl, os.path.join(out, "world.png"))
         pl.close()
-        print(f"pictures: {out}/ur5e.png, {out}/world.png")
+        pictures = ["ur5e.png", "world.png"] + _more_pictures(robot, home, out)
+        print("pictures: " + ", ".join(f"{out}/{p}" for p in pictures))
     except Exception as exc:  # the numbers above are the main job; say why there is no picture
         print(f"no pictures: {exc}")
         return 1
     return 0
+
+
+def _more_pictures(robot, home: np.ndarray, out: str) -> list[str]:
+    """The viewer (as it opens), an animation, and a workspace map cut open through the base axis."""
+    from frames.plot import screenshot
+    from kinematics import workspace
+    from kinematics.plot import animate
+    from kinematics.viewer import Viewer
+
+    v = Viewer(robot, home, off_screen=True, window_size=(1000, 700))
+    screenshot(v.plotter, os.path.join(out, "viewer.png"))
+    v.plotter.close()
+    goal = home + np.array([1.2, 0.5, -0.6, 0.3, 0.4, 0.0])
+    animate(robot, np.linspace(home, goal, 40), os.path.join(out, "motion.gif"), window_size=(480, 360))
+    m = workspace.reachability(robot, samples=200_000, voxel=0.05)
+    m.plot(os.path.join(out, "workspace.png"), window_size=(800, 600)).close()
+    return ["viewer.png", "motion.gif", "workspace.png"]

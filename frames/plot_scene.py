@@ -36,7 +36,7 @@ def nice_step(length: float) -> float:
 def add_floor(pl, points, z: float | None = None, toward=None) -> dict:
     """A grid on the floor under ``points`` and a scale bar of round length along its front edge.
 
-    The floor is at ``z`` (default: 0, or the lowest point when something is below 0). The grid
+    The floor is at ``z`` (default: 0 when the scene spans it, else its lowest point). The grid
     step is a round length near a tenth of the scene; the bar is labelled with its length.
 
     Parameters
@@ -59,7 +59,9 @@ def add_floor(pl, points, z: float | None = None, toward=None) -> dict:
     lo, hi = P.min(0), P.max(0)
     extent = max(float(np.max(hi[:2] - lo[:2])), float(hi[2] - lo[2]), 1e-3)
     step = nice_step(extent / 8)
-    z0 = float(min(0.0, lo[2])) if z is None else float(z)
+    if z is None:  # the plane z = 0 (a robot's base, a world's ground) when the scene reaches it
+        z = 0.0 if lo[2] <= 1e-9 <= hi[2] + 1e-9 else lo[2]
+    z0 = float(z)
     a = np.floor((lo[:2] - 0.15 * extent) / step) * step
     b = np.ceil((hi[:2] + 0.15 * extent) / step) * step
     xs = np.arange(a[0], b[0] + step / 2, step)
@@ -86,7 +88,7 @@ def length_text(m: float) -> str:
 
 def add_title(pl, text: str, font_size: int = 11) -> None:
     """A one-line title at the top edge, its font made smaller until it fits the window's width."""
-    fit = int(0.95 * pl.window_size[0] / max(len(text), 1))  # a character is about one font size wide
+    fit = int(0.95 * pl.window_size[0] / (1.4 * max(len(text), 1)))  # a character: about 1.4 font sizes wide
     pl.add_text(text, position="upper_edge", font_size=max(6, min(font_size, fit)), color="black", name="title")
 
 

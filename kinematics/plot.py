@@ -282,6 +282,6 @@ def plot_reachability(m, path=None, cut: str | None = "y", **kw):
         raise KinematicsError(f"plot_reachability: cut must be 'x', 'y' or None, got {cut!r}")
     keep = np.ones(len(centers), bool) if cut is None else centers[:, "xy".index(cut)] <= 0.5 * m.voxel
     samples = int(m.counts.sum()) + int(m.outside)
-    how = f", cut open at {cut} <= 0" if cut else ""
-    title = kw.pop("title", None) or f"reachability: {samples:,} samples, {len(centers):,} voxels of {m.voxel:g} m{how}"
+    how = f", cut at {cut} = 0" if cut else ""
+    title = kw.pop("title", None) or f"reachability: {samples:,} samples, {len(centers):,} voxels ({m.voxel:g} m){how}"
     return plot_points(centers[keep], values[keep], path=path, label="manipulability (m³)", title=title, **kw)

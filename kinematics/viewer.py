@@ -74,6 +74,7 @@ class Viewer:
         lo, hi = robot.sampling_limits()
         rng = np.random.default_rng(0)
         reach = robot.fk(lo + (hi - lo) * rng.random((512, robot.dof)))[:, :3, 3]
+        reach = reach[reach[:, 2] >= 0.0] if (reach[:, 2] >= 0.0).sum() > 16 else reach  # above the floor
         P = self.arm.poses(self.q)
         self.arm.pose(poses=P)
         pts = np.concatenate([self.arm.points(P), reach, [[0.0, 0.0, 0.0]]])
