@@ -32,7 +32,6 @@ def cmd_render(a) -> int:
         r = load_robot(a.what)
         q = joint_values(r, a.q, a.deg) if a.q else np.zeros(r.dof)
         pl = r.plot(q, off_screen=True)
-    pl.camera_position = "iso"
     screenshot(pl, out)
     pl.close()
     print(f"wrote {os.path.abspath(out)}")

@@ -197,3 +197,18 @@ def test_view_command_and_show_without_a_display(tmp_path, monkeypatch, capsys):
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.chdir(tmp_path)
     assert ur.model("ur3e").show() == "ur3e.png" and (tmp_path / "ur3e.png").exists()
+
+
+def test_viewer_and_animation_without_opengl_are_clear_errors(monkeypatch, tmp_path):
+    import ctypes.util
+
+    from frames.plot import RenderingUnavailable
+    from kinematics.plot import animate
+    from kinematics.viewer import Viewer
+
+    monkeypatch.setattr(ctypes.util, "find_library", lambda name: None)  # a machine without libEGL/libGL
+    r = ur.model("ur5e")
+    with pytest.raises(RenderingUnavailable, match="libegl1 libgl1-mesa-dri"):
+        Viewer(r, off_screen=True)
+    with pytest.raises(RenderingUnavailable, match="no OpenGL library found"):
+        animate(r, np.zeros((3, 6)), tmp_path / "a.gif")
