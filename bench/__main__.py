@@ -1,4 +1,4 @@
-"""Run the benchmarks: ``python -m bench [frames] [buffer] [kinematics] [urdf] [workspace] [pictures] [--quick]``."""
+"""Run the benchmarks: ``python -m bench [frames] [buffer] [kinematics] [urdf] [workspace] [panda] [pictures] [--quick]``."""
 
 from __future__ import annotations
 
@@ -13,6 +13,7 @@ SUITES = {
     "kinematics": "bench.kinematics_bench",
     "urdf": "bench.urdf_bench",
     "workspace": "bench.workspace_bench",
+    "panda": "bench.panda_bench",
     "pictures": "bench.pictures_bench",
 }
 

@@ -209,7 +209,7 @@ def jacobian_serial(q, P, T, J, dof):
 def fk_serial(q, P, out, axes):
     n = q.shape[0]
     for n0 in range(0, n, BLOCK):
-        _block(q, P, n0, min(n, n0 + BLOCK), out, axes)
+        _block(q, P, n0, min(n, n0 + BLOCK), out, axes, n0)  # an int64 a0 (no axes here): the Jacobian's specialization
 
 
 def fk_parallel(q, P, out, axes):
