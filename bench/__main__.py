@@ -1,4 +1,4 @@
-"""Run the benchmarks: ``python -m bench [frames] [buffer] [kinematics] [urdf] [workspace] [panda] [pictures] [--quick]``."""
+"""Run the benchmarks: ``python -m bench [SUITE ...] [--quick]`` (suites: the keys of ``SUITES``)."""
 
 from __future__ import annotations
 
