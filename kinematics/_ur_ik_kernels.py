@@ -24,7 +24,7 @@ def _wrap(a):
 
 
 @njit(cache=True)
-def _one(rows, T, q6_ref, tol, Q, V):
+def _one(rows, T, q6_ref, tp2, tr2, Q, V):
     d1, d4, d5, d6 = rows[0, 0], rows[3, 0], rows[4, 0], rows[5, 0]
     a2, a3 = rows[1, 1], rows[2, 1]
     x0, x1, x2 = T[0, 0], T[1, 0], T[2, 0]
@@ -47,9 +47,10 @@ def _one(rows, T, q6_ref, tol, Q, V):
         h = math.hypot(num, den)
         rr = math.hypot(h, c5r)
         sing = h < 1e-12 * rr
+        a5 = math.atan2(h, c5r)  # the two wrist branches are ±a5
         for wi in range(2):
             sg = 1.0 if wi == 0 else -1.0
-            t5 = math.atan2(h, c5r) * sg
+            t5 = a5 * sg
             s5, c5 = sg * (h / rr), c5r / rr
             if sing:
                 t6 = q6_ref
@@ -68,22 +69,31 @@ def _one(rows, T, q6_ref, tol, Q, V):
             t234 = math.atan2(v2, c1 * v0 + s1 * v1)
             c3 = (px * px + py * py - a2 * a2 - a3 * a3) / (2 * a2 * a3)
             c3 = min(max(c3, -1.0), 1.0)
+            # shared by both elbow branches, which differ only in the sign of t3 (and of s3)
+            a3c = math.acos(c3)
+            s3p = math.sqrt(1.0 - c3 * c3)
+            aim = math.atan2(py, px)
+            lean = math.atan2(a3 * s3p, a2 + a3 * c3)  # atan2 is odd in its first argument
             for ei in range(2):
                 el = 1.0 if ei == 0 else -1.0
-                t3 = math.acos(c3) * el
-                s3 = math.sqrt(1.0 - c3 * c3) * el
-                t2 = math.atan2(py, px) - math.atan2(a3 * s3, a2 + a3 * c3)
+                t3 = a3c * el
+                t2 = aim - lean * el
                 t4 = t234 - t2 - t3
                 q = (_wrap(t1), _wrap(t2), t3, _wrap(t4), t5, t6)
                 for j in range(6):
                     Q[b, j] = q[j]
-                V[b] = ok1 and _reaches(rows, q, T, tol)
+                V[b] = ok1 and _reaches(rows, q, T, tp2, tr2)
                 b += 1
 
 
 @njit(cache=True)
-def _reaches(rows, q, T, tol):
-    """The hand-multiplied UR FK of ``q`` (as :func:`kinematics.ur_ik.fk_nominal`) within ``tol`` of ``T``."""
+def _reaches(rows, q, T, tp2, tr2):
+    """The hand-multiplied UR FK of ``q`` (as :func:`kinematics.ur_ik.fk_nominal`) within tolerance of ``T``.
+
+    ``tp2 = tol²`` bounds the squared position error and ``tr2 = 8 sin²(tol/2)`` the squared
+    Frobenius norm of the rotation difference: ``‖R − R'‖_F = 2√2 sin(θ/2)`` for a rotation by
+    θ, so this is ``θ ≤ tol`` without an arcsine or a square root per branch.
+    """
     d1, d4, d5, d6 = rows[0, 0], rows[3, 0], rows[4, 0], rows[5, 0]
     a2, a3 = rows[1, 1], rows[2, 1]
     c1, s1 = _sincos(q[0])  # the chain kernels' sine and cosine: one reduction for both
@@ -112,8 +122,7 @@ def _reaches(rows, q, T, tol):
         dp2 += (P[i] - T[i, 3]) ** 2
         for j in range(3):
             dr2 += (R[i][j] - T[i, j]) ** 2
-    dr = 2.0 * math.asin(min(math.sqrt(dr2) / math.sqrt(8.0), 1.0))
-    return math.sqrt(dp2) <= tol and dr <= tol
+    return dp2 <= tp2 and dr2 <= tr2
 
 
 def ik_batch(rows, T, q6_ref, tol, Q, V):
@@ -123,5 +132,7 @@ def ik_batch(rows, T, q6_ref, tol, Q, V):
 
 @njit(cache=True, nogil=True)
 def ik_serial(rows, T, q6_ref, tol, Q, V):
+    tp2 = tol * tol
+    tr2 = 8.0 * math.sin(0.5 * tol) ** 2 if tol < _PI else 8.0  # any rotation is within π
     for i in range(T.shape[0]):
-        _one(rows, T[i], q6_ref[i], tol, Q[i], V[i])
+        _one(rows, T[i], q6_ref[i], tp2, tr2, Q[i], V[i])
