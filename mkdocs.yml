@@ -13,6 +13,7 @@ nav:
   - Frames: frames.md
   - Frames in time: time.md
   - Kinematics: kinematics.md
+  - Pictures: pictures.md
   - Drivers: drivers.md
   - Command line: cli.md
   - Architecture: architecture.md

@@ -211,9 +211,14 @@ def run(quick: bool = False) -> None:
         targets = [SE3(np.asarray(ets.fkine(q))) for q in qb[:n_ik]]
         it2 = iter(range(10**9))
 
-        def _ok(sol):
-            return bool(sol.success) if hasattr(sol, "success") else bool(sol[1])
+        from frames.rotations import pose_error
 
-        ok = [_ok(ets.ik_LM(t.A, tol=1e-10)) for t in targets]
-        med = median_us(lambda: ets.ik_LM(targets[next(it2) % n_ik].A, tol=1e-10), n_ik)
-        row("roboticstoolbox ik_LM (C++)", f"{med:.0f}", f"{1e6 / med:,.0f}", f"{np.mean(ok) * 100:.1f}%")
+        # rtb's tol bounds ½|e|² (its default 1e-6 allows |e| ~ 1.4e-3): 5e-21 asks for |e| <= 1e-10, as
+        # framekin's check; success is judged the same way for both, by the FK error of the answer
+        got = np.array([ets.ik_LM(t.A, tol=5e-21)[0] for t in targets])
+        dp, dr = pose_error(ours.fk(got), Ts)
+        ok = (np.asarray(dp) <= 1e-10) & (np.asarray(dr) <= 1e-10)
+        med = median_us(lambda: ets.ik_LM(targets[next(it2) % n_ik].A, tol=5e-21), n_ik)
+        row("roboticstoolbox ik_LM (C++), same 1e-10 check", f"{med:.0f}", f"{1e6 / med:,.0f}", f"{ok.mean() * 100:.1f}%")
+        lo_med = median_us(lambda: ets.ik_LM(targets[next(it2) % n_ik].A), n_ik)
+        row("roboticstoolbox ik_LM, its default tol 1e-6", f"{lo_med:.0f}", f"{1e6 / lo_med:,.0f}")
