@@ -79,4 +79,25 @@ def _more_pictures(robot, home: np.ndarray, out: str) -> list[str]:
     animate(robot, np.linspace(home, goal, 40), os.path.join(out, "motion.gif"), window_size=(480, 360))
     m = workspace.reachability(robot, samples=200_000, voxel=0.05)
     m.plot(os.path.join(out, "workspace.png"), window_size=(800, 600)).close()
-    return ["viewer.png", "motion.gif", "workspace.png"]
+    made = ["viewer.png", "motion.gif", "workspace.png"]
+    panda = _published_panda()
+    if panda is not None:  # a URDF with meshes, when example-robot-data (the test extra) is installed
+        from kinematics import Robot
+
+        arm = Robot.from_urdf(panda)
+        pl = arm.plot([0.0, -0.5, 0.0, -2.0, 0.0, 1.6, 0.8, 0.02], off_screen=True, window_size=(900, 700))
+        screenshot(pl, os.path.join(out, "panda.png"))
+        pl.close()
+        made.append("panda.png")
+    return made
+
+
+def _published_panda() -> str | None:
+    from importlib.metadata import PackageNotFoundError, distribution
+
+    try:
+        root = distribution("example-robot-data").locate_file("cmeel.prefix/share/example-robot-data/robots")
+    except PackageNotFoundError:
+        return None
+    p = os.path.join(str(root), "panda_description", "urdf", "panda.urdf")
+    return p if os.path.isfile(p) else None

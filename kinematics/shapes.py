@@ -27,7 +27,7 @@ from frames.plot import RenderingUnavailable, pyvista_module
 from .joints import Prismatic, Revolute
 from .visuals import Visual, resolve_mesh
 
-__all__ = ["Part", "visual_parts", "skeleton_parts", "load_mesh", "link_radius"]
+__all__ = ["Part", "visual_parts", "skeleton_parts", "load_mesh", "load_mesh_parts", "link_radius"]
 
 JOINT_COLOR = "#3d6fa8"  # joint housings: a blue that stays apart from the links' colour
 
@@ -41,26 +41,35 @@ class Part:
     color: Any  # a colour name, "#rrggbb" or an RGB(A) tuple in 0..1
 
 
+def _polydata(pv, tm):
+    faces = np.asarray(tm.faces, dtype=np.int64)
+    cells = np.hstack([np.full((len(faces), 1), 3, dtype=np.int64), faces]).ravel()
+    color = None
+    with _suppress():
+        c = tm.visual.main_color if hasattr(tm.visual, "main_color") else tm.visual.material.main_color
+        color = tuple(float(x) / 255.0 for x in c[:3])
+    return pv.PolyData(np.asarray(tm.vertices, float), cells), color
+
+
 @functools.lru_cache(maxsize=256)
-def _read(path: str):
+def _read(path: str) -> tuple:
+    """``((mesh, colour or None), ...)``: one entry per material of the file (a DAE has several)."""
     pv = pyvista_module()
     trimesh = _trimesh()
     if trimesh is not None:
         try:
-            tm: Any = trimesh.load(path, force="mesh")
+            loaded: Any = trimesh.load(path)
         except Exception as exc:  # trimesh raises many kinds; all mean "cannot read this file"
             hint = " (DAE needs pycollada: pip install pycollada)" if path.lower().endswith(".dae") else ""
             raise RenderingUnavailable(f"cannot read mesh {path!r}: {exc}{hint}") from None
-        faces = np.asarray(tm.faces, dtype=np.int64)
-        cells = np.hstack([np.full((len(faces), 1), 3, dtype=np.int64), faces]).ravel()
-        mesh = pv.PolyData(np.asarray(tm.vertices, float), cells)
-        color = None
-        with _suppress():
-            c = tm.visual.main_color if hasattr(tm.visual, "main_color") else tm.visual.material.main_color
-            color = tuple(float(x) / 255.0 for x in c[:3])
-        return mesh, color
+        # a scene: its meshes with the scene graph's transforms applied, each keeping its material
+        meshes = loaded.dump() if hasattr(loaded, "dump") else [loaded]
+        out = tuple(_polydata(pv, m) for m in meshes if len(getattr(m, "faces", ())))
+        if not out:
+            raise RenderingUnavailable(f"mesh {path!r} holds no triangles")
+        return out
     if Path(path).suffix.lower() in (".stl", ".obj", ".ply", ".vtk", ".vtp"):
-        return pv.read(path).extract_surface().triangulate(), None
+        return ((pv.read(path).extract_surface().triangulate(), None),)
     raise RenderingUnavailable(f'mesh {path!r} needs trimesh (and pycollada for DAE): pip install "framekin[viz]"')
 
 
@@ -80,8 +89,19 @@ class _suppress:
         return True  # a mesh without a readable colour keeps the URDF's or the default
 
 
+def load_mesh_parts(path: os.PathLike | str, scale=(1.0, 1.0, 1.0)) -> list:
+    """A mesh file as ``[(pyvista.PolyData, colour or None), ...]``, one per material (fresh copies)."""
+    out = []
+    for mesh, color in _read(os.fspath(path)):
+        mesh = mesh.copy()
+        if tuple(scale) != (1.0, 1.0, 1.0):
+            mesh.points = mesh.points * np.asarray(scale, float)
+        out.append((mesh, color))
+    return out
+
+
 def load_mesh(path: os.PathLike | str, scale=(1.0, 1.0, 1.0)):
-    """A mesh file as a pyvista PolyData (a fresh copy) and its own colour, if it has one.
+    """A mesh file as one pyvista PolyData (its materials merged) and its first colour, if any.
 
     Parameters
     ----------
@@ -93,11 +113,10 @@ def load_mesh(path: os.PathLike | str, scale=(1.0, 1.0, 1.0)):
     mesh : pyvista.PolyData
     color : tuple of float or None
     """
-    mesh, color = _read(os.fspath(path))
-    mesh = mesh.copy()
-    if tuple(scale) != (1.0, 1.0, 1.0):
-        mesh.points = mesh.points * np.asarray(scale, float)
-    return mesh, color
+    parts = load_mesh_parts(path, scale)
+    if len(parts) == 1:
+        return parts[0]
+    return pyvista_module().merge([m for m, _ in parts]), parts[0][1]
 
 
 def _primitive(v: Visual):
@@ -136,11 +155,12 @@ def visual_parts(robot, mesh_path: Sequence[os.PathLike | str] = (), color="#c8c
             continue
         if v.kind == "mesh":
             assert v.filename is not None  # parse_visuals refuses a mesh without one
-            mesh, own = load_mesh(resolve_mesh(v.filename, robot.source_dir, mesh_path), v.scale)
+            pieces = load_mesh_parts(resolve_mesh(v.filename, robot.source_dir, mesh_path), v.scale)
         else:
-            mesh, own = _primitive(v), None
-        mesh = mesh.transform(v.origin, inplace=False)
-        parts.append(Part(v.link, mesh, v.rgba[:3] if v.rgba is not None else (own or color)))
+            pieces = [(_primitive(v), None)]
+        for mesh, own in pieces:  # the URDF's material wins over the file's own colours
+            col = v.rgba[:3] if v.rgba is not None else (own or color)
+            parts.append(Part(v.link, mesh.transform(v.origin, inplace=False), col))
     return parts
 
 
