@@ -25,7 +25,7 @@ import numpy as np
 from frames.plot import RenderingUnavailable, pyvista_module
 
 from .joints import Prismatic, Revolute
-from .visuals import Visual, resolve_mesh
+from .visuals import MeshNotFoundError, Visual, resolve_mesh
 
 __all__ = ["Part", "visual_parts", "skeleton_parts", "load_mesh", "load_mesh_parts", "link_radius"]
 
@@ -155,7 +155,11 @@ def visual_parts(robot, mesh_path: Sequence[os.PathLike | str] = (), color="#c8c
             continue
         if v.kind == "mesh":
             assert v.filename is not None  # parse_visuals refuses a mesh without one
-            pieces = load_mesh_parts(resolve_mesh(v.filename, robot.source_dir, mesh_path), v.scale)
+            try:
+                found = resolve_mesh(v.filename, robot.source_dir, mesh_path)
+            except MeshNotFoundError as exc:
+                raise MeshNotFoundError(f"link {v.link!r}: {exc}; or draw without meshes: style='shapes'") from None
+            pieces = load_mesh_parts(found, v.scale)
         else:
             pieces = [(_primitive(v), None)]
         for mesh, own in pieces:  # the URDF's material wins over the file's own colours

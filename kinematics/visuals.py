@@ -205,7 +205,8 @@ def resolve_mesh(
         if p.is_file():
             return p
     seen = list(dict.fromkeys(str(p) for p in tried))
+    where = f"looked in {seen[:8]}{' ...' if len(seen) > 8 else ''}" if seen else "no folder to look in"
+    hint = "" if start is not None else " (the URDF was given as text, so it has no folder of its own)"
     raise MeshNotFoundError(
-        f"mesh {filename!r} not found; looked in {seen[:8]}{' ...' if len(seen) > 8 else ''}. "
-        "Pass its folder: mesh_path=[...] (or set ROS_PACKAGE_PATH)"
+        f"mesh {filename!r} not found; {where}{hint}. Pass its folder: mesh_path=[...] (or set ROS_PACKAGE_PATH)"
     )
