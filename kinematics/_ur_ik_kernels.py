@@ -82,13 +82,21 @@ def _one(rows, T, q6_ref, tp2, tr2, Q, V):
                 q = (_wrap(t1), _wrap(t2), t3, _wrap(t4), t5, t6)
                 for j in range(6):
                     Q[b, j] = q[j]
-                V[b] = ok1 and _reaches(rows, q, T, tp2, tr2)
+                if ok1:
+                    # FK of q: cos and sin of t2 and t4 (sums of angles) computed afresh; of t1, t3,
+                    # t5, t6 the values they were solved from (cos(acos c) = c, sin(atan2(y, x)) = y/r)
+                    c2, s2 = _sincos(t2)
+                    c4, s4 = _sincos(t4)
+                    V[b] = _reaches(rows, c1, s1, c2, s2, c3, s3p * el, c4, s4, c5, s5, c6, s6, T, tp2, tr2)
+                else:
+                    V[b] = False
                 b += 1
 
 
 @njit(cache=True)
-def _reaches(rows, q, T, tp2, tr2):
-    """The hand-multiplied UR FK of ``q`` (as :func:`kinematics.ur_ik.fk_nominal`) within tolerance of ``T``.
+def _reaches(rows, c1, s1, c2, s2, c3, s3, c4, s4, c5, s5, c6, s6, T, tp2, tr2):
+    """The hand-multiplied UR FK (as :func:`kinematics.ur_ik.fk_nominal`) from the cosines and sines
+    of the six joint angles, within tolerance of ``T``.
 
     ``tp2 = tol²`` bounds the squared position error and ``tr2 = 8 sin²(tol/2)`` the squared
     Frobenius norm of the rotation difference: ``‖R − R'‖_F = 2√2 sin(θ/2)`` for a rotation by
@@ -96,12 +104,6 @@ def _reaches(rows, q, T, tp2, tr2):
     """
     d1, d4, d5, d6 = rows[0, 0], rows[3, 0], rows[4, 0], rows[5, 0]
     a2, a3 = rows[1, 1], rows[2, 1]
-    c1, s1 = _sincos(q[0])  # the chain kernels' sine and cosine: one reduction for both
-    c2, s2 = _sincos(q[1])
-    c3, s3 = _sincos(q[2])
-    c4, s4 = _sincos(q[3])
-    c5, s5 = _sincos(q[4])
-    c6, s6 = _sincos(q[5])
     c23, s23 = c2 * c3 - s2 * s3, s2 * c3 + c2 * s3
     c234, s234 = c23 * c4 - s23 * s4, s23 * c4 + c23 * s4
     r00, r01, r02 = c234 * c5 * c6 - s234 * s6, -c234 * c5 * s6 - s234 * c6, -c234 * s5

@@ -71,6 +71,8 @@ def test_ur_analytic_ik_all_solutions(rng):
     got = r.fk(res.q)
     dp, dr = pose_error(got, T[:, None])
     assert np.all(dp[res.valid] < 1e-10) and np.all(dr[res.valid] < 1e-10)
+    # ... and every branch flagged invalid misses it: the flags are exactly the FK check's verdict
+    assert np.array_equal(res.valid, (dp <= 1e-10) & (dr <= 1e-10))
     # The configuration we started from is among the solutions.
     d = np.abs((res.q - q[:, None] + np.pi) % (2 * np.pi) - np.pi).max(-1)
     assert np.all((d + 1e3 * ~res.valid).min(1) < 1e-7)
