@@ -219,6 +219,11 @@ def run(quick: bool = False) -> None:
         dp, dr = pose_error(ours.fk(got), Ts)
         ok = (np.asarray(dp) <= 1e-10) & (np.asarray(dr) <= 1e-10)
         med = median_us(lambda: ets.ik_LM(targets[next(it2) % n_ik].A, tol=5e-21), n_ik)
-        row("roboticstoolbox ik_LM (C++), same 1e-10 check", f"{med:.0f}", f"{1e6 / med:,.0f}", f"{ok.mean() * 100:.1f}%")
+        row(
+            "roboticstoolbox ik_LM (C++), same 1e-10 check",
+            f"{med:.0f}",
+            f"{1e6 / med:,.0f}",
+            f"{ok.mean() * 100:.1f}%",
+        )
         lo_med = median_us(lambda: ets.ik_LM(targets[next(it2) % n_ik].A), n_ik)
         row("roboticstoolbox ik_LM, its default tol 1e-6", f"{lo_med:.0f}", f"{1e6 / lo_med:,.0f}")
