@@ -19,7 +19,9 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from ._backend import use_numba
 from ._checks import ORTHONORMAL_TOL, as_array, as_finite_array, check_rigid
+from ._tree_cache import _EYE4, TreeCaches
 from .errors import (
     CycleError,
     DuplicateFrameError,
@@ -31,9 +33,6 @@ from .errors import (
 from .transforms import _apply_unchecked, rigid_inverse
 
 __all__ = ["FrameTree", "JointLike"]
-
-_EYE4 = np.eye(4)
-_EYE4.flags.writeable = False
 
 
 class JointLike(Protocol):
@@ -89,19 +88,6 @@ def _check_pose(pose, name: str) -> np.ndarray:
     return a
 
 
-def _rigid_inverse_4x4(T: np.ndarray) -> np.ndarray:
-    """``[Rᵀ, −Rᵀt]`` of one 4×4 in plain floats (numpy's calls cost more than the arithmetic here)."""
-    (a0, b0, c0, x), (a1, b1, c1, y), (a2, b2, c2, z), _ = T.tolist()
-    return np.array(
-        [
-            [a0, a1, a2, -(a0 * x + a1 * y + a2 * z)],
-            [b0, b1, b2, -(b0 * x + b1 * y + b2 * z)],
-            [c0, c1, c2, -(c0 * x + c1 * y + c2 * z)],
-            [0.0, 0.0, 0.0, 1.0],
-        ]
-    )
-
-
 def _check_joint(joint: Any, frame: str) -> None:
     """A joint must provide the whole :class:`JointLike` protocol (checked once, when added)."""
     missing = [a for a in ("name", "dof", "mimic", "limits", "transform") if not hasattr(joint, a)]
@@ -132,7 +118,7 @@ def _pose_from_axes(name: str, origin, axes) -> np.ndarray:
     return _check_pose(T, name)
 
 
-class FrameTree:
+class FrameTree(TreeCaches):
     """A tree of named frames rooted at ``root``.
 
     Parameters
@@ -155,6 +141,12 @@ class FrameTree:
         self._cache_inv: dict[str, np.ndarray] = {root: _EYE4}  # T_frame_root
         self._lock = threading.RLock()
         self.version = 0  # bumped by every edit of structure or poses (compiled chains check it)
+        self._fast: Any = None  # the compiled root-pose cache (frames._root_cache), with numba
+        self._pending: set[str] = set()  # joint frames whose edge the compiled cache still needs
+        if use_numba():
+            from ._root_cache import RootCache
+
+            self._fast = RootCache(root)
 
     def __getstate__(self) -> dict:
         # Pickling (e.g. to send a robot to dask workers): no lock, no cache.
@@ -162,11 +154,20 @@ class FrameTree:
         del d["_lock"]
         d["_cache"] = {self.root: _EYE4}
         d["_cache_inv"] = {self.root: _EYE4}
+        d["_fast"] = None  # rebuilt where it lands: numba may be there or not
+        d["_pending"] = set()
         return d
 
     def __setstate__(self, d: dict) -> None:
         self.__dict__.update(d)
         self._lock = threading.RLock()
+        if use_numba():
+            from ._root_cache import RootCache
+
+            self._fast = RootCache(self.root)
+            self._pending = set()
+            for n in self.parent_first():
+                self._fast_add(n)
 
     # ----------------------------------------------------------------- structure
     def _require_frame(self, name: str) -> None:
@@ -210,6 +211,7 @@ class FrameTree:
             self._joint[name] = joint
             if joint is not None:
                 self._joint_frames.setdefault(joint.name, []).append(name)
+            self._fast_add(name)
             self.version += 1
 
     def add_frames(self, names: Sequence[str], parents: Sequence[str], poses, joints=None) -> None:
@@ -253,17 +255,30 @@ class FrameTree:
                 self._joint[name] = j
                 if j is not None:
                     self._joint_frames.setdefault(j.name, []).append(name)
+            if self._fast is not None:  # one call for all: the joint frames' edges come at first lookup
+                self._fast.add_many(names, parents, P)
+                self._pending.update(n for n, j in zip(names, joints) if j is not None)
             self.version += 1
 
     def set_pose(self, name: str, pose) -> None:
         """Replace the fixed pose of ``name`` in its parent; only its subtree is recomputed."""
-        P = _check_pose(pose, name)
+        fast = self._fast
+        if fast is not None and type(pose) is np.ndarray and pose.shape == (4, 4) and pose.dtype == np.float64:
+            with self._lock:  # the compiled path: one call checks the matrix and writes it
+                i = fast.index.get(name, 0)
+                if i and self._joint[name] is None and fast.set_pose(i, pose, ORTHONORMAL_TOL):
+                    P = pose.copy()
+                    P.flags.writeable = False
+                    self._pose[name] = P
+                    self.version += 1
+                    return
+        P = _check_pose(pose, name)  # unknown frames, joints, other inputs, and the precise errors
         with self._lock:
             self._require_frame(name)
             if name == self.root:
                 raise FrameError(f"the root frame {name!r} has no pose to set")
             self._pose[name] = P
-            self._invalidate(name)
+            self._changed(name)
             self.version += 1
 
     def set_joints(self, values: Mapping[str, Any]) -> None:
@@ -273,7 +288,7 @@ class FrameTree:
             for j, v in checked.items():
                 self._values[j] = v
                 for f in self._joint_frames[j]:
-                    self._invalidate(f)
+                    self._changed(f)
 
     def _check_joint_values(self, values: Mapping[str, Any]) -> dict[str, np.ndarray]:
         """Joint name → float64 array; unknown joints and non-finite values raise."""
@@ -306,8 +321,10 @@ class FrameTree:
             self._invalidate(name)
             self._children[self._parent_of(name)].remove(name)
             stack = [name]
+            gone = []
             while stack:
                 n = stack.pop()
+                gone.append(n)
                 stack.extend(self._children.pop(n))
                 j = self._joint.pop(n)
                 if j is not None:
@@ -317,6 +334,9 @@ class FrameTree:
                         del self._joint_frames[j.name]
                         self._values.pop(j.name, None)
                 del self._parent[n], self._pose[n]
+            if self._fast is not None:
+                self._fast.remove(gone)
+                self._pending.difference_update(gone)
             self.version += 1
 
     def reparent(self, name: str, new_parent: str, keep_world_pose: bool = False) -> None:
@@ -348,6 +368,9 @@ class FrameTree:
             self._children[self._parent_of(name)].remove(name)
             self._children[new_parent].append(name)
             self._parent[name] = new_parent
+            if self._fast is not None:
+                self._fast.reparent(name, new_parent)
+                self._changed(name)  # its edge, when keep_world_pose gave it a new pose
             self.version += 1
 
     def parent(self, name: str) -> str | None:
@@ -458,74 +481,6 @@ class FrameTree:
                     out[j.name] = j
         return out
 
-    # ------------------------------------------------------------------ caching
-    def _parent_of(self, name: str) -> str:
-        p = self._parent[name]
-        if p is None:  # pragma: no cover - callers exclude the root
-            raise FrameError(f"the root frame {name!r} has no parent")
-        return p
-
-    def _invalidate(self, name: str) -> None:
-        # A cached frame has all its ancestors cached, so descent stops at uncached frames.
-        stack = [name]
-        cache, inv, children = self._cache, self._cache_inv, self._children
-        while stack:
-            n = stack.pop()
-            if cache.pop(n, None) is not None:
-                inv.pop(n, None)
-                stack.extend(children[n])
-
-    def _joint_transform(self, joint: JointLike, values: Mapping[str, Any]) -> np.ndarray:
-        mimic = joint.mimic
-        if mimic is not None:
-            src, mult, off = mimic
-            q = mult * np.asarray(values.get(src, self._values.get(src, 0.0))) + off
-        else:
-            q = values.get(joint.name, self._values.get(joint.name, 0.0))
-        return joint.transform(q)
-
-    def _edge(self, name: str, values: Mapping[str, Any]) -> np.ndarray:
-        j = self._joint[name]
-        if j is None:
-            return self._pose[name]
-        return self._pose[name] @ self._joint_transform(j, values)
-
-    def _root_pose(self, name: str, inverse: bool = False) -> np.ndarray:
-        """Cached ``T_root_name`` (or its inverse), filling the cache along the way."""
-        cache = self._cache
-        T = cache.get(name)
-        if T is None:
-            chain = []
-            a = name
-            while a not in cache:  # the root is always cached, so a never becomes None here
-                chain.append(a)
-                a = self._parent[a]  # type: ignore[assignment]
-            T = cache[a]
-            for n in reversed(chain):
-                T = T @ self._edge(n, self._values)
-                if T.ndim != 2:
-                    raise FrameError(
-                        f"stored joint values are batched (shape {T.shape[:-2]}); "
-                        "pass batched values through lookup(joints=...) instead"
-                    )
-                T.flags.writeable = False
-                cache[n] = T
-        if not inverse:
-            return T
-        Ti = self._cache_inv.get(name)
-        if Ti is None:
-            Ti = _rigid_inverse_4x4(T)
-            Ti.flags.writeable = False
-            self._cache_inv[name] = Ti
-        return Ti
-
-    def _chain(self, frames_up: list[str], values: Mapping[str, Any]) -> np.ndarray:
-        # frames_up: a frame .. the ancestor below which to multiply (exclusive).
-        T: np.ndarray = _EYE4
-        for n in reversed(frames_up[:-1]):
-            T = T @ self._edge(n, values)
-        return T
-
     # ------------------------------------------------------------------ lookups
     def lookup(self, target: str, source: str, joints: Mapping[str, Any] | None = None) -> np.ndarray:
         """``T_target_source``: the pose of ``source`` in ``target`` (tf2's meaning).
@@ -540,6 +495,8 @@ class FrameTree:
             if source not in self._parent:
                 raise UnknownFrameError(source, self._parent)
             if not joints:
+                if self._fast_ready():
+                    return self._fast.lookup(target, source)
                 return self._root_pose(target, inverse=True) @ self._root_pose(source)
             values = self._check_joint_values(joints)
             up, down = self._split_path(source, target)

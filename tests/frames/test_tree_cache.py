@@ -1,0 +1,146 @@
+"""The compiled root-pose cache (change stamps, frames._root_cache) against the dict cache and an
+independent product of stored edges, through random edits: add, remove, reparent (keeping the
+pose or the world pose), set_pose and joint values."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.spatial.transform import Rotation
+
+from frames import FrameTree
+from frames._backend import use_numba
+from frames.transforms import rot_z
+
+pytestmark = pytest.mark.skipif(not use_numba(), reason="the compiled cache needs numba (the fast extra)")
+
+
+class SpinZ:
+    """A minimal joint (the JointLike protocol): rotation about z by q, hand-written with rot_z."""
+
+    dof, mimic, limits = 1, None, None
+
+    def __init__(self, name):
+        self.name = name
+
+    def transform(self, q):
+        return rot_z(q)
+
+    def to_dict(self):
+        return {"type": "spin", "name": self.name}
+
+
+def _pose(rng):
+    P = np.eye(4)
+    P[:3, :3] = Rotation.random(random_state=int(rng.integers(1 << 31))).as_matrix()
+    P[:3, 3] = rng.normal(size=3)
+    return P
+
+
+def _independent(t, values, name):
+    # walk parents and multiply stored poses and joint motions, root first
+    chain = []
+    while name != t.root:
+        j = t.joint(name)
+        chain.append(t.pose(name) @ (rot_z(values.get(j.name, 0.0)) if j is not None else np.eye(4)))
+        name = t.parent(name)
+    out = np.eye(4)
+    for E in reversed(chain):
+        out = out @ E
+    return out
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.integers(0, 2**31 - 1))
+def test_compiled_cache_agrees_with_dict_cache_and_hand_product(seed):
+    rng = np.random.default_rng(seed)
+    fast, ref = FrameTree(), FrameTree()
+    ref._drop_fast()  # the numpy path's dict cache
+    assert fast._fast is not None and ref._fast is None
+    names, values, k = ["world"], {}, 0
+    for _ in range(120):
+        op = rng.integers(6) if len(names) > 3 else 0
+        if op == 0:  # add, sometimes with a joint
+            k += 1
+            name, parent, P = f"f{k}", names[rng.integers(len(names))], _pose(rng)
+            joint = SpinZ(f"j{k}") if rng.random() < 0.3 else None
+            for t in (fast, ref):
+                t.add_frame(name, parent, P, joint=joint)
+            names.append(name)
+        elif op == 1:  # set_pose of a fixed frame
+            name = names[1 + rng.integers(len(names) - 1)]
+            if fast.joint(name) is None:
+                P = _pose(rng)
+                for t in (fast, ref):
+                    t.set_pose(name, P)
+        elif op == 2:  # joint values
+            joints = list(fast.joints)
+            if joints:
+                v = {joints[rng.integers(len(joints))]: float(rng.uniform(-3, 3))}
+                values.update(v)
+                for t in (fast, ref):
+                    t.set_joints(v)
+        elif op == 3:  # reparent, without making a cycle
+            name, parent = names[1 + rng.integers(len(names) - 1)], names[rng.integers(len(names))]
+            if name not in fast.ancestors(parent):
+                keep = bool(rng.random() < 0.5)
+                for t in (fast, ref):
+                    t.reparent(name, parent, keep_world_pose=keep)
+        elif op == 4:  # remove a subtree (its slots get reused by later frames)
+            name = names[1 + rng.integers(len(names) - 1)]
+            gone = set(fast.names)
+            for t in (fast, ref):
+                t.remove(name, recursive=True)
+            gone -= set(fast.names)
+            names = [n for n in names if n not in gone]
+        a, b = names[rng.integers(len(names))], names[rng.integers(len(names))]
+        got = fast.lookup(a, b)
+        np.testing.assert_allclose(got, ref.lookup(a, b), atol=1e-9)
+        expect = np.linalg.inv(_independent(fast, values, a)) @ _independent(fast, values, b)
+        np.testing.assert_allclose(got, expect, atol=1e-9)
+        assert got[3].tolist() == [0.0, 0.0, 0.0, 1.0]
+
+
+def test_compiled_set_pose_refuses_what_the_checked_path_refuses():
+    t = FrameTree()
+    t.add_frame("a", "world")
+    bad = np.eye(4)
+    bad[0, 0] = 1.01  # not orthonormal
+    with pytest.raises(Exception, match="frame 'a'"):
+        t.set_pose("a", bad)
+    nan = np.eye(4)
+    nan[1, 3] = np.nan
+    with pytest.raises(Exception, match="frame 'a'"):
+        t.set_pose("a", nan)
+    row = np.eye(4)
+    row[3, 0] = 1e-20  # the last row must be exactly 0 0 0 1
+    with pytest.raises(Exception, match="last row"):
+        t.set_pose("a", row)
+    assert np.array_equal(t.lookup("world", "a"), np.eye(4))  # nothing was written
+    with pytest.raises(KeyError):
+        t.set_pose("nope", np.eye(4))
+    with pytest.raises(Exception, match="root"):
+        t.set_pose("world", np.eye(4))
+
+
+def test_batched_stored_values_hand_over_to_the_dict_cache():
+    t = FrameTree()
+    t.add_frame("a", "world", joint=SpinZ("j"))
+    t.set_joints({"j": 0.5})
+    np.testing.assert_allclose(t.lookup("world", "a"), rot_z(0.5), atol=1e-15)
+    t.set_joints({"j": np.array([0.1, 0.2])})  # batched: the compiled cache gives up at the next lookup
+    with pytest.raises(Exception, match="batched"):
+        t.lookup("world", "a")
+    assert t._fast is None
+    np.testing.assert_allclose(t.lookup("world", "a", joints={"j": 0.3}), rot_z(0.3), atol=1e-15)
+
+
+def test_a_pickled_tree_rebuilds_its_cache():
+    import pickle
+
+    t = FrameTree()
+    t.add_frame("a", "world", rot_z(0.3))
+    t.add_frame("b", "a", rot_z(0.4))
+    u = pickle.loads(pickle.dumps(t))
+    assert u._fast is not None
+    np.testing.assert_allclose(u.lookup("world", "b"), rot_z(0.7), atol=1e-15)
