@@ -168,7 +168,7 @@ class RootCache:
         self.stamp[i] = 0
         self.changed[i] = self._tick()
 
-    def add_many(self, names, parents, edges: np.ndarray) -> None:
+    def add_many(self, names, parents, edges) -> None:
         """Frames ``names`` under ``parents`` (a parent may come earlier in ``names``), edges ``(n, 4, 4)``."""
         for name, parent, e in zip(names, parents, edges):
             if self._free or self._n == len(self.par):

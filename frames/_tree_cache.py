@@ -8,7 +8,7 @@ that each file holds one idea: the tree's structure and lookups there, its cache
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -46,6 +46,34 @@ class TreeCaches:
     _cache_inv: dict
     _fast: Any
     _pending: set
+    _uses: int
+
+    HOT = 32  # uses of the dict cache after which a tree builds the compiled one
+
+    parent_first: Callable[[], list[str]]  # FrameTree's
+
+    def _count_use(self) -> None:
+        """One more lookup or set_pose: a tree in use builds the compiled cache (with numba)."""
+        self._uses += 1
+        if self._uses == self.HOT and self._fast is None:
+            self._build_fast()
+
+    def _build_fast(self) -> bool:
+        """Build the compiled cache from the tree as it is; False without numba."""
+        from ._backend import use_numba
+
+        if not use_numba():
+            return False
+        from ._root_cache import RootCache
+
+        fast = RootCache(self.root)
+        order = self.parent_first()
+        fast.add_many(order, [self._parent[n] for n in order], [self._pose[n] for n in order])
+        self._fast = fast
+        self._pending = {n for n in order if self._joint[n] is not None}
+        self._cache = {self.root: _EYE4}  # the compiled cache is in charge now
+        self._cache_inv = {self.root: _EYE4}
+        return True
 
     def _parent_of(self, name: str) -> str:
         p = self._parent[name]
@@ -62,9 +90,11 @@ class TreeCaches:
             self._pending.add(name)
 
     def _drop_fast(self) -> None:
-        # stored joint values became batched: the dict cache (empty but for the root) takes over
+        # stored joint values became batched: the dict cache (empty but for the root) takes over,
+        # and the compiled one is tried again after as many uses as at the start
         self._fast = None
         self._pending = set()
+        self._uses = 0
         self._cache = {self.root: _EYE4}
         self._cache_inv = {self.root: _EYE4}
 

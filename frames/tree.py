@@ -19,7 +19,6 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from ._backend import use_numba
 from ._checks import ORTHONORMAL_TOL, as_array, as_finite_array, check_rigid
 from ._tree_cache import _EYE4, TreeCaches
 from .errors import (
@@ -141,12 +140,11 @@ class FrameTree(TreeCaches):
         self._cache_inv: dict[str, np.ndarray] = {root: _EYE4}  # T_frame_root
         self._lock = threading.RLock()
         self.version = 0  # bumped by every edit of structure or poses (compiled chains check it)
-        self._fast: Any = None  # the compiled root-pose cache (frames._root_cache), with numba
+        # The compiled root-pose cache (frames._root_cache), built once the tree is in use: a
+        # script that looks up a few poses never pays for importing numba.
+        self._fast: Any = None
         self._pending: set[str] = set()  # joint frames whose edge the compiled cache still needs
-        if use_numba():
-            from ._root_cache import RootCache
-
-            self._fast = RootCache(root)
+        self._uses = 0  # lookups and set_poses on the dict cache so far
 
     def __getstate__(self) -> dict:
         # Pickling (e.g. to send a robot to dask workers): no lock, no cache.
@@ -154,20 +152,14 @@ class FrameTree(TreeCaches):
         del d["_lock"]
         d["_cache"] = {self.root: _EYE4}
         d["_cache_inv"] = {self.root: _EYE4}
-        d["_fast"] = None  # rebuilt where it lands: numba may be there or not
+        d["_fast"] = None  # rebuilt where it lands, once in use: numba may be there or not
         d["_pending"] = set()
+        d["_uses"] = 0
         return d
 
     def __setstate__(self, d: dict) -> None:
         self.__dict__.update(d)
         self._lock = threading.RLock()
-        if use_numba():
-            from ._root_cache import RootCache
-
-            self._fast = RootCache(self.root)
-            self._pending = set()
-            for n in self.parent_first():
-                self._fast_add(n)
 
     # ----------------------------------------------------------------- structure
     def _require_frame(self, name: str) -> None:
@@ -274,6 +266,7 @@ class FrameTree(TreeCaches):
                     return
         P = _check_pose(pose, name)  # unknown frames, joints, other inputs, and the precise errors
         with self._lock:
+            self._count_use()
             self._require_frame(name)
             if name == self.root:
                 raise FrameError(f"the root frame {name!r} has no pose to set")
@@ -495,6 +488,8 @@ class FrameTree(TreeCaches):
             if source not in self._parent:
                 raise UnknownFrameError(source, self._parent)
             if not joints:
+                if self._fast is None:
+                    self._count_use()
                 if self._fast_ready():
                     return self._fast.lookup(target, source)
                 return self._root_pose(target, inverse=True) @ self._root_pose(source)

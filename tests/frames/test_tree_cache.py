@@ -55,7 +55,8 @@ def _independent(t, values, name):
 def test_compiled_cache_agrees_with_dict_cache_and_hand_product(seed):
     rng = np.random.default_rng(seed)
     fast, ref = FrameTree(), FrameTree()
-    ref._drop_fast()  # the numpy path's dict cache
+    assert fast._build_fast()  # at once, not after HOT uses
+    ref.HOT = 10**9  # the numpy path's dict cache, for good
     assert fast._fast is not None and ref._fast is None
     names, values, k = ["world"], {}, 0
     for _ in range(120):
@@ -104,6 +105,7 @@ def test_compiled_cache_agrees_with_dict_cache_and_hand_product(seed):
 def test_compiled_set_pose_refuses_what_the_checked_path_refuses():
     t = FrameTree()
     t.add_frame("a", "world")
+    t._build_fast()
     bad = np.eye(4)
     bad[0, 0] = 1.01  # not orthonormal
     with pytest.raises(Exception, match="frame 'a'"):
@@ -126,6 +128,7 @@ def test_compiled_set_pose_refuses_what_the_checked_path_refuses():
 def test_batched_stored_values_hand_over_to_the_dict_cache():
     t = FrameTree()
     t.add_frame("a", "world", joint=SpinZ("j"))
+    t._build_fast()
     t.set_joints({"j": 0.5})
     np.testing.assert_allclose(t.lookup("world", "a"), rot_z(0.5), atol=1e-15)
     t.set_joints({"j": np.array([0.1, 0.2])})  # batched: the compiled cache gives up at the next lookup
@@ -135,12 +138,18 @@ def test_batched_stored_values_hand_over_to_the_dict_cache():
     np.testing.assert_allclose(t.lookup("world", "a", joints={"j": 0.3}), rot_z(0.3), atol=1e-15)
 
 
-def test_a_pickled_tree_rebuilds_its_cache():
+def test_a_tree_in_use_builds_its_cache_and_a_pickled_one_again():
     import pickle
 
     t = FrameTree()
     t.add_frame("a", "world", rot_z(0.3))
     t.add_frame("b", "a", rot_z(0.4))
+    for _ in range(t.HOT):  # a script's first few lookups use the dict cache (no numba import)
+        assert t._fast is None
+        np.testing.assert_allclose(t.lookup("world", "b"), rot_z(0.7), atol=1e-15)
+    assert t._fast is not None
     u = pickle.loads(pickle.dumps(t))
+    assert u._fast is None  # rebuilt where it lands, once in use there
+    for _ in range(u.HOT + 1):
+        np.testing.assert_allclose(u.lookup("world", "b"), rot_z(0.7), atol=1e-15)
     assert u._fast is not None
-    np.testing.assert_allclose(u.lookup("world", "b"), rot_z(0.7), atol=1e-15)
