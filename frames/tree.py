@@ -254,10 +254,10 @@ class FrameTree(TreeCaches):
 
     def set_pose(self, name: str, pose) -> None:
         """Replace the fixed pose of ``name`` in its parent; only its subtree is recomputed."""
-        fast = self._fast
-        if fast is not None and type(pose) is np.ndarray and pose.shape == (4, 4) and pose.dtype == np.float64:
+        if type(pose) is np.ndarray and pose.shape == (4, 4) and pose.dtype == np.float64 and self._fast is not None:
             with self._lock:  # the compiled path: one call checks the matrix and writes it
-                i = fast.index.get(name, 0)
+                fast = self._fast  # read again under the lock: another thread may have dropped it
+                i = fast.index.get(name, 0) if fast is not None else 0
                 if i and self._joint[name] is None and fast.set_pose(i, pose, ORTHONORMAL_TOL):
                     P = pose.copy()
                     P.flags.writeable = False
