@@ -18,7 +18,11 @@ import math
 import numpy as np
 from numba import njit
 
+from ._checks import orthonormal_columns
+
 __all__ = ["RootCache"]
+
+_orthonormal = njit(cache=True, inline="always")(orthonormal_columns)  # the tree's own test, compiled
 
 
 @njit(cache=True)
@@ -99,11 +103,8 @@ def set_checked(i, P, E, changed, clock, tol):
     The test of :func:`frames.tree._check_pose`: orthonormal columns within ``tol`` (a NaN fails
     every comparison), a finite translation, a last row of exactly 0 0 0 1.
     """
-    for c in range(3):
-        for d in range(c, 3):
-            v = P[0, c] * P[0, d] + P[1, c] * P[1, d] + P[2, c] * P[2, d]
-            if not abs(v - (1.0 if c == d else 0.0)) <= tol:
-                return False
+    if not _orthonormal(P[0, 0], P[1, 0], P[2, 0], P[0, 1], P[1, 1], P[2, 1], P[0, 2], P[1, 2], P[2, 2], tol):
+        return False
     for r in range(3):
         if not math.isfinite(P[r, 3]):
             return False

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from ._checks import ORTHONORMAL_TOL, as_array, orthonormal_error, scaled_norm
+from ._checks import ORTHONORMAL_TOL, as_array, orthonormal_columns, orthonormal_error, scaled_norm
 from .errors import InvalidTransformError
 from .transforms import identity, skew
 
@@ -354,15 +354,7 @@ def _quat_one(a, b, c, d, e, f, g, h, i) -> tuple[float, float, float, float] | 
     """The unit quaternion ``(x, y, z, w)``, ``w >= 0``, of the rotation with rows ``(a b c)(d e f)(g h i)``
     by Shepperd's method exactly as :func:`matrix_to_quat` (the first of equal candidates, as numpy's
     argmax); None when it is no rotation within ``ORTHONORMAL_TOL`` (or not finite, or a reflection)."""
-    tol = ORTHONORMAL_TOL
-    if not (
-        abs(a * a + d * d + g * g - 1) <= tol
-        and abs(b * b + e * e + h * h - 1) <= tol
-        and abs(c * c + f * f + i * i - 1) <= tol
-        and abs(a * b + d * e + g * h) <= tol
-        and abs(a * c + d * f + g * i) <= tol
-        and abs(b * c + e * f + h * i) <= tol
-    ):
+    if not orthonormal_columns(a, d, g, b, e, h, c, f, i):
         return None
     if a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g) < 0:
         return None  # a reflection: the general path says so

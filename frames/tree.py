@@ -19,7 +19,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from ._checks import ORTHONORMAL_TOL, as_array, as_finite_array, check_rigid
+from ._checks import ORTHONORMAL_TOL, as_array, as_finite_array, check_rigid, orthonormal_columns
 from ._tree_cache import _EYE4, TreeCaches
 from .errors import (
     CycleError,
@@ -63,19 +63,10 @@ def _check_pose(pose, name: str) -> np.ndarray:
     a = np.array(pose, dtype=np.float64)
     if a.shape != (4, 4):
         return check_rigid(a, f"pose of frame {name!r}")
-    # Plain-float arithmetic: ~5x faster than numpy calls on a 4×4, which matters for big trees.
     (a0, b0, c0, x), (a1, b1, c1, y), (a2, b2, c2, z), r3 = a.tolist()
-    tol = ORTHONORMAL_TOL
-    # Each comparison is written so that NaN fails it: a NaN or infinite rotation entry makes its
-    # column's squared norm NaN or infinite. The translation is checked entry by entry (a sum of
-    # finite values can overflow).
+    # The translation is checked entry by entry (a sum of finite values can overflow).
     ok = (
-        abs(a0 * a0 + a1 * a1 + a2 * a2 - 1.0) <= tol
-        and abs(b0 * b0 + b1 * b1 + b2 * b2 - 1.0) <= tol
-        and abs(c0 * c0 + c1 * c1 + c2 * c2 - 1.0) <= tol
-        and abs(a0 * b0 + a1 * b1 + a2 * b2) <= tol
-        and abs(a0 * c0 + a1 * c1 + a2 * c2) <= tol
-        and abs(b0 * c0 + b1 * c1 + b2 * c2) <= tol
+        orthonormal_columns(a0, a1, a2, b0, b1, b2, c0, c1, c2)
         and math.isfinite(x)
         and math.isfinite(y)
         and math.isfinite(z)
