@@ -172,17 +172,7 @@ class RootCache:
     def add_many(self, names, parents, edges) -> None:
         """Frames ``names`` under ``parents`` (a parent may come earlier in ``names``), edges ``(n, 4, 4)``."""
         for name, parent, e in zip(names, parents, edges):
-            if self._free or self._n == len(self.par):
-                self.add(name, parent, e)
-                continue
-            i = self._n  # the common case, without a method call per frame
-            self._n += 1
-            self.index[name] = i
-            self.par[i] = self.index[parent]
-            self.E[i] = e
-            self.stamp[i] = 0
-            self.clock[0] += 1
-            self.changed[i] = self.clock[0]
+            self.add(name, parent, e)
 
     def set_edge(self, name: str, edge: np.ndarray) -> None:
         """Frame ``name``'s edge is now ``edge (4, 4)``."""
