@@ -8,9 +8,11 @@ from __future__ import annotations
 
 import ctypes.util
 
+import numpy as np
+
 from .errors import FrameError
 
-__all__ = ["AXIS_COLORS", "RenderingUnavailable", "pyvista_module", "check_opengl", "quiet_vtk"]
+__all__ = ["AXIS_COLORS", "RenderingUnavailable", "pyvista_module", "check_opengl", "quiet_vtk", "world_to_display"]
 
 AXIS_COLORS = ((230, 40, 40), (40, 200, 40), (40, 80, 240))  # x red, y green, z blue (RGB)
 
@@ -49,3 +51,24 @@ def quiet_vtk() -> None:
         return
     vtkLogger.SetStderrVerbosity(vtkLogger.VERBOSITY_ERROR)
     vtkObject.GlobalWarningDisplayOff()
+
+
+def world_to_display(renderer, points) -> np.ndarray:
+    """Display coordinates ``(n, 3)`` (x, y in pixels from the lower left, and depth) of world points.
+
+    Parameters
+    ----------
+    renderer : vtkRenderer
+    points : array_like, shape (n, 3)
+
+    Returns
+    -------
+    ndarray, shape (n, 3)
+    """
+    P = np.asarray(points, float).reshape(-1, 3)
+    out = np.empty((len(P), 3))
+    for i, (x, y, z) in enumerate(P.tolist()):
+        renderer.SetWorldPoint(x, y, z, 1.0)
+        renderer.WorldToDisplay()
+        out[i] = renderer.GetDisplayPoint()
+    return out

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from ._pyvista import AXIS_COLORS, RenderingUnavailable, check_opengl, pyvista_module, quiet_vtk
+from ._pyvista import AXIS_COLORS, RenderingUnavailable, check_opengl, pyvista_module, quiet_vtk, world_to_display
 from .errors import FrameError
 from .plot_labels import add_labels
 
@@ -198,10 +198,7 @@ def world_to_pixel(plotter, point) -> tuple[int, int]:
     -------
     (int, int)
     """
-    r = plotter.renderer
-    r.SetWorldPoint(float(point[0]), float(point[1]), float(point[2]), 1.0)
-    r.WorldToDisplay()
-    x, y, _ = r.GetDisplayPoint()
+    x, y, _ = world_to_display(plotter.renderer, point)[0]
     h = plotter.window_size[1]
     return int(round(h - 1 - y)), int(round(x))
 
@@ -210,12 +207,14 @@ def screenshot(plotter_or_path, path=None, camera=None, plotter=None) -> np.ndar
     """Render off screen to a PNG; returns the image ``(h, w, 3)``.
 
     ``screenshot(plotter, "x.png")``, or ``screenshot("x.png")`` for the plotter
-    that framekin made last (``plot_tree``, ``plot_robot``, ...).
+    that framekin made last (``plot_tree``, ``plot_robot``, ...); ``screenshot(plotter)``
+    only returns the image (an animation's frames).
 
     Parameters
     ----------
     plotter_or_path : pyvista.Plotter or path
     path : path, optional
+        The PNG to write (none: the image is only returned).
     camera : camera position, optional
     plotter : pyvista.Plotter, optional
 
@@ -234,7 +233,7 @@ def screenshot(plotter_or_path, path=None, camera=None, plotter=None) -> np.ndar
     # pyvista's screenshot of an off-screen plotter returns the last rendered image; render what
     # changed since (moved actors, labels placed for this camera) first
     pl.render()
-    img = pl.screenshot(os.fspath(path), return_img=True)
+    img = pl.screenshot(None if path is None else os.fspath(path), return_img=True)
     return np.asarray(img)
 
 

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ._pyvista import world_to_display
+
 __all__ = ["add_labels", "relabel", "label_boxes", "layout_labels", "set_labels_visible"]
 
 _RADII = (6.0, 18.0, 34.0, 54.0, 80.0, 115.0, 160.0)
@@ -31,11 +33,7 @@ class _Labels:
             return
         self.stamp = stamp
         w, h = ren.GetSize()
-        anchors = []
-        for it in self.items:
-            ren.SetWorldPoint(*it["point"], 1.0)
-            ren.WorldToDisplay()
-            anchors.append(np.array(ren.GetDisplayPoint()[:2]))
+        anchors = world_to_display(ren, [it["point"] for it in self.items])[:, :2]
         placed: list[tuple[float, float, float, float]] = []
         self.estimated = False
         order = sorted(range(len(self.items)), key=lambda i: (-anchors[i][1], anchors[i][0]))  # top first
@@ -83,6 +81,11 @@ def _measure(ren, it) -> tuple[float, float]:
         return it["size"]
     w, h = bb[1] - bb[0], bb[3] - bb[2]
     return (w, h) if w > 0 and h > 0 else it["size"]
+
+
+def _estimate(name: str, font_size: int) -> tuple[float, float]:
+    """A label's box in pixels before VTK can measure it (no render yet): about 0.6 em a character."""
+    return 0.6 * font_size * max(len(name), 1) + 8.0, 1.25 * font_size + 6.0
 
 
 def _overlap(box, placed) -> float:
@@ -162,8 +165,7 @@ def add_labels(pl, points, names, font_size: int = 12, kind: str = "frame") -> l
         leader.GetProperty().SetLineWidth(1.0)
         pl.renderer.AddViewProp(leader)
         pl.renderer.AddViewProp(t)
-        # the box size in pixels, from the font (no render needed): about 0.6 em per character
-        size = (0.6 * font_size * max(len(str(name)), 1) + 8.0, 1.25 * font_size + 6.0)
+        size = _estimate(str(name), font_size)
         made.append({"point": tuple(p), "name": str(name), "kind": kind, "text": t, "leader": leader, "size": size})
     s.items += made
     s.stamp = ()
@@ -174,7 +176,7 @@ def relabel(pl, item: dict, point, name: str) -> None:
     """Move a label made by :func:`add_labels` and change its text."""
     item["point"], item["name"] = tuple(np.asarray(point, float)), str(name)
     item["text"].SetInput(str(name))
-    item["size"] = (0.6 * item["text"].GetTextProperty().GetFontSize() * max(len(name), 1) + 8.0, item["size"][1])
+    item["size"] = _estimate(str(name), item["text"].GetTextProperty().GetFontSize())
     _store(pl).stamp = ()
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._pyvista import AXIS_COLORS, pyvista_module
+from ._pyvista import AXIS_COLORS, pyvista_module, world_to_display
 
 __all__ = ["nice_step", "add_floor", "add_title", "add_legend", "fit_camera", "dress", "length_text"]
 
@@ -133,15 +133,13 @@ def fit_camera(pl, points, view="iso", margin: float = 0.06) -> None:
     w, h = pl.window_size
     corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
     for _ in range(3):  # perspective: the projected box changes with the zoom; three rounds settle it
-        d = _display(ren, corners)
+        d = world_to_display(ren, corners)[:, :2]
         (x0, y0), (x1, y1) = d.min(0), d.max(0)
         bw, bh = max(x1 - x0, 1.0), max(y1 - y0, 1.0)
         zoom = min(w * (1 - 2 * margin) / bw, h * (1 - 2 * margin) / bh)
         cx, cy = (x0 + x1) / 2, (y0 + y1) / 2  # pan: the box's centre to the window's
         fp = np.array(cam.focal_point)
-        ren.SetWorldPoint(*fp, 1.0)
-        ren.WorldToDisplay()
-        fz = ren.GetDisplayPoint()[2]
+        fz = world_to_display(ren, fp)[0, 2]
         ren.SetDisplayPoint(cx, cy, fz)
         ren.DisplayToWorld()
         wp = np.array(ren.GetWorldPoint())
@@ -150,15 +148,6 @@ def fit_camera(pl, points, view="iso", margin: float = 0.06) -> None:
         cam.position = tuple(np.array(cam.position) + shift)
         cam.zoom(zoom)
         ren.ResetCameraClippingRange()
-
-
-def _display(ren, pts: np.ndarray) -> np.ndarray:
-    out = np.empty((len(pts), 2))
-    for i, p in enumerate(pts):
-        ren.SetWorldPoint(float(p[0]), float(p[1]), float(p[2]), 1.0)
-        ren.WorldToDisplay()
-        out[i] = ren.GetDisplayPoint()[:2]
-    return out
 
 
 def dress(

@@ -11,7 +11,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from frames.plot import RenderingUnavailable, add_triad, new_plotter, pyvista_module, scene_scale
+from frames.plot import RenderingUnavailable, add_triad, new_plotter, pyvista_module, scene_scale, screenshot
 
 from .errors import KinematicsError
 
@@ -105,11 +105,6 @@ def plot_robot(
     return pl
 
 
-def _chain_frames(robot) -> list[str]:
-    """Frames from the base to the tool (inclusive), along the tree path."""
-    return robot.tree.path(robot.base, robot.tool)
-
-
 def animate(
     robot,
     trajectory,
@@ -184,8 +179,7 @@ def animate(
             if trail and k:
                 trail_line.copy_from(pv.lines_from_points(tool[: k + 1]))
             counter.SetInput(f"frame {k + 1}/{n}   t = {k / fps:.2f} s")
-            pl.render()  # the screenshot alone would return the last rendered image
-            writer.append(np.asarray(pl.screenshot(return_img=True)))
+            writer.append(screenshot(pl))
             if bar is not None:
                 bar.update(1)
         writer.close()

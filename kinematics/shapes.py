@@ -13,6 +13,7 @@ setting its actor's matrix to the frame's FK pose, never by rebuilding geometry:
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import os
 from collections.abc import Sequence
@@ -45,7 +46,7 @@ def _polydata(pv, tm):
     faces = np.asarray(tm.faces, dtype=np.int64)
     cells = np.hstack([np.full((len(faces), 1), 3, dtype=np.int64), faces]).ravel()
     color = None
-    with _suppress():
+    with contextlib.suppress(Exception):  # a mesh without a readable colour keeps the URDF's or the default
         c = tm.visual.main_color if hasattr(tm.visual, "main_color") else tm.visual.material.main_color
         color = tuple(float(x) / 255.0 for x in c[:3])
     return pv.PolyData(np.asarray(tm.vertices, float), cells), color
@@ -79,14 +80,6 @@ def _trimesh() -> Any:
     except ImportError:
         return None
     return trimesh
-
-
-class _suppress:
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        return True  # a mesh without a readable colour keeps the URDF's or the default
 
 
 def load_mesh_parts(path: os.PathLike | str, scale=(1.0, 1.0, 1.0)) -> list:

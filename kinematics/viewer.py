@@ -140,7 +140,7 @@ class Viewer:
         for a in self._tool_axes:
             a.user_matrix = T
         relabel(self.plotter, self._tool_label, T[:3, 3], self.robot.tool)
-        self.pose_text = f"{self.robot.tool} in {self.robot.base}:\n{pose_text(self.arm.W @ self.robot.fk(self.q))}"
+        self.pose_text = f"{self.robot.tool} in {self.robot.base}:\n{pose_text(T)}"
         self._pose.SetInput(self.pose_text)
 
     def show(self, **kw):
