@@ -4,9 +4,12 @@ The chain is ``C0·Z1(v1)·C1 ··· Zm(vm)·Cm`` (see :mod:`kinematics.chain`),
 float array so that a call passes few arguments. Batches run in blocks of configurations
 in column form: the sine and cosine are a branch-free polynomial (fdlibm's kernels after a
 three-part Cody–Waite reduction, accurate to ~1 ulp for |v| < 1e5) that the compiler turns
-into SIMD code, where ``math.sin`` would stay one call per angle. Above a threshold the
-blocks run on all cores. The numpy path of :mod:`kinematics.chain` is the fallback and the
-cross-check (tested equal to 1e-14).
+into SIMD code, where ``math.sin`` would stay one call per angle. Each constant's rotation is
+split into a signed permutation, which costs nothing (the kernel renames and re-signs columns),
+and at most three turns about coordinate axes; for DH arms and quarter-turn URDFs that leaves
+one turn per joint. FK and the Jacobian share one batch kernel and one single-configuration
+kernel, so a process compiles two. Above a threshold the blocks run on all cores. The numpy
+path of :mod:`kinematics.chain` is the fallback and the cross-check (tested equal to 1e-14).
 """
 
 from __future__ import annotations
@@ -18,7 +21,7 @@ from numba import njit
 
 from ._threads import split_run
 
-BLOCK = 256  # configurations per block: the columns of one block stay in L1
+BLOCK = 64  # configurations per block: the block's columns stay in L1
 PARALLEL = 10_000  # below this, one thread (a parallel launch costs more than it saves)
 
 _2_PI = 0.63661977236758134308  # 2/π
@@ -61,248 +64,244 @@ def sincos_array(v, c, s):
             c[i], s[i] = math.cos(x), math.sin(x)
 
 
+REC = 29  # floats per joint record in the packed chain (see pack)
+_HEAD = 14  # m, REC, then C0's top 3×4 rows
+_SNAP = 1e-15  # rotation entries this close to 0 or ±1 are taken as exact (cos(π/2) is 6e-17)
+
+
+def _signed_permutation(R: np.ndarray):
+    """``(p, σ)`` with column j of ``R`` equal to ``σ[j]·e_{p[j]}``, or None when R is not of that form."""
+    p, sg = np.empty(3), np.empty(3)
+    for j in range(3):
+        big = np.abs(R[:, j]) > _SNAP
+        if big.sum() != 1 or abs(abs(R[big, j][0]) - 1.0) > _SNAP:
+            return None
+        i = int(np.argmax(big))
+        p[j], sg[j] = i, np.sign(R[i, j])
+    return (p, sg) if sorted(p.tolist()) == [0.0, 1.0, 2.0] else None
+
+
 def pack(ch) -> np.ndarray:
-    """One float array: m, then per joint (revolute, index, mult, offset), then C0..Cm as 3×4 rows."""
+    """One float array: ``m``, ``REC``, C0's top 3×4, then per joint k a record of REC floats:
+    revolute, index, mult, offset, is-signed-permutation, p (3), σ (3), translation of C_{k+1} (3),
+    its rotation (9, row-major) and, when that is no signed permutation, its :func:`_zxz_factors` (6)."""
     m = len(ch.revolute)
-    head = np.empty(1 + 4 * m)
-    head[0] = m
-    head[1::4] = ch.revolute
-    head[2::4] = ch.index
-    head[3::4] = ch.mult
-    head[4::4] = ch.offset
-    return np.ascontiguousarray(np.concatenate([head, ch.consts[:, :3, :].reshape(-1)]))
-
-
-@njit(cache=True, inline="always")
-def _const(P, m, k, r, j):
-    return P[1 + 4 * m + 12 * k + 4 * r + j]
-
-
-@njit(cache=True)
-def _block(q, P, n0, n1, out, axes, a0=0):
-    """Rows ``n0:n1`` of ``q (n, dof)`` → ``out (n, 4, 4)``; with ``axes`` (not empty) each joint's z axis
-    and origin in the chain's first frame (for the Jacobian), row ``n0 + b`` at ``axes[n0 + b - a0]``."""
-    m = int(P[0])
-    nb = n1 - n0
-    T = np.empty((12, nb))
-    c = np.empty(nb)
-    s = np.empty(nb)
-    v = np.empty(nb)
-    for r in range(3):
-        for j in range(4):
-            cv = _const(P, m, 0, r, j)
-            for b in range(nb):
-                T[4 * r + j, b] = cv
-    want_axes = axes.shape[0] > 0
+    P = np.zeros(_HEAD + REC * m)
+    P[0], P[1] = m, REC
+    P[2:_HEAD] = ch.consts[0, :3, :].reshape(-1)
     for k in range(m):
-        rev = P[1 + 4 * k] > 0.5
-        idx = int(P[2 + 4 * k])
-        mult, off = P[3 + 4 * k], P[4 + 4 * k]
-        for b in range(nb):
-            v[b] = q[n0 + b, idx] * mult + off
-        if want_axes:
-            for b in range(nb):
-                for r in range(3):
-                    axes[n0 + b - a0, k, 0, r] = T[4 * r + 2, b]
-                    axes[n0 + b - a0, k, 1, r] = T[4 * r + 3, b]
-        if rev:
-            big = False
-            for b in range(nb):
-                if abs(v[b]) >= BIG:
-                    big = True
-            if big:
-                for b in range(nb):
-                    c[b], s[b] = math.cos(v[b]), math.sin(v[b])
-            else:
-                for b in range(nb):  # branch-free body: vectorized by the compiler
-                    c[b], s[b] = _sincos(v[b])
-            for r in range(3):
-                for b in range(nb):
-                    x, y = T[4 * r, b], T[4 * r + 1, b]
-                    T[4 * r, b] = x * c[b] + y * s[b]
-                    T[4 * r + 1, b] = y * c[b] - x * s[b]
+        o = _HEAD + REC * k
+        C = ch.consts[k + 1]
+        P[o : o + 4] = ch.revolute[k], ch.index[k], ch.mult[k], ch.offset[k]
+        R = C[:3, :3]
+        perm = _signed_permutation(R)
+        if perm is None:  # R = Q·R' with Q a cyclic permutation that keeps R' clear of gimbal lock
+            shift = int(np.argmin(np.abs(R[[2, 0, 1], 2])))
+            p = (np.arange(3) + shift) % 3
+            perm = (p.astype(float), np.ones(3))
+            P[o + 23 : o + 29] = _zxz_factors(R[p, :])  # Qᵀ·R: row j of R' is row p_j of R
         else:
-            for r in range(3):
-                for b in range(nb):
-                    T[4 * r + 3, b] += T[4 * r + 2, b] * v[b]
-        # T ← T · C_{k+1} (C rigid: its last row is 0 0 0 1)
-        c00, c01, c02, c03 = (
-            _const(P, m, k + 1, 0, 0),
-            _const(P, m, k + 1, 0, 1),
-            _const(P, m, k + 1, 0, 2),
-            _const(P, m, k + 1, 0, 3),
-        )
-        c10, c11, c12, c13 = (
-            _const(P, m, k + 1, 1, 0),
-            _const(P, m, k + 1, 1, 1),
-            _const(P, m, k + 1, 1, 2),
-            _const(P, m, k + 1, 1, 3),
-        )
-        c20, c21, c22, c23 = (
-            _const(P, m, k + 1, 2, 0),
-            _const(P, m, k + 1, 2, 1),
-            _const(P, m, k + 1, 2, 2),
-            _const(P, m, k + 1, 2, 3),
-        )
-        for r in range(3):
-            for b in range(nb):
-                x, y, z, w = T[4 * r, b], T[4 * r + 1, b], T[4 * r + 2, b], T[4 * r + 3, b]
-                T[4 * r, b] = x * c00 + y * c10 + z * c20
-                T[4 * r + 1, b] = x * c01 + y * c11 + z * c21
-                T[4 * r + 2, b] = x * c02 + y * c12 + z * c22
-                T[4 * r + 3, b] = x * c03 + y * c13 + z * c23 + w
-    for b in range(nb):
-        o = out[n0 + b]
+            P[o + 4] = 1.0
+        P[o + 5 : o + 8], P[o + 8 : o + 11] = perm
+        P[o + 11 : o + 14] = C[:3, 3]
+        P[o + 14 : o + 23] = C[:3, :3].reshape(-1)
+    return P
+
+
+def _zxz_factors(R: np.ndarray) -> np.ndarray:
+    """``(cos a, sin a, cos b, sin b, cos c, sin c)`` with ``R = Rz(a)·Rx(b)·Rz(c)``, from R's entries
+    (``sin b`` is at least 0.8 here: see :func:`pack`)."""
+    sb = math.hypot(R[0, 2], R[1, 2])
+    return np.array([-R[1, 2] / sb, R[0, 2] / sb, R[2, 2], sb, R[2, 1] / sb, R[2, 0] / sb])
+
+
+@njit(cache=True, nogil=True)
+def fk_blocks(q, P, out, J):
+    """``q (n, dof)`` → poses ``out (n, 4, 4)`` and, when ``J (n, 6, dof)`` is not empty, geometric
+    Jacobians (gathered as in :func:`one`), in blocks of ``BLOCK`` configurations. FK and the
+    Jacobian share this one kernel, which is compiled once.
+
+    Within a block, row ``4r + slot`` of the scratch ``T`` holds row r of one column of the running
+    pose for every configuration. Column 3 stays in slot 3; columns 0–2 live in the slots
+    ``col0..col2`` with signs ``g0..g2`` (the pose's column j is ``g_j`` times its slot). A constant
+    whose rotation is a signed permutation (every DH ``α`` of 0 or ±90°, every URDF rpy of quarter
+    turns) then costs no arithmetic: only the slots and signs change. Any other rotation is applied
+    as three turns of two slots each, the same loop as a joint's.
+    """
+    n, dof, m = q.shape[0], q.shape[1], int(P[0])
+    want_j = J.shape[0] > 0
+    T = np.empty((12, BLOCK))
+    c, s, e = np.empty(BLOCK), np.empty(BLOCK), np.empty(BLOCK)
+    qt = np.empty((dof, BLOCK))
+    slot, sign = np.empty(3, np.int64), np.empty(3)
+    for n0 in range(0, n, BLOCK):
+        nb = min(n, n0 + BLOCK) - n0
         for r in range(3):
             for j in range(4):
-                o[r, j] = T[4 * r + j, b]
-        o[3, 0] = 0.0
-        o[3, 1] = 0.0
-        o[3, 2] = 0.0
-        o[3, 3] = 1.0
-
-
-@njit(cache=True)
-def _block_jacobian(q, P, n0, n1, T, J, dof):
-    """Rows ``n0:n1``: poses into ``T`` and Jacobians into ``J``, the joint axes kept in a block scratch."""
-    m = int(P[0])
-    nb = n1 - n0
-    axes = np.empty((nb, m, 2, 3))  # this block's joint axes only: they stay in cache
-    _block(q, P, n0, n1, T, axes, n0)
-    for b in range(n0, n1):
-        for a in range(6):
-            for d in range(dof):
-                J[b, a, d] = 0.0
-        px, py, pz = T[b, 0, 3], T[b, 1, 3], T[b, 2, 3]
+                cv = P[2 + 4 * r + j]
+                row = T[4 * r + j]
+                for b in range(nb):
+                    row[b] = cv
+        if want_j:
+            J[n0 : n0 + nb] = 0.0
+        amax = 0.0  # one range check per block for the polynomial sine
+        for b in range(nb):
+            for i in range(dof):
+                x = q[n0 + b, i]
+                qt[i, b] = x  # column form: the angle loops below read contiguous memory
+                x = abs(x)
+                amax = x if x > amax else amax
+        col0, col1, col2 = 0, 1, 2
+        g0, g1, g2 = 1.0, 1.0, 1.0
         for k in range(m):
-            idx = int(P[2 + 4 * k])
-            mult = P[3 + 4 * k]
-            zx, zy, zz = axes[b - n0, k, 0, 0], axes[b - n0, k, 0, 1], axes[b - n0, k, 0, 2]
-            if P[1 + 4 * k] > 0.5:
-                dx, dy, dz = px - axes[b - n0, k, 1, 0], py - axes[b - n0, k, 1, 1], pz - axes[b - n0, k, 1, 2]
-                J[b, 0, idx] += mult * (zy * dz - zz * dy)
-                J[b, 1, idx] += mult * (zz * dx - zx * dz)
-                J[b, 2, idx] += mult * (zx * dy - zy * dx)
-                J[b, 3, idx] += mult * zx
-                J[b, 4, idx] += mult * zy
-                J[b, 5, idx] += mult * zz
-            else:
-                J[b, 0, idx] += mult * zx
-                J[b, 1, idx] += mult * zy
-                J[b, 2, idx] += mult * zz
-    return nb
+            o = _HEAD + REC * k
+            idx = int(P[o + 1])
+            x = qt[idx]
+            mult, off = P[o + 2], P[o + 3]
+            if want_j:  # this joint's column, from its z axis and origin before its motion (see one)
+                rf = 1.0 if P[o] > 0.5 else 0.0  # revolute: −z×o linear, z angular; prismatic: z linear
+                Z0, Z1, Z2, W0, W1, W2 = T[col2], T[4 + col2], T[8 + col2], T[3], T[7], T[11]
+                gm = g2 * mult
+                for b in range(nb):
+                    Jb = J[n0 + b]
+                    zx, zy, zz = gm * Z0[b], gm * Z1[b], gm * Z2[b]
+                    Jb[0, idx] += (1.0 - rf) * zx - rf * (zy * W2[b] - zz * W1[b])
+                    Jb[1, idx] += (1.0 - rf) * zy - rf * (zz * W0[b] - zx * W2[b])
+                    Jb[2, idx] += (1.0 - rf) * zz - rf * (zx * W1[b] - zy * W0[b])
+                    Jb[3, idx] += rf * zx
+                    Jb[4, idx] += rf * zy
+                    Jb[5, idx] += rf * zz
+            t0, t1, t2 = g0 * P[o + 11], g1 * P[o + 12], g2 * P[o + 13]  # C's translation, signs folded in
+            # Pass 0 is the joint and C's translation, then C's rotation Q·R': Q a signed permutation
+            # (slots and signs only), R' (when not I) passes 1–3, Rz(a)·Rx(b)·Rz(c). A pass turns two
+            # slots u, v: u' = u·c + v·(g_u·g_v·s), v' = v·c − u·(g_u·g_v·s); slot 3 gains
+            # ta·u' + tb·v' + w·e.
+            for ps in range(1 if P[o + 4] > 0.5 else 4):
+                su, sv, sw, gu, gv = col0, col1, col2, g0, g1
+                if ps == 2:
+                    su, sv, sw, gu, gv = col1, col2, col0, g1, g2
+                h = gu * gv
+                ta, tb = (t0, t1) if ps == 0 else (0.0, 0.0)
+                if ps > 0:
+                    cf, sf = P[o + 21 + 2 * ps], h * P[o + 22 + 2 * ps]
+                    for b in range(nb):
+                        c[b], s[b], e[b] = cf, sf, 0.0
+                elif P[o] < 0.5:  # prismatic: no turn, a shift along the z column
+                    gm, go = g2 * mult, g2 * off + t2
+                    for b in range(nb):
+                        c[b], s[b], e[b] = 1.0, 0.0, x[b] * gm + go
+                elif amax * abs(mult) + abs(off) < BIG:
+                    for b in range(nb):  # branch-free body: vectorized by the compiler
+                        c[b], sn = _sincos(x[b] * mult + off)
+                        s[b], e[b] = h * sn, t2
+                else:
+                    for b in range(nb):
+                        v = x[b] * mult + off
+                        c[b], s[b], e[b] = math.cos(v), h * math.sin(v), t2
+                for r in range(3):
+                    X, Y, Z, W = T[4 * r + su], T[4 * r + sv], T[4 * r + sw], T[4 * r + 3]
+                    for b in range(nb):
+                        xx = X[b] * c[b] + Y[b] * s[b]
+                        yy = Y[b] * c[b] - X[b] * s[b]
+                        X[b] = xx
+                        Y[b] = yy
+                        W[b] += xx * ta + yy * tb + Z[b] * e[b]
+                if ps == 0:  # column j of C's signed permutation Q is σ_j times column p_j
+                    slot[0], slot[1], slot[2] = col0, col1, col2
+                    sign[0], sign[1], sign[2] = g0, g1, g2
+                    p0, p1, p2 = int(P[o + 5]), int(P[o + 6]), int(P[o + 7])
+                    col0, col1, col2 = slot[p0], slot[p1], slot[p2]
+                    g0, g1, g2 = sign[p0] * P[o + 8], sign[p1] * P[o + 9], sign[p2] * P[o + 10]
+        for b in range(nb):
+            ob = out[n0 + b]
+            for r in range(3):
+                ob[r, 0] = g0 * T[4 * r + col0, b]
+                ob[r, 1] = g1 * T[4 * r + col1, b]
+                ob[r, 2] = g2 * T[4 * r + col2, b]
+                ob[r, 3] = T[4 * r + 3, b]
+            ob[3, 0] = 0.0
+            ob[3, 1] = 0.0
+            ob[3, 2] = 0.0
+            ob[3, 3] = 1.0
+        if want_j:  # linear columns += ω × p
+            for b in range(nb):
+                Jb, ob = J[n0 + b], out[n0 + b]
+                px, py, pz = ob[0, 3], ob[1, 3], ob[2, 3]
+                for d in range(dof):
+                    wx, wy, wz = Jb[3, d], Jb[4, d], Jb[5, d]
+                    Jb[0, d] += wy * pz - wz * py
+                    Jb[1, d] += wz * px - wx * pz
+                    Jb[2, d] += wx * py - wy * px
 
 
-def jacobian_parallel(q, P, T, J, dof):
-    """:func:`jacobian_serial` on slices of the batch, one per thread."""
-    split_run(jacobian_serial, len(q), lambda s, e: (q[s:e], P, T[s:e], J[s:e], dof), BLOCK)
+NO_J = np.empty((0, 0, 0))  # fk_blocks without Jacobians
+NO_J1 = np.empty((0, 0))  # one without a Jacobian
 
 
-@njit(cache=True, nogil=True)
-def jacobian_serial(q, P, T, J, dof):
-    n = q.shape[0]
-    for n0 in range(0, n, BLOCK):
-        _block_jacobian(q, P, n0, min(n, n0 + BLOCK), T, J, dof)
-
-
-@njit(cache=True, nogil=True)
-def fk_serial(q, P, out, axes):
-    n = q.shape[0]
-    for n0 in range(0, n, BLOCK):
-        _block(q, P, n0, min(n, n0 + BLOCK), out, axes, n0)  # an int64 a0 (no axes here): the Jacobian's specialization
-
-
-def fk_parallel(q, P, out, axes):
-    """:func:`fk_serial` on slices of the batch, one per thread (``axes`` must be empty)."""
-    split_run(fk_serial, len(q), lambda s, e: (q[s:e], P, out[s:e], axes), BLOCK)
+def fk_blocks_parallel(q, P, out, J):
+    """:func:`fk_blocks` on slices of the batch, one per thread."""
+    if J.shape[0]:
+        split_run(fk_blocks, len(q), lambda s, e: (q[s:e], P, out[s:e], J[s:e]), BLOCK)
+    else:
+        split_run(fk_blocks, len(q), lambda s, e: (q[s:e], P, out[s:e], J), BLOCK)
 
 
 @njit(cache=True)
-def fk_one(q, P, out):
-    """One configuration ``q (dof,)`` → ``out (4, 4)``; returns False when q holds NaN or infinity."""
-    return _one(q, P, out, np.empty((0, 6)))
+def one(q, P, T, J):
+    """One configuration ``q (dof,)`` → its pose ``T (4, 4)`` and, when ``J (6, dof)`` is not empty, its
+    geometric Jacobian. Returns False (and computes nothing) when q holds NaN or infinity.
 
-
-@njit(cache=True)
-def jacobian_one(q, P, dof, J, T):
-    """One configuration: the geometric Jacobian ``J (6, dof)`` and the pose ``T (4, 4)``; False on NaN/inf."""
-    m = int(P[0])
-    axes = np.empty((m, 6))
-    if not _one(q, P, T, axes):
-        return False
-    for a in range(6):
-        for d in range(dof):
-            J[a, d] = 0.0
-    px, py, pz = T[0, 3], T[1, 3], T[2, 3]
-    for k in range(m):
-        idx = int(P[2 + 4 * k])
-        mult = P[3 + 4 * k]
-        zx, zy, zz = axes[k, 0], axes[k, 1], axes[k, 2]
-        if P[1 + 4 * k] > 0.5:
-            dx, dy, dz = px - axes[k, 3], py - axes[k, 4], pz - axes[k, 5]
-            J[0, idx] += mult * (zy * dz - zz * dy)
-            J[1, idx] += mult * (zz * dx - zx * dz)
-            J[2, idx] += mult * (zx * dy - zy * dx)
-            J[3, idx] += mult * zx
-            J[4, idx] += mult * zy
-            J[5, idx] += mult * zz
-        else:
-            J[0, idx] += mult * zx
-            J[1, idx] += mult * zy
-            J[2, idx] += mult * zz
-    return True
-
-
-@njit(cache=True)
-def _one(q, P, out, axes):
+    The Jacobian is gathered on the way out: a revolute joint adds ``mult·z`` to its angular column
+    and ``−mult·(z × o)`` to its linear one, a prismatic joint ``mult·z`` to the linear one; at the
+    end every linear column gains ``ω × p`` (``z × (p − o)`` summed, with p known only then).
+    """
     for i in range(q.shape[0]):
         if not math.isfinite(q[i]):
             return False
     m = int(P[0])
-    want_axes = axes.shape[0] > 0
-    t0, t1, t2, t3 = _const(P, m, 0, 0, 0), _const(P, m, 0, 0, 1), _const(P, m, 0, 0, 2), _const(P, m, 0, 0, 3)
-    t4, t5, t6, t7 = _const(P, m, 0, 1, 0), _const(P, m, 0, 1, 1), _const(P, m, 0, 1, 2), _const(P, m, 0, 1, 3)
-    t8, t9, t10, t11 = _const(P, m, 0, 2, 0), _const(P, m, 0, 2, 1), _const(P, m, 0, 2, 2), _const(P, m, 0, 2, 3)
+    want_j = J.shape[0] > 0
+    if want_j:
+        J[:, :] = 0.0
+    for r in range(3):  # T is the running product: rows r of C0·Z1·C1 ···
+        for j in range(4):
+            T[r, j] = P[2 + 4 * r + j]
+    T[3, 0], T[3, 1], T[3, 2], T[3, 3] = 0.0, 0.0, 0.0, 1.0
     for k in range(m):
-        if want_axes:  # the joint's z axis and origin, before its motion
-            axes[k, 0], axes[k, 1], axes[k, 2], axes[k, 3], axes[k, 4], axes[k, 5] = t2, t6, t10, t3, t7, t11
-        v = q[int(P[2 + 4 * k])] * P[3 + 4 * k] + P[4 + 4 * k]
-        if P[1 + 4 * k] > 0.5:
+        o = _HEAD + REC * k
+        idx, mult = int(P[o + 1]), P[o + 2]
+        v = q[idx] * mult + P[o + 3]
+        if P[o] > 0.5:
+            if want_j:  # the joint's z is T's column 2, its origin column 3
+                zx, zy, zz, ox, oy, oz = T[0, 2], T[1, 2], T[2, 2], T[0, 3], T[1, 3], T[2, 3]
+                J[0, idx] -= mult * (zy * oz - zz * oy)
+                J[1, idx] -= mult * (zz * ox - zx * oz)
+                J[2, idx] -= mult * (zx * oy - zy * ox)
+                J[3, idx] += mult * zx
+                J[4, idx] += mult * zy
+                J[5, idx] += mult * zz
             if abs(v) < BIG:
                 c, s = _sincos(v)
             else:
                 c, s = math.cos(v), math.sin(v)
-            t0, t1 = t0 * c + t1 * s, t1 * c - t0 * s
-            t4, t5 = t4 * c + t5 * s, t5 * c - t4 * s
-            t8, t9 = t8 * c + t9 * s, t9 * c - t8 * s
+            for r in range(3):
+                x, y = T[r, 0], T[r, 1]
+                T[r, 0], T[r, 1] = x * c + y * s, y * c - x * s
         else:
-            t3 += t2 * v
-            t7 += t6 * v
-            t11 += t10 * v
-        base = 1 + 4 * m + 12 * (k + 1)
-        c00, c01, c02, c03 = P[base], P[base + 1], P[base + 2], P[base + 3]
-        c10, c11, c12, c13 = P[base + 4], P[base + 5], P[base + 6], P[base + 7]
-        c20, c21, c22, c23 = P[base + 8], P[base + 9], P[base + 10], P[base + 11]
-        t0, t1, t2, t3 = (
-            t0 * c00 + t1 * c10 + t2 * c20,
-            t0 * c01 + t1 * c11 + t2 * c21,
-            t0 * c02 + t1 * c12 + t2 * c22,
-            t0 * c03 + t1 * c13 + t2 * c23 + t3,
-        )
-        t4, t5, t6, t7 = (
-            t4 * c00 + t5 * c10 + t6 * c20,
-            t4 * c01 + t5 * c11 + t6 * c21,
-            t4 * c02 + t5 * c12 + t6 * c22,
-            t4 * c03 + t5 * c13 + t6 * c23 + t7,
-        )
-        t8, t9, t10, t11 = (
-            t8 * c00 + t9 * c10 + t10 * c20,
-            t8 * c01 + t9 * c11 + t10 * c21,
-            t8 * c02 + t9 * c12 + t10 * c22,
-            t8 * c03 + t9 * c13 + t10 * c23 + t11,
-        )
-    out[0, 0], out[0, 1], out[0, 2], out[0, 3] = t0, t1, t2, t3
-    out[1, 0], out[1, 1], out[1, 2], out[1, 3] = t4, t5, t6, t7
-    out[2, 0], out[2, 1], out[2, 2], out[2, 3] = t8, t9, t10, t11
-    out[3, 0], out[3, 1], out[3, 2], out[3, 3] = 0.0, 0.0, 0.0, 1.0
+            for r in range(3):
+                if want_j:
+                    J[r, idx] += mult * T[r, 2]
+                T[r, 3] += T[r, 2] * v
+        for r in range(3):
+            x, y, z = T[r, 0], T[r, 1], T[r, 2]
+            T[r, 0] = x * P[o + 14] + y * P[o + 17] + z * P[o + 20]
+            T[r, 1] = x * P[o + 15] + y * P[o + 18] + z * P[o + 21]
+            T[r, 2] = x * P[o + 16] + y * P[o + 19] + z * P[o + 22]
+            T[r, 3] += x * P[o + 11] + y * P[o + 12] + z * P[o + 13]
+    if want_j:  # linear columns += ω × p
+        px, py, pz = T[0, 3], T[1, 3], T[2, 3]
+        for d in range(J.shape[1]):
+            wx, wy, wz = J[3, d], J[4, d], J[5, d]
+            J[0, d] += wy * pz - wz * py
+            J[1, d] += wz * px - wx * pz
+            J[2, d] += wx * py - wy * px
     return True

@@ -13,7 +13,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ._chain_kernels import jacobian_one
+from ._chain_kernels import one
 from ._threads import split_run
 
 
@@ -95,7 +95,7 @@ def _run(P, dof, G, q, lo, hi, tol2p, tol2r, max_iter, lam0, factor, respect):
     J, T, e = np.empty((6, dof)), np.empty((4, 4)), np.empty(6)
     Jn, Tn, en = np.empty((6, dof)), np.empty((4, 4)), np.empty(6)
     A, g, dq, qn = np.empty((dof, dof)), np.empty(dof), np.empty(dof), np.empty(dof)
-    jacobian_one(q, P, dof, J, T)
+    one(q, P, T, J)
     _error(T, G, e)
     cost = 0.0
     for i in range(6):
@@ -127,7 +127,7 @@ def _run(P, dof, G, q, lo, hi, tol2p, tol2r, max_iter, lam0, factor, respect):
             if respect:
                 v = min(max(v, lo[i]), hi[i])
             qn[i] = v
-        jacobian_one(qn, P, dof, Jn, Tn)
+        one(qn, P, Tn, Jn)
         _error(Tn, G, en)
         cn = 0.0
         for i in range(6):

@@ -27,7 +27,6 @@ from .trig import half_angle_cos_sin
 
 CHUNK = 2048  # configurations per chunk: ~12·2048 doubles per temporary, well inside L2
 JCHUNK = 16384  # configurations per compiled Jacobian chunk without pose_out (2 MiB of scratch poses)
-_NO_AXES = np.empty((0, 1, 2, 3))
 _KERNELS: list = []
 
 
@@ -131,7 +130,7 @@ class Chain:
         """One configuration ``(dof,)`` → ``(4, 4)``: the compiled kernel, or few numpy calls."""
         if use_numba():
             out = np.empty((4, 4))
-            _kernels().fk_one(q, self.packed, out)
+            _kernels().one(q, self.packed, out, _kernels().NO_J1)
             return out
         return self.fk_single_numpy(q)
 
@@ -208,7 +207,7 @@ class Chain:
         """:meth:`fk` through the compiled kernel (serial below ``PARALLEL`` configurations)."""
         k = _kernels()
         q = np.ascontiguousarray(q)
-        (k.fk_parallel if len(q) >= k.PARALLEL else k.fk_serial)(q, self.packed, out, _NO_AXES)
+        (k.fk_blocks_parallel if len(q) >= k.PARALLEL else k.fk_blocks)(q, self.packed, out, k.NO_J)
         return out
 
     def jacobian_compiled(self, q: np.ndarray, out: np.ndarray, pose_out: np.ndarray | None = None) -> np.ndarray:
@@ -216,14 +215,14 @@ class Chain:
         k = _kernels()
         q = np.ascontiguousarray(q)
         n = len(q)
-        run = k.jacobian_parallel if n >= k.PARALLEL else k.jacobian_serial
+        run = k.fk_blocks_parallel if n >= k.PARALLEL else k.fk_blocks
         if pose_out is not None:
-            run(q, self.packed, pose_out, out, self.dof)
+            run(q, self.packed, pose_out, out)
             return out
         T = np.empty((min(n, JCHUNK), 4, 4))  # the poses are scratch here: a chunk's worth, reused
         for s in range(0, n, JCHUNK):
             e = min(n, s + JCHUNK)
-            run(q[s:e], self.packed, T[: e - s], out[s:e], self.dof)
+            run(q[s:e], self.packed, T[: e - s], out[s:e])
         return out
 
     def fk(self, q: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:

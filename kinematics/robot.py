@@ -205,9 +205,9 @@ class Robot:
             )
             if P is not None:
                 if not _FK_ONE:
-                    _FK_ONE.append(_kernels().fk_one)
+                    _FK_ONE.extend((_kernels().one, _kernels().NO_J1))
                 T = np.empty((4, 4))
-                if _FK_ONE[0](q, P, T):
+                if _FK_ONE[0](q, P, T, _FK_ONE[1]):
                     return T
         ch = self.chain(frame, base)
         q = self.check_q(q)
@@ -248,7 +248,7 @@ class Robot:
             if P is None:
                 P = self.chain(frame, base).packed
             J, T = np.empty((6, self.dof)), np.empty((4, 4))
-            if _kernels().jacobian_one(q, P, self.dof, J, T):
+            if _kernels().one(q, P, T, J):
                 return J
         q = self.check_q(q)
         lead = q.shape[:-1]

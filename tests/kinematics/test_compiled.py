@@ -134,3 +134,62 @@ def test_latency_paths_work_in_any_order(rng):
     np.testing.assert_allclose(r2.jacobian(q, frame="flange"), ref.jacobian(q[None], frame="flange")[0], atol=1e-14)
     r2.tree.set_pose("base_link", r2.tree.pose("base_link"))  # an edit: the cached chains must follow
     np.testing.assert_allclose(r2.fk(q), T_ref, atol=1e-14)
+
+
+def _rot(axis: int, c: float, s: float) -> np.ndarray:
+    """A turn about x (0) or z (2) from its cosine and sine, written out by hand."""
+    R = np.eye(3)
+    i, j = (1, 2) if axis == 0 else (0, 1)
+    R[i, i], R[i, j], R[j, i], R[j, j] = c, -s, s, c
+    return R
+
+
+def test_every_packed_constant_rebuilds_its_rotation(rng):
+    """The kernel applies C's rotation as a signed permutation Q, then Rz(a)·Rx(b)·Rz(c); rebuilt
+    here from the packed numbers, each equals the chain's constant. UR's DH constants (α = 0, ±90°)
+    are all permutations: no turns at all."""
+    from kinematics._chain_kernels import _HEAD, REC, pack
+
+    for r, all_perm in ((ur.model("ur5e"), True), (_branchy(), False)):
+        ch = r.chain()
+        P = pack(ch)
+        flags = []
+        for k in range(ch.size):
+            o = _HEAD + REC * k
+            Q = np.zeros((3, 3))
+            for j in range(3):
+                Q[int(P[o + 5 + j]), j] = P[o + 8 + j]
+            R = Q
+            if P[o + 4] < 0.5:
+                ca, sa, cb, sb, cc, sc = P[o + 23 : o + 29]
+                assert sb >= 0.8  # clear of gimbal lock
+                R = Q @ _rot(2, ca, sa) @ _rot(0, cb, sb) @ _rot(2, cc, sc)
+            flags.append(P[o + 4] > 0.5)
+            np.testing.assert_allclose(R, ch.consts[k + 1][:3, :3], atol=1e-15)
+            np.testing.assert_allclose(P[o + 11 : o + 14], ch.consts[k + 1][:3, 3], atol=0)
+        assert all(flags) == all_perm
+
+
+@pytest.mark.parametrize("angle", [0.0, 1e-9, 0.3, np.pi / 2, np.pi - 1e-9, np.pi])
+def test_compiled_equals_numpy_for_any_constant_rotation(angle, rng):
+    """Constants that are near-identity, near-half-turn or generic, on revolute, prismatic and mimic
+    joints, against the numpy path's 4×4 products."""
+    from scipy.spatial.transform import Rotation
+
+    from kinematics.chain import Chain
+
+    m = 7
+    consts = np.tile(np.eye(4), (m + 1, 1, 1))
+    axes = rng.normal(size=(m + 1, 3))
+    consts[:, :3, :3] = Rotation.from_rotvec(angle * axes / np.linalg.norm(axes, axis=1, keepdims=True)).as_matrix()
+    consts[1, :3, :3] = Rotation.random(random_state=int(rng.integers(1 << 31))).as_matrix()
+    consts[:, :3, 3] = rng.normal(size=(m + 1, 3))
+    revolute = np.array([1, 1, 0, 1, 1, 0, 1], bool)
+    ch = Chain(consts, revolute, np.array([0, 1, 2, 3, 4, 2, 5]), rng.normal(size=m), rng.normal(size=m), 6)
+    ch._prepare_single()
+    q = rng.uniform(-3, 3, (300, 6))
+    tol = 1e-13  # the tool lies metres away here: 1e-14 relative
+    np.testing.assert_allclose(ch.fk(q), ch.fk_numpy(q), atol=tol)
+    np.testing.assert_allclose(ch.jacobian(q), ch.jacobian_numpy(q), atol=tol)
+    for qi in q[:5]:
+        np.testing.assert_allclose(ch.fk_single(qi), ch.fk_single_numpy(qi), atol=tol)
