@@ -128,20 +128,28 @@ def fk_blocks(q, P, out, J):
     turns) then costs no arithmetic: only the slots and signs change. Any other rotation is applied
     as three turns of two slots each, the same loop as a joint's.
     """
-    n, dof, m = q.shape[0], q.shape[1], int(P[0])
+    # One assignment per statement and flat indices where they are cheap: numba's compile time grows
+    # with its IR, and a tuple assignment or a 2-D index costs several IR statements.
+    n = q.shape[0]
+    dof = q.shape[1]
+    m = int(P[0])
     want_j = J.shape[0] > 0
+    of = out.reshape(out.size)  # out[b, r, j] is of[16b + 4r + j]
+    jf = J.reshape(J.size)  # J[b, a, d] is jf[(6b + a)·dof + d]
     T = np.empty((12, BLOCK))
-    c, s, e = np.empty(BLOCK), np.empty(BLOCK), np.empty(BLOCK)
+    c = np.empty(BLOCK)
+    s = np.empty(BLOCK)
+    e = np.empty(BLOCK)
     qt = np.empty((dof, BLOCK))
-    slot, sign = np.empty(3, np.int64), np.empty(3)
+    slot = np.empty(3, np.int64)
+    sign = np.empty(3)
     for n0 in range(0, n, BLOCK):
         nb = min(n, n0 + BLOCK) - n0
-        for r in range(3):
-            for j in range(4):
-                cv = P[2 + 4 * r + j]
-                row = T[4 * r + j]
-                for b in range(nb):
-                    row[b] = cv
+        for r in range(12):
+            cv = P[2 + r]
+            row = T[r]
+            for b in range(nb):
+                row[b] = cv
         if want_j:
             J[n0 : n0 + nb] = 0.0
         amax = 0.0  # one range check per block for the polynomial sine
@@ -151,55 +159,83 @@ def fk_blocks(q, P, out, J):
                 qt[i, b] = x  # column form: the angle loops below read contiguous memory
                 x = abs(x)
                 amax = x if x > amax else amax
-        col0, col1, col2 = 0, 1, 2
-        g0, g1, g2 = 1.0, 1.0, 1.0
+        col0 = 0
+        col1 = 1
+        col2 = 2
+        g0 = 1.0
+        g1 = 1.0
+        g2 = 1.0
         for k in range(m):
             o = _HEAD + REC * k
             idx = int(P[o + 1])
             x = qt[idx]
-            mult, off = P[o + 2], P[o + 3]
+            mult = P[o + 2]
+            off = P[o + 3]
             if want_j:  # this joint's column, from its z axis and origin before its motion (see one)
                 rf = 1.0 if P[o] > 0.5 else 0.0  # revolute: −z×o linear, z angular; prismatic: z linear
-                Z0, Z1, Z2, W0, W1, W2 = T[col2], T[4 + col2], T[8 + col2], T[3], T[7], T[11]
+                pf = 1.0 - rf
+                Z0 = T[col2]
+                Z1 = T[4 + col2]
+                Z2 = T[8 + col2]
+                W0 = T[3]
+                W1 = T[7]
+                W2 = T[11]
                 gm = g2 * mult
                 for b in range(nb):
-                    Jb = J[n0 + b]
-                    zx, zy, zz = gm * Z0[b], gm * Z1[b], gm * Z2[b]
-                    Jb[0, idx] += (1.0 - rf) * zx - rf * (zy * W2[b] - zz * W1[b])
-                    Jb[1, idx] += (1.0 - rf) * zy - rf * (zz * W0[b] - zx * W2[b])
-                    Jb[2, idx] += (1.0 - rf) * zz - rf * (zx * W1[b] - zy * W0[b])
-                    Jb[3, idx] += rf * zx
-                    Jb[4, idx] += rf * zy
-                    Jb[5, idx] += rf * zz
-            t0, t1, t2 = g0 * P[o + 11], g1 * P[o + 12], g2 * P[o + 13]  # C's translation, signs folded in
+                    i = (6 * (n0 + b)) * dof + idx
+                    zx = gm * Z0[b]
+                    zy = gm * Z1[b]
+                    zz = gm * Z2[b]
+                    jf[i] += pf * zx - rf * (zy * W2[b] - zz * W1[b])
+                    jf[i + dof] += pf * zy - rf * (zz * W0[b] - zx * W2[b])
+                    jf[i + 2 * dof] += pf * zz - rf * (zx * W1[b] - zy * W0[b])
+                    jf[i + 3 * dof] += rf * zx
+                    jf[i + 4 * dof] += rf * zy
+                    jf[i + 5 * dof] += rf * zz
+            t0 = g0 * P[o + 11]  # C's translation, with the slots' signs folded in
+            t1 = g1 * P[o + 12]
+            t2 = g2 * P[o + 13]
             # Pass 0 is the joint and C's translation, then C's rotation Q·R': Q a signed permutation
             # (slots and signs only), R' (when not I) passes 1–3, Rz(a)·Rx(b)·Rz(c). A pass turns two
             # slots u, v: u' = u·c + v·(g_u·g_v·s), v' = v·c − u·(g_u·g_v·s); slot 3 gains
             # ta·u' + tb·v' + w·e.
             for ps in range(1 if P[o + 4] > 0.5 else 4):
-                su, sv, sw, gu, gv = col0, col1, col2, g0, g1
-                if ps == 2:
-                    su, sv, sw, gu, gv = col1, col2, col0, g1, g2
-                h = gu * gv
-                ta, tb = (t0, t1) if ps == 0 else (0.0, 0.0)
+                su = col1 if ps == 2 else col0
+                sv = col2 if ps == 2 else col1
+                sw = col0 if ps == 2 else col2
+                h = g1 * g2 if ps == 2 else g0 * g1
+                ta = t0 if ps == 0 else 0.0
+                tb = t1 if ps == 0 else 0.0
                 if ps > 0:
-                    cf, sf = P[o + 21 + 2 * ps], h * P[o + 22 + 2 * ps]
+                    cf = P[o + 21 + 2 * ps]
+                    sf = h * P[o + 22 + 2 * ps]
                     for b in range(nb):
-                        c[b], s[b], e[b] = cf, sf, 0.0
+                        c[b] = cf
+                        s[b] = sf
+                        e[b] = 0.0
                 elif P[o] < 0.5:  # prismatic: no turn, a shift along the z column
-                    gm, go = g2 * mult, g2 * off + t2
+                    gm = g2 * mult
+                    go = g2 * off + t2
                     for b in range(nb):
-                        c[b], s[b], e[b] = 1.0, 0.0, x[b] * gm + go
+                        c[b] = 1.0
+                        s[b] = 0.0
+                        e[b] = x[b] * gm + go
                 elif amax * abs(mult) + abs(off) < BIG:
                     for b in range(nb):  # branch-free body: vectorized by the compiler
                         c[b], sn = _sincos(x[b] * mult + off)
-                        s[b], e[b] = h * sn, t2
+                        s[b] = h * sn
+                        e[b] = t2
                 else:
                     for b in range(nb):
                         v = x[b] * mult + off
-                        c[b], s[b], e[b] = math.cos(v), h * math.sin(v), t2
-                for r in range(3):
-                    X, Y, Z, W = T[4 * r + su], T[4 * r + sv], T[4 * r + sw], T[4 * r + 3]
+                        c[b] = math.cos(v)
+                        s[b] = h * math.sin(v)
+                        e[b] = t2
+                for r in range(0, 12, 4):
+                    X = T[r + su]
+                    Y = T[r + sv]
+                    Z = T[r + sw]
+                    W = T[r + 3]
                     for b in range(nb):
                         xx = X[b] * c[b] + Y[b] * s[b]
                         yy = Y[b] * c[b] - X[b] * s[b]
@@ -207,31 +243,45 @@ def fk_blocks(q, P, out, J):
                         Y[b] = yy
                         W[b] += xx * ta + yy * tb + Z[b] * e[b]
                 if ps == 0:  # column j of C's signed permutation Q is σ_j times column p_j
-                    slot[0], slot[1], slot[2] = col0, col1, col2
-                    sign[0], sign[1], sign[2] = g0, g1, g2
-                    p0, p1, p2 = int(P[o + 5]), int(P[o + 6]), int(P[o + 7])
-                    col0, col1, col2 = slot[p0], slot[p1], slot[p2]
-                    g0, g1, g2 = sign[p0] * P[o + 8], sign[p1] * P[o + 9], sign[p2] * P[o + 10]
+                    slot[0] = col0
+                    slot[1] = col1
+                    slot[2] = col2
+                    sign[0] = g0
+                    sign[1] = g1
+                    sign[2] = g2
+                    p0 = int(P[o + 5])
+                    p1 = int(P[o + 6])
+                    p2 = int(P[o + 7])
+                    col0 = slot[p0]
+                    col1 = slot[p1]
+                    col2 = slot[p2]
+                    g0 = sign[p0] * P[o + 8]
+                    g1 = sign[p1] * P[o + 9]
+                    g2 = sign[p2] * P[o + 10]
         for b in range(nb):
-            ob = out[n0 + b]
-            for r in range(3):
-                ob[r, 0] = g0 * T[4 * r + col0, b]
-                ob[r, 1] = g1 * T[4 * r + col1, b]
-                ob[r, 2] = g2 * T[4 * r + col2, b]
-                ob[r, 3] = T[4 * r + 3, b]
-            ob[3, 0] = 0.0
-            ob[3, 1] = 0.0
-            ob[3, 2] = 0.0
-            ob[3, 3] = 1.0
+            i = 16 * (n0 + b)
+            for r in range(0, 12, 4):
+                of[i + r] = g0 * T[r + col0, b]
+                of[i + r + 1] = g1 * T[r + col1, b]
+                of[i + r + 2] = g2 * T[r + col2, b]
+                of[i + r + 3] = T[r + 3, b]
+            of[i + 12] = 0.0
+            of[i + 13] = 0.0
+            of[i + 14] = 0.0
+            of[i + 15] = 1.0
         if want_j:  # linear columns += ω × p
             for b in range(nb):
-                Jb, ob = J[n0 + b], out[n0 + b]
-                px, py, pz = ob[0, 3], ob[1, 3], ob[2, 3]
-                for d in range(dof):
-                    wx, wy, wz = Jb[3, d], Jb[4, d], Jb[5, d]
-                    Jb[0, d] += wy * pz - wz * py
-                    Jb[1, d] += wz * px - wx * pz
-                    Jb[2, d] += wx * py - wy * px
+                i = 16 * (n0 + b)
+                px = of[i + 3]
+                py = of[i + 7]
+                pz = of[i + 11]
+                for d in range(6 * dof * (n0 + b), 6 * dof * (n0 + b) + dof):
+                    wx = jf[d + 3 * dof]
+                    wy = jf[d + 4 * dof]
+                    wz = jf[d + 5 * dof]
+                    jf[d] += wy * pz - wz * py
+                    jf[d + dof] += wz * px - wx * pz
+                    jf[d + 2 * dof] += wx * py - wy * px
 
 
 NO_J = np.empty((0, 0, 0))  # fk_blocks without Jacobians
