@@ -8,26 +8,51 @@ from collections.abc import Callable
 import numpy as np
 
 
-def median_us(fn: Callable[[], object], repeat: int = 2000) -> float:
-    """Median wall time of one call in microseconds (each call timed on its own)."""
+def median_us(fn: Callable[[], object], repeat: int = 2000, rounds: int = 5) -> float:
+    """Wall time of one call in microseconds: the median of each of ``rounds`` rounds of
+    ``repeat / rounds`` calls (each call timed on its own), and the lowest of those medians.
+
+    This machine's speed switches between two levels for a second or so at a time (a plain
+    ``np.empty((4, 4))`` takes 0.22 or 0.44 µs); rounds 0.15 s apart and the lowest round
+    median compare libraries at the same level.
+    """
     fn()
-    ts = np.empty(repeat)
-    for i in range(repeat):
-        s = time.perf_counter()
-        fn()
-        ts[i] = time.perf_counter() - s
-    return float(np.median(ts) * 1e6)
+    per = max(1, repeat // rounds)
+    ts = np.empty(per)
+    best = float("inf")
+    for k in range(rounds):
+        if k:
+            time.sleep(0.15)
+        for i in range(per):
+            s = time.perf_counter()
+            fn()
+            ts[i] = time.perf_counter() - s
+        best = min(best, float(np.median(ts)))
+    return best * 1e6
 
 
 def best_s(fn: Callable[[], object], repeat: int = 3) -> float:
-    """Best of ``repeat`` wall times in seconds (for long batched calls)."""
+    """Best of ``repeat`` wall times in seconds (for long batched calls), 0.15 s apart (see
+    :func:`median_us`)."""
     fn()
     best = float("inf")
-    for _ in range(repeat):
+    for k in range(repeat):
+        if k:
+            time.sleep(0.15)
         s = time.perf_counter()
         fn()
         best = min(best, time.perf_counter() - s)
     return best
+
+
+def write_floors(n: int, repeat: int = 3) -> tuple[float, float, np.ndarray]:
+    """Seconds to fill an existing ``(n, 4, 4)`` array, and to allocate a new one and fill it (what
+    a call without ``out=`` must pay: the first touch of every page), plus the existing array."""
+    out = np.empty((n, 4, 4))
+    out.fill(0.0)
+    fill = best_s(lambda: out.fill(1.0), repeat)
+    fresh = best_s(lambda: np.empty((n, 4, 4)).fill(1.0), repeat)
+    return fill, fresh, out
 
 
 def row(name: str, *cells: str) -> None:

@@ -14,34 +14,41 @@ import numpy as np
 from kinematics import Robot, ur
 from kinematics.ur_urdf import ros_urdf
 
-from ._timing import best_s, median_us, optional, row
+from ._timing import best_s, median_us, optional, row, write_floors
 
 
 def _compile_time() -> None:
-    """First use of the compiled kernels in a fresh process with an empty numba cache."""
+    """First use of the compiled kernels in a fresh process with an empty numba cache (best of 3
+    processes: this machine's speed switches between two levels), then from the disk cache."""
     import subprocess
     import sys
-    import time
 
     code = (
-        "import time, numpy as np; from kinematics import ur; r = ur.model('ur5e'); t = time.perf_counter(); "
-        "r.fk(np.zeros((20000, 6))); r.fk(np.zeros((10, 6))); r.fk(np.zeros(6)); r.jacobian(np.zeros((10, 6))); "
-        "r.jacobian(np.zeros(6)); print(time.perf_counter() - t)"
+        "import time, numpy as np; from kinematics import ur; r = ur.model('ur5e'); t = [time.perf_counter()]; "
+        "r.fk(np.zeros((20000, 6))); t.append(time.perf_counter()); r.fk(np.zeros(6)); t.append(time.perf_counter()); "
+        "r.fk(np.zeros((10, 6))); r.jacobian(np.zeros((10, 6))); r.jacobian(np.zeros(6)); "
+        "t.append(time.perf_counter()); "
+        "print(t[-1] - t[0], t[1] - t[0], t[2] - t[1], t[3] - t[2])"
     )
+
+    def once(env):
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
+        return [float(x) for x in out.stdout.split()] or [float("nan")] * 4
+
+    runs = []
+    for _ in range(3):
+        with tempfile.TemporaryDirectory() as d:
+            env = {**os.environ, "NUMBA_CACHE_DIR": d}
+            runs.append(once(env))
     with tempfile.TemporaryDirectory() as d:
         env = {**os.environ, "NUMBA_CACHE_DIR": d}
-        s = time.perf_counter()
-        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
-        cold = float(out.stdout.strip() or "nan")
-        warm = float(
-            subprocess.run(
-                [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300
-            ).stdout.strip()
-            or "nan"
-        )
+        once(env)
+        warm = once(env)[0]
+    cold = min(runs)
     print(
-        f"  compiled kernels, first use: {cold:.2f} s compiling, {warm:.2f} s loading from the disk cache "
-        f"({time.perf_counter() - s:.0f} s with both processes)"
+        f"  compiled kernels, first use: {cold[0]:.2f} s (numba import and the batch kernel {cold[1]:.2f} s, "
+        f"the single-configuration kernel {cold[2]:.2f} s, the Jacobian calls {cold[3]:.2f} s; "
+        f"cold runs {', '.join(f'{r[0]:.2f}' for r in runs)}); {warm:.2f} s from the disk cache"
     )
 
 
@@ -80,15 +87,24 @@ def run(quick: bool = False) -> None:
         "",
         f"{nj / j_np / 1e6:.2f}",
     )
-    out = np.empty((N, 4, 4))
-    out.fill(0.0)
-    fill = best_s(lambda: out.fill(1.0), 3)
+    fill, fresh, out = write_floors(N)
     fk_out = best_s(lambda: ours.fk(qb, out=out), 3)
     row("fill an existing (N, 4, 4) array (the write floor)", "", f"{N / fill / 1e6:.2f}")
+    row("allocate and fill a new (N, 4, 4) array", "", f"{N / fresh / 1e6:.2f}")
     print(
-        f"  framekin batched FK: {fk_np / fk_b:.1f}x its numpy path, {fill / fk_out:.2f}x the write floor "
-        f"(with out=), {floor / fk_b:.1f}x the numpy sin/cos floor"
+        f"  framekin batched FK: {fk_np / fk_b:.1f}x its numpy path, {floor / fk_b:.1f}x the numpy sin/cos floor; "
+        f"{fill / fk_out:.2f}x the write floor (fk with out=), {fresh / fk_b:.2f}x allocate-and-fill (fk without out=)"
     )
+    del out
+    if not quick:  # N = 1e7 into the caller's array: 1.28 GB of output
+        big = rng.uniform(-np.pi, np.pi, size=(10_000_000, 6))
+        fill, _, out = write_floors(len(big), 2)
+        fk_out = best_s(lambda: ours.fk(big, out=out), 2)
+        print(
+            f"  N = 10,000,000 with out=: {len(big) / fk_out / 1e6:.1f} M/s, fill {len(big) / fill / 1e6:.1f} M/s: "
+            f"{fill / fk_out:.2f}x the write floor"
+        )
+        del out, big
     _compile_time()
 
     pin = optional("pinocchio")
@@ -163,7 +179,7 @@ def run(quick: bool = False) -> None:
     print("\n  inverse kinematics (UR5)")
     row("", "per pose µs", "poses/s", "success")
     T = ours.fk(qb[:100_000])
-    a = best_s(lambda: ur.ik(ours, T), 2)
+    a = best_s(lambda: ur.ik(ours, T), 5)
     sol = ur.ik(ours, T)
     row(
         "framekin ur.ik analytic, all 8, batched",
@@ -186,7 +202,7 @@ def run(quick: bool = False) -> None:
             f"{20_000 / dt:,.0f}",
             f"{np.mean([len(g) > 0 for g in got]) * 100:.1f}%",
         )
-    n_ik = 200 if not quick else 50
+    n_ik = 500 if not quick else 50  # random reachable poses, each solved from q = 0
     Ts = ours.fk(qb[:n_ik])
     it = iter(range(10**9))
     res = [ours.ik(Ts[i]) for i in range(n_ik)]

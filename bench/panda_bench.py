@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._timing import best_s, median_us, optional, row
+from ._timing import best_s, median_us, optional, row, write_floors
 
 ARM = [f"panda_joint{i}" for i in range(1, 8)]
 
@@ -56,14 +56,16 @@ def run(quick: bool = False) -> None:
     row("", "single FK µs", "batch FK M/s")
     fk_b = best_s(lambda: robot.fk(qb), 3)
     fk_np = best_s(lambda: robot.chain().fk_numpy(qb), 3)
-    out = np.empty((N, 4, 4))
-    out.fill(0.0)
-    fill = best_s(lambda: out.fill(1.0), 3)
+    fill, fresh, out = write_floors(N)
     fk_out = best_s(lambda: robot.fk(qb, out=out), 3)
     row("framekin, compiled", f"{median_us(lambda: robot.fk(q1)):.2f}", f"{N / fk_b / 1e6:.2f}")
     row("framekin numpy path", "", f"{N / fk_np / 1e6:.2f}")
     row("fill an existing (N, 4, 4) array (the write floor)", "", f"{N / fill / 1e6:.2f}")
-    print(f"  batched FK: {fk_np / fk_b:.1f}x the numpy path, {fill / fk_out:.2f}x the write floor (out=)")
+    row("allocate and fill a new (N, 4, 4) array", "", f"{N / fresh / 1e6:.2f}")
+    print(
+        f"  batched FK: {fk_np / fk_b:.1f}x the numpy path; {fill / fk_out:.2f}x the write floor (out=), "
+        f"{fresh / fk_b:.2f}x allocate-and-fill (without out=)"
+    )
     pin = optional("pinocchio")
     if pin is not None:
         m = pin.buildModelFromUrdf(str(path))

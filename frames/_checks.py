@@ -15,6 +15,17 @@ ORTHONORMAL_TOL = 1e-9
 MAX_INPUT_BYTES = 256 * 2**20  # input files larger than this are refused before they are read
 
 
+def first_nonfinite(a: np.ndarray, chunk: int = 1 << 16) -> int:
+    """Flat index of the first NaN or infinity in ``a``, or −1. Scans in chunks, so the scratch
+    stays a few hundred KiB at any size (``np.isfinite(a).all()`` would allocate a bool per value)."""
+    flat = a.reshape(-1)
+    for s in range(0, flat.size, chunk):
+        ok = np.isfinite(flat[s : s + chunk])
+        if not ok.all():
+            return s + int(np.argmin(ok))
+    return -1
+
+
 def orthonormal_columns(a0, a1, a2, b0, b1, b2, c0, c1, c2, tol: float = ORTHONORMAL_TOL) -> bool:
     """Whether a 3×3 with columns ``(a0 a1 a2)``, ``(b0 b1 b2)``, ``(c0 c1 c2)`` is orthonormal within ``tol``.
 

@@ -119,7 +119,9 @@ def _zxz_factors(R: np.ndarray) -> np.ndarray:
 def fk_blocks(q, P, out, J):
     """``q (n, dof)`` → poses ``out (n, 4, 4)`` and, when ``J (n, 6, dof)`` is not empty, geometric
     Jacobians (gathered as in :func:`one`), in blocks of ``BLOCK`` configurations. FK and the
-    Jacobian share this one kernel, which is compiled once.
+    Jacobian share this one kernel, which is compiled once. Returns the first row of q that holds
+    NaN or infinity, or −1: the caller raises (the kernel reads every value anyway, so the boundary
+    check costs no pass of its own).
 
     Within a block, row ``4r + slot`` of the scratch ``T`` holds row r of one column of the running
     pose for every configuration. Column 3 stays in slot 3; columns 0–2 live in the slots
@@ -143,6 +145,7 @@ def fk_blocks(q, P, out, J):
     qt = np.empty((dof, BLOCK))
     slot = np.empty(3, np.int64)
     sign = np.empty(3)
+    bad = -1
     for n0 in range(0, n, BLOCK):
         nb = min(n, n0 + BLOCK) - n0
         for r in range(12):
@@ -153,12 +156,19 @@ def fk_blocks(q, P, out, J):
         if want_j:
             J[n0 : n0 + nb] = 0.0
         amax = 0.0  # one range check per block for the polynomial sine
+        nan = 0.0  # stays 0 unless q holds NaN or infinity (x − x is NaN then)
         for b in range(nb):
             for i in range(dof):
                 x = q[n0 + b, i]
                 qt[i, b] = x  # column form: the angle loops below read contiguous memory
+                nan += x - x
                 x = abs(x)
                 amax = x if x > amax else amax
+        if nan != 0.0 and bad < 0:
+            for b in range(nb):
+                for i in range(dof):
+                    if bad < 0 and not math.isfinite(q[n0 + b, i]):
+                        bad = n0 + b
         col0 = 0
         col1 = 1
         col2 = 2
@@ -282,6 +292,7 @@ def fk_blocks(q, P, out, J):
                     jf[d] += wy * pz - wz * py
                     jf[d + dof] += wz * px - wx * pz
                     jf[d + 2 * dof] += wx * py - wy * px
+    return bad
 
 
 NO_J = np.empty((0, 0, 0))  # fk_blocks without Jacobians
@@ -289,11 +300,12 @@ NO_J1 = np.empty((0, 0))  # one without a Jacobian
 
 
 def fk_blocks_parallel(q, P, out, J):
-    """:func:`fk_blocks` on slices of the batch, one per thread."""
+    """:func:`fk_blocks` on slices of the batch, one per thread; the first bad row, or −1."""
     if J.shape[0]:
-        split_run(fk_blocks, len(q), lambda s, e: (q[s:e], P, out[s:e], J[s:e]), BLOCK)
+        found = split_run(fk_blocks, len(q), lambda s, e: (q[s:e], P, out[s:e], J[s:e]), BLOCK)
     else:
-        split_run(fk_blocks, len(q), lambda s, e: (q[s:e], P, out[s:e], J), BLOCK)
+        found = split_run(fk_blocks, len(q), lambda s, e: (q[s:e], P, out[s:e], J), BLOCK)
+    return min((s + r for s, r in found if r >= 0), default=-1)
 
 
 @njit(cache=True)

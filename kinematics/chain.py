@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from frames._backend import use_numba
+from frames._checks import first_nonfinite
 from frames.transforms import align_z, rigid_inverse
 
 from .joints import Prismatic, Revolute
@@ -203,34 +204,46 @@ class Chain:
             P = self._packed = _kernels().pack(self)
         return P
 
-    def fk_compiled(self, q: np.ndarray, out: np.ndarray) -> np.ndarray:
-        """:meth:`fk` through the compiled kernel (serial below ``PARALLEL`` configurations)."""
+    def fk_compiled(self, q: np.ndarray, out: np.ndarray) -> int:
+        """:meth:`fk` into ``out`` through the compiled kernel (serial below ``PARALLEL``
+        configurations); returns the first row of ``q`` that holds NaN or infinity, or −1."""
         k = _kernels()
         q = np.ascontiguousarray(q)
-        (k.fk_blocks_parallel if len(q) >= k.PARALLEL else k.fk_blocks)(q, self.packed, out, k.NO_J)
-        return out
+        return (k.fk_blocks_parallel if len(q) >= k.PARALLEL else k.fk_blocks)(q, self.packed, out, k.NO_J)
 
-    def jacobian_compiled(self, q: np.ndarray, out: np.ndarray, pose_out: np.ndarray | None = None) -> np.ndarray:
-        """:meth:`jacobian` through the compiled kernel (blocks whose joint axes stay in cache)."""
+    def jacobian_compiled(self, q: np.ndarray, out: np.ndarray, pose_out: np.ndarray | None = None) -> int:
+        """:meth:`jacobian` into ``out`` through the compiled kernel; returns the first row of ``q``
+        that holds NaN or infinity, or −1."""
         k = _kernels()
         q = np.ascontiguousarray(q)
         n = len(q)
         run = k.fk_blocks_parallel if n >= k.PARALLEL else k.fk_blocks
         if pose_out is not None:
-            run(q, self.packed, pose_out, out)
-            return out
+            return run(q, self.packed, pose_out, out)
         T = np.empty((min(n, JCHUNK), 4, 4))  # the poses are scratch here: a chunk's worth, reused
         for s in range(0, n, JCHUNK):
             e = min(n, s + JCHUNK)
-            run(q[s:e], self.packed, T[: e - s], out[s:e])
-        return out
+            bad = run(q[s:e], self.packed, T[: e - s], out[s:e])
+            if bad >= 0:
+                return s + bad
+        return -1
 
     def fk(self, q: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-        """Batched forward kinematics: ``q (n, dof)`` → ``(n, 4, 4)``, chunked."""
-        n = q.shape[0]
+        """Batched forward kinematics: ``q (n, dof)`` → ``(n, 4, 4)`` (NaN in, NaN out)."""
+        return self.fk_checked(q, out)[0]
+
+    def fk_checked(self, q: np.ndarray, out: np.ndarray | None = None) -> tuple[np.ndarray, int]:
+        """:meth:`fk`, and the first row of ``q`` that holds NaN or infinity (−1: none). The compiled
+        kernel finds it while it reads q; the numpy path scans q first and then skips the work.
+        When there is one, the poses are not to be used (with ``out=``, some rows are written)."""
         if use_numba():
-            return self.fk_compiled(q, np.empty((n, 4, 4)) if out is None else out)
-        return self.fk_numpy(q, out)
+            if out is None:
+                out = np.empty((q.shape[0], 4, 4))
+            return out, self.fk_compiled(q, out)
+        bad = first_nonfinite(q) // max(1, self.dof)
+        if bad >= 0:
+            return (np.empty((q.shape[0], 4, 4)) if out is None else out), bad
+        return self.fk_numpy(q, out), -1
 
     def fk_numpy(self, q: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """:meth:`fk` on the numpy path (the fallback, and the check of the kernels)."""
@@ -276,9 +289,20 @@ class Chain:
 
     def jacobian(self, q: np.ndarray, out: np.ndarray | None = None, pose_out: np.ndarray | None = None):
         """Geometric Jacobian ``(n, 6, dof)`` (linear rows first) in the chain's first frame."""
+        return self.jacobian_checked(q, out, pose_out)[0]
+
+    def jacobian_checked(
+        self, q: np.ndarray, out: np.ndarray | None = None, pose_out: np.ndarray | None = None
+    ) -> tuple[np.ndarray, int]:
+        """:meth:`jacobian`, and the first row of ``q`` that holds NaN or infinity (−1: none)."""
         if use_numba():
-            return self.jacobian_compiled(q, np.empty((len(q), 6, self.dof)) if out is None else out, pose_out)
-        return self.jacobian_numpy(q, out, pose_out)
+            if out is None:
+                out = np.empty((len(q), 6, self.dof))
+            return out, self.jacobian_compiled(q, out, pose_out)
+        bad = first_nonfinite(q) // max(1, self.dof)
+        if bad >= 0:
+            return (np.empty((len(q), 6, self.dof)) if out is None else out), bad
+        return self.jacobian_numpy(q, out, pose_out), -1
 
     def jacobian_numpy(self, q: np.ndarray, out: np.ndarray | None = None, pose_out: np.ndarray | None = None):
         """:meth:`jacobian` on the numpy path."""

@@ -14,7 +14,7 @@ import numpy as np
 
 from frames import FrameTree
 from frames._backend import use_numba
-from frames._checks import as_float_array
+from frames._checks import as_float_array, first_nonfinite
 from frames.errors import UnknownFrameError
 
 from .chain import Chain, _kernels, chain_items
@@ -163,21 +163,34 @@ class Robot:
                 self._packed_tool = ch.packed
         return ch
 
-    def check_q(self, q) -> np.ndarray:
-        """``q`` as float64 ``(..., dof)``; wrong shape or NaN raise :class:`JointValueError`."""
+    def check_q(self, q, finite: bool = True) -> np.ndarray:
+        """``q`` as float64 ``(..., dof)``; wrong shape or NaN raise :class:`JointValueError`.
+
+        ``finite=False`` leaves the NaN check to the caller (the compiled kernels report the
+        first bad row while they read q: see :meth:`_raise_nonfinite`).
+        """
         a = as_float_array(q, f"robot {self.name!r}: joint values", JointValueError)
         if a.ndim == 0 or a.shape[-1] != self.dof:
             raise JointValueError(
                 f"robot {self.name!r}: q has shape {a.shape}, expected (..., {self.dof}) "
                 f"in the order {self.joint_names}"
             )
-        if a.ndim == 1:
-            if not math.isfinite(math.fsum(a.tolist())):
-                raise JointValueError(f"robot {self.name!r}: q = {a.tolist()} contains NaN or infinity")
-        elif not np.isfinite(a).all():
-            bad = np.argwhere(~np.isfinite(a))[0]
-            raise JointValueError(f"robot {self.name!r}: q contains NaN or infinity (first at index {tuple(bad)})")
+        if finite:
+            self._raise_nonfinite(a, first_nonfinite(a) // max(1, self.dof))
         return a
+
+    def _raise_nonfinite(self, q: np.ndarray, row: int) -> None:
+        """Raise :class:`JointValueError` for the first NaN or infinity of ``q`` in flat row ``row``
+        (nothing when ``row`` is −1)."""
+        if row < 0:
+            return
+        if q.ndim == 1:
+            raise JointValueError(f"robot {self.name!r}: q = {q.tolist()} contains NaN or infinity")
+        flat = q.reshape(-1, self.dof)
+        at = np.unravel_index(row * self.dof + int(np.argmin(np.isfinite(flat[row]))), q.shape)
+        raise JointValueError(
+            f"robot {self.name!r}: q contains NaN or infinity (first at index {tuple(int(i) for i in at)})"
+        )
 
     def sampling_limits(self) -> tuple[np.ndarray, np.ndarray]:
         """Lower and upper bounds to sample joints from: the limits, ±π for continuous joints."""
@@ -194,7 +207,9 @@ class Robot:
         """Pose of ``frame`` (default: the tool) in ``base`` (default: the robot's base).
 
         ``q (..., dof)`` gives ``(..., 4, 4)``. Values outside the limits are
-        evaluated as given (nothing is clipped; see :meth:`within_limits`).
+        evaluated as given (nothing is clipped; see :meth:`within_limits`). NaN or infinity in q
+        raises :class:`JointValueError` naming its first place; with ``out=``, some rows of
+        ``out`` may have been written by then.
         """
         if type(q) is np.ndarray and q.dtype is _F64 and q.shape == self._q_shape and out is None:
             # the latency path: one kernel call, which checks finiteness itself
@@ -210,8 +225,9 @@ class Robot:
                 if _FK_ONE[0](q, P, T, _FK_ONE[1]):
                     return T
         ch = self.chain(frame, base)
-        q = self.check_q(q)
+        q = self.check_q(q, finite=False)
         if q.ndim == 1 and out is None:
+            self._raise_nonfinite(q, first_nonfinite(q))
             return ch.fk_single(q)
         lead = q.shape[:-1]
         flat = q.reshape(math.prod(lead), self.dof)  # not -1: a 0-dof robot has size 0
@@ -221,9 +237,11 @@ class Robot:
                     f"robot {self.name!r}: out must be a C-contiguous float64 array of shape "
                     f"{lead + (4, 4)}, got {out.dtype} {out.shape}"
                 )
-            ch.fk(flat, out.reshape(-1, 4, 4))
+            self._raise_nonfinite(q, ch.fk_checked(flat, out.reshape(-1, 4, 4))[1])
             return out
-        return ch.fk(flat).reshape(lead + (4, 4))
+        T, bad = ch.fk_checked(flat)
+        self._raise_nonfinite(q, bad)
+        return T.reshape(lead + (4, 4))
 
     def fk_all(self, q, frames: Sequence[str] | None = None) -> dict[str, np.ndarray]:
         """Poses in the base of every frame (or of ``frames``): name → ``(..., 4, 4)``."""
@@ -250,7 +268,7 @@ class Robot:
             J, T = np.empty((6, self.dof)), np.empty((4, 4))
             if _kernels().one(q, P, T, J):
                 return J
-        q = self.check_q(q)
+        q = self.check_q(q, finite=False)
         lead = q.shape[:-1]
         flat = q.reshape(math.prod(lead), self.dof)  # not -1: a 0-dof robot has size 0
         if out is not None:
@@ -259,9 +277,11 @@ class Robot:
                     f"robot {self.name!r}: out must be a C-contiguous float64 array of shape "
                     f"{lead + (6, self.dof)}, got {out.dtype} {out.shape}"
                 )
-            self.chain(frame, base).jacobian(flat, out.reshape(-1, 6, self.dof))
+            self._raise_nonfinite(q, self.chain(frame, base).jacobian_checked(flat, out.reshape(-1, 6, self.dof))[1])
             return out
-        return self.chain(frame, base).jacobian(flat).reshape(lead + (6, self.dof))
+        J, bad = self.chain(frame, base).jacobian_checked(flat)
+        self._raise_nonfinite(q, bad)
+        return J.reshape(lead + (6, self.dof))
 
     def lookup(self, target: str, source: str, q) -> np.ndarray:
         """``T_target_source`` at joint values ``q`` (a compiled chain between any two frames)."""

@@ -109,12 +109,14 @@ def test_compiled_lm_solves_and_agrees_with_the_numpy_loop(make, rng, monkeypatc
 
 
 def test_calls_allocate_their_output_and_a_few_mib_only(rng):
+    """At N = 1e6 a bool per joint value (np.isfinite(q)) would be 6 MB: the check must not make one."""
     import tracemalloc
 
     r = ur.model("ur5e")
-    q = rng.uniform(-3, 3, (200_000, 6))
-    r.fk(q[:20]), r.jacobian(q[:20]), r.fk(q), r.jacobian(q)  # kernels loaded before measuring
-    for f, out_bytes in ((lambda: r.fk(q), 200_000 * 16 * 8), (lambda: r.jacobian(q), 200_000 * 36 * 8)):
+    n = 1_000_000
+    q = rng.uniform(-3, 3, (n, 6))
+    r.fk(q[:20]), r.jacobian(q[:20]), r.fk(q[:20_000]), r.jacobian(q[:20_000])  # kernels loaded first
+    for f, out_bytes in ((lambda: r.fk(q), n * 16 * 8), (lambda: r.jacobian(q), n * 36 * 8)):
         tracemalloc.start()
         x = f()
         peak = tracemalloc.get_traced_memory()[1]
@@ -193,3 +195,32 @@ def test_compiled_equals_numpy_for_any_constant_rotation(angle, rng):
     np.testing.assert_allclose(ch.jacobian(q), ch.jacobian_numpy(q), atol=tol)
     for qi in q[:5]:
         np.testing.assert_allclose(ch.fk_single(qi), ch.fk_single_numpy(qi), atol=tol)
+
+
+@pytest.mark.parametrize("backend", ["compiled", "numpy"])
+@pytest.mark.parametrize("n", [300, PARALLEL + 700])
+def test_nan_in_a_batch_names_its_first_place(backend, n, rng, monkeypatch):
+    """The compiled kernels find NaN and infinity while they read q (no pass of their own); both
+    backends name the first bad place, for FK and the Jacobian, with and without out=."""
+    import kinematics.chain as chain_mod
+    from kinematics import JointValueError
+
+    if backend == "numpy":
+        monkeypatch.setattr(chain_mod, "use_numba", lambda: False)
+    r = ur.model("ur5e")
+    q = rng.uniform(-3, 3, (2, n // 2, 6))
+    q[1, n // 2 - 3, 4] = np.inf
+    q[1, n // 2 - 1, 0] = np.nan
+    where = f"first at index \\(1, {n // 2 - 3}, 4\\)"
+    with pytest.raises(JointValueError, match=where):
+        r.fk(q)
+    with pytest.raises(JointValueError, match=where):
+        r.fk(q, out=np.empty(q.shape[:-1] + (4, 4)))
+    with pytest.raises(JointValueError, match=where):
+        r.jacobian(q)
+    with pytest.raises(JointValueError, match=where):
+        r.jacobian(q, out=np.empty(q.shape[:-1] + (6, 6)))
+    with pytest.raises(JointValueError, match=r"q = \[.*inf.*\] contains NaN or infinity"):
+        r.fk(q[1, n // 2 - 3])
+    q[1, n // 2 - 3, 4] = q[1, n // 2 - 1, 0] = 0.5
+    np.testing.assert_allclose(r.fk(q)[1, -1], reference_fk("ur5e", q[1, -1]), atol=1e-12)
