@@ -30,6 +30,7 @@ from .errors import (
     UnknownJointError,
 )
 from .transforms import _apply_unchecked, rigid_inverse
+from .tree_io import TreePersistence
 
 __all__ = ["FrameTree", "JointLike"]
 
@@ -108,7 +109,7 @@ def _pose_from_axes(name: str, origin, axes) -> np.ndarray:
     return _check_pose(T, name)
 
 
-class FrameTree(TreeCaches):
+class FrameTree(TreeCaches, TreePersistence):
     """A tree of named frames rooted at ``root``.
 
     Parameters
@@ -494,42 +495,3 @@ class FrameTree(TreeCaches):
         """Map points ``(..., 3)`` given in ``source`` into ``target`` coordinates."""
         p = as_array(points, (3,), f"points in frame {source!r}")
         return _apply_unchecked(self.lookup(target, source, joints), p)
-
-    # -------------------------------------------------------------- persistence
-    def to_dict(self) -> dict:
-        """A JSON-ready description (frame order, poses, joints, stored joint values)."""
-        from .tree_io import tree_to_dict
-
-        with self._lock:
-            return tree_to_dict(self)
-
-    @classmethod
-    def from_dict(cls, d: Mapping) -> FrameTree:
-        """Rebuild a tree from :meth:`to_dict` output; all-or-nothing."""
-        from .tree_io import tree_from_dict
-
-        return tree_from_dict(cls, d)
-
-    def save(self, path) -> None:
-        """Write JSON atomically (temporary file, then rename)."""
-        from .tree_io import save_json
-
-        save_json(self.to_dict(), path)
-
-    @classmethod
-    def load(cls, path) -> FrameTree:
-        """Read a tree written by :meth:`save`; a corrupt file raises FrameFileError."""
-        from .tree_io import load_json
-
-        return cls.from_dict(load_json(path))
-
-    def to_dot(self) -> str:
-        """Graphviz text: one node a frame, one edge parent → child, labelled with its joint."""
-        from .tree_io import tree_to_dot
-
-        with self._lock:
-            return tree_to_dot(self)
-
-    def copy(self) -> FrameTree:
-        """An independent copy (joint objects are shared; they are immutable)."""
-        return type(self).from_dict(self.to_dict())

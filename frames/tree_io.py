@@ -16,7 +16,7 @@ import os
 import re
 import tempfile
 from collections.abc import Callable, Mapping
-from typing import Any
+from typing import Any, TypeVar
 
 from ._checks import read_text
 from .errors import FrameError, FrameFileError
@@ -306,3 +306,40 @@ def tree_to_dot(tree: Any) -> str:
         lines.append(f"  {json.dumps(parent)} -> {json.dumps(name)}{label};")
     lines.append("}")
     return "\n".join(lines) + "\n"
+
+
+_Tree = TypeVar("_Tree", bound="TreePersistence")
+
+
+class TreePersistence:
+    """The persistence half of :class:`~frames.FrameTree` (a mixin: the tree holds the lock)."""
+
+    _lock: Any
+
+    def to_dict(self) -> dict:
+        """A JSON-ready description (frame order, poses, joints, stored joint values)."""
+        with self._lock:
+            return tree_to_dict(self)
+
+    @classmethod
+    def from_dict(cls: type[_Tree], d: Mapping) -> _Tree:
+        """Rebuild a tree from :meth:`to_dict` output; all-or-nothing."""
+        return tree_from_dict(cls, d)
+
+    def save(self, path) -> None:
+        """Write JSON atomically (temporary file, then rename)."""
+        save_json(self.to_dict(), path)
+
+    @classmethod
+    def load(cls: type[_Tree], path) -> _Tree:
+        """Read a tree written by :meth:`save`; a corrupt file raises FrameFileError."""
+        return cls.from_dict(load_json(path))
+
+    def to_dot(self) -> str:
+        """Graphviz text: one node a frame, one edge parent → child, labelled with its joint."""
+        with self._lock:
+            return tree_to_dot(self)
+
+    def copy(self: _Tree) -> _Tree:
+        """An independent copy (joint objects are shared; they are immutable)."""
+        return type(self).from_dict(self.to_dict())
