@@ -11,7 +11,7 @@ $(VENV)/.installed: pyproject.toml | $(BIN)/python
 	$(BIN)/pip install -q -e ".[all,test,dev,docs]"
 	touch $@
 
-.PHONY: demo test check docs bench install
+.PHONY: demo test check docs bench install clean-numba
 install: $(VENV)/.installed
 
 demo: $(VENV)/.installed
@@ -33,3 +33,8 @@ docs: $(VENV)/.installed
 bench: $(VENV)/.installed
 	$(BIN)/pip install -q -e ".[bench]"
 	$(BIN)/python -m bench
+
+# numba drops a cached kernel when its own file changes, not when a kernel it calls from another
+# file does: after editing one kernel module in a checkout, clear them all.
+clean-numba:
+	find frames kinematics -name '*.nbi' -delete -o -name '*.nbc' -delete
