@@ -109,19 +109,27 @@ def test_compiled_lm_solves_and_agrees_with_the_numpy_loop(make, rng, monkeypatc
 
 
 def test_calls_allocate_their_output_and_a_few_mib_only(rng):
-    """At N = 1e6 a bool per joint value (np.isfinite(q)) would be 6 MB: the check must not make one."""
+    """At N = 1e6 a bool per joint value (np.isfinite(q)) would be 6 MB: the check must not make one.
+    With out=, a call allocates next to nothing; without, its output and next to nothing."""
     import tracemalloc
 
     r = ur.model("ur5e")
     n = 1_000_000
     q = rng.uniform(-3, 3, (n, 6))
+    T, J = np.empty((n, 4, 4)), np.empty((n, 6, 6))
     r.fk(q[:20]), r.jacobian(q[:20]), r.fk(q[:20_000]), r.jacobian(q[:20_000])  # kernels loaded first
-    for f, out_bytes in ((lambda: r.fk(q), n * 16 * 8), (lambda: r.jacobian(q), n * 36 * 8)):
+    calls = (
+        (lambda: r.fk(q), T.nbytes),
+        (lambda: r.jacobian(q), J.nbytes),
+        (lambda: r.fk(q, out=T), 0),
+        (lambda: r.jacobian(q, out=J), 0),
+    )
+    for f, out_bytes in calls:
         tracemalloc.start()
-        x = f()
+        f()
         peak = tracemalloc.get_traced_memory()[1]
         tracemalloc.stop()
-        assert x.nbytes == out_bytes and peak < out_bytes + 4 * 2**20
+        assert peak < out_bytes + 4 * 2**20, (out_bytes, peak)
 
 
 def test_latency_paths_work_in_any_order(rng):
