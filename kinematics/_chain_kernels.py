@@ -341,10 +341,7 @@ def one(q, P, T, J):
                 J[3, idx] += mult * zx
                 J[4, idx] += mult * zy
                 J[5, idx] += mult * zz
-            if abs(v) < BIG:
-                c, s = _sincos(v)
-            else:
-                c, s = math.cos(v), math.sin(v)
+            c, s = math.cos(v), math.sin(v)  # one angle: the library's, as fast here as the polynomial
             for r in range(3):
                 x, y = T[r, 0], T[r, 1]
                 T[r, 0], T[r, 1] = x * c + y * s, y * c - x * s
