@@ -229,8 +229,14 @@ class Chain:
         return -1
 
     def fk(self, q: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-        """Batched forward kinematics: ``q (n, dof)`` → ``(n, 4, 4)`` (NaN in, NaN out)."""
-        return self.fk_checked(q, out)[0]
+        """Batched forward kinematics: ``q (n, dof)`` → ``(n, 4, 4)`` (NaN in, NaN out: the checks
+        are the caller's, see :meth:`fk_checked`)."""
+        if use_numba():
+            if out is None:
+                out = np.empty((q.shape[0], 4, 4))
+            self.fk_compiled(q, out)
+            return out
+        return self.fk_numpy(q, out)
 
     def fk_checked(self, q: np.ndarray, out: np.ndarray | None = None) -> tuple[np.ndarray, int]:
         """:meth:`fk`, and the first row of ``q`` that holds NaN or infinity (−1: none). The compiled
@@ -288,8 +294,14 @@ class Chain:
         return dp, 2.0 * np.arcsin(np.minimum(dr / np.sqrt(8.0), 1.0))
 
     def jacobian(self, q: np.ndarray, out: np.ndarray | None = None, pose_out: np.ndarray | None = None):
-        """Geometric Jacobian ``(n, 6, dof)`` (linear rows first) in the chain's first frame."""
-        return self.jacobian_checked(q, out, pose_out)[0]
+        """Geometric Jacobian ``(n, 6, dof)`` (linear rows first) in the chain's first frame (NaN in,
+        NaN out; see :meth:`jacobian_checked`)."""
+        if use_numba():
+            if out is None:
+                out = np.empty((len(q), 6, self.dof))
+            self.jacobian_compiled(q, out, pose_out)
+            return out
+        return self.jacobian_numpy(q, out, pose_out)
 
     def jacobian_checked(
         self, q: np.ndarray, out: np.ndarray | None = None, pose_out: np.ndarray | None = None

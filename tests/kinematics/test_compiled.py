@@ -232,3 +232,20 @@ def test_nan_in_a_batch_names_its_first_place(backend, n, rng, monkeypatch):
         r.fk(q[1, n // 2 - 3])
     q[1, n // 2 - 3, 4] = q[1, n // 2 - 1, 0] = 0.5
     np.testing.assert_allclose(r.fk(q)[1, -1], reference_fk("ur5e", q[1, -1]), atol=1e-12)
+
+
+@pytest.mark.parametrize("backend", ["compiled", "numpy"])
+def test_a_chain_gives_nan_for_nan(backend, rng, monkeypatch):
+    """Below the robot's boundary check, a chain evaluates what it is given: NaN rows come out NaN
+    (never uninitialised memory) and the other rows are right."""
+    import kinematics.chain as chain_mod
+
+    if backend == "numpy":
+        monkeypatch.setattr(chain_mod, "use_numba", lambda: False)
+    ch = ur.model("ur5e").chain()
+    q = rng.uniform(-3, 3, (600, 6))
+    q[5, 2] = np.nan
+    T, J = ch.fk(q), ch.jacobian(q)
+    assert np.isnan(T[5, :3]).any() and np.isnan(J[5]).any()
+    keep = np.arange(600) != 5
+    np.testing.assert_allclose(T[keep][:3], [reference_fk("ur5e", x) for x in q[keep][:3]], atol=1e-12)
