@@ -15,14 +15,15 @@ ORTHONORMAL_TOL = 1e-9
 MAX_INPUT_BYTES = 256 * 2**20  # input files larger than this are refused before they are read
 
 
-def first_nonfinite(a: np.ndarray, chunk: int = 1 << 16) -> int:
-    """Flat index of the first NaN or infinity in ``a``, or −1. Scans in chunks, so the scratch
-    stays a few hundred KiB at any size (``np.isfinite(a).all()`` would allocate a bool per value)."""
+def first_nonfinite_row(a: np.ndarray, chunk: int = 1 << 16) -> int:
+    """Index of the first row (along the last axis, leading axes flattened) of ``a`` that holds
+    NaN or infinity, or −1. Scans in chunks, so the scratch stays a few hundred KiB at any size
+    (``np.isfinite(a).all()`` would allocate a bool per value)."""
     flat = a.reshape(-1)
     for s in range(0, flat.size, chunk):
         ok = np.isfinite(flat[s : s + chunk])
         if not ok.all():
-            return s + int(np.argmin(ok))
+            return (s + int(np.argmin(ok))) // a.shape[-1]
     return -1
 
 

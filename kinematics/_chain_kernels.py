@@ -83,8 +83,9 @@ def _signed_permutation(R: np.ndarray):
 
 def pack(ch) -> np.ndarray:
     """One float array: ``m``, ``REC``, C0's top 3×4, then per joint k a record of REC floats:
-    revolute, index, mult, offset, is-signed-permutation, p (3), σ (3), translation of C_{k+1} (3),
-    its rotation (9, row-major) and, when that is no signed permutation, its :func:`_zxz_factors` (6)."""
+    revolute, index, mult, offset, whether C_{k+1}'s rotation R is ``Q`` alone, ``Q`` as p (3) and
+    σ (3), C_{k+1}'s translation (3), R (9, row-major, for :func:`one`) and, when ``R = Q·R'`` with
+    ``R' ≠ I``, the :func:`_zxz_factors` of ``R'`` (6)."""
     m = len(ch.revolute)
     P = np.zeros(_HEAD + REC * m)
     P[0], P[1] = m, REC
@@ -104,7 +105,7 @@ def pack(ch) -> np.ndarray:
             P[o + 4] = 1.0
         P[o + 5 : o + 8], P[o + 8 : o + 11] = perm
         P[o + 11 : o + 14] = C[:3, 3]
-        P[o + 14 : o + 23] = C[:3, :3].reshape(-1)
+        P[o + 14 : o + 23] = R.reshape(-1)
     return P
 
 
@@ -301,10 +302,7 @@ NO_J1 = np.empty((0, 0))  # one without a Jacobian
 
 def fk_blocks_parallel(q, P, out, J):
     """:func:`fk_blocks` on slices of the batch, one per thread; the first bad row, or −1."""
-    if J.shape[0]:
-        found = split_run(fk_blocks, len(q), lambda s, e: (q[s:e], P, out[s:e], J[s:e]), BLOCK)
-    else:
-        found = split_run(fk_blocks, len(q), lambda s, e: (q[s:e], P, out[s:e], J), BLOCK)
+    found = split_run(fk_blocks, len(q), lambda s, e: (q[s:e], P, out[s:e], J[s:e]), BLOCK)  # NO_J[s:e] is empty
     return min((s + r for s, r in found if r >= 0), default=-1)
 
 

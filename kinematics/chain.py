@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from frames._backend import use_numba
-from frames._checks import first_nonfinite
+from frames._checks import first_nonfinite_row
 from frames.transforms import align_z, rigid_inverse
 
 from .joints import Prismatic, Revolute
@@ -246,7 +246,7 @@ class Chain:
             if out is None:
                 out = np.empty((q.shape[0], 4, 4))
             return out, self.fk_compiled(q, out)
-        bad = first_nonfinite(q) // max(1, self.dof)
+        bad = first_nonfinite_row(q)
         if bad >= 0:
             return (np.empty((q.shape[0], 4, 4)) if out is None else out), bad
         return self.fk_numpy(q, out), -1
@@ -311,7 +311,7 @@ class Chain:
             if out is None:
                 out = np.empty((len(q), 6, self.dof))
             return out, self.jacobian_compiled(q, out, pose_out)
-        bad = first_nonfinite(q) // max(1, self.dof)
+        bad = first_nonfinite_row(q)
         if bad >= 0:
             return (np.empty((len(q), 6, self.dof)) if out is None else out), bad
         return self.jacobian_numpy(q, out, pose_out), -1

@@ -14,7 +14,7 @@ import numpy as np
 
 from frames import FrameTree
 from frames._backend import use_numba
-from frames._checks import as_float_array, first_nonfinite
+from frames._checks import as_float_array, first_nonfinite_row
 from frames.errors import UnknownFrameError
 
 from .chain import Chain, _kernels, chain_items
@@ -176,7 +176,7 @@ class Robot:
                 f"in the order {self.joint_names}"
             )
         if finite:
-            self._raise_nonfinite(a, first_nonfinite(a) // max(1, self.dof))
+            self._raise_nonfinite(a, first_nonfinite_row(a))
         return a
 
     def _raise_nonfinite(self, q: np.ndarray, row: int) -> None:
@@ -227,7 +227,7 @@ class Robot:
         ch = self.chain(frame, base)
         q = self.check_q(q, finite=False)
         if q.ndim == 1 and out is None:
-            self._raise_nonfinite(q, first_nonfinite(q))
+            self._raise_nonfinite(q, first_nonfinite_row(q))
             return ch.fk_single(q)
         lead = q.shape[:-1]
         flat = q.reshape(math.prod(lead), self.dof)  # not -1: a 0-dof robot has size 0
