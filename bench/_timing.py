@@ -45,14 +45,15 @@ def best_s(fn: Callable[[], object], repeat: int = 3) -> float:
     return best
 
 
-def write_floors(n: int, repeat: int = 3) -> tuple[float, float, np.ndarray]:
-    """Seconds to fill an existing ``(n, 4, 4)`` array, and to allocate a new one and fill it (what
-    a call without ``out=`` must pay: the first touch of every page), plus the existing array."""
+def write_floors(n: int, repeat: int = 3, fresh: bool = True) -> tuple[float, float, np.ndarray]:
+    """Seconds to fill an existing ``(n, 4, 4)`` array and, with ``fresh``, to allocate a new one and
+    fill it (what a call without ``out=`` must pay: the first touch of every page; NaN otherwise),
+    plus the existing array."""
     out = np.empty((n, 4, 4))
     out.fill(0.0)
     fill = best_s(lambda: out.fill(1.0), repeat)
-    fresh = best_s(lambda: np.empty((n, 4, 4)).fill(1.0), repeat)
-    return fill, fresh, out
+    new = best_s(lambda: np.empty((n, 4, 4)).fill(1.0), repeat) if fresh else float("nan")
+    return fill, new, out
 
 
 def row(name: str, *cells: str) -> None:

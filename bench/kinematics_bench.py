@@ -98,7 +98,7 @@ def run(quick: bool = False) -> None:
     del out
     if not quick:  # N = 1e7 into the caller's array: 1.28 GB of output
         big = rng.uniform(-np.pi, np.pi, size=(10_000_000, 6))
-        fill, _, out = write_floors(len(big), 2)
+        fill, _, out = write_floors(len(big), 2, fresh=False)
         fk_out = best_s(lambda: ours.fk(big, out=out), 2)
         print(
             f"  N = 10,000,000 with out=: {len(big) / fk_out / 1e6:.1f} M/s, fill {len(big) / fill / 1e6:.1f} M/s: "
