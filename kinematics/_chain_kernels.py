@@ -37,12 +37,12 @@ BIG = 1e5  # beyond this the reduction above loses digits: such angles take math
 
 @njit(cache=True, inline="always")
 def _sincos(x):
-    k = math.floor(x * _2_PI + 0.5)
+    k = np.floor(x * _2_PI + 0.5)  # np.floor stays a float: math.floor's int has no SIMD form on AVX2
     r = ((x - k * _P1) - k * _P2) - k * _P3
     z = r * r
     sn = r + r * z * (_S1 + z * (_S2 + z * (_S3 + z * (_S4 + z * (_S5 + z * _S6)))))
     cs = 1.0 - 0.5 * z + z * z * (_C1 + z * (_C2 + z * (_C3 + z * (_C4 + z * (_C5 + z * _C6)))))
-    q = k - 4.0 * math.floor(k * 0.25)  # the quadrant, 0..3
+    q = k - 4.0 * np.floor(k * 0.25)  # the quadrant, 0..3
     odd = q == 1.0 or q == 3.0
     s = cs if odd else sn
     c = sn if odd else cs
@@ -116,7 +116,7 @@ def _zxz_factors(R: np.ndarray) -> np.ndarray:
     return np.array([-R[1, 2] / sb, R[0, 2] / sb, R[2, 2], sb, R[2, 1] / sb, R[2, 0] / sb])
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, fastmath={"contract"})
 def fk_blocks(q, P, out, J):
     """``q (n, dof)`` → poses ``out (n, 4, 4)`` and, when ``J (n, 6, dof)`` is not empty, geometric
     Jacobians (gathered as in :func:`one`), in blocks of ``BLOCK`` configurations. FK and the
