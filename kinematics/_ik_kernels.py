@@ -178,6 +178,32 @@ def lm_runs(P, dof, targets, q, lo, hi, tol2p, tol2r, max_iter, lam0, factor, re
 
 
 @njit(cache=True)
+def lm_solve_one(P, dof, target, q0, lim, q, tol2p, tol2r, max_iter, lam0, factor, respect):
+    """The latency path of one target in one call: the start, one run, the errors of the answer.
+
+    The start is ``q0``, or when ``q0`` is empty the middle of ``lim (dof, 2)`` (0 for a joint
+    with an infinite limit), moved onto the limits when ``respect`` (as :func:`kinematics.ik.solve`
+    does in numpy). ``q`` receives the answer. Returns (cost, converged, steps, position error,
+    rotation error); the errors are those of ``q``'s pose, as :func:`errors` gives them.
+    """
+    lo, hi = np.empty(dof), np.empty(dof)
+    for i in range(dof):
+        lo[i], hi[i] = lim[i, 0], lim[i, 1]
+        if q0.shape[0] > 0:
+            v = q0[i]
+        elif math.isfinite(lo[i]) and math.isfinite(hi[i]):
+            v = 0.5 * (lo[i] + hi[i])
+        else:
+            v = 0.0
+        q[i] = min(max(v, lo[i]), hi[i]) if respect else v
+    cost, ok, steps = _run(P, dof, target, q, lo, hi, tol2p, tol2r, max_iter, lam0, factor, respect)
+    T = np.empty((4, 4))
+    one(q, P, T, np.empty((0, 0)))
+    pe, re = errors(T, target)
+    return cost, ok, steps, pe, re
+
+
+@njit(cache=True)
 def lm_run_one(P, dof, target, q, lo, hi, tol2p, tol2r, max_iter, lam0, factor, respect):
     """One run without the parallel launch (the latency path of a single target)."""
     return _run(P, dof, target, q, lo, hi, tol2p, tol2r, max_iter, lam0, factor, respect)

@@ -216,6 +216,45 @@ def _lm_runs_compiled(ch, targets, q, lo, hi, tol2, max_iter, lam0, factor, resp
     return _Runs(q, cost, conv, steps)
 
 
+class _OneRun(NamedTuple):
+    """The latency path's run (:func:`_solve_one_compiled`): :class:`_Runs` of one, plus its errors."""
+
+    q: np.ndarray
+    cost: np.ndarray
+    converged: np.ndarray
+    steps: np.ndarray
+    position_error: float
+    rotation_error: float
+
+
+def _solve_one_compiled(robot, chain, target, q0, shape, tol2, max_iter, lam0, factor, respect) -> _OneRun:
+    """One target: start, run and errors in one compiled call (:func:`kinematics._ik_kernels.lm_solve_one`)."""
+    from . import _ik_kernels as k
+
+    dof = robot.dof
+    start = _NO_START if q0 is None else np.broadcast_to(robot.check_q(q0), shape + (dof,)).reshape(dof)
+    q = np.empty(dof)
+    lim = np.ascontiguousarray(robot.limits, dtype=float)
+    c, ok, st, pe, re = k.lm_solve_one(
+        chain.packed, dof, target, start, lim, q, tol2[0], tol2[1], max_iter, lam0, factor, respect
+    )
+    return _OneRun(q[None], np.array([c]), np.array([ok]), np.array([st]), pe, re)
+
+
+def _one_result(run: _OneRun, shape: tuple[int, ...]) -> IKResult:
+    """The :class:`IKResult` of a converged latency-path run."""
+    return IKResult(
+        run.q[0].reshape(shape + (len(run.q[0]),)),
+        np.asarray(True).reshape(shape),
+        np.asarray(run.position_error).reshape(shape),
+        np.asarray(run.rotation_error).reshape(shape),
+        np.asarray(run.steps[0]).reshape(shape),
+    )
+
+
+_NO_START = np.empty(0)  # lm_solve_one's q0 when the caller gave none
+
+
 def solve(
     robot,
     T_target,
@@ -262,6 +301,15 @@ def solve(
     shape = target.shape[:-2]
     targets = target.reshape(-1, 4, 4)
     n, dof = len(targets), robot.dof
+    chain = robot.chain(frame)
+    tol2 = np.array([tol_position**2, tol_rotation**2])
+    first_run = None
+    if n == 1 and use_numba():  # the latency path: start, one run and its check in one compiled call
+        first_run = _solve_one_compiled(
+            robot, chain, targets[0], q0, shape, tol2, max_iter, lam0, factor, respect_limits
+        )
+        if first_run.converged[0]:
+            return _one_result(first_run, shape)
     per_target = seeds if seeds is not None else (4 if n <= 4 else 1)
     lo, hi = robot.limits[:, 0], robot.limits[:, 1]
     finite = np.isfinite(lo) & np.isfinite(hi)  # continuous joints (±inf) start at 0
@@ -273,28 +321,14 @@ def solve(
     )
     if respect_limits:
         start = np.clip(start, lo, hi)  # the starting guess only; user targets are never altered
-    chain = robot.chain(frame)
-    tol2 = np.array([tol_position**2, tol_rotation**2])
     best_q, best_cost = start.copy(), np.full(n, np.inf)
     solved = np.zeros(n, bool)
     iterations = np.zeros(n, int)
     rng = None
     first = 0
-    if n == 1 and use_numba():  # the latency path: one compiled run from q0 usually solves it
-        runs = _lm_runs_compiled(chain, targets, start, lo, hi, tol2, max_iter, lam0, factor, respect_limits)
-        if runs.converged[0]:
-            from ._ik_kernels import errors
-
-            pe1, re1 = errors(chain.fk_single(runs.q[0]), targets[0])
-            return IKResult(
-                runs.q[0].reshape(shape + (dof,)),
-                np.full(shape, True),
-                np.full(shape, pe1),
-                np.full(shape, re1),
-                np.full(shape, int(runs.steps[0])),
-            )
-        iterations += runs.steps
-        _keep_best(np.zeros(1, int), runs.q, runs.cost, runs.converged, best_q, best_cost, solved)
+    if first_run is not None:  # the latency path's run from q0 did not converge: restarts follow
+        iterations += first_run.steps
+        _keep_best(np.zeros(1, int), first_run.q, first_run.cost, first_run.converged, best_q, best_cost, solved)
         first = 1
     for attempt in range(first, restarts + 1):
         todo = np.flatnonzero(~solved)
