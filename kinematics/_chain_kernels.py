@@ -33,6 +33,8 @@ _S4, _S5, _S6 = 2.75573137070700676789e-06, -2.50507602534068634195e-08, 1.58969
 _C1, _C2, _C3 = 4.16666666666666019037e-02, -1.38888888888741095749e-03, 2.48015872894767294178e-05
 _C4, _C5, _C6 = -2.75573143513906633035e-07, 2.08757232129817482790e-09, -1.13596475577881948265e-11
 BIG = 1e5  # beyond this the reduction above loses digits: such angles take math.sin/cos
+_ABS_BITS = 0x7FFF_FFFF_FFFF_FFFF  # a float64's bits without the sign
+_INF_BITS = 0x7FF0_0000_0000_0000  # infinity's; NaN's are above
 
 
 @njit(cache=True, inline="always")
@@ -139,6 +141,8 @@ def fk_blocks(q, P, out, J):
     want_j = J.shape[0] > 0
     of = out.reshape(out.size)  # out[b, r, j] is of[16b + 4r + j]
     jf = J.reshape(J.size)  # J[b, a, d] is jf[(6b + a)·dof + d]
+    qf = q.reshape(q.size)
+    qi = qf.view(np.int64)  # the bits: the range and NaN scan below is an integer maximum
     T = np.empty((12, BLOCK))
     c = np.empty(BLOCK)
     s = np.empty(BLOCK)
@@ -156,16 +160,20 @@ def fk_blocks(q, P, out, J):
                 row[b] = cv
         if want_j:
             J[n0 : n0 + nb] = 0.0
-        amax = 0.0  # one range check per block for the polynomial sine
-        nan = 0.0  # stays 0 unless q holds NaN or infinity (x − x is NaN then)
-        for b in range(nb):
-            for i in range(dof):
-                x = q[n0 + b, i]
-                qt[i, b] = x  # column form: the angle loops below read contiguous memory
-                nan += x - x
-                x = abs(x)
-                amax = x if x > amax else amax
-        if nan != 0.0 and bad < 0:
+        for i in range(dof):  # column form: the angle loops below read contiguous memory
+            row = qt[i]
+            for b in range(nb):
+                row[b] = qf[(n0 + b) * dof + i]
+        # The largest |q| of the block, from the bits (|x| orders as its bits with the sign cleared;
+        # NaN and infinity are above every finite value): the NaN check, and one range check per
+        # block for the polynomial sine against amax, the power of two above |q|. As integers, the
+        # maximum is a SIMD loop; as floats, it would be a chain of dependent comparisons.
+        mbits = 0
+        for j in range(n0 * dof, (n0 + nb) * dof):
+            v = qi[j] & _ABS_BITS
+            mbits = v if v > mbits else mbits
+        amax = math.ldexp(1.0, (mbits >> 52) - 1022)  # inf for NaN and infinity
+        if mbits >= _INF_BITS and bad < 0:
             for b in range(nb):
                 for i in range(dof):
                     if bad < 0 and not math.isfinite(q[n0 + b, i]):
