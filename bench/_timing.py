@@ -45,15 +45,33 @@ def best_s(fn: Callable[[], object], repeat: int = 3) -> float:
     return best
 
 
-def write_floors(n: int, repeat: int = 3, fresh: bool = True) -> tuple[float, float, np.ndarray]:
-    """Seconds to fill an existing ``(n, 4, 4)`` array and, with ``fresh``, to allocate a new one and
-    fill it (what a call without ``out=`` must pay: the first touch of every page; NaN otherwise),
-    plus the existing array."""
+def best_interleaved(fns: list[Callable[[], object]], rounds: int = 3) -> list[float]:
+    """Best wall time in seconds of each of ``fns``, run in turn in each of ``rounds`` rounds 0.15 s
+    apart: a ratio of two of them compares the machine at the same speed (see :func:`median_us`)."""
+    for fn in fns:
+        fn()
+    best = [float("inf")] * len(fns)
+    for k in range(rounds):
+        if k:
+            time.sleep(0.15)
+        for i, fn in enumerate(fns):
+            s = time.perf_counter()
+            fn()
+            best[i] = min(best[i], time.perf_counter() - s)
+    return best
+
+
+def write_floors(
+    n: int, fill_with: Callable[[np.ndarray], object], repeat: int = 3, fresh: bool = True
+) -> tuple[float, float, float]:
+    """Seconds to fill an existing ``(n, 4, 4)`` array and for ``fill_with(out)`` to fill the same
+    array (their rounds interleaved), and, with ``fresh``, to allocate a new one and fill it (what
+    a call without ``out=`` must pay: the first touch of every page; NaN otherwise)."""
     out = np.empty((n, 4, 4))
     out.fill(0.0)
-    fill = best_s(lambda: out.fill(1.0), repeat)
+    fill, ours = best_interleaved([lambda: out.fill(1.0), lambda: fill_with(out)], repeat)
     new = best_s(lambda: np.empty((n, 4, 4)).fill(1.0), repeat) if fresh else float("nan")
-    return fill, new, out
+    return fill, ours, new
 
 
 def row(name: str, *cells: str) -> None:
