@@ -48,15 +48,19 @@ def _one(rows, T, q6_ref, tp2, tr2, Q, V):
         rr = math.hypot(h, c5r)
         sing = h < 1e-12 * rr
         a5 = math.atan2(h, c5r)  # the two wrist branches are ±a5
+        # The second wrist branch negates s5, s6 and c6, so its t6 and t234 are the first's + π
+        # (its v below is exactly −v): two atan2 calls fewer per shoulder branch.
+        t6 = q6_ref if sing else math.atan2(num, den)
+        t234 = 0.0
         for wi in range(2):
             sg = 1.0 if wi == 0 else -1.0
             t5 = a5 * sg
             s5, c5 = sg * (h / rr), c5r / rr
             if sing:
-                t6 = q6_ref
                 c6, s6 = _sincos(q6_ref)
             else:
-                t6 = math.atan2(sg * num, sg * den)
+                if wi == 1:
+                    t6 = t6 - _PI if t6 > 0 else t6 + _PI
                 s6, c6 = sg * num / h, sg * den / h
             pp0 = w0 + d5 * (s6 * x0 + c6 * y0)
             pp1 = w1 + d5 * (s6 * x1 + c6 * y1)
@@ -66,7 +70,7 @@ def _one(rows, T, q6_ref, tp2, tr2, Q, V):
             v2 = c5 * (c6 * x2 - s6 * y2) - s5 * z2
             px = c1 * pp0 + s1 * pp1
             py = pp2 - d1
-            t234 = math.atan2(v2, c1 * v0 + s1 * v1)
+            t234 = math.atan2(v2, c1 * v0 + s1 * v1) if wi == 0 or sing else t234 + _PI
             c3 = (px * px + py * py - a2 * a2 - a3 * a3) / (2 * a2 * a3)
             c3 = min(max(c3, -1.0), 1.0)
             # shared by both elbow branches, which differ only in the sign of t3 (and of s3)
@@ -93,7 +97,7 @@ def _one(rows, T, q6_ref, tp2, tr2, Q, V):
                 b += 1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _reaches(rows, c1, s1, c2, s2, c3, s3, c4, s4, c5, s5, c6, s6, T, tp2, tr2):
     """The hand-multiplied UR FK (as :func:`kinematics.ur_ik.fk_nominal`) from the cosines and sines
     of the six joint angles, within tolerance of ``T``.
