@@ -138,7 +138,16 @@ def ik_batch(rows, T, q6_ref, tol, Q, V):
 
 @njit(cache=True, nogil=True)
 def ik_serial(rows, T, q6_ref, tol, Q, V):
+    """:func:`ik_batch` on this thread. The invalid branches of a pose with a valid one read 0; a
+    pose with none keeps all eight as they came out (the caller's rescue starts from them)."""
     tp2 = tol * tol
     tr2 = 8.0 * math.sin(0.5 * tol) ** 2 if tol < _PI else 8.0  # any rotation is within π
     for i in range(T.shape[0]):
-        _one(rows, T[i], q6_ref[i], tp2, tr2, Q[i], V[i])
+        Vi = V[i]
+        Qi = Q[i]
+        _one(rows, T[i], q6_ref[i], tp2, tr2, Qi, Vi)
+        if Vi[0] or Vi[1] or Vi[2] or Vi[3] or Vi[4] or Vi[5] or Vi[6] or Vi[7]:
+            for b in range(8):
+                if not Vi[b]:
+                    for j in range(6):
+                        Qi[b, j] = 0.0

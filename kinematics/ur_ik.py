@@ -208,8 +208,7 @@ def ik_all(robot: URRobot, T, q_ref=None, tol: float = 1e-10) -> URIKResult:
         k = _kernels()  # the latency path of one pose
         q1, v1 = np.empty((1, 8, 6)), np.empty((1, 8), bool)
         k.ik_serial(robot.nominal_dh, T.reshape(1, 4, 4), _ZERO1, tol, q1, v1)
-        if v1.any():
-            q1[~v1] = 0.0
+        if v1.any():  # the kernel has set the invalid branches to 0
             return URIKResult(q1[0], v1[0])
     T = as_array(T, (4, 4), "target pose")
     shape = T.shape[:-2]
@@ -229,9 +228,11 @@ def ik_all(robot: URRobot, T, q_ref=None, tol: float = 1e-10) -> URIKResult:
         Tc = np.ascontiguousarray(Tf)
         (k.ik_batch if len(Tf) >= 256 else k.ik_serial)(robot.nominal_dh, Tc, np.ascontiguousarray(q6), tol, q, valid)
         none = np.flatnonzero(~valid.any(axis=1))
-        if len(none):
+        if len(none):  # the kernel zeroed the invalid branches of every other pose
             _rescue(robot, Tf[none], q, q[none].copy(), valid, none, tol)
-        q[~valid] = 0.0
+            rescued = q[none]
+            rescued[~valid[none]] = 0.0
+            q[none] = rescued
         return URIKResult(q.reshape(shape + (8, 6)), valid.reshape(shape + (8,)))
     rows = robot.nominal_dh if nominal else _closed_form_rows(robot.dh)
     offsets = robot.dh[:, 3, None]
