@@ -21,7 +21,7 @@ from numba import njit
 
 from ._threads import split_run
 
-BLOCK = 64  # configurations per block: the block's columns stay in L1
+BLOCK = 128  # configurations per block: the block's columns (about 21 KiB for 6 joints) stay in L1
 PARALLEL = 10_000  # below this, one thread (a parallel launch costs more than it saves)
 
 _2_PI = 0.63661977236758134308  # 2/π
