@@ -193,6 +193,25 @@ def test_one_target_alone_or_in_a_batch_gives_the_same_answer(rng):
         assert alone.success == batch.success[i] and alone.iterations == batch.iterations[i]
 
 
+def test_the_latency_path_starts_where_the_batch_path_does():
+    # One target goes through one compiled call (start, run and errors); a batch through the general
+    # loop. From the same start (a q0 outside the limits is moved onto them; without q0, the middle
+    # of the limits, and 0 for a continuous joint) both take the same steps.
+    rows = ur.dh_params("ur5e")[:, :3]
+    r = Robot.from_dh(rows, limits=[(-1.0, 2.0), (-np.inf, np.inf)] + [(-2 * np.pi, 2 * np.pi)] * 4)
+    T = r.fk(np.array([0.3, -1.0, 1.2, -0.5, 1.1, 0.4]))
+    for q0 in (None, np.array([5.0, -1.0, 1.0, -1.0, 1.0, 0.0])):
+        alone = r.ik(T, q0=q0, restarts=0)
+        pair = r.ik(np.stack([T, T]), q0=None if q0 is None else np.stack([q0, q0]), restarts=0)
+        np.testing.assert_array_equal(alone.q, pair.q[0])
+        assert alone.iterations == pair.iterations[0] and alone.success == pair.success[0]
+        assert alone.iterations > 0 and r.within_limits(alone.q)
+        if alone.success:
+            dp, dr = pose_error(r.fk(alone.q), T)
+            assert dp <= 1e-10 and dr <= 1e-10
+            np.testing.assert_allclose([alone.position_error, alone.rotation_error], [dp, dr], atol=1e-15)
+
+
 def test_lm_step_solves_the_damped_normal_equations(rng):
     from kinematics.ik import lm_step
 
