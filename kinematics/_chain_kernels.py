@@ -224,38 +224,36 @@ def fk_blocks(q, P, out, J):
                 h = g1 * g2 if ps == 2 else g0 * g1
                 ta = t0 if ps == 0 else 0.0
                 tb = t1 if ps == 0 else 0.0
-                if ps == 0 and P[o] < 0.5:  # prismatic: no turn, a shift along the z column
-                    gm = g2 * mult
-                    go = g2 * off + t2
-                    for r in range(0, 12, 4):
-                        X = T[r + su]
-                        Y = T[r + sv]
-                        Z = T[r + sw]
-                        W = T[r + 3]
+                prismatic = ps == 0 and P[o] < 0.5  # no turn: a shift along the z column by x·gm + go
+                gm = g2 * mult
+                go = g2 * off + t2
+                if prismatic:
+                    pass
+                elif ps > 0:
+                    cf = P[o + 21 + 2 * ps]
+                    sf = h * P[o + 22 + 2 * ps]
+                    for b in range(nb):
+                        c[b] = cf
+                        s[b] = sf
+                elif amax * abs(mult) + abs(off) < BIG:
+                    for b in range(nb):  # branch-free body: vectorized by the compiler
+                        c[b], sn = _sincos(x[b] * mult + off)
+                        s[b] = h * sn
+                else:
+                    for b in range(nb):
+                        v = x[b] * mult + off
+                        c[b] = math.cos(v)
+                        s[b] = h * math.sin(v)
+                es = t2 if ps == 0 else 0.0  # a turn's shift along the z column: C's, for a joint
+                for r in range(0, 12, 4):
+                    X = T[r + su]
+                    Y = T[r + sv]
+                    Z = T[r + sw]
+                    W = T[r + 3]
+                    if prismatic:
                         for b in range(nb):
                             W[b] += X[b] * ta + Y[b] * tb + Z[b] * (x[b] * gm + go)
-                else:
-                    if ps > 0:
-                        cf = P[o + 21 + 2 * ps]
-                        sf = h * P[o + 22 + 2 * ps]
-                        for b in range(nb):
-                            c[b] = cf
-                            s[b] = sf
-                    elif amax * abs(mult) + abs(off) < BIG:
-                        for b in range(nb):  # branch-free body: vectorized by the compiler
-                            c[b], sn = _sincos(x[b] * mult + off)
-                            s[b] = h * sn
                     else:
-                        for b in range(nb):
-                            v = x[b] * mult + off
-                            c[b] = math.cos(v)
-                            s[b] = h * math.sin(v)
-                    es = t2 if ps == 0 else 0.0  # the shift along the z column: C's, for a joint
-                    for r in range(0, 12, 4):
-                        X = T[r + su]
-                        Y = T[r + sv]
-                        Z = T[r + sw]
-                        W = T[r + 3]
                         for b in range(nb):
                             xx = X[b] * c[b] + Y[b] * s[b]
                             yy = Y[b] * c[b] - X[b] * s[b]
