@@ -257,17 +257,18 @@ class Robot:
     ) -> np.ndarray:
         """Geometric Jacobian ``(..., 6, dof)``: rows ``v_x, v_y, v_z, ω_x, ω_y, ω_z`` of ``frame``'s
         origin, expressed in ``base``."""
-        if type(q) is np.ndarray and q.dtype is _F64 and q.shape == self._q_shape and out is None and use_numba():
-            P = (
+        if type(q) is np.ndarray and q.dtype is _F64 and q.shape == self._q_shape and out is None:
+            P = (  # the latency path, as in fk
                 self._packed_tool
                 if frame is None and base is None and self._tree_version == self.tree.version
-                else None
-            )  # the latency path
-            if P is None:
-                P = self.chain(frame, base).packed
-            J, T = np.empty((6, self.dof)), np.empty((4, 4))
-            if _kernels().one(q, P, T, J):
-                return J
+                else (self.chain(frame, base).packed if use_numba() else None)
+            )
+            if P is not None:
+                if not _FK_ONE:
+                    _FK_ONE.extend((_kernels().one, _kernels().NO_J1))
+                J, T = np.empty((6, self._q_shape[0])), np.empty((4, 4))
+                if _FK_ONE[0](q, P, T, J):
+                    return J
         q = self.check_q(q, finite=False)
         lead = q.shape[:-1]
         flat = q.reshape(math.prod(lead), self.dof)  # not -1: a 0-dof robot has size 0
