@@ -119,9 +119,11 @@ def _zxz_factors(R: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True, nogil=True, fastmath={"contract"})
-def fk_blocks(q, P, out, J):
+def _blocks(qf, qi, dof, P, of, jf):
     """``q (n, dof)`` → poses ``out (n, 4, 4)`` and, when ``J (n, 6, dof)`` is not empty, geometric
-    Jacobians (gathered as in :func:`one`), in blocks of ``BLOCK`` configurations. FK and the
+    Jacobians (gathered as in :func:`one`), in blocks of ``BLOCK`` configurations, all as flat views
+    (:func:`fk_blocks` makes them): ``qf`` is q (``qi`` its bits), ``of[16b + 4r + j]`` is
+    ``out[b, r, j]`` and ``jf[6·dof·b + a·dof + d]`` is ``J[b, a, d]``. FK and the
     Jacobian share this one kernel, which is compiled once. Returns the first row of q that holds
     NaN or infinity, or −1: the caller raises (the kernel reads every value anyway, so the boundary
     check costs no pass of its own).
@@ -134,20 +136,17 @@ def fk_blocks(q, P, out, J):
     as three turns of two slots each, the same loop as a joint's.
     """
     # One assignment per statement and flat indices where they are cheap: numba's compile time grows
-    # with its IR, and a tuple assignment or a 2-D index costs several IR statements.
-    n = q.shape[0]
-    dof = q.shape[1]
+    # with its IR, and a tuple assignment or a 2-D index costs several IR statements. The caller
+    # makes the flat views: the first use of reshape and view in a process compiles them (about 0.5 s
+    # of the first call for view alone), and so does a slice assignment or np.empty of a new dtype.
+    n = of.shape[0] // 16
     m = int(P[0])
-    want_j = J.shape[0] > 0
-    of = out.reshape(out.size)  # out[b, r, j] is of[16b + 4r + j]
-    jf = J.reshape(J.size)  # J[b, a, d] is jf[(6b + a)·dof + d]
-    qf = q.reshape(q.size)
-    qi = qf.view(np.int64)  # the bits: the range and NaN scan below is an integer maximum
+    want_j = jf.shape[0] > 0
     T = np.empty((12, BLOCK))
     c = np.empty(BLOCK)
     s = np.empty(BLOCK)
     qt = np.empty((dof, BLOCK))
-    slot = np.empty(3, np.int64)
+    slot = np.empty(3)  # float: np.empty of another dtype would compile its own version
     sign = np.empty(3)
     bad = -1
     for n0 in range(0, n, BLOCK):
@@ -158,7 +157,8 @@ def fk_blocks(q, P, out, J):
             for b in range(nb):
                 row[b] = cv
         if want_j:
-            J[n0 : n0 + nb] = 0.0
+            for d in range(6 * dof * n0, 6 * dof * (n0 + nb)):
+                jf[d] = 0.0
         for i in range(dof):  # column form: the angle loops below read contiguous memory
             row = qt[i]
             for b in range(nb):
@@ -175,7 +175,7 @@ def fk_blocks(q, P, out, J):
         if mbits >= _INF_BITS and bad < 0:
             for b in range(nb):
                 for i in range(dof):
-                    if bad < 0 and not math.isfinite(q[n0 + b, i]):
+                    if bad < 0 and not math.isfinite(qf[(n0 + b) * dof + i]):
                         bad = n0 + b
         col0 = 0
         col1 = 1
@@ -270,9 +270,9 @@ def fk_blocks(q, P, out, J):
                     p0 = int(P[o + 5])
                     p1 = int(P[o + 6])
                     p2 = int(P[o + 7])
-                    col0 = slot[p0]
-                    col1 = slot[p1]
-                    col2 = slot[p2]
+                    col0 = int(slot[p0])
+                    col1 = int(slot[p1])
+                    col2 = int(slot[p2])
                     g0 = sign[p0] * P[o + 8]
                     g1 = sign[p1] * P[o + 9]
                     g2 = sign[p2] * P[o + 10]
@@ -303,6 +303,14 @@ def fk_blocks(q, P, out, J):
     return bad
 
 
+def fk_blocks(q, P, out, J):
+    """``q (n, dof)`` (C-contiguous) → poses ``out (n, 4, 4)`` and, when ``J (n, 6, dof)`` is not
+    empty, Jacobians, on this thread (:func:`_blocks` on flat views); the first row of q that holds
+    NaN or infinity, or −1."""
+    qf = q.reshape(-1)
+    return _blocks(qf, qf.view(np.int64), q.shape[1], P, out.reshape(-1), J.reshape(-1))
+
+
 NO_J = np.empty((0, 0, 0))  # fk_blocks without Jacobians
 NO_J1 = np.empty((0, 0))  # one without a Jacobian
 
@@ -327,8 +335,9 @@ def one(q, P, T, J):
             return False
     m = int(P[0])
     want_j = J.shape[0] > 0
-    if want_j:
-        J[:, :] = 0.0
+    for a in range(J.shape[0]):  # a loop: slice assignment compiles machinery of its own
+        for d in range(J.shape[1]):
+            J[a, d] = 0.0
     for r in range(3):  # T is the running product: rows r of C0·Z1·C1 ···
         for j in range(4):
             T[r, j] = P[2 + 4 * r + j]
