@@ -216,19 +216,11 @@ def _lm_runs_compiled(ch, targets, q, lo, hi, tol2, max_iter, lam0, factor, resp
     return _Runs(q, cost, conv, steps)
 
 
-class _OneRun(NamedTuple):
-    """The latency path's run (:func:`_solve_one_compiled`): :class:`_Runs` of one, plus its errors."""
-
-    q: np.ndarray
-    cost: np.ndarray
-    converged: np.ndarray
-    steps: np.ndarray
-    position_error: float
-    rotation_error: float
-
-
-def _solve_one_compiled(robot, chain, target, q0, shape, tol2, max_iter, lam0, factor, respect) -> _OneRun:
-    """One target: start, run and errors in one compiled call (:func:`kinematics._ik_kernels.lm_solve_one`)."""
+def _solve_one_compiled(
+    robot, chain, target, q0, shape, tol2, max_iter, lam0, factor, respect
+) -> tuple[_Runs, float, float]:
+    """One target: start, run and errors in one compiled call (:func:`kinematics._ik_kernels.lm_solve_one`):
+    the run, and the position and rotation errors of its answer."""
     from . import _ik_kernels as k
 
     dof = robot.dof
@@ -238,16 +230,16 @@ def _solve_one_compiled(robot, chain, target, q0, shape, tol2, max_iter, lam0, f
     c, ok, st, pe, re = k.lm_solve_one(
         chain.packed, dof, target, start, lim, q, tol2[0], tol2[1], max_iter, lam0, factor, respect
     )
-    return _OneRun(q[None], np.array([c]), np.array([ok]), np.array([st]), pe, re)
+    return _Runs(q[None], np.array([c]), np.array([ok]), np.array([st])), pe, re
 
 
-def _one_result(run: _OneRun, shape: tuple[int, ...]) -> IKResult:
+def _one_result(run: _Runs, pe: float, re: float, shape: tuple[int, ...]) -> IKResult:
     """The :class:`IKResult` of a converged latency-path run."""
     return IKResult(
         run.q[0].reshape(shape + (len(run.q[0]),)),
         np.asarray(True).reshape(shape),
-        np.asarray(run.position_error).reshape(shape),
-        np.asarray(run.rotation_error).reshape(shape),
+        np.asarray(pe).reshape(shape),
+        np.asarray(re).reshape(shape),
         np.asarray(run.steps[0]).reshape(shape),
     )
 
@@ -305,11 +297,11 @@ def solve(
     tol2 = np.array([tol_position**2, tol_rotation**2])
     first_run = None
     if n == 1 and use_numba():  # the latency path: start, one run and its check in one compiled call
-        first_run = _solve_one_compiled(
+        first_run, pe1, re1 = _solve_one_compiled(
             robot, chain, targets[0], q0, shape, tol2, max_iter, lam0, factor, respect_limits
         )
         if first_run.converged[0]:
-            return _one_result(first_run, shape)
+            return _one_result(first_run, pe1, re1, shape)
     per_target = seeds if seeds is not None else (4 if n <= 4 else 1)
     lo, hi = robot.limits[:, 0], robot.limits[:, 1]
     finite = np.isfinite(lo) & np.isfinite(hi)  # continuous joints (±inf) start at 0

@@ -203,6 +203,17 @@ class Robot:
         return np.all((q >= self.limits[:, 0] - tol) & (q <= self.limits[:, 1] + tol), axis=-1)
 
     # -------------------------------------------------------------- kinematics
+    def _latency_packed(self, frame: str | None, base: str | None) -> np.ndarray | None:
+        """The packed chain for the single-configuration kernel (loaded into ``_FK_ONE`` here), or
+        None without numba: the latency paths of :meth:`fk` and :meth:`jacobian`."""
+        if frame is None and base is None and self._tree_version == self.tree.version:
+            P = self._packed_tool
+        else:
+            P = self.chain(frame, base).packed if use_numba() else None
+        if P is not None and not _FK_ONE:
+            _FK_ONE.extend((_kernels().one, _kernels().NO_J1))
+        return P
+
     def fk(self, q, frame: str | None = None, base: str | None = None, out: np.ndarray | None = None) -> np.ndarray:
         """Pose of ``frame`` (default: the tool) in ``base`` (default: the robot's base).
 
@@ -213,14 +224,8 @@ class Robot:
         """
         if type(q) is np.ndarray and q.dtype is _F64 and q.shape == self._q_shape and out is None:
             # the latency path: one kernel call, which checks finiteness itself
-            P = (
-                self._packed_tool
-                if frame is None and base is None and self._tree_version == self.tree.version
-                else (self.chain(frame, base).packed if use_numba() else None)
-            )
+            P = self._latency_packed(frame, base)
             if P is not None:
-                if not _FK_ONE:
-                    _FK_ONE.extend((_kernels().one, _kernels().NO_J1))
                 T = np.empty((4, 4))
                 if _FK_ONE[0](q, P, T, _FK_ONE[1]):
                     return T
@@ -258,14 +263,8 @@ class Robot:
         """Geometric Jacobian ``(..., 6, dof)``: rows ``v_x, v_y, v_z, ω_x, ω_y, ω_z`` of ``frame``'s
         origin, expressed in ``base``."""
         if type(q) is np.ndarray and q.dtype is _F64 and q.shape == self._q_shape and out is None:
-            P = (  # the latency path, as in fk
-                self._packed_tool
-                if frame is None and base is None and self._tree_version == self.tree.version
-                else (self.chain(frame, base).packed if use_numba() else None)
-            )
+            P = self._latency_packed(frame, base)  # the latency path, as in fk
             if P is not None:
-                if not _FK_ONE:
-                    _FK_ONE.extend((_kernels().one, _kernels().NO_J1))
                 J, T = np.empty((6, self._q_shape[0])), np.empty((4, 4))
                 if _FK_ONE[0](q, P, T, J):
                     return J
