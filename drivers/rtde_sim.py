@@ -36,7 +36,7 @@ from . import rtde_protocol as rp
 from .rtde_protocol import MessageType as MT
 from .sim_controller import Controller
 from .sim_ports import serve_dashboard, serve_script
-from .sim_support import CONTROLLER_PORTS, free_loopback_host, load_trajectory
+from .sim_support import CONTROLLER_PORTS, free_loopback_host, load_trajectory, warm_up_kernels
 
 __all__ = ["RTDESimulator", "SimulatorProcess", "load_trajectory", "free_loopback_host", "HOME", "CONTROLLER_PORTS"]
 
@@ -162,7 +162,9 @@ class RTDESimulator:
     # ---------------------------------------------------------- the server
     def start(self) -> RTDESimulator:
         """Listen and serve in background threads; returns self."""
-        self.robot.fk(np.zeros(self.robot.dof))  # load the compiled kernels now, not in the first package
+        took = warm_up_kernels(self.robot)  # compile or load every kernel now, before any client waits
+        if took > 1.0:
+            _LOG.info("kernels ready in %.1f s (compiled on a first run, loaded from the cache after)", took)
         servers = [(self.port, self._serve_rtde)]
         if self.port != 0:  # a full controller; port 0 is the bare RTDE server of protocol tests
             servers += [(29999, self._serve_dashboard)] + [(p, self._serve_script) for p in (30001, 30002, 30003)]
@@ -446,11 +448,16 @@ class SimulatorProcess:
         self._ready = ctx.Event()
         self._proc = ctx.Process(target=_serve_in_child, args=(kwargs, self._ready, os.getpid()), daemon=True)
 
-    def start(self, timeout: float = 30.0) -> SimulatorProcess:
+    def start(self, timeout: float = 120.0) -> SimulatorProcess:
         self._proc.start()
-        if not self._ready.wait(timeout):
-            self.stop()
-            raise RuntimeError(f"simulated controller did not start on {self.host}:{self.port} within {timeout} s")
+        end = time.monotonic() + timeout  # a cold start compiles the kernels first: ~25 s here
+        while not self._ready.wait(0.1):
+            if not self._proc.is_alive():  # it said why on stderr (a port in use, a bad argument)
+                code = self._proc.exitcode
+                raise RuntimeError(f"simulated controller on {self.host}:{self.port} exited on start (code {code})")
+            if time.monotonic() > end:
+                self.stop()
+                raise RuntimeError(f"simulated controller did not start on {self.host}:{self.port} within {timeout} s")
         return self
 
     def stop(self) -> None:

@@ -6,7 +6,7 @@ import socket
 
 import numpy as np
 
-__all__ = ["load_trajectory", "free_loopback_host", "CONTROLLER_PORTS"]
+__all__ = ["load_trajectory", "free_loopback_host", "warm_up_kernels", "CONTROLLER_PORTS"]
 
 CONTROLLER_PORTS = (29999, 30001, 30002, 30003, 30004)  # dashboard, primary/secondary/real-time, RTDE
 
@@ -33,6 +33,34 @@ def load_trajectory(path) -> np.ndarray:
     if q.ndim != 2 or q.shape[1] < 6:
         raise ValueError(f"trajectory {path!r}: expected rows of 6 joint values, got shape {q.shape}")
     return q[:, -6:]
+
+
+def warm_up_kernels(robot) -> float:
+    """Run once every compiled kernel the simulated controller can reach; returns the seconds taken.
+
+    numba compiles a kernel (or loads it from the disk cache) on its first call, holding Python's
+    lock for seconds when cold: a simulator serving clients then would stall, and ur_rtde's
+    clients drop the connection and reconnect in a loop. The servers start after this.
+    """
+    import time
+
+    from kinematics.ur_robot import URRobot
+
+    t0 = time.perf_counter()
+    q = np.zeros(robot.dof) + 0.3  # away from the singular zero pose
+    T = robot.fk(q)  # the single-configuration kernel
+    robot.fk(np.stack([q, q]))  # the batch kernel (paths, blends)
+    robot.jacobian(q)  # TCP speed
+    far = T.copy()
+    far[0, 3] += 10.0  # out of reach: also runs the rescue's numerical solver (a batch LM)
+    if isinstance(robot, URRobot):
+        from kinematics import ur
+
+        ur.ik_nearest(robot, T, q)  # moveL samples, get_inverse_kin
+        ur.ik_nearest(robot, far, q)
+    else:
+        robot.ik(np.stack([T, far]), q0=q, restarts=0)
+    return time.perf_counter() - t0
 
 
 def _first_is_numeric(path: str) -> bool:

@@ -99,7 +99,7 @@ def test_two_emulators_side_by_side():
 
 def test_emulator_protocol_and_faults_with_a_raw_client():
     # Our own minimal client: checks the bytes, the malformed-package fault, and clean shutdown.
-    before = threading.active_count()
+    before = set(threading.enumerate())
     sim = RTDESimulator("ur5e", host="127.0.0.1", port=0, malformed_after=2)
     sim.port = 0
     sim.start()
@@ -123,7 +123,10 @@ def test_emulator_protocol_and_faults_with_a_raw_client():
     c.close()
     sim.stop()
     time.sleep(0.05)
-    assert threading.active_count() <= before
+    # every thread the simulator started is joined; the kernels' pool (started by the warm-up's
+    # batch IK) is the process's, kept for later calls
+    left = [t.name for t in set(threading.enumerate()) - before if not t.name.startswith("framekin-kernel")]
+    assert left == []
 
 
 def test_trajectory_file_and_noise(tmp_path):

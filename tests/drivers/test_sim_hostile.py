@@ -154,3 +154,12 @@ def test_a_simulator_process_ends_when_its_parent_is_killed():
     assert not alive, f"the orphaned simulator (pid {pid}) still runs 5 s after its parent died"
     with pytest.raises(OSError):
         socket.create_connection((host, 29999), timeout=1).close()
+
+
+def test_a_simulator_whose_port_is_taken_says_so_at_once():
+    host = free_loopback_host()
+    with socket.socket() as squatter:
+        squatter.bind((host, 30004))
+        squatter.listen()
+        with pytest.raises(RuntimeError, match=rf"simulated controller on {host}:30004 exited on start \(code 1\)"):
+            SimulatorProcess(model="ur5e", host=host).start()  # not after the 120 s start timeout

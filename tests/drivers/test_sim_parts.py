@@ -173,3 +173,49 @@ def test_path_parsing_and_blends_within_the_acceleration():
     b = _fit_blend(W, 1.0, 2.0, 0.01, lambda d: np.abs(d).max(axis=-1))
     p = tr.path_j(W, 1.0, 2.0, blend=b, rate=2000)
     assert np.abs(p.qdd).max() == pytest.approx(2.0, rel=1e-6)  # exactly the acceleration, no more
+
+
+def test_the_warm_up_runs_every_kernel_the_simulated_moves_use():
+    # numba compiles (or loads) a kernel on its first call, holding Python's lock for seconds when
+    # the disk cache is cold: a simulator doing so while serving ur_rtde's clients made them drop
+    # and reconnect in a loop. numba's own record of each kernel's signatures tells whether any
+    # move after the warm-up still had one to make. A fresh process: this one has them all already.
+    import subprocess
+    import sys
+
+    code = """
+import numpy as np
+from drivers.sim_controller import Controller
+from drivers.sim_motion import Playback
+from drivers.sim_support import warm_up_kernels
+from kinematics import _chain_kernels, _ik_kernels, _ur_ik_kernels, ur
+from kinematics import trajectory as tr
+from kinematics.errors import KinematicsError
+
+def signatures():
+    mods = (_chain_kernels, _ik_kernels, _ur_ik_kernels)
+    return {(m.__name__, k): len(f.signatures) for m in mods for k, f in vars(m).items() if hasattr(f, "signatures")}
+
+robot = ur.model("ur5e")
+warm_up_kernels(robot)
+before = signatures()
+home = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
+T = robot.fk(home)
+down = T.copy(); down[2, 3] -= 0.1
+far = T.copy(); far[0, 3] += 2.0
+c = Controller(robot, 1 / 500, home)
+c.start(Playback(tr.move_l(robot, home, down, 0.25, 1.2)))
+for _ in range(50):
+    c.step()
+tr.path_l(robot, home, np.stack([down, T]), 0.25, 1.2, blend=0.02)
+tr.path_j(np.stack([home, home + 0.3, home]), 1.0, 1.4, blend=0.05)
+try:
+    tr.move_l(robot, home, far, 0.25, 1.2)
+except KinematicsError:
+    pass
+ur.ik_nearest(robot, down, home)
+after = signatures()
+print(sorted(k for k in after if after[k] != before[k]))
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600, check=True)
+    assert out.stdout.strip() == "[]", out.stdout + out.stderr
