@@ -9,6 +9,12 @@ before it. One compiled call answers ``lookup(target, source)``: it walks both p
 recomputes only what an edit made stale (``R[i] = R[par[i]] · E[i]``) and writes
 ``R_targetᵀ`` applied to the source directly (no inverse is formed). Set-pose checks the
 matrix as :func:`frames.tree._check_pose` does and writes it, in one more call.
+
+The integers live in one array ``I (5, capacity)`` (rows: parent, stamp, changed, the clock
+in ``I[3, 0]``, and a scratch row for a path) and the matrices in one ``ER (2, capacity, 4, 4)`` (edges, root poses):
+each array argument costs numba's dispatcher a type check, which for these microsecond calls
+was a quarter of the time. The signatures are declared, so an argument of another layout (a
+transposed or read-only pose) raises TypeError instead of compiling a new specialization.
 """
 
 from __future__ import annotations
@@ -25,6 +31,11 @@ __all__ = ["RootCache"]
 _orthonormal = njit(cache=True, inline="always")(orthonormal_columns)  # the tree's own test, compiled
 
 
+_I = "int64[:, ::1]"
+_ER = "float64[:, :, :, ::1]"
+_PAR, _STAMP, _CHANGED, _CLOCK, _PATH = 0, 1, 2, 3, 4  # the rows of I
+
+
 @njit(cache=True)
 def _fresh(i, par, stamp, changed):
     """Whether ``R[i]`` is fresh: stamped after every change on its path to the root."""
@@ -38,20 +49,19 @@ def _fresh(i, par, stamp, changed):
 
 
 @njit(cache=True)
-def _root(i, par, E, R, stamp, changed, clock):
+def _root(i, I, ER):
     """Make ``R[i]`` fresh, recomputing the stale part of its path from the root down."""
+    par, stamp, changed = I[_PAR], I[_STAMP], I[_CHANGED]
     if i == 0 or _fresh(i, par, stamp, changed):
         return
+    path = I[_PATH]  # scratch: a path has fewer frames than the tree has slots
     d = 0
     a = i
     while a > 0:
+        path[d] = a
         d += 1
         a = par[a]
-    path = np.empty(d, np.int64)
-    a = i
-    for k in range(d):
-        path[k] = a
-        a = par[a]
+    E, R = ER[0], ER[1]
     m = 0
     for k in range(d - 1, -1, -1):
         n = path[k]
@@ -66,17 +76,16 @@ def _root(i, par, E, R, stamp, changed, clock):
             O[r, 1] = x0 * Q[0, 1] + x1 * Q[1, 1] + x2 * Q[2, 1]
             O[r, 2] = x0 * Q[0, 2] + x1 * Q[1, 2] + x2 * Q[2, 2]
             O[r, 3] = x0 * Q[0, 3] + x1 * Q[1, 3] + x2 * Q[2, 3] + x3
-        clock[0] += 1
-        stamp[n] = clock[0]
-        m = clock[0]  # the children below see this frame as changed no later than now
+        I[_CLOCK, 0] += 1
+        stamp[n] = m = I[_CLOCK, 0]  # the children below see this frame as changed no later than now
 
 
-@njit(cache=True)
-def lookup(t, s, par, E, R, stamp, changed, clock, out):
+@njit(f"void(int64, int64, {_I}, {_ER}, float64[:, ::1])", cache=True)
+def lookup(t, s, I, ER, out):
     """``out = R[t]⁻¹ · R[s]`` (``T_target_source``), both made fresh first."""
-    _root(t, par, E, R, stamp, changed, clock)
-    _root(s, par, E, R, stamp, changed, clock)
-    A, B = R[t], R[s]
+    _root(t, I, ER)
+    _root(s, I, ER)
+    A, B = ER[1, t], ER[1, s]
     for r in range(3):
         for c in range(3):
             out[r, c] = A[0, r] * B[0, c] + A[1, r] * B[1, c] + A[2, r] * B[2, c]
@@ -87,22 +96,25 @@ def lookup(t, s, par, E, R, stamp, changed, clock, out):
     out[3, 3] = 1.0
 
 
-@njit(cache=True)
-def root_pose(i, par, E, R, stamp, changed, clock, out):
+@njit(f"void(int64, {_I}, {_ER}, float64[:, ::1])", cache=True)
+def root_pose(i, I, ER, out):
     """``out = R[i]`` (``T_root_i``), made fresh first."""
-    _root(i, par, E, R, stamp, changed, clock)
+    _root(i, I, ER)
     for r in range(4):
         for c in range(4):
-            out[r, c] = R[i, r, c]
+            out[r, c] = ER[1, i, r, c]
 
 
-@njit(cache=True)
-def set_checked(i, P, E, changed, clock, tol):
-    """Write the rigid ``P`` as frame ``i``'s edge and stamp it; False (nothing written) if it is not rigid.
+@njit(f"boolean(int64, float64[:, ::1], {_I}, {_ER}, float64)", cache=True)
+def set_checked(i, P, I, ER, tol):
+    """Write the rigid ``P`` as frame ``i``'s edge and stamp it; False (nothing written) if it is not
+    one rigid 4×4.
 
     The test of :func:`frames.tree._check_pose`: orthonormal columns within ``tol`` (a NaN fails
     every comparison), a finite translation, a last row of exactly 0 0 0 1.
     """
+    if P.shape[0] != 4 or P.shape[1] != 4:
+        return False
     if not _orthonormal(P[0, 0], P[1, 0], P[2, 0], P[0, 1], P[1, 1], P[2, 1], P[0, 2], P[1, 2], P[2, 2], tol):
         return False
     for r in range(3):
@@ -112,9 +124,9 @@ def set_checked(i, P, E, changed, clock, tol):
         return False
     for r in range(4):
         for c in range(4):
-            E[i, r, c] = P[r, c]
-    clock[0] += 1
-    changed[i] = clock[0]
+            ER[0, i, r, c] = P[r, c]
+    I[_CLOCK, 0] += 1
+    I[_CHANGED, i] = I[_CLOCK, 0]
     return True
 
 
@@ -126,48 +138,49 @@ class RootCache:
     root : str
     """
 
+    lookup_kernel = staticmethod(lookup)  # the tree's hot paths call the kernels directly
+    set_kernel = staticmethod(set_checked)
+
     def __init__(self, root: str, capacity: int = 64) -> None:
         self.index: dict[str, int] = {root: 0}
         self._free: list[int] = []
         self._n = 1
-        self.par = np.full(capacity, -1, np.int64)
-        self.E = np.zeros((capacity, 4, 4))
-        self.R = np.zeros((capacity, 4, 4))
-        self.E[0] = self.R[0] = np.eye(4)
-        self.R[:, 3, 3] = 1.0  # the kernel writes rows 0-2 of R only
-        self.stamp = np.zeros(capacity, np.int64)
-        self.changed = np.zeros(capacity, np.int64)
-        self.stamp[0] = 1
-        self.clock = np.ones(1, np.int64)
+        self.I = np.zeros((5, capacity), np.int64)
+        self.I[_PAR] = -1
+        self.I[_STAMP, 0] = 1
+        self.I[_CLOCK, 0] = 1
+        self.ER = np.zeros((2, capacity, 4, 4))
+        self.ER[:, 0] = np.eye(4)
+        self.ER[1, :, 3, 3] = 1.0  # the kernel writes rows 0-2 of R only
 
     def _tick(self) -> int:
-        self.clock[0] += 1
-        return int(self.clock[0])
+        self.I[_CLOCK, 0] += 1
+        return int(self.I[_CLOCK, 0])
 
     def _grow(self) -> None:
-        cap = 2 * len(self.par)
-        for name in ("par", "E", "R", "stamp", "changed"):
-            old = getattr(self, name)
-            new = np.zeros((cap,) + old.shape[1:], old.dtype)
-            new[: len(old)] = old
-            if name == "R":
-                new[len(old) :, 3, 3] = 1.0
-            setattr(self, name, new)
+        old_I, old_ER = self.I, self.ER
+        cap = old_I.shape[1]
+        self.I = np.zeros((5, 2 * cap), np.int64)
+        self.I[:, :cap] = old_I
+        self.I[_PAR, cap:] = -1
+        self.ER = np.zeros((2, 2 * cap, 4, 4))
+        self.ER[:, :cap] = old_ER
+        self.ER[1, cap:, 3, 3] = 1.0
 
     def add(self, name: str, parent: str, edge: np.ndarray) -> None:
         """A new frame under ``parent`` with edge ``edge (4, 4)``."""
         if self._free:
             i = self._free.pop()
         else:
-            if self._n == len(self.par):
+            if self._n == self.I.shape[1]:
                 self._grow()
             i = self._n
             self._n += 1
         self.index[name] = i
-        self.par[i] = self.index[parent]
-        self.E[i] = edge
-        self.stamp[i] = 0
-        self.changed[i] = self._tick()
+        self.I[_PAR, i] = self.index[parent]
+        self.ER[0, i] = edge
+        self.I[_STAMP, i] = 0
+        self.I[_CHANGED, i] = self._tick()
 
     def add_many(self, names, parents, edges) -> None:
         """Frames ``names`` under ``parents`` (a parent may come earlier in ``names``), edges ``(n, 4, 4)``."""
@@ -177,36 +190,30 @@ class RootCache:
     def set_edge(self, name: str, edge: np.ndarray) -> None:
         """Frame ``name``'s edge is now ``edge (4, 4)``."""
         i = self.index[name]
-        self.E[i] = edge
-        self.changed[i] = self._tick()
-
-    def set_pose(self, i: int, pose: np.ndarray, tol: float) -> bool:
-        """Check and write a fixed frame's pose; False when it is not rigid (nothing written)."""
-        return bool(set_checked(i, pose, self.E, self.changed, self.clock, tol))
+        self.ER[0, i] = edge
+        self.I[_CHANGED, i] = self._tick()
 
     def reparent(self, name: str, parent: str) -> None:
         """``name`` now hangs under ``parent`` (its subtree goes stale through the stamp)."""
         i = self.index[name]
-        self.par[i] = self.index[parent]
-        self.changed[i] = self._tick()
+        self.I[_PAR, i] = self.index[parent]
+        self.I[_CHANGED, i] = self._tick()
 
     def remove(self, names) -> None:
         """Frames that left the tree: their slots are reused by frames added later."""
         for n in names:
             i = self.index.pop(n)
-            self.par[i] = -1
+            self.I[_PAR, i] = -1
             self._free.append(i)
 
     def lookup(self, target: str, source: str) -> np.ndarray:
         """``T_target_source``."""
         out = np.empty((4, 4))
-        lookup(
-            self.index[target], self.index[source], self.par, self.E, self.R, self.stamp, self.changed, self.clock, out
-        )
+        lookup(self.index[target], self.index[source], self.I, self.ER, out)
         return out
 
     def root_pose(self, name: str) -> np.ndarray:
         """``T_root_name``."""
         out = np.empty((4, 4))
-        root_pose(self.index[name], self.par, self.E, self.R, self.stamp, self.changed, self.clock, out)
+        root_pose(self.index[name], self.I, self.ER, out)
         return out

@@ -167,14 +167,14 @@ class TreeCaches:
                         f"stored joint values are batched (shape {T.shape[:-2]}); "
                         "pass batched values through lookup(joints=...) instead"
                     )
-                T.flags.writeable = False
+                T.setflags(write=False)
                 cache[n] = T
         if not inverse:
             return T
         Ti = self._cache_inv.get(name)
         if Ti is None:
             Ti = _rigid_inverse_4x4(T)
-            Ti.flags.writeable = False
+            Ti.setflags(write=False)
             self._cache_inv[name] = Ti
         return Ti
 

@@ -75,7 +75,7 @@ def _check_pose(pose, name: str) -> np.ndarray:
     if not (ok and r3 == [0.0, 0.0, 0.0, 1.0]):
         check_rigid(a, f"pose of frame {name!r}")  # raises with the precise reason
         raise InvalidTransformError(f"pose of frame {name!r}: last row must be exactly [0, 0, 0, 1], got {r3}")
-    a.flags.writeable = False
+    a.setflags(write=False)
     return a
 
 
@@ -214,7 +214,7 @@ class FrameTree(TreeCaches, TreePersistence):
                 f"got {len(parents)} parents and poses {P.shape}"
             )
         P = P.copy()
-        P.flags.writeable = False
+        P.setflags(write=False)
         joints = [None] * n if joints is None else list(joints)
         if len(joints) != n:
             raise FrameError(f"add_frames: {n} names need {n} joints (or None), got {len(joints)}")
@@ -246,13 +246,18 @@ class FrameTree(TreeCaches, TreePersistence):
 
     def set_pose(self, name: str, pose) -> None:
         """Replace the fixed pose of ``name`` in its parent; only its subtree is recomputed."""
-        if type(pose) is np.ndarray and pose.shape == (4, 4) and pose.dtype == np.float64 and self._fast is not None:
-            with self._lock:  # the compiled path: one call checks the matrix and writes it
+        if type(pose) is np.ndarray and self._fast is not None:
+            with self._lock:  # the compiled path: one call checks the matrix (shape too) and writes it
                 fast = self._fast  # read again under the lock: another thread may have dropped it
                 i = fast.index.get(name, 0) if fast is not None else 0
-                if i and self._joint[name] is None and fast.set_pose(i, pose, ORTHONORMAL_TOL):
+                try:  # TypeError: another dtype or layout than the kernel's (the checks below take it)
+                    fixed = i and self._joint[name] is None
+                    done = fixed and fast.set_kernel(i, pose, fast.I, fast.ER, ORTHONORMAL_TOL)
+                except TypeError:
+                    done = False
+                if done:
                     P = pose.copy()
-                    P.flags.writeable = False
+                    P.setflags(write=False)  # read-only like every stored pose (flags.writeable = costs 1 µs more)
                     self._pose[name] = P
                     self.version += 1
                     return
@@ -475,6 +480,13 @@ class FrameTree(TreeCaches, TreePersistence):
         then shaped ``batch + (4, 4)``. Joints not named keep their stored values.
         """
         with self._lock:
+            fast = self._fast
+            if fast is not None and not joints and not self._pending:  # the compiled cache, one call
+                t, s = fast.index.get(target), fast.index.get(source)
+                if t is not None and s is not None:
+                    out = np.empty((4, 4))
+                    fast.lookup_kernel(t, s, fast.I, fast.ER, out)
+                    return out
             if target not in self._parent:
                 raise UnknownFrameError(target, self._parent)
             if source not in self._parent:

@@ -125,6 +125,31 @@ def test_compiled_set_pose_refuses_what_the_checked_path_refuses():
         t.set_pose("world", np.eye(4))
 
 
+def test_compiled_set_pose_takes_any_layout_and_dtype_without_compiling_again():
+    from frames import _root_cache
+
+    rng = np.random.default_rng(3)
+    P = _pose(rng)
+    t = FrameTree()
+    t.add_frame("a", "world")
+    t._build_fast()
+    t.set_pose("a", np.eye(4))  # the kernel's one specialization
+    ro = P.copy()
+    ro.setflags(write=False)
+    ints = np.eye(4, dtype=int)
+    ints[:3, 3] = [1, 2, 3]
+    # Fortran order, read-only, float32, integers: the checked path takes what the kernel's declared
+    # signature does not; each lands as the same pose
+    f32 = ints.astype(np.float32)
+    for pose, expect in ((np.asfortranarray(P), P), (ro, P), (f32, ints), (P, P), (ints, ints), (P, P)):
+        t.set_pose("a", pose)
+        np.testing.assert_array_equal(t.lookup("world", "a"), expect)
+    assert len(_root_cache.set_checked.signatures) == 1  # nothing compiled for them
+    with pytest.raises(Exception, match="frame 'a'"):
+        t.set_pose("a", np.eye(3))  # a float64 C array of the wrong shape: the kernel refuses it
+    np.testing.assert_array_equal(t.lookup("world", "a"), P)
+
+
 def test_batched_stored_values_hand_over_to_the_dict_cache():
     t = FrameTree()
     t.add_frame("a", "world", joint=SpinZ("j"))
