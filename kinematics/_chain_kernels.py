@@ -19,6 +19,7 @@ import math
 import numpy as np
 from numba import njit
 
+from ._simd_store import store_last_rows, store_rows_transposed
 from ._threads import split_run
 
 BLOCK = 128  # configurations per block: the block's columns (about 21 KiB for 6 joints) stay in L1
@@ -276,7 +277,14 @@ def _blocks(qf, qi, dof, P, of, jf):
                     g0 = sign[p0] * P[o + 8]
                     g1 = sign[p1] * P[o + 9]
                     g2 = sign[p2] * P[o + 10]
-        for b in range(nb):
+        n4 = nb - nb % 4
+        for b in range(0, n4, 4):  # four poses at a time: vector loads, a 4×4 transpose, vector stores
+            i = 16 * (n0 + b)
+            store_rows_transposed(T, col0, col1, col2, b, of, i, g0, g1, g2)
+            store_rows_transposed(T, 4 + col0, 4 + col1, 4 + col2, b, of, i + 4, g0, g1, g2)
+            store_rows_transposed(T, 8 + col0, 8 + col1, 8 + col2, b, of, i + 8, g0, g1, g2)
+            store_last_rows(of, i)
+        for b in range(n4, nb):
             i = 16 * (n0 + b)
             for r in range(0, 12, 4):
                 of[i + r] = g0 * T[r + col0, b]
