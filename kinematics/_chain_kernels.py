@@ -19,7 +19,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ._simd_store import store_last_rows, store_rows_transposed
+from ._simd_store import store_last_rows, store_transposed
 from ._threads import split_run
 
 BLOCK = 128  # configurations per block: the block's columns (about 21 KiB for 6 joints) stay in L1
@@ -134,7 +134,9 @@ def _blocks(qf, qi, dof, P, of, jf):
     ``col0..col2`` with signs ``g0..g2`` (the pose's column j is ``g_j`` times its slot). A constant
     whose rotation is a signed permutation (every DH ``α`` of 0 or ±90°, every URDF rpy of quarter
     turns) then costs no arithmetic: only the slots and signs change. Any other rotation is applied
-    as three turns of two slots each, the same loop as a joint's.
+    as three turns of two slots each, the same loop as a joint's. The Jacobians too are gathered in
+    column form (scratch ``JT``, row ``a·dof + d`` for entry ``(a, d)``), so that every update is a
+    SIMD loop; poses and Jacobians leave the block through 4×4 transposes (:mod:`._simd_store`).
     """
     # One assignment per statement and flat indices where they are cheap: numba's compile time grows
     # with its IR, and a tuple assignment or a 2-D index costs several IR statements. The caller
@@ -147,6 +149,8 @@ def _blocks(qf, qi, dof, P, of, jf):
     c = np.empty(BLOCK)
     s = np.empty(BLOCK)
     qt = np.empty((dof, BLOCK))
+    nj = 6 * dof if want_j else 0
+    JT = np.empty((nj, BLOCK))  # the Jacobians in column form: row a·dof + d is J[·, a, d]
     slot = np.empty(3)  # float: np.empty of another dtype would compile its own version
     sign = np.empty(3)
     bad = -1
@@ -157,9 +161,10 @@ def _blocks(qf, qi, dof, P, of, jf):
             row = T[r]
             for b in range(nb):
                 row[b] = cv
-        if want_j:
-            for d in range(6 * dof * n0, 6 * dof * (n0 + nb)):
-                jf[d] = 0.0
+        for e in range(nj):
+            row = JT[e]
+            for b in range(nb):
+                row[b] = 0.0
         for i in range(dof):  # column form: the angle loops below read contiguous memory
             row = qt[i]
             for b in range(nb):
@@ -193,24 +198,22 @@ def _blocks(qf, qi, dof, P, of, jf):
             if want_j:  # this joint's column, from its z axis and origin before its motion (see one)
                 rf = 1.0 if P[o] > 0.5 else 0.0  # revolute: −z×o linear, z angular; prismatic: z linear
                 pf = 1.0 - rf
-                Z0 = T[col2]
-                Z1 = T[4 + col2]
-                Z2 = T[8 + col2]
-                W0 = T[3]
-                W1 = T[7]
-                W2 = T[11]
-                gm = g2 * mult
-                for b in range(nb):
-                    i = (6 * (n0 + b)) * dof + idx
-                    zx = gm * Z0[b]
-                    zy = gm * Z1[b]
-                    zz = gm * Z2[b]
-                    jf[i] += pf * zx - rf * (zy * W2[b] - zz * W1[b])
-                    jf[i + dof] += pf * zy - rf * (zz * W0[b] - zx * W2[b])
-                    jf[i + 2 * dof] += pf * zz - rf * (zx * W1[b] - zy * W0[b])
-                    jf[i + 3 * dof] += rf * zx
-                    jf[i + 4 * dof] += rf * zy
-                    jf[i + 5 * dof] += rf * zz
+                gp = g2 * mult * pf
+                gr = g2 * mult * rf
+                for a in range(3):  # row a of the linear part: g·(pf·z − rf·(z × o)), and of the angular
+                    u = a + 1 if a < 2 else 0
+                    v = 3 - a - u
+                    Za = T[4 * a + col2]
+                    Zu = T[4 * u + col2]
+                    Zv = T[4 * v + col2]
+                    Wu = T[4 * u + 3]
+                    Wv = T[4 * v + 3]
+                    L = JT[a * dof + idx]  # a row a loop: rows of one array, LLVM cannot tell them apart
+                    for b in range(nb):
+                        L[b] += gp * Za[b] - gr * (Zu[b] * Wv[b] - Zv[b] * Wu[b])
+                    L = JT[(3 + a) * dof + idx]
+                    for b in range(nb):
+                        L[b] += gr * Za[b]
             t0 = g0 * P[o + 11]  # C's translation, with the slots' signs folded in
             t1 = g1 * P[o + 12]
             t2 = g2 * P[o + 13]
@@ -280,9 +283,8 @@ def _blocks(qf, qi, dof, P, of, jf):
         n4 = nb - nb % 4
         for b in range(0, n4, 4):  # four poses at a time: vector loads, a 4×4 transpose, vector stores
             i = 16 * (n0 + b)
-            store_rows_transposed(T, col0, col1, col2, b, of, i, g0, g1, g2)
-            store_rows_transposed(T, 4 + col0, 4 + col1, 4 + col2, b, of, i + 4, g0, g1, g2)
-            store_rows_transposed(T, 8 + col0, 8 + col1, 8 + col2, b, of, i + 8, g0, g1, g2)
+            for r in range(0, 12, 4):
+                store_transposed(T, r + col0, r + col1, r + col2, r + 3, b, of, i + r, 16, g0, g1, g2, 1.0)
             store_last_rows(of, i)
         for b in range(n4, nb):
             i = 16 * (n0 + b)
@@ -295,19 +297,30 @@ def _blocks(qf, qi, dof, P, of, jf):
             of[i + 13] = 0.0
             of[i + 14] = 0.0
             of[i + 15] = 1.0
-        if want_j:  # linear columns += ω × p
-            for b in range(nb):
-                i = 16 * (n0 + b)
-                px = of[i + 3]
-                py = of[i + 7]
-                pz = of[i + 11]
-                for d in range(6 * dof * (n0 + b), 6 * dof * (n0 + b) + dof):
-                    wx = jf[d + 3 * dof]
-                    wy = jf[d + 4 * dof]
-                    wz = jf[d + 5 * dof]
-                    jf[d] += wy * pz - wz * py
-                    jf[d + dof] += wz * px - wx * pz
-                    jf[d + 2 * dof] += wx * py - wy * px
+        if want_j:  # linear columns += ω × p, then out in rows of four entries of four configurations
+            for d in range(dof):
+                for a in range(3):
+                    u = a + 1 if a < 2 else 0
+                    v = 3 - a - u
+                    Wu = JT[(3 + u) * dof + d]
+                    Wv = JT[(3 + v) * dof + d]
+                    Pu = T[4 * u + 3]
+                    Pv = T[4 * v + 3]
+                    L = JT[a * dof + d]
+                    for b in range(nb):
+                        L[b] += Wu[b] * Pv[b] - Wv[b] * Pu[b]
+            e4 = nj - nj % 4
+            for b in range(0, n4, 4):
+                i = nj * (n0 + b)
+                for e in range(0, e4, 4):
+                    store_transposed(JT, e, e + 1, e + 2, e + 3, b, jf, i + e, nj, 1.0, 1.0, 1.0, 1.0)
+                for e in range(e4, nj):
+                    for k in range(4):
+                        jf[i + k * nj + e] = JT[e, b + k]
+            for b in range(n4, nb):
+                i = nj * (n0 + b)
+                for e in range(nj):
+                    jf[i + e] = JT[e, b]
     return bad
 
 

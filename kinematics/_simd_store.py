@@ -1,11 +1,12 @@
 """Transposing stores for the batch kernel of :mod:`kinematics._chain_kernels` (numba intrinsics).
 
-The kernel keeps a block of poses in column form (one row of the scratch per matrix entry, one
-column per configuration) and must write them as ``(n, 4, 4)``: a 4×4 transpose per four
-configurations. Written as scalar code, LLVM stores each entry on its own (16 stores a pose);
-numba has no SIMD types, so these two intrinsics emit the LLVM vector code directly: four
-vector loads, eight shuffles and four vector stores per matrix row of four poses. About 6% of
-the kernel's time in cache (UR5, AVX2). Plain LLVM IR: any target LLVM knows lowers it.
+The kernel keeps a block of poses and Jacobians in column form (one row of the scratch per
+matrix entry, one column per configuration) and must write them as ``(n, 4, 4)`` and
+``(n, 6, dof)``: a 4×4 transpose per four entries of four configurations. Written as scalar
+code, LLVM stores each entry on its own (16 stores a pose); numba has no SIMD types, so these
+intrinsics emit the LLVM vector code directly: four vector loads, eight shuffles and four
+vector stores. For FK about 6% of the kernel's time in cache (UR5, AVX2). Plain LLVM IR: any
+target LLVM knows lowers it.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-__all__ = ["store_rows_transposed", "store_last_rows"]
+__all__ = ["store_transposed", "store_last_rows"]
 
 _F64 = ir.DoubleType()
 _V4 = ir.VectorType(_F64, 4)
@@ -33,22 +34,21 @@ def _shuffle(builder, x, y, lanes):
 
 
 @intrinsic
-def store_rows_transposed(typingctx, T, ra, rb, rc, b, of, i, g0, g1, g2):
-    """``of[i + 16k + j] = g_j · T[r_j, b + k]`` for k < 4, with ``(r_0, r_1, r_2) = (ra, rb, rc)``,
-    ``g_3 = 1`` and ``r_3 = ra | 3`` (the translation slot of ra's group of four rows).
-
-    ``T`` is a C-contiguous 2-D float array, ``of`` a contiguous 1-D one; nothing is checked.
+def store_transposed(typingctx, S, ra, rb, rc, rd, b, of, i, stride, g0, g1, g2, g3):
+    """``of[i + k·stride + j] = g_j · S[r_j, b + k]`` for k, j < 4, with ``(r_0, .., r_3) = (ra, .., rd)``:
+    four entries of four configurations, from rows of the column-form scratch ``S`` (a C-contiguous
+    2-D float array) into ``of`` (contiguous 1-D, one configuration every ``stride`` floats).
+    Nothing is checked.
     """
-    sig = types.void(T, ra, rb, rc, b, of, i, g0, g1, g2)
+    sig = types.void(S, ra, rb, rc, rd, b, of, i, stride, g0, g1, g2, g3)
 
     def codegen(context, builder, signature, args):
-        Tv, rav, rbv, rcv, bv, ofv, iv, g0v, g1v, g2v = args
-        Ta = cgutils.create_struct_proxy(signature.args[0])(context, builder, value=Tv)
-        Oa = cgutils.create_struct_proxy(signature.args[5])(context, builder, value=ofv)
-        width = builder.extract_value(Ta.shape, 1)
-        rdv = builder.or_(rav, ir.Constant(_I64, 3))
+        Sv, rav, rbv, rcv, rdv, bv, ofv, iv, stv, g0v, g1v, g2v, g3v = args
+        Sa = cgutils.create_struct_proxy(signature.args[0])(context, builder, value=Sv)
+        Oa = cgutils.create_struct_proxy(signature.args[6])(context, builder, value=ofv)
+        width = builder.extract_value(Sa.shape, 1)
         A, B, C, D = (
-            builder.load(_vec_ptr(builder, Ta.data, builder.add(builder.mul(r, width), bv)), align=8)
+            builder.load(_vec_ptr(builder, Sa.data, builder.add(builder.mul(r, width), bv)), align=8)
             for r in (rav, rbv, rcv, rdv)
         )
         t0, t1 = _shuffle(builder, A, B, [0, 4, 2, 6]), _shuffle(builder, A, B, [1, 5, 3, 7])
@@ -60,11 +60,12 @@ def store_rows_transposed(typingctx, T, ra, rb, rc, b, of, i, g0, g1, g2):
             _shuffle(builder, t1, t3, [2, 3, 6, 7]),
         )
         G = ir.Constant(_V4, ir.Undefined)
-        for lane, g in enumerate((g0v, g1v, g2v, ir.Constant(_F64, 1.0))):
+        for lane, g in enumerate((g0v, g1v, g2v, g3v)):
             G = builder.insert_element(G, g, ir.Constant(_I32, lane))
+        idx = iv
         for k in range(4):
-            idx = builder.add(iv, ir.Constant(_I64, 16 * k))
             builder.store(builder.fmul(rows[k], G), _vec_ptr(builder, Oa.data, idx), align=8)
+            idx = builder.add(idx, stv)
         return context.get_dummy_value()
 
     return sig, codegen
