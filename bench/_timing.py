@@ -61,6 +61,17 @@ def best_interleaved(fns: list[Callable[[], object]], rounds: int = 3) -> list[f
     return best
 
 
+def warm_allocator(n: int, rounds: int = 3) -> None:
+    """Allocate and fill an ``(n, 4, 4)`` array a few times before timing batched calls.
+
+    A process's first large allocations stall in the kernel (here: about 5 M configurations/s for
+    the first allocate-and-fill of 128 MB, 45 M/s from the second on: transparent huge pages being
+    found or compacted), whichever code makes them; without this the first row timed pays for it.
+    """
+    for _ in range(rounds):
+        np.empty((n, 4, 4)).fill(0.0)
+
+
 def write_floors(
     n: int, fill_with: Callable[[np.ndarray], object], repeat: int = 3, fresh: bool = True
 ) -> tuple[float, float, float]:

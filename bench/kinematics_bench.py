@@ -14,7 +14,7 @@ import numpy as np
 from kinematics import Robot, ur
 from kinematics.ur_urdf import ros_urdf
 
-from ._timing import best_s, median_us, optional, row, write_floors
+from ._timing import best_s, median_us, optional, row, warm_allocator, write_floors
 
 
 def _compile_time() -> None:
@@ -63,6 +63,7 @@ def run(quick: bool = False) -> None:
     print(f"\nkinematics: UR5, batched N = {N:,}; single calls are medians")
     row("", "single FK µs", "batch FK M/s", "Jacobian µs", "batch J M/s")
 
+    warm_allocator(N)
     floor = best_s(lambda: (np.cos(qb), np.sin(qb)), 3)
     row("numpy floor (np.cos + np.sin of q)", "", f"{N / floor / 1e6:.2f}")
     fk_b = best_s(lambda: ours.fk(qb), 3)

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._timing import best_s, median_us, optional, row, write_floors
+from ._timing import best_s, median_us, optional, row, warm_allocator, write_floors
 
 ARM = [f"panda_joint{i}" for i in range(1, 8)]
 
@@ -54,6 +54,7 @@ def run(quick: bool = False) -> None:
     q1 = qb[0].copy()
     print(f"\npanda: 7-dof Franka Panda (example-robot-data URDF), batched N = {N:,}")
     row("", "single FK µs", "batch FK M/s")
+    warm_allocator(N)
     fk_b = best_s(lambda: robot.fk(qb), 3)
     fk_np = best_s(lambda: robot.chain().fk_numpy(qb), 3)
     fill, fk_out, fresh = write_floors(N, lambda out: robot.fk(qb, out=out), 5)

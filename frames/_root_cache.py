@@ -152,6 +152,16 @@ class RootCache:
         self.ER = np.zeros((2, capacity, 4, 4))
         self.ER[:, 0] = np.eye(4)
         self.ER[1, :, 3, 3] = 1.0  # the kernel writes rows 0-2 of R only
+        self.edges = self._edge_views()
+
+    def _edge_views(self) -> list[np.ndarray]:
+        """Read-only views of the edges, one per slot: the tree stores a fixed frame's pose as the
+        view of its edge (they are equal), so set_pose copies nothing more. After a grow the old
+        views keep the values they had; a frame's next set_pose stores the new array's view."""
+        views = list(self.ER[0])
+        for v in views:
+            v.setflags(write=False)
+        return views
 
     def _tick(self) -> int:
         self.I[_CLOCK, 0] += 1
@@ -166,6 +176,7 @@ class RootCache:
         self.ER = np.zeros((2, 2 * cap, 4, 4))
         self.ER[:, :cap] = old_ER
         self.ER[1, cap:, 3, 3] = 1.0
+        self.edges = self._edge_views()
 
     def add(self, name: str, parent: str, edge: np.ndarray) -> None:
         """A new frame under ``parent`` with edge ``edge (4, 4)``."""

@@ -256,9 +256,7 @@ class FrameTree(TreeCaches, TreePersistence):
                 except TypeError:
                     done = False
                 if done:
-                    P = pose.copy()
-                    P.setflags(write=False)  # read-only like every stored pose (flags.writeable = costs 1 µs more)
-                    self._pose[name] = P
+                    self._pose[name] = fast.edges[i]  # a read-only view of what the kernel wrote
                     self.version += 1
                     return
         P = _check_pose(pose, name)  # unknown frames, joints, other inputs, and the precise errors

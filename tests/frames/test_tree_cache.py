@@ -150,6 +150,40 @@ def test_compiled_set_pose_takes_any_layout_and_dtype_without_compiling_again():
     np.testing.assert_array_equal(t.lookup("world", "a"), P)
 
 
+def test_poses_set_on_the_compiled_path_survive_growth_slot_reuse_and_saving(tmp_path):
+    # set_pose stores a fixed frame's pose as a view of the edge the kernel wrote: the cache's
+    # arrays are reallocated when it grows and a removed frame's slot is reused
+    rng = np.random.default_rng(5)
+    t = FrameTree()
+    t._build_fast()
+    want = {}
+    for k in range(3):
+        t.add_frame(f"a{k}", "world")
+        want[f"a{k}"] = _pose(rng)
+        t.set_pose(f"a{k}", want[f"a{k}"])
+    for k in range(300):  # 64 slots at first: several reallocations
+        want[f"b{k}"] = _pose(rng)
+        t.add_frame(f"b{k}", f"a{k % 3}", want[f"b{k}"])
+    want["a1"] = _pose(rng)
+    t.set_pose("a1", want["a1"])  # after the growth
+    t.remove("b7")
+    del want["b7"]
+    t.add_frame("c", "b8", np.eye(4))  # into b7's slot
+    want["c"] = _pose(rng)
+    t.set_pose("c", want["c"])
+    for name, P in want.items():
+        got = t.pose(name)
+        np.testing.assert_array_equal(got, P)
+        got[0, 3] += 1.0  # a copy: the tree is untouched
+    np.testing.assert_array_equal(t.pose("a1"), want["a1"])
+    expect = want["a2"] @ want["b8"] @ want["c"]
+    np.testing.assert_allclose(t.lookup("world", "c"), expect, atol=1e-12)
+    t.save(tmp_path / "t.json")
+    back = FrameTree.load(tmp_path / "t.json")
+    for name, P in want.items():
+        np.testing.assert_array_equal(back.pose(name), P)
+
+
 def test_batched_stored_values_hand_over_to_the_dict_cache():
     t = FrameTree()
     t.add_frame("a", "world", joint=SpinZ("j"))
