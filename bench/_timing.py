@@ -31,6 +31,27 @@ def median_us(fn: Callable[[], object], repeat: int = 2000, rounds: int = 5) -> 
     return best * 1e6
 
 
+def median_us_interleaved(fns: list[Callable[[], object]], repeat: int = 2000, rounds: int = 10) -> list[float]:
+    """:func:`median_us` of each of ``fns``, their rounds taken in turn (a round of the first, of
+    the second, ..., 0.15 s, again): the lowest round medians of two functions then come from
+    the same speed phases, so their ratio holds where separate measurements move by 2×."""
+    for fn in fns:
+        fn()
+    per = max(1, repeat // rounds)
+    ts = np.empty(per)
+    best = [float("inf")] * len(fns)
+    for k in range(rounds):
+        if k:
+            time.sleep(0.15)
+        for j, fn in enumerate(fns):
+            for i in range(per):
+                s = time.perf_counter()
+                fn()
+                ts[i] = time.perf_counter() - s
+            best[j] = min(best[j], float(np.median(ts)))
+    return [b * 1e6 for b in best]
+
+
 def best_s(fn: Callable[[], object], repeat: int = 3) -> float:
     """Best of ``repeat`` wall times in seconds (for long batched calls), 0.15 s apart (see
     :func:`median_us`)."""

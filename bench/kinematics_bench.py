@@ -14,7 +14,7 @@ import numpy as np
 from kinematics import Robot, ur
 from kinematics.ur_urdf import ros_urdf
 
-from ._timing import best_s, median_us, optional, row, warm_allocator, write_floors
+from ._timing import best_s, median_us, median_us_interleaved, optional, row, warm_allocator, write_floors
 
 
 def _compile_time() -> None:
@@ -134,6 +134,13 @@ def run(quick: bool = False) -> None:
         # Same numbers? (tool0 in base_link)
         err = np.abs(pin_fk(q1).homogeneous - ours.fk(q1, base="base_link")).max()
         print(f"  pinocchio vs framekin tool0 pose: max difference {err:.1e}")
+        f_us, p_us, fj_us, pj_us = median_us_interleaved(
+            [lambda: ours.fk(q1), lambda: pin_fk(q1), lambda: ours.jacobian(q1), lambda: pin_j(q1)]
+        )
+        print(
+            f"  side by side (interleaved rounds): single FK {f_us:.2f} against {p_us:.2f} µs = {f_us / p_us:.2f}x "
+            f"pinocchio; single Jacobian {fj_us:.2f} against {pj_us:.2f} µs = {fj_us / pj_us:.2f}x"
+        )
 
     rtb = optional("roboticstoolbox")
     if rtb is None:
@@ -200,6 +207,8 @@ def run(quick: bool = False) -> None:
             f"{20_000 / dt:,.0f}",
             f"{np.mean([len(g) > 0 for g in got]) * 100:.1f}%",
         )
+        a_us, c_us = median_us_interleaved([lambda: ur.ik(ours, T1), lambda: uai.ur5.inverse_kinematics(T1)])
+        print(f"  side by side (interleaved rounds): one pose {a_us:.2f} against {c_us:.2f} µs = {a_us / c_us:.2f}x")
     n_ik = 500 if not quick else 50  # random reachable poses, each solved from q = 0
     Ts = ours.fk(qb[:n_ik])
     it = iter(range(10**9))

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._timing import best_s, median_us, optional, row, warm_allocator, write_floors
+from ._timing import best_s, median_us, median_us_interleaved, optional, row, warm_allocator, write_floors
 
 ARM = [f"panda_joint{i}" for i in range(1, 8)]
 
@@ -81,6 +81,8 @@ def run(quick: bool = False) -> None:
 
         np.testing.assert_allclose(pin_fk(), robot.fk(q1), atol=1e-12)  # the same arm
         row("pinocchio forwardKinematics + frame (C++)", f"{median_us(pin_fk):.2f}")
+        f_us, p_us = median_us_interleaved([lambda: robot.fk(q1), pin_fk])
+        print(f"  side by side (interleaved rounds): single FK {f_us:.2f} against {p_us:.2f} µs = {f_us / p_us:.2f}x")
 
     n_ik = 100 if quick else 500
     targets = robot.fk(qb[:n_ik])
