@@ -30,6 +30,9 @@ def cmd_sim(a) -> int:
         powered=not a.power_off,
         q0=a.q0,
     )
+    logging.getLogger("framekin.sim").info(
+        "loading the kinematics kernels (a machine's first start compiles them, about half a minute)"
+    )
     sim.start()
     print(
         f"simulated {sim.robot.name} controller on {a.host} (dashboard 29999, scripts 30001-30003, "

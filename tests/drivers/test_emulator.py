@@ -159,7 +159,7 @@ def test_framekin_sim_command(tmp_path):
         text=True,
     )
     try:
-        deadline = time.monotonic() + 30
+        deadline = time.monotonic() + 120  # a cold numba cache: the simulator compiles its kernels first
         while True:
             try:
                 probe(host, timeout=0.5)
