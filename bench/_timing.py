@@ -16,19 +16,7 @@ def median_us(fn: Callable[[], object], repeat: int = 2000, rounds: int = 5) -> 
     ``np.empty((4, 4))`` takes 0.22 or 0.44 µs); rounds 0.15 s apart and the lowest round
     median compare libraries at the same level.
     """
-    fn()
-    per = max(1, repeat // rounds)
-    ts = np.empty(per)
-    best = float("inf")
-    for k in range(rounds):
-        if k:
-            time.sleep(0.15)
-        for i in range(per):
-            s = time.perf_counter()
-            fn()
-            ts[i] = time.perf_counter() - s
-        best = min(best, float(np.median(ts)))
-    return best * 1e6
+    return median_us_interleaved([fn], repeat, rounds)[0]
 
 
 def median_us_interleaved(fns: list[Callable[[], object]], repeat: int = 2000, rounds: int = 10) -> list[float]:
@@ -55,15 +43,7 @@ def median_us_interleaved(fns: list[Callable[[], object]], repeat: int = 2000, r
 def best_s(fn: Callable[[], object], repeat: int = 3) -> float:
     """Best of ``repeat`` wall times in seconds (for long batched calls), 0.15 s apart (see
     :func:`median_us`)."""
-    fn()
-    best = float("inf")
-    for k in range(repeat):
-        if k:
-            time.sleep(0.15)
-        s = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - s)
-    return best
+    return best_interleaved([fn], repeat)[0]
 
 
 def best_interleaved(fns: list[Callable[[], object]], rounds: int = 3) -> list[float]:
