@@ -67,7 +67,8 @@ def run(quick: bool = False) -> None:
     floor = best_s(lambda: (np.cos(qb), np.sin(qb)), 3)
     row("numpy floor (np.cos + np.sin of q)", "", f"{N / floor / 1e6:.2f}")
     fk_b = best_s(lambda: ours.fk(qb), 3)
-    nj = min(N, 200_000)
+    nj = min(N, 100_000)  # the N for the batched Jacobian: under glibc's 32 MB mmap threshold, so a
+    # repeated call reuses its pages (at 2e5 every call maps and zeroes 58 MB afresh)
     j_b = best_s(lambda: ours.jacobian(qb[:nj]), 3)
     row(
         "framekin (DH catalog)",

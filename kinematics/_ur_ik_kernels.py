@@ -1,8 +1,11 @@
 """Compiled closed-form UR inverse kinematics (numba, extra ``fast``).
 
-The formulas of :func:`kinematics.ur_ik._solve_nominal` for one pose at a time (8 branches:
-shoulder, wrist, elbow), each branch checked with the hand-multiplied UR forward kinematics
-of :func:`kinematics.ur_ik.fk_nominal`; batches run on all cores.
+The formulas of :func:`kinematics.ur_ik._solve_nominal`, each of the 8 branches (shoulder,
+wrist, elbow) checked with the hand-multiplied UR forward kinematics of
+:func:`kinematics.ur_ik.fk_nominal`. Poses run in blocks, one SIMD lane per pose: the body of
+the pose loop has no branch and no call into the C library (the sine and cosine of
+:mod:`._chain_kernels`, the arctangent of :mod:`._atan_kernels`, choices as selects), so the
+compiler vectorizes it whole. Batches run on all cores.
 """
 
 from __future__ import annotations
@@ -12,10 +15,12 @@ import math
 import numpy as np
 from numba import njit
 
+from ._atan_kernels import atan2
 from ._chain_kernels import _sincos
 from ._threads import split_run
 
 _PI = math.pi
+BLOCK = 64  # poses per block: the scratch (42 rows of 4 × 64) stays in L2, its rows of a stage in L1
 
 
 @njit(cache=True, inline="always")
@@ -23,84 +28,11 @@ def _wrap(a):
     return a - 2.0 * _PI * np.round(a / (2.0 * _PI))
 
 
-@njit(cache=True)
-def _one(rows, T, q6_ref, tp2, tr2, Q, V):
-    d1, d4, d5, d6 = rows[0, 0], rows[3, 0], rows[4, 0], rows[5, 0]
-    a2, a3 = rows[1, 1], rows[2, 1]
-    x0, x1, x2 = T[0, 0], T[1, 0], T[2, 0]
-    y0, y1, y2 = T[0, 1], T[1, 1], T[2, 1]
-    z0, z1, z2 = T[0, 2], T[1, 2], T[2, 2]
-    p0, p1, p2 = T[0, 3], T[1, 3], T[2, 3]
-    w0, w1, w2 = p0 - d6 * z0, p1 - d6 * z1, p2 - d6 * z2
-    r = math.hypot(w0, w1)
-    ok1 = r >= abs(d4) * (1 - 1e-14)
-    ratio = d4 / r if r > 0 else d4
-    phi = math.acos(min(max(ratio, -1.0), 1.0))
-    base = math.atan2(w1, w0)
-    b = 0
-    for si in range(2):
-        t1 = base + (phi if si == 0 else -phi) + _PI / 2
-        c1, s1 = _sincos(t1)
-        num = -(y0 * s1 - y1 * c1)
-        den = x0 * s1 - x1 * c1
-        c5r = z0 * s1 - z1 * c1
-        h = math.hypot(num, den)
-        rr = math.hypot(h, c5r)
-        sing = h < 1e-12 * rr
-        a5 = math.atan2(h, c5r)  # the two wrist branches are ±a5
-        # The second wrist branch negates s5, s6 and c6, so its t6 and t234 are the first's + π
-        # (its v below is exactly −v): two atan2 calls fewer per shoulder branch.
-        t6 = q6_ref if sing else math.atan2(num, den)
-        t234 = 0.0
-        for wi in range(2):
-            sg = 1.0 if wi == 0 else -1.0
-            t5 = a5 * sg
-            s5, c5 = sg * (h / rr), c5r / rr
-            if sing:
-                c6, s6 = _sincos(q6_ref)
-            else:
-                if wi == 1:
-                    t6 = t6 - _PI if t6 > 0 else t6 + _PI
-                s6, c6 = sg * num / h, sg * den / h
-            pp0 = w0 + d5 * (s6 * x0 + c6 * y0)
-            pp1 = w1 + d5 * (s6 * x1 + c6 * y1)
-            pp2 = w2 + d5 * (s6 * x2 + c6 * y2)
-            v0 = c5 * (c6 * x0 - s6 * y0) - s5 * z0
-            v1 = c5 * (c6 * x1 - s6 * y1) - s5 * z1
-            v2 = c5 * (c6 * x2 - s6 * y2) - s5 * z2
-            px = c1 * pp0 + s1 * pp1
-            py = pp2 - d1
-            t234 = math.atan2(v2, c1 * v0 + s1 * v1) if wi == 0 or sing else t234 + _PI
-            c3 = (px * px + py * py - a2 * a2 - a3 * a3) / (2 * a2 * a3)
-            c3 = min(max(c3, -1.0), 1.0)
-            # shared by both elbow branches, which differ only in the sign of t3 (and of s3)
-            a3c = math.acos(c3)
-            s3p = math.sqrt(1.0 - c3 * c3)
-            aim = math.atan2(py, px)
-            lean = math.atan2(a3 * s3p, a2 + a3 * c3)  # atan2 is odd in its first argument
-            for ei in range(2):
-                el = 1.0 if ei == 0 else -1.0
-                t3 = a3c * el
-                t2 = aim - lean * el
-                t4 = t234 - t2 - t3
-                q = (_wrap(t1), _wrap(t2), t3, _wrap(t4), t5, t6)
-                for j in range(6):
-                    Q[b, j] = q[j]
-                if ok1:
-                    # FK of q: cos and sin of t2 and t4 (sums of angles) computed afresh; of t1, t3,
-                    # t5, t6 the values they were solved from (cos(acos c) = c, sin(atan2(y, x)) = y/r)
-                    c2, s2 = _sincos(t2)
-                    c4, s4 = _sincos(t4)
-                    V[b] = _reaches(rows, c1, s1, c2, s2, c3, s3p * el, c4, s4, c5, s5, c6, s6, T, tp2, tr2)
-                else:
-                    V[b] = False
-                b += 1
-
-
 @njit(cache=True, inline="always")
-def _reaches(rows, c1, s1, c2, s2, c3, s3, c4, s4, c5, s5, c6, s6, T, tp2, tr2):
-    """The hand-multiplied UR FK (as :func:`kinematics.ur_ik.fk_nominal`) from the cosines and sines
-    of the six joint angles, within tolerance of ``T``.
+def _reaches(rows, c1, s1, c2, s2, c3, s3, c4, s4, c5, s5, c6, s6, X, tp2, tr2):
+    """1.0 when the hand-multiplied UR FK (as :func:`kinematics.ur_ik.fk_nominal`) from the cosines and sines
+    of the six joint angles is within tolerance of the pose ``X`` (its 12 top entries,
+    row-major), else 0.0.
 
     ``tp2 = tol²`` bounds the squared position error and ``tr2 = 8 sin²(tol/2)`` the squared
     Frobenius norm of the rotation difference: ``‖R − R'‖_F = 2√2 sin(θ/2)`` for a rotation by
@@ -116,38 +48,228 @@ def _reaches(rows, c1, s1, c2, s2, c3, s3, c4, s4, c5, s5, c6, s6, T, tp2, tr2):
     p0 = a2 * c2 + a3 * c23 - d6 * s5 * c234 + d5 * s234
     p1 = a2 * s2 + a3 * s23 - d6 * s5 * s234 - d5 * c234
     p2 = d4 + d6 * c5
-    R = (
-        (c1 * r00 + s1 * r20, c1 * r01 + s1 * r21, c1 * r02 + s1 * r22),
-        (s1 * r00 - c1 * r20, s1 * r01 - c1 * r21, s1 * r02 - c1 * r22),
-        (r10, r11, r12),
+    dp2 = (c1 * p0 + s1 * p2 - X[3]) ** 2 + (s1 * p0 - c1 * p2 - X[7]) ** 2 + (d1 + p1 - X[11]) ** 2
+    dr2 = (
+        (c1 * r00 + s1 * r20 - X[0]) ** 2
+        + (c1 * r01 + s1 * r21 - X[1]) ** 2
+        + (c1 * r02 + s1 * r22 - X[2]) ** 2
+        + (s1 * r00 - c1 * r20 - X[4]) ** 2
+        + (s1 * r01 - c1 * r21 - X[5]) ** 2
+        + (s1 * r02 - c1 * r22 - X[6]) ** 2
+        + (r10 - X[8]) ** 2
+        + (r11 - X[9]) ** 2
+        + (r12 - X[10]) ** 2
     )
-    P = (c1 * p0 + s1 * p2, s1 * p0 - c1 * p2, d1 + p1)
-    dp2 = 0.0
-    dr2 = 0.0
-    for i in range(3):
-        dp2 += (P[i] - T[i, 3]) ** 2
-        for j in range(3):
-            dr2 += (R[i][j] - T[i, j]) ** 2
-    return dp2 <= tp2 and dr2 <= tr2
+    return 1.0 * (dp2 <= tp2) * (dr2 <= tr2)  # 1.0 or 0.0: no branch
+
+
+# The scratch: one flat array, row k of it at k·LANES; a row holds a value per pose
+# (index b), per shoulder branch (si·BLOCK + b) or per wrist branch (sw·BLOCK + b, sw = 2·si + wi).
+# One array with rows at constant offsets: the compiler sees how far apart the rows are and
+# vectorizes the stages' loops without a run-time overlap check per pair of arrays.
+LANES = 4 * BLOCK
+_X = 0  # 12 rows: the pose's top 3×4, row-major
+_W = 12  # 3 rows: the wrist centre
+_OK, _Q6, _CQ6, _SQ6 = 15, 16, 17, 18
+_T1, _C1, _S1, _NUM, _DEN, _H, _RR, _C5R, _A5, _SING, _T6A = 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29
+_T5, _C5, _S5, _C6, _S6, _T6, _T234, _C3, _S3, _A3C, _AIM, _LEAN = 30, 31, 32, 33, 34, 35, 36, 37, 38, 39, 40, 41
+_ROWS = 42
 
 
 def ik_batch(rows, T, q6_ref, tol, Q, V):
     """All 8 branches of every pose ``T (n, 4, 4)`` into ``Q (n, 8, 6)`` and ``V (n, 8)``, on all cores."""
-    split_run(ik_serial, len(T), lambda s, e: (rows, T[s:e], q6_ref[s:e], tol, Q[s:e], V[s:e]), 64)
+    split_run(ik_serial, len(T), lambda s, e: (rows, T[s:e], q6_ref[s:e], tol, Q[s:e], V[s:e]), BLOCK)
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, error_model="numpy")
 def ik_serial(rows, T, q6_ref, tol, Q, V):
     """:func:`ik_batch` on this thread. The invalid branches of a pose with a valid one read 0; a
-    pose with none keeps all eight as they came out (the caller's rescue starts from them)."""
+    pose with none keeps all eight as they came out (the caller's rescue starts from them).
+
+    Blocks of ``BLOCK`` poses go through four stages, each a loop over the poses with a body
+    free of branches and library calls (one SIMD lane per pose): the wrist centre and the two
+    θ1; per shoulder branch θ5's and θ6's ingredients; per wrist branch θ234 and the planar
+    two-link problem; per elbow branch the angles and the FK check. ``error_model="numpy"``: a
+    division by zero in a value that a select then drops gives inf instead of an exception.
+    """
+    d1, d4, d5, d6 = rows[0, 0], rows[3, 0], rows[4, 0], rows[5, 0]
+    a2, a3 = rows[1, 1], rows[2, 1]
     tp2 = tol * tol
     tr2 = 8.0 * math.sin(0.5 * tol) ** 2 if tol < _PI else 8.0  # any rotation is within π
-    for i in range(T.shape[0]):
-        Vi = V[i]
-        Qi = Q[i]
-        _one(rows, T[i], q6_ref[i], tp2, tr2, Qi, Vi)
-        if Vi[0] or Vi[1] or Vi[2] or Vi[3] or Vi[4] or Vi[5] or Vi[6] or Vi[7]:
-            for b in range(8):
-                if not Vi[b]:
-                    for j in range(6):
-                        Qi[b, j] = 0.0
+    n = T.shape[0]
+    S = np.empty(_ROWS * LANES)
+    QS = np.empty(48 * BLOCK)  # the angles: row 6·branch + joint
+    VS = np.empty(8 * BLOCK)  # the FK check: 1.0 reached, 0.0 not
+    # Where the rows start (each S[...] below is then one addition: numba's compile time grows
+    # with the statements of a function). Choices are products with 0.0 or 1.0, which are exact.
+    oX0, oX1, oX2, oX3, oX4, oX5 = (
+        _X * LANES,
+        (_X + 1) * LANES,
+        (_X + 2) * LANES,
+        (_X + 3) * LANES,
+        (_X + 4) * LANES,
+        (_X + 5) * LANES,
+    )
+    oX6, oX7, oX8, oX9, oX10, oX11 = (
+        (_X + 6) * LANES,
+        (_X + 7) * LANES,
+        (_X + 8) * LANES,
+        (_X + 9) * LANES,
+        (_X + 10) * LANES,
+        (_X + 11) * LANES,
+    )
+    oW0, oW1, oW2 = _W * LANES, (_W + 1) * LANES, (_W + 2) * LANES
+    oOK, oQ6, oCQ6, oSQ6 = _OK * LANES, _Q6 * LANES, _CQ6 * LANES, _SQ6 * LANES
+    oT1, oC1, oS1, oNUM, oDEN = _T1 * LANES, _C1 * LANES, _S1 * LANES, _NUM * LANES, _DEN * LANES
+    oH, oRR, oC5R, oA5, oSING, oT6A = _H * LANES, _RR * LANES, _C5R * LANES, _A5 * LANES, _SING * LANES, _T6A * LANES
+    oT5, oC5, oS5, oC6, oS6, oT6 = _T5 * LANES, _C5 * LANES, _S5 * LANES, _C6 * LANES, _S6 * LANES, _T6 * LANES
+    oT234, oC3, oS3, oA3C, oAIM, oLEAN = (
+        _T234 * LANES,
+        _C3 * LANES,
+        _S3 * LANES,
+        _A3C * LANES,
+        _AIM * LANES,
+        _LEAN * LANES,
+    )
+    for n0 in range(0, n, BLOCK):
+        nb = min(n, n0 + BLOCK) - n0
+        for r in range(3):  # the pose's top rows into column form
+            for c in range(4):
+                o = (_X + 4 * r + c) * LANES
+                for b in range(nb):
+                    S[o + b] = T[n0 + b, r, c]
+        for b in range(nb):  # the wrist centre, θ1 = base ± φ + π/2
+            w0 = S[oX3 + b] - d6 * S[oX2 + b]
+            w1 = S[oX7 + b] - d6 * S[oX6 + b]
+            w2 = S[oX11 + b] - d6 * S[oX10 + b]
+            S[oW0 + b] = w0
+            S[oW1 + b] = w1
+            S[oW2 + b] = w2
+            rw = math.sqrt(w0 * w0 + w1 * w1)
+            S[oOK + b] = 1.0 * (rw >= abs(d4) * (1 - 1e-14))
+            ratio = min(max(d4 / (rw + 1.0 * (rw == 0.0)), -1.0), 1.0)
+            phi = atan2(math.sqrt((1.0 - ratio) * (1.0 + ratio)), ratio)  # acos(ratio)
+            base = atan2(w1, w0)
+            S[oT1 + b] = base + phi + _PI / 2
+            S[oT1 + BLOCK + b] = base - phi + _PI / 2
+            q6 = q6_ref[n0 + b]
+            S[oQ6 + b] = q6
+            cq, sq = _sincos(q6)
+            S[oCQ6 + b] = cq
+            S[oSQ6 + b] = sq
+        for si in range(2):  # per shoulder branch: θ5 = ±atan2(h, c5r), θ6 = atan2(num, den)
+            for b in range(nb):
+                k = si * BLOCK + b
+                c1, s1 = _sincos(S[oT1 + k])
+                num = S[oX5 + b] * c1 - S[oX1 + b] * s1
+                den = S[oX0 + b] * s1 - S[oX4 + b] * c1
+                c5r = S[oX2 + b] * s1 - S[oX6 + b] * c1
+                h = math.sqrt(num * num + den * den)
+                rr = math.sqrt(h * h + c5r * c5r)
+                fs = 1.0 * (h < 1e-12 * rr)  # the wrist singularity: θ6 is the reference
+                S[oC1 + k] = c1
+                S[oS1 + k] = s1
+                S[oNUM + k] = num
+                S[oDEN + k] = den
+                S[oH + k] = h
+                S[oRR + k] = rr
+                S[oC5R + k] = c5r
+                S[oA5 + k] = atan2(h, c5r)
+                S[oSING + k] = fs
+                S[oT6A + k] = fs * S[oQ6 + b] + (1.0 - fs) * atan2(num, den)
+        for sw in range(4):  # per wrist branch: θ234 and the planar problem of joints 2-4
+            so = (sw >> 1) * BLOCK
+            wo = sw * BLOCK
+            sg = 1.0 - 2.0 * (sw & 1)
+            for b in range(nb):
+                k = so + b
+                c1 = S[oC1 + k]
+                s1 = S[oS1 + k]
+                rr = S[oRR + k]
+                fs = S[oSING + k]
+                t6a = S[oT6A + k]
+                hs = S[oH + k] + fs  # never 0 (what it divides is dropped at the singularity)
+                s5 = sg * (S[oH + k] / rr)
+                c5 = S[oC5R + k] / rr
+                # Away from the singularity the second wrist branch negates s5, s6 and c6, and its
+                # θ6 is the first's ± π; at it θ6 is the reference for both.
+                c6 = fs * S[oCQ6 + b] + (1.0 - fs) * (sg * S[oDEN + k] / hs)
+                s6 = fs * S[oSQ6 + b] + (1.0 - fs) * (sg * S[oNUM + k] / hs)
+                flip = (1.0 - fs) * (sg < 0.0)
+                t6 = t6a - flip * _PI * (2.0 * (t6a > 0.0) - 1.0)
+                x0 = S[oX0 + b]
+                x1 = S[oX4 + b]
+                x2 = S[oX8 + b]
+                y0 = S[oX1 + b]
+                y1 = S[oX5 + b]
+                y2 = S[oX9 + b]
+                z0 = S[oX2 + b]
+                z1 = S[oX6 + b]
+                z2 = S[oX10 + b]
+                pp0 = S[oW0 + b] + d5 * (s6 * x0 + c6 * y0)
+                pp1 = S[oW1 + b] + d5 * (s6 * x1 + c6 * y1)
+                pp2 = S[oW2 + b] + d5 * (s6 * x2 + c6 * y2)
+                v0 = c5 * (c6 * x0 - s6 * y0) - s5 * z0
+                v1 = c5 * (c6 * x1 - s6 * y1) - s5 * z1
+                v2 = c5 * (c6 * x2 - s6 * y2) - s5 * z2
+                px = c1 * pp0 + s1 * pp1
+                py = pp2 - d1
+                c3 = min(max((px * px + py * py - a2 * a2 - a3 * a3) / (2 * a2 * a3), -1.0), 1.0)
+                s3 = math.sqrt((1.0 - c3) * (1.0 + c3))  # both elbow branches: ±θ3, ±s3
+                q = wo + b
+                S[oT5 + q] = sg * S[oA5 + k]
+                S[oC5 + q] = c5
+                S[oS5 + q] = s5
+                S[oC6 + q] = c6
+                S[oS6 + q] = s6
+                S[oT6 + q] = t6
+                S[oT234 + q] = atan2(v2, c1 * v0 + s1 * v1)
+                S[oC3 + q] = c3
+                S[oS3 + q] = s3
+                S[oA3C + q] = atan2(s3, c3)  # acos(c3)
+                S[oAIM + q] = atan2(py, px)
+                S[oLEAN + q] = atan2(a3 * s3, a2 + a3 * c3)  # odd in its first argument
+        for br in range(8):  # per elbow branch: the angles, and FK of them against the pose
+            so = (br >> 2) * BLOCK
+            wo = (br >> 1) * BLOCK
+            el = 1.0 - 2.0 * (br & 1)
+            oq = 6 * br * BLOCK
+            for b in range(nb):
+                k = so + b
+                q = wo + b
+                c1 = S[oC1 + k]
+                s1 = S[oS1 + k]
+                t3 = S[oA3C + q] * el
+                t2 = S[oAIM + q] - S[oLEAN + q] * el
+                t4 = S[oT234 + q] - t2 - t3
+                QS[oq + b] = _wrap(S[oT1 + k])
+                QS[oq + BLOCK + b] = _wrap(t2)
+                QS[oq + 2 * BLOCK + b] = t3
+                QS[oq + 3 * BLOCK + b] = _wrap(t4)
+                QS[oq + 4 * BLOCK + b] = S[oT5 + q]
+                QS[oq + 5 * BLOCK + b] = S[oT6 + q]
+                # FK of q: cos and sin of t2 and t4 (sums of angles) computed afresh; of t1, t3,
+                # t5, t6 the values they were solved from (cos(acos c) = c, sin(atan2(y, x)) = y/r)
+                c2, s2 = _sincos(t2)
+                c4, s4 = _sincos(t4)
+                X = (
+                    S[oX0 + b], S[oX1 + b], S[oX2 + b], S[oX3 + b],
+                    S[oX4 + b], S[oX5 + b], S[oX6 + b], S[oX7 + b],
+                    S[oX8 + b], S[oX9 + b], S[oX10 + b], S[oX11 + b],
+                )  # fmt: skip
+                hit = _reaches(
+                    rows, c1, s1, c2, s2, S[oC3 + q], S[oS3 + q] * el, c4, s4,
+                    S[oC5 + q], S[oS5 + q], S[oC6 + q], S[oS6 + q], X, tp2, tr2,
+                )  # fmt: skip
+                VS[br * BLOCK + b] = hit * S[oOK + b]
+        for b in range(nb):
+            i = n0 + b
+            some = 0.0
+            for br in range(8):
+                some = max(some, VS[br * BLOCK + b])
+            for br in range(8):
+                keep = VS[br * BLOCK + b] > 0.5
+                V[i, br] = keep
+                z = keep or some < 0.5
+                for j in range(6):
+                    Q[i, br, j] = QS[(6 * br + j) * BLOCK + b] if z else 0.0
