@@ -25,7 +25,9 @@ BLOCK = 64  # poses per block: the scratch (42 rows of 4 × 64) stays in L2, its
 
 @njit(cache=True, inline="always")
 def _wrap(a):
-    return a - 2.0 * _PI * np.round(a / (2.0 * _PI))
+    """``a`` into (−π, π]: rounding half down keeps π (np.round, which compiles an overload of its
+    own, rounds half to even)."""
+    return a + 2.0 * _PI * np.floor(0.5 - a / (2.0 * _PI))
 
 
 @njit(cache=True, inline="always")
@@ -66,13 +68,17 @@ def _reaches(rows, c1, s1, c2, s2, c3, s3, c4, s4, c5, s5, c6, s6, X, tp2, tr2):
 # The scratch: one flat array, row k of it at k·LANES; a row holds a value per pose
 # (index b), per shoulder branch (si·BLOCK + b) or per wrist branch (sw·BLOCK + b, sw = 2·si + wi).
 # One array with rows at constant offsets: the compiler sees how far apart the rows are and
-# vectorizes the stages' loops without a run-time overlap check per pair of arrays.
+# vectorizes the stages' loops without a run-time overlap check per pair of arrays. The _O_
+# names are where the rows start (each S[...] is then one addition: numba's compile time grows
+# with the statements of a function).
 LANES = 4 * BLOCK
 _X = 0  # 12 rows: the pose's top 3×4, row-major
-_W = 12  # 3 rows: the wrist centre
-_OK, _Q6, _CQ6, _SQ6 = 15, 16, 17, 18
-_T1, _C1, _S1, _NUM, _DEN, _H, _RR, _C5R, _A5, _SING, _T6A = 19, 20, 21, 22, 23, 24, 25, 26, 27, 28, 29
-_T5, _C5, _S5, _C6, _S6, _T6, _T234, _C3, _S3, _A3C, _AIM, _LEAN = 30, 31, 32, 33, 34, 35, 36, 37, 38, 39, 40, 41
+_O_X0, _O_X1, _O_X2, _O_X3, _O_X4, _O_X5, _O_X6, _O_X7, _O_X8, _O_X9, _O_X10, _O_X11 = (k * LANES for k in range(12))
+_O_W0, _O_W1, _O_W2 = (k * LANES for k in range(12, 15))  # the wrist centre
+_O_OK, _O_Q6, _O_CQ6, _O_SQ6 = (k * LANES for k in range(15, 19))
+_O_T1, _O_C1, _O_S1, _O_NUM, _O_DEN, _O_H, _O_RR, _O_C5R, _O_A5, _O_SING, _O_T6A = (k * LANES for k in range(19, 30))
+_O_T5, _O_C5, _O_S5, _O_C6, _O_S6, _O_T6 = (k * LANES for k in range(30, 36))
+_O_T234, _O_C3, _O_S3, _O_A3C, _O_AIM, _O_LEAN = (k * LANES for k in range(36, 42))
 _ROWS = 42
 
 
@@ -81,16 +87,167 @@ def ik_batch(rows, T, q6_ref, tol, Q, V):
     split_run(ik_serial, len(T), lambda s, e: (rows, T[s:e], q6_ref[s:e], tol, Q[s:e], V[s:e]), BLOCK)
 
 
+# The stages are functions of their own: numba compiles four small functions faster than one
+# large one. Each is a loop over the poses (one SIMD lane each) with a body free of branches and
+# library calls; choices are products with 0.0 or 1.0, which are exact. error_model="numpy": a
+# division by zero in a value that such a choice then drops gives inf, not an exception.
+@njit(cache=True, error_model="numpy")
+def _pose_stage(S, T, q6_ref, n0, nb, d4, d6):
+    """The block's poses into column form; the wrist centre; θ1 = base ± φ + π/2."""
+    for r in range(3):  # the pose's top rows into column form
+        for c in range(4):
+            o = (_X + 4 * r + c) * LANES
+            for b in range(nb):
+                S[o + b] = T[n0 + b, r, c]
+    for b in range(nb):  # the wrist centre, θ1 = base ± φ + π/2
+        w0 = S[_O_X3 + b] - d6 * S[_O_X2 + b]
+        w1 = S[_O_X7 + b] - d6 * S[_O_X6 + b]
+        w2 = S[_O_X11 + b] - d6 * S[_O_X10 + b]
+        S[_O_W0 + b] = w0
+        S[_O_W1 + b] = w1
+        S[_O_W2 + b] = w2
+        rw = math.sqrt(w0 * w0 + w1 * w1)
+        S[_O_OK + b] = 1.0 * (rw >= abs(d4) * (1 - 1e-14))
+        ratio = min(max(d4 / (rw + 1.0 * (rw == 0.0)), -1.0), 1.0)
+        phi = atan2(math.sqrt((1.0 - ratio) * (1.0 + ratio)), ratio)  # acos(ratio)
+        base = atan2(w1, w0)
+        S[_O_T1 + b] = base + phi + _PI / 2
+        S[_O_T1 + BLOCK + b] = base - phi + _PI / 2
+        q6 = q6_ref[n0 + b]
+        S[_O_Q6 + b] = q6
+        cq, sq = _sincos(q6)
+        S[_O_CQ6 + b] = cq
+        S[_O_SQ6 + b] = sq
+
+
+@njit(cache=True, error_model="numpy")
+def _shoulder_stage(S, nb):
+    """Per shoulder branch: θ5 = ±atan2(h, c5r) and θ6 = atan2(num, den)."""
+    for si in range(2):  # per shoulder branch: θ5 = ±atan2(h, c5r), θ6 = atan2(num, den)
+        for b in range(nb):
+            k = si * BLOCK + b
+            c1, s1 = _sincos(S[_O_T1 + k])
+            num = S[_O_X5 + b] * c1 - S[_O_X1 + b] * s1
+            den = S[_O_X0 + b] * s1 - S[_O_X4 + b] * c1
+            c5r = S[_O_X2 + b] * s1 - S[_O_X6 + b] * c1
+            h = math.sqrt(num * num + den * den)
+            rr = math.sqrt(h * h + c5r * c5r)
+            fs = 1.0 * (h < 1e-12 * rr)  # the wrist singularity: θ6 is the reference
+            S[_O_C1 + k] = c1
+            S[_O_S1 + k] = s1
+            S[_O_NUM + k] = num
+            S[_O_DEN + k] = den
+            S[_O_H + k] = h
+            S[_O_RR + k] = rr
+            S[_O_C5R + k] = c5r
+            S[_O_A5 + k] = atan2(h, c5r)
+            S[_O_SING + k] = fs
+            S[_O_T6A + k] = fs * S[_O_Q6 + b] + (1.0 - fs) * atan2(num, den)
+
+
+@njit(cache=True, error_model="numpy")
+def _wrist_stage(S, nb, d1, d5, a2, a3):
+    """Per wrist branch: θ234 and the planar problem of joints 2-4."""
+    for sw in range(4):  # per wrist branch: θ234 and the planar problem of joints 2-4
+        so = (sw >> 1) * BLOCK
+        wo = sw * BLOCK
+        sg = 1.0 - 2.0 * (sw & 1)
+        for b in range(nb):
+            k = so + b
+            c1 = S[_O_C1 + k]
+            s1 = S[_O_S1 + k]
+            rr = S[_O_RR + k]
+            fs = S[_O_SING + k]
+            t6a = S[_O_T6A + k]
+            hs = S[_O_H + k] + fs  # never 0 (what it divides is dropped at the singularity)
+            s5 = sg * (S[_O_H + k] / rr)
+            c5 = S[_O_C5R + k] / rr
+            # Away from the singularity the second wrist branch negates s5, s6 and c6, and its
+            # θ6 is the first's ± π; at it θ6 is the reference for both.
+            c6 = fs * S[_O_CQ6 + b] + (1.0 - fs) * (sg * S[_O_DEN + k] / hs)
+            s6 = fs * S[_O_SQ6 + b] + (1.0 - fs) * (sg * S[_O_NUM + k] / hs)
+            flip = (1.0 - fs) * (sg < 0.0)
+            t6 = t6a - flip * _PI * (2.0 * (t6a > 0.0) - 1.0)
+            x0 = S[_O_X0 + b]
+            x1 = S[_O_X4 + b]
+            x2 = S[_O_X8 + b]
+            y0 = S[_O_X1 + b]
+            y1 = S[_O_X5 + b]
+            y2 = S[_O_X9 + b]
+            z0 = S[_O_X2 + b]
+            z1 = S[_O_X6 + b]
+            z2 = S[_O_X10 + b]
+            pp0 = S[_O_W0 + b] + d5 * (s6 * x0 + c6 * y0)
+            pp1 = S[_O_W1 + b] + d5 * (s6 * x1 + c6 * y1)
+            pp2 = S[_O_W2 + b] + d5 * (s6 * x2 + c6 * y2)
+            v0 = c5 * (c6 * x0 - s6 * y0) - s5 * z0
+            v1 = c5 * (c6 * x1 - s6 * y1) - s5 * z1
+            v2 = c5 * (c6 * x2 - s6 * y2) - s5 * z2
+            px = c1 * pp0 + s1 * pp1
+            py = pp2 - d1
+            c3 = min(max((px * px + py * py - a2 * a2 - a3 * a3) / (2 * a2 * a3), -1.0), 1.0)
+            s3 = math.sqrt((1.0 - c3) * (1.0 + c3))  # both elbow branches: ±θ3, ±s3
+            q = wo + b
+            S[_O_T5 + q] = sg * S[_O_A5 + k]
+            S[_O_C5 + q] = c5
+            S[_O_S5 + q] = s5
+            S[_O_C6 + q] = c6
+            S[_O_S6 + q] = s6
+            S[_O_T6 + q] = t6
+            S[_O_T234 + q] = atan2(v2, c1 * v0 + s1 * v1)
+            S[_O_C3 + q] = c3
+            S[_O_S3 + q] = s3
+            S[_O_A3C + q] = atan2(s3, c3)  # acos(c3)
+            S[_O_AIM + q] = atan2(py, px)
+            S[_O_LEAN + q] = atan2(a3 * s3, a2 + a3 * c3)  # odd in its first argument
+
+
+@njit(cache=True, error_model="numpy")
+def _elbow_stage(S, QS, VS, nb, rows, tp2, tr2):
+    """Per elbow branch: the angles into ``QS``, and whether FK of them reaches the pose into ``VS``."""
+    for br in range(8):  # per elbow branch: the angles, and FK of them against the pose
+        so = (br >> 2) * BLOCK
+        wo = (br >> 1) * BLOCK
+        el = 1.0 - 2.0 * (br & 1)
+        oq = 6 * br * BLOCK
+        for b in range(nb):
+            k = so + b
+            q = wo + b
+            c1 = S[_O_C1 + k]
+            s1 = S[_O_S1 + k]
+            t3 = S[_O_A3C + q] * el
+            t2 = S[_O_AIM + q] - S[_O_LEAN + q] * el
+            t4 = S[_O_T234 + q] - t2 - t3
+            QS[oq + b] = _wrap(S[_O_T1 + k])
+            QS[oq + BLOCK + b] = _wrap(t2)
+            QS[oq + 2 * BLOCK + b] = _wrap(t3)  # in [−π, π] already: −π becomes π
+            QS[oq + 3 * BLOCK + b] = _wrap(t4)
+            QS[oq + 4 * BLOCK + b] = _wrap(S[_O_T5 + q])
+            QS[oq + 5 * BLOCK + b] = _wrap(S[_O_T6 + q])
+            # FK of q: cos and sin of t2 and t4 (sums of angles) computed afresh; of t1, t3,
+            # t5, t6 the values they were solved from (cos(acos c) = c, sin(atan2(y, x)) = y/r)
+            c2, s2 = _sincos(t2)
+            c4, s4 = _sincos(t4)
+            X = (
+                S[_O_X0 + b], S[_O_X1 + b], S[_O_X2 + b], S[_O_X3 + b],
+                S[_O_X4 + b], S[_O_X5 + b], S[_O_X6 + b], S[_O_X7 + b],
+                S[_O_X8 + b], S[_O_X9 + b], S[_O_X10 + b], S[_O_X11 + b],
+            )  # fmt: skip
+            hit = _reaches(
+                rows, c1, s1, c2, s2, S[_O_C3 + q], S[_O_S3 + q] * el, c4, s4,
+                S[_O_C5 + q], S[_O_S5 + q], S[_O_C6 + q], S[_O_S6 + q], X, tp2, tr2,
+            )  # fmt: skip
+            VS[br * BLOCK + b] = hit * S[_O_OK + b]
+
+
 @njit(cache=True, nogil=True, error_model="numpy")
 def ik_serial(rows, T, q6_ref, tol, Q, V):
     """:func:`ik_batch` on this thread. The invalid branches of a pose with a valid one read 0; a
     pose with none keeps all eight as they came out (the caller's rescue starts from them).
 
-    Blocks of ``BLOCK`` poses go through four stages, each a loop over the poses with a body
-    free of branches and library calls (one SIMD lane per pose): the wrist centre and the two
-    θ1; per shoulder branch θ5's and θ6's ingredients; per wrist branch θ234 and the planar
-    two-link problem; per elbow branch the angles and the FK check. ``error_model="numpy"``: a
-    division by zero in a value that a select then drops gives inf instead of an exception.
+    Blocks of ``BLOCK`` poses go through four stages: the wrist centre and the two θ1; per
+    shoulder branch θ5's and θ6's ingredients; per wrist branch θ234 and the planar two-link
+    problem; per elbow branch the angles and the FK check.
     """
     d1, d4, d5, d6 = rows[0, 0], rows[3, 0], rows[4, 0], rows[5, 0]
     a2, a3 = rows[1, 1], rows[2, 1]
@@ -100,168 +257,12 @@ def ik_serial(rows, T, q6_ref, tol, Q, V):
     S = np.empty(_ROWS * LANES)
     QS = np.empty(48 * BLOCK)  # the angles: row 6·branch + joint
     VS = np.empty(8 * BLOCK)  # the FK check: 1.0 reached, 0.0 not
-    # Where the rows start (each S[...] below is then one addition: numba's compile time grows
-    # with the statements of a function). Choices are products with 0.0 or 1.0, which are exact.
-    oX0, oX1, oX2, oX3, oX4, oX5 = (
-        _X * LANES,
-        (_X + 1) * LANES,
-        (_X + 2) * LANES,
-        (_X + 3) * LANES,
-        (_X + 4) * LANES,
-        (_X + 5) * LANES,
-    )
-    oX6, oX7, oX8, oX9, oX10, oX11 = (
-        (_X + 6) * LANES,
-        (_X + 7) * LANES,
-        (_X + 8) * LANES,
-        (_X + 9) * LANES,
-        (_X + 10) * LANES,
-        (_X + 11) * LANES,
-    )
-    oW0, oW1, oW2 = _W * LANES, (_W + 1) * LANES, (_W + 2) * LANES
-    oOK, oQ6, oCQ6, oSQ6 = _OK * LANES, _Q6 * LANES, _CQ6 * LANES, _SQ6 * LANES
-    oT1, oC1, oS1, oNUM, oDEN = _T1 * LANES, _C1 * LANES, _S1 * LANES, _NUM * LANES, _DEN * LANES
-    oH, oRR, oC5R, oA5, oSING, oT6A = _H * LANES, _RR * LANES, _C5R * LANES, _A5 * LANES, _SING * LANES, _T6A * LANES
-    oT5, oC5, oS5, oC6, oS6, oT6 = _T5 * LANES, _C5 * LANES, _S5 * LANES, _C6 * LANES, _S6 * LANES, _T6 * LANES
-    oT234, oC3, oS3, oA3C, oAIM, oLEAN = (
-        _T234 * LANES,
-        _C3 * LANES,
-        _S3 * LANES,
-        _A3C * LANES,
-        _AIM * LANES,
-        _LEAN * LANES,
-    )
     for n0 in range(0, n, BLOCK):
         nb = min(n, n0 + BLOCK) - n0
-        for r in range(3):  # the pose's top rows into column form
-            for c in range(4):
-                o = (_X + 4 * r + c) * LANES
-                for b in range(nb):
-                    S[o + b] = T[n0 + b, r, c]
-        for b in range(nb):  # the wrist centre, θ1 = base ± φ + π/2
-            w0 = S[oX3 + b] - d6 * S[oX2 + b]
-            w1 = S[oX7 + b] - d6 * S[oX6 + b]
-            w2 = S[oX11 + b] - d6 * S[oX10 + b]
-            S[oW0 + b] = w0
-            S[oW1 + b] = w1
-            S[oW2 + b] = w2
-            rw = math.sqrt(w0 * w0 + w1 * w1)
-            S[oOK + b] = 1.0 * (rw >= abs(d4) * (1 - 1e-14))
-            ratio = min(max(d4 / (rw + 1.0 * (rw == 0.0)), -1.0), 1.0)
-            phi = atan2(math.sqrt((1.0 - ratio) * (1.0 + ratio)), ratio)  # acos(ratio)
-            base = atan2(w1, w0)
-            S[oT1 + b] = base + phi + _PI / 2
-            S[oT1 + BLOCK + b] = base - phi + _PI / 2
-            q6 = q6_ref[n0 + b]
-            S[oQ6 + b] = q6
-            cq, sq = _sincos(q6)
-            S[oCQ6 + b] = cq
-            S[oSQ6 + b] = sq
-        for si in range(2):  # per shoulder branch: θ5 = ±atan2(h, c5r), θ6 = atan2(num, den)
-            for b in range(nb):
-                k = si * BLOCK + b
-                c1, s1 = _sincos(S[oT1 + k])
-                num = S[oX5 + b] * c1 - S[oX1 + b] * s1
-                den = S[oX0 + b] * s1 - S[oX4 + b] * c1
-                c5r = S[oX2 + b] * s1 - S[oX6 + b] * c1
-                h = math.sqrt(num * num + den * den)
-                rr = math.sqrt(h * h + c5r * c5r)
-                fs = 1.0 * (h < 1e-12 * rr)  # the wrist singularity: θ6 is the reference
-                S[oC1 + k] = c1
-                S[oS1 + k] = s1
-                S[oNUM + k] = num
-                S[oDEN + k] = den
-                S[oH + k] = h
-                S[oRR + k] = rr
-                S[oC5R + k] = c5r
-                S[oA5 + k] = atan2(h, c5r)
-                S[oSING + k] = fs
-                S[oT6A + k] = fs * S[oQ6 + b] + (1.0 - fs) * atan2(num, den)
-        for sw in range(4):  # per wrist branch: θ234 and the planar problem of joints 2-4
-            so = (sw >> 1) * BLOCK
-            wo = sw * BLOCK
-            sg = 1.0 - 2.0 * (sw & 1)
-            for b in range(nb):
-                k = so + b
-                c1 = S[oC1 + k]
-                s1 = S[oS1 + k]
-                rr = S[oRR + k]
-                fs = S[oSING + k]
-                t6a = S[oT6A + k]
-                hs = S[oH + k] + fs  # never 0 (what it divides is dropped at the singularity)
-                s5 = sg * (S[oH + k] / rr)
-                c5 = S[oC5R + k] / rr
-                # Away from the singularity the second wrist branch negates s5, s6 and c6, and its
-                # θ6 is the first's ± π; at it θ6 is the reference for both.
-                c6 = fs * S[oCQ6 + b] + (1.0 - fs) * (sg * S[oDEN + k] / hs)
-                s6 = fs * S[oSQ6 + b] + (1.0 - fs) * (sg * S[oNUM + k] / hs)
-                flip = (1.0 - fs) * (sg < 0.0)
-                t6 = t6a - flip * _PI * (2.0 * (t6a > 0.0) - 1.0)
-                x0 = S[oX0 + b]
-                x1 = S[oX4 + b]
-                x2 = S[oX8 + b]
-                y0 = S[oX1 + b]
-                y1 = S[oX5 + b]
-                y2 = S[oX9 + b]
-                z0 = S[oX2 + b]
-                z1 = S[oX6 + b]
-                z2 = S[oX10 + b]
-                pp0 = S[oW0 + b] + d5 * (s6 * x0 + c6 * y0)
-                pp1 = S[oW1 + b] + d5 * (s6 * x1 + c6 * y1)
-                pp2 = S[oW2 + b] + d5 * (s6 * x2 + c6 * y2)
-                v0 = c5 * (c6 * x0 - s6 * y0) - s5 * z0
-                v1 = c5 * (c6 * x1 - s6 * y1) - s5 * z1
-                v2 = c5 * (c6 * x2 - s6 * y2) - s5 * z2
-                px = c1 * pp0 + s1 * pp1
-                py = pp2 - d1
-                c3 = min(max((px * px + py * py - a2 * a2 - a3 * a3) / (2 * a2 * a3), -1.0), 1.0)
-                s3 = math.sqrt((1.0 - c3) * (1.0 + c3))  # both elbow branches: ±θ3, ±s3
-                q = wo + b
-                S[oT5 + q] = sg * S[oA5 + k]
-                S[oC5 + q] = c5
-                S[oS5 + q] = s5
-                S[oC6 + q] = c6
-                S[oS6 + q] = s6
-                S[oT6 + q] = t6
-                S[oT234 + q] = atan2(v2, c1 * v0 + s1 * v1)
-                S[oC3 + q] = c3
-                S[oS3 + q] = s3
-                S[oA3C + q] = atan2(s3, c3)  # acos(c3)
-                S[oAIM + q] = atan2(py, px)
-                S[oLEAN + q] = atan2(a3 * s3, a2 + a3 * c3)  # odd in its first argument
-        for br in range(8):  # per elbow branch: the angles, and FK of them against the pose
-            so = (br >> 2) * BLOCK
-            wo = (br >> 1) * BLOCK
-            el = 1.0 - 2.0 * (br & 1)
-            oq = 6 * br * BLOCK
-            for b in range(nb):
-                k = so + b
-                q = wo + b
-                c1 = S[oC1 + k]
-                s1 = S[oS1 + k]
-                t3 = S[oA3C + q] * el
-                t2 = S[oAIM + q] - S[oLEAN + q] * el
-                t4 = S[oT234 + q] - t2 - t3
-                QS[oq + b] = _wrap(S[oT1 + k])
-                QS[oq + BLOCK + b] = _wrap(t2)
-                QS[oq + 2 * BLOCK + b] = t3
-                QS[oq + 3 * BLOCK + b] = _wrap(t4)
-                QS[oq + 4 * BLOCK + b] = S[oT5 + q]
-                QS[oq + 5 * BLOCK + b] = S[oT6 + q]
-                # FK of q: cos and sin of t2 and t4 (sums of angles) computed afresh; of t1, t3,
-                # t5, t6 the values they were solved from (cos(acos c) = c, sin(atan2(y, x)) = y/r)
-                c2, s2 = _sincos(t2)
-                c4, s4 = _sincos(t4)
-                X = (
-                    S[oX0 + b], S[oX1 + b], S[oX2 + b], S[oX3 + b],
-                    S[oX4 + b], S[oX5 + b], S[oX6 + b], S[oX7 + b],
-                    S[oX8 + b], S[oX9 + b], S[oX10 + b], S[oX11 + b],
-                )  # fmt: skip
-                hit = _reaches(
-                    rows, c1, s1, c2, s2, S[oC3 + q], S[oS3 + q] * el, c4, s4,
-                    S[oC5 + q], S[oS5 + q], S[oC6 + q], S[oS6 + q], X, tp2, tr2,
-                )  # fmt: skip
-                VS[br * BLOCK + b] = hit * S[oOK + b]
+        _pose_stage(S, T, q6_ref, n0, nb, d4, d6)
+        _shoulder_stage(S, nb)
+        _wrist_stage(S, nb, d1, d5, a2, a3)
+        _elbow_stage(S, QS, VS, nb, rows, tp2, tr2)
         for b in range(nb):
             i = n0 + b
             some = 0.0

@@ -38,8 +38,8 @@ _CHUNK = 1024  # poses per chunk (8 branches each): measured best on this machin
 
 
 def _wrap(a: np.ndarray) -> np.ndarray:
-    """Angles into [−π, π]."""
-    return a - (2 * np.pi) * np.round(a / (2 * np.pi))
+    """Angles into (−π, π] (rounding half down: ±π give π; np.round's half to even kept −π)."""
+    return a + (2 * np.pi) * np.floor(0.5 - a / (2 * np.pi))
 
 
 def _closed_form_rows(dh: np.ndarray) -> np.ndarray:
@@ -110,10 +110,10 @@ def _solve_nominal(rows: np.ndarray, T: np.ndarray, q6_ref: np.ndarray) -> tuple
     s3 = np.sqrt(1.0 - c3 * c3) * elbow
     t2 = np.arctan2(py, px) - np.arctan2(a3 * s3, a2 + a3 * c3)
     t4 = t234 - t2 - t3
-    # Joint-major output (6, n·8): what the FK check consumes; only angles that can leave
-    # [−π, π] are wrapped (t3, t5, t6 come from arccos/atan2 or the wrapped reference).
+    # Joint-major output (6, n·8): what the FK check consumes; all wrapped into (−π, π] (t3, t5
+    # and t6 come from arccos/atan2 or the reference, in [−π, π]: −π becomes π).
     Q = np.empty((6, n, 2, 2, 2))
-    Q[0], Q[1], Q[2], Q[3], Q[4], Q[5] = _wrap(t1), _wrap(t2), t3, _wrap(t4), t5, t6
+    Q[0], Q[1], Q[2], Q[3], Q[4], Q[5] = _wrap(t1), _wrap(t2), _wrap(t3), _wrap(t4), _wrap(t5), _wrap(t6)
     return Q.reshape(6, n * 8), np.broadcast_to(ok3, (n, 2, 2, 2)).reshape(n, 8)
 
 

@@ -71,3 +71,17 @@ def test_compiled_ur_ik_equals_the_numpy_path(name, rng, monkeypatch):
         d = np.minimum(d, 2 * np.pi - d)  # ±π are the same angle
         assert d[400:][got.valid[400:]].max(initial=0.0) < 1e-9
     assert got.valid[:400].any(-1).all() and not got.valid[400:410].any()
+
+
+def test_angles_are_wrapped_into_the_half_open_interval(monkeypatch):
+    """``URIKResult.q`` is in (−π, π] on both paths: a pose whose θ1 is exactly ±π gives π."""
+    import kinematics.ur_ik as ur_ik
+
+    r = ur.model("ur5e")
+    T = r.fk([np.pi, -1.0, 1.2, -0.4, 0.9, -np.pi])
+    for numba in (True, False):
+        with monkeypatch.context() as m:
+            m.setattr(ur_ik, "use_numba", lambda: numba)
+            q = ur.ik(r, T[None]).q
+        assert q.min() > -np.pi and q.max() <= np.pi
+    np.testing.assert_array_equal(ur_ik._wrap(np.array([np.pi, -np.pi, 3 * np.pi, 0.0])), [np.pi, np.pi, np.pi, 0.0])
