@@ -81,7 +81,7 @@ def test_angles_are_wrapped_into_the_half_open_interval(monkeypatch):
     T = r.fk([np.pi, -1.0, 1.2, -0.4, 0.9, -np.pi])
     for numba in (True, False):
         with monkeypatch.context() as m:
-            m.setattr(ur_ik, "use_numba", lambda: numba)
+            m.setattr(ur_ik, "use_numba", lambda numba=numba: numba)
             q = ur.ik(r, T[None]).q
         assert q.min() > -np.pi and q.max() <= np.pi
     np.testing.assert_array_equal(ur_ik._wrap(np.array([np.pi, -np.pi, 3 * np.pi, 0.0])), [np.pi, np.pi, np.pi, 0.0])
