@@ -262,23 +262,25 @@ def ik_all(robot: URRobot, T, q_ref=None, tol: float = 1e-10) -> URIKResult:
     return URIKResult(q.reshape(shape + (8, 6)), valid.reshape(shape + (8,)))
 
 
-def _rescue(
-    robot: URRobot,
-    targets: np.ndarray,
-    q: np.ndarray,
-    start: np.ndarray,
-    valid: np.ndarray,
-    rows: np.ndarray,
-    tol: float,
-) -> None:
-    """Solve the poses ``rows`` that no branch reached, in place.
+def _beyond_reach(ch, targets: np.ndarray, tol: float) -> np.ndarray:
+    """Poses whose position no configuration of the all-revolute chain ``ch`` reaches within ``tol``.
 
-    First the closed form again with eight values of θ6 (at the wrist singularity θ6
-    is free on the nominal arm, and the calibrated solution lies near one of them),
-    each refined by Gauss–Newton; what is left goes to the numerical solver seeded by
-    the branches.
+    The chain is ``C0·Z1(q1)·C1 ··· Z6(q6)·C6`` with the Z pure rotations, so the tool's origin
+    is ``t(C0)`` plus rotated copies of ``t(C1) … t(C6)``: never farther from ``t(C0)`` than the
+    sum of their lengths (the triangle inequality: it holds for every calibration).
     """
-    n = len(rows)
+    if not ch.revolute.all():
+        return np.zeros(len(targets), bool)
+    reach = np.linalg.norm(ch.consts[1:, :3, 3], axis=1).sum()
+    far = np.linalg.norm(targets[:, :3, 3] - ch.consts[0, :3, 3], axis=1)
+    return far > reach * (1 + 1e-12) + tol
+
+
+def _search(robot: URRobot, targets: np.ndarray, start: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
+    """Candidates ``(n, 64, 6)`` for ``targets`` and which of them reach (the search of :func:`_rescue`,
+    10-50 ms a pose): the closed form with eight θ6 refined by Gauss–Newton, then the numerical
+    solver seeded by ``start`` for what is left."""
+    n = len(targets)
     ch = robot.chain("tool0")
     refs = np.linspace(-np.pi, np.pi, 8, endpoint=False)
     rows_cf = _closed_form_rows(robot.dh)
@@ -315,6 +317,31 @@ def _rescue(
         good = ((dp <= tol) & (dr <= tol)).reshape(len(idx), 8)
         cand[idx, :8] = sol
         ok[idx, :8] = good
+    return cand, ok
+
+
+def _rescue(
+    robot: URRobot,
+    targets: np.ndarray,
+    q: np.ndarray,
+    start: np.ndarray,
+    valid: np.ndarray,
+    rows: np.ndarray,
+    tol: float,
+) -> None:
+    """Solve the poses ``rows`` that no branch reached, in place.
+
+    Poses beyond the chain's reach (:func:`_beyond_reach`) stay unsolved. For the others, the
+    closed form again with eight values of θ6 (at the wrist singularity θ6 is free on the
+    nominal arm, and the calibrated solution lies near one of them), each refined by
+    Gauss–Newton; what is left goes to the numerical solver seeded by the branches.
+    """
+    near = ~_beyond_reach(robot.chain("tool0"), targets, tol)  # the others stay unsolved
+    if not near.all():
+        targets, start, rows = targets[near], start[near], rows[near]
+    if len(rows) == 0:
+        return
+    cand, ok = _search(robot, targets, start, tol)
     for i, r in enumerate(rows):  # few poses: place up to 8 distinct solutions in the branch slots
         found = cand[i][ok[i]]
         if len(found):

@@ -202,7 +202,8 @@ before = signatures()
 home = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
 T = robot.fk(home)
 down = T.copy(); down[2, 3] -= 0.1
-far = T.copy(); far[0, 3] += 2.0
+ch = robot.chain('tool0')  # out of reach, but inside the link lengths' sum: the rescue searches
+far = T.copy(); far[:3, 3] = ch.consts[0, :3, 3] + [0, 0.998 * np.linalg.norm(ch.consts[1:, :3, 3], axis=1).sum(), 0]
 c = Controller(robot, 1 / 500, home)
 c.start(Playback(tr.move_l(robot, home, down, 0.25, 1.2)))
 for _ in range(50):
@@ -213,6 +214,7 @@ try:
     tr.move_l(robot, home, far, 0.25, 1.2)
 except KinematicsError:
     pass
+assert ur.ik_nearest(robot, far, home) is None
 ur.ik_nearest(robot, down, home)
 after = signatures()
 print(sorted(k for k in after if after[k] != before[k]))

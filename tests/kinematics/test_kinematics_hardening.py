@@ -257,6 +257,37 @@ def _mask_is_honest(r, T, res):
     assert np.all(res.q[~res.valid] == 0.0)
 
 
+@pytest.mark.parametrize("calibrated", [False, True])
+def test_ur_ik_skips_the_search_for_poses_beyond_reach(calibrated, rng, monkeypatch):
+    """A pose farther from the base than the chain's link lengths add up to is out of reach for
+    every configuration (triangle inequality): ``ur.ik`` flags it without the numerical search
+    (which costs 10-50 ms a pose); poses inside that bound but unreachable are still searched."""
+    import kinematics.ur_ik as ur_ik
+
+    r = ur.model("ur5e", calibration=_random_calibration(rng) if calibrated else None)
+    ch = r.chain("tool0")
+    reach = np.linalg.norm(ch.consts[1:, :3, 3], axis=1).sum()
+    # the bound holds: no configuration's tool0 origin is beyond it
+    q = rng.uniform(-np.pi, np.pi, (20_000, 6))
+    q[:, 1:4] = rng.choice([0.0, np.pi], (20_000, 3)) + rng.normal(0, 1e-3, (20_000, 3))  # near full stretch
+    assert not ur_ik._beyond_reach(ch, r.fk(q, frame="tool0"), 0.0).any()
+    T = r.fk(rng.uniform(-np.pi, np.pi, (6, 6)), frame="tool0")
+    origin = ch.consts[0, :3, 3]
+    d = T[:, :3, 3] - origin
+    unit = d / np.linalg.norm(d, axis=1, keepdims=True)
+    T[:3, :3, 3] = origin + unit[:3] * reach * 1.001  # beyond the bound
+    T[3:, :3, 3] = origin + unit[3:] * reach * 0.99  # inside it, but beyond the arm's real reach
+    assert ur_ik._beyond_reach(ch, T, 1e-10).tolist() == [True] * 3 + [False] * 3
+    searched = []
+    real = ur_ik._search
+    monkeypatch.setattr(ur_ik, "_search", lambda robot, T, *a: searched.append(len(T)) or real(robot, T, *a))
+    res = ur.ik(r, T[:3])
+    assert searched == [] and not res.valid.any() and np.all(res.q == 0.0)
+    res = ur.ik(r, T)
+    assert searched == [3]  # the three inside the bound
+    assert not res.valid.any() and np.all(res.q == 0.0)
+
+
 def test_ur_ik_refuses_a_non_catalog_robot():
     from kinematics.ur_ik import ik_all
 
