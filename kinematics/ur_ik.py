@@ -227,7 +227,7 @@ def ik_all(robot: URRobot, T, q_ref=None, tol: float = 1e-10) -> URIKResult:
         valid = np.empty((len(Tf), 8), bool)
         Tc = np.ascontiguousarray(Tf)
         (k.ik_batch if len(Tf) >= 256 else k.ik_serial)(robot.nominal_dh, Tc, np.ascontiguousarray(q6), tol, q, valid)
-        none = np.flatnonzero(~valid.any(axis=1))
+        none = _unsolved(valid)
         if len(none):  # the kernel zeroed the invalid branches of every other pose
             _rescue(robot, Tf[none], q, q[none].copy(), valid, none, tol)
             rescued = q[none]
@@ -255,11 +255,17 @@ def ik_all(robot: URRobot, T, q_ref=None, tol: float = 1e-10) -> URIKResult:
         for j in range(6):  # six long strided writes beat one transposing copy (6-element inner loops)
             flat[:, j] = QT[j]
         valid[s:e] = v.reshape(-1, 8)
-    none = np.flatnonzero(~valid.any(axis=1))
+    none = _unsolved(valid)
     if len(none):
         _rescue(robot, Tf[none], q, seeds[none], valid, none, tol)
     q[~valid] = 0.0  # invalid branches read 0, never NaN
     return URIKResult(q.reshape(shape + (8, 6)), valid.reshape(shape + (8,)))
+
+
+def _unsolved(valid: np.ndarray) -> np.ndarray:
+    """Rows of ``valid (n, 8)`` (C-contiguous bools) with no branch set: each row's 8 bytes read as one
+    integer (``valid.any(axis=1)``, a reduction over 8 values a row, took 2 ms for 100,000 poses)."""
+    return np.flatnonzero(valid.view(np.uint64).reshape(-1) == 0)
 
 
 def _beyond_reach(ch, targets: np.ndarray, tol: float) -> np.ndarray:
