@@ -75,7 +75,8 @@ class RTDESimulator:
     silent : bool
         Accept connections and never answer (a host that hangs).
     log_path : path, optional
-        Append the controller timestamp of every data package sent to this file.
+        Append the controller timestamp of every data package sent to this file (written just
+        before the package is sent: a package that was sent is always in it).
     """
 
     def __init__(
@@ -347,12 +348,12 @@ class RTDESimulator:
                 t_pkg = (time.monotonic() - self._t0) * self.time_scale
             vals = self._values(recipe, t_pkg)
             t_pkg = vals["timestamp"]  # one snapshot: the controller may have stepped since
+            if self._log is not None:  # before sending: a kill between the two then never hides a sent one
+                self._log.write(f"{t_pkg!r}\n")
+                self._log.flush()
             conn.sendall(self._package(recipe, vals))
             sent += 1
             self.packages_sent += 1
-            if self._log is not None:
-                self._log.write(f"{t_pkg!r}\n")
-                self._log.flush()
             next_t += period
             if next_t < time.monotonic() - 0.5:  # fell far behind (a paused debugger): resync
                 next_t = time.monotonic()

@@ -19,11 +19,16 @@ import math
 import numpy as np
 from numba import njit
 
-from ._simd_store import store_last_rows, store_transposed
+from ._simd_store import store_fence, store_last_rows, store_last_rows_nt, store_transposed, store_transposed_nt
 from ._threads import split_run
 
 BLOCK = 128  # configurations per block: the block's columns (about 21 KiB for 6 joints) stay in L1
 PARALLEL = 10_000  # below this, one thread (a parallel launch costs more than it saves)
+
+
+# Outputs of more than this many bytes are written past the cache (non-temporal stores): about half
+# a last-level cache, so such an output would not be read back from the cache anyway.
+STREAM = 16 << 20
 
 _2_PI = 0.63661977236758134308  # 2/π
 _P1 = 1.57079632673412561417e00  # π/2 in three parts (fdlibm): the products with k are exact
@@ -120,7 +125,7 @@ def _zxz_factors(R: np.ndarray) -> np.ndarray:
 
 
 @njit(cache=True, nogil=True, fastmath={"contract"})
-def _blocks(qf, qi, dof, P, of, jf):
+def _blocks(qf, qi, dof, P, of, jf, nt):
     """``q (n, dof)`` → poses ``out (n, 4, 4)`` and, when ``J (n, 6, dof)`` is not empty, geometric
     Jacobians (gathered as in :func:`one`), in blocks of ``BLOCK`` configurations, all as flat views
     (:func:`fk_blocks` makes them): ``qf`` is q (``qi`` its bits), ``of[16b + 4r + j]`` is
@@ -136,7 +141,10 @@ def _blocks(qf, qi, dof, P, of, jf):
     turns) then costs no arithmetic: only the slots and signs change. Any other rotation is applied
     as three turns of two slots each, the same loop as a joint's. The Jacobians too are gathered in
     column form (scratch ``JT``, row ``a·dof + d`` for entry ``(a, d)``), so that every update is a
-    SIMD loop; poses and Jacobians leave the block through 4×4 transposes (:mod:`._simd_store`).
+    SIMD loop; poses and Jacobians leave the block through 4×4 transposes (:mod:`._simd_store`),
+    past the cache (non-temporal stores) for the poses when bit 0 of ``nt`` is set and for the
+    Jacobians when bit 1 is (the caller sets them for outputs too large to stay in the cache, and
+    only on 16-byte aligned ones).
     """
     # One assignment per statement and flat indices where they are cheap: numba's compile time grows
     # with its IR, and a tuple assignment or a 2-D index costs several IR statements. The caller
@@ -145,6 +153,8 @@ def _blocks(qf, qi, dof, P, of, jf):
     n = of.shape[0] // 16
     m = int(P[0])
     want_j = jf.shape[0] > 0
+    nt_pose = (nt & 1) != 0
+    nt_j = (nt & 2) != 0
     T = np.empty((12, BLOCK))
     c = np.empty(BLOCK)
     s = np.empty(BLOCK)
@@ -283,9 +293,14 @@ def _blocks(qf, qi, dof, P, of, jf):
         n4 = nb - nb % 4
         for b in range(0, n4, 4):  # four poses at a time: vector loads, a 4×4 transpose, vector stores
             i = 16 * (n0 + b)
-            for r in range(0, 12, 4):
-                store_transposed(T, r + col0, r + col1, r + col2, r + 3, b, of, i + r, 16, g0, g1, g2, 1.0)
-            store_last_rows(of, i)
+            if nt_pose:
+                for r in range(0, 12, 4):
+                    store_transposed_nt(T, r + col0, r + col1, r + col2, r + 3, b, of, i + r, 16, g0, g1, g2, 1.0)
+                store_last_rows_nt(of, i)
+            else:
+                for r in range(0, 12, 4):
+                    store_transposed(T, r + col0, r + col1, r + col2, r + 3, b, of, i + r, 16, g0, g1, g2, 1.0)
+                store_last_rows(of, i)
         for b in range(n4, nb):
             i = 16 * (n0 + b)
             for r in range(0, 12, 4):
@@ -313,7 +328,10 @@ def _blocks(qf, qi, dof, P, of, jf):
             for b in range(0, n4, 4):
                 i = nj * (n0 + b)
                 for e in range(0, e4, 4):
-                    store_transposed(JT, e, e + 1, e + 2, e + 3, b, jf, i + e, nj, 1.0, 1.0, 1.0, 1.0)
+                    if nt_j:
+                        store_transposed_nt(JT, e, e + 1, e + 2, e + 3, b, jf, i + e, nj, 1.0, 1.0, 1.0, 1.0)
+                    else:
+                        store_transposed(JT, e, e + 1, e + 2, e + 3, b, jf, i + e, nj, 1.0, 1.0, 1.0, 1.0)
                 for e in range(e4, nj):
                     for k in range(4):
                         jf[i + k * nj + e] = JT[e, b + k]
@@ -321,24 +339,37 @@ def _blocks(qf, qi, dof, P, of, jf):
                 i = nj * (n0 + b)
                 for e in range(nj):
                     jf[i + e] = JT[e, b]
+    if nt:
+        store_fence()  # non-temporal stores are weakly ordered
     return bad
 
 
-def fk_blocks(q, P, out, J):
+def fk_blocks(q, P, out, J, nt=0):
     """``q (n, dof)`` (C-contiguous) → poses ``out (n, 4, 4)`` and, when ``J (n, 6, dof)`` is not
-    empty, Jacobians, on this thread (:func:`_blocks` on flat views); the first row of q that holds
-    NaN or infinity, or −1."""
+    empty, Jacobians, on this thread (:func:`_blocks` on flat views; ``nt`` from
+    :func:`streaming`); the first row of q that holds NaN or infinity, or −1."""
     qf = q.reshape(-1)
-    return _blocks(qf, qf.view(np.int64), q.shape[1], P, out.reshape(-1), J.reshape(-1))
+    return _blocks(qf, qf.view(np.int64), q.shape[1], P, out.reshape(-1), J.reshape(-1), nt)
+
+
+def streaming(out, J) -> int:
+    """The ``nt`` bits for :func:`fk_blocks`: past the cache for an output larger than ``STREAM``
+    bytes (16-byte aligned, as numpy's large arrays are; others take ordinary stores)."""
+    nt = 0
+    if out.nbytes > STREAM and out.ctypes.data % 16 == 0:
+        nt |= 1
+    if J.nbytes > STREAM and J.ctypes.data % 16 == 0:
+        nt |= 2
+    return nt
 
 
 NO_J = np.empty((0, 0, 0))  # fk_blocks without Jacobians
 NO_J1 = np.empty((0, 0))  # one without a Jacobian
 
 
-def fk_blocks_parallel(q, P, out, J):
+def fk_blocks_parallel(q, P, out, J, nt=0):
     """:func:`fk_blocks` on slices of the batch, one per thread; the first bad row, or −1."""
-    found = split_run(fk_blocks, len(q), lambda s, e: (q[s:e], P, out[s:e], J[s:e]), BLOCK)  # NO_J[s:e] is empty
+    found = split_run(fk_blocks, len(q), lambda s, e: (q[s:e], P, out[s:e], J[s:e], nt), BLOCK)  # NO_J[s:e] is empty
     return min((s + r for s, r in found if r >= 0), default=-1)
 
 

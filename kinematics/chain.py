@@ -209,7 +209,8 @@ class Chain:
         configurations); returns the first row of ``q`` that holds NaN or infinity, or −1."""
         k = _kernels()
         q = np.ascontiguousarray(q)
-        return (k.fk_blocks_parallel if len(q) >= k.PARALLEL else k.fk_blocks)(q, self.packed, out, k.NO_J)
+        run = k.fk_blocks_parallel if len(q) >= k.PARALLEL else k.fk_blocks
+        return run(q, self.packed, out, k.NO_J, k.streaming(out, k.NO_J))
 
     def jacobian_compiled(self, q: np.ndarray, out: np.ndarray, pose_out: np.ndarray | None = None) -> int:
         """:meth:`jacobian` into ``out`` through the compiled kernel; returns the first row of ``q``
@@ -219,11 +220,12 @@ class Chain:
         n = len(q)
         run = k.fk_blocks_parallel if n >= k.PARALLEL else k.fk_blocks
         if pose_out is not None:
-            return run(q, self.packed, pose_out, out)
+            return run(q, self.packed, pose_out, out, k.streaming(pose_out, out))
         T = np.empty((min(n, JCHUNK), 4, 4))  # the poses are scratch here: a chunk's worth, reused
+        nt = k.streaming(T, out)
         for s in range(0, n, JCHUNK):
             e = min(n, s + JCHUNK)
-            bad = run(q[s:e], self.packed, T[: e - s], out[s:e])
+            bad = run(q[s:e], self.packed, T[: e - s], out[s:e], nt)
             if bad >= 0:
                 return s + bad
         return -1

@@ -249,3 +249,27 @@ def test_a_chain_gives_nan_for_nan(backend, rng, monkeypatch):
     assert np.isnan(T[5, :3]).any() and np.isnan(J[5]).any()
     keep = np.arange(600) != 5
     np.testing.assert_allclose(T[keep][:3], [reference_fk("ur5e", x) for x in q[keep][:3]], atol=1e-12)
+
+
+@pytest.mark.parametrize("n", [7, 1001, PARALLEL + 333])
+def test_outputs_written_past_the_cache_are_the_same(n, rng, monkeypatch):
+    """Large outputs take non-temporal stores (above ``STREAM`` bytes, lowered here so that small
+    ones do): FK and Jacobians equal the ordinary stores' bit for bit, with and without ``out=``,
+    for batch sizes with partial blocks and groups of four; an output that is not 16-byte aligned
+    (where those stores would fault) takes the ordinary ones."""
+    from kinematics import _chain_kernels as k
+
+    r = ur.model("ur5e")
+    q = rng.uniform(-3, 3, (n, 6))
+    T0, J0 = r.fk(q), r.jacobian(q)
+    monkeypatch.setattr(k, "STREAM", 0)
+    assert k.streaming(T0, J0) == 3
+    np.testing.assert_array_equal(r.fk(q), T0)
+    np.testing.assert_array_equal(r.jacobian(q), J0)
+    np.testing.assert_array_equal(r.fk(q, out=np.empty((n, 4, 4))), T0)
+    np.testing.assert_array_equal(r.jacobian(q, out=np.empty((n, 6, 6))), J0)
+    raw = np.empty(n * 16 + 1)
+    odd = raw[1:] if raw[1:].ctypes.data % 16 else raw[:-1]  # 8 mod 16
+    odd = odd.reshape(n, 4, 4)
+    assert odd.ctypes.data % 16 == 8 and k.streaming(odd, k.NO_J) == 0
+    np.testing.assert_array_equal(r.fk(q, out=odd), T0)
