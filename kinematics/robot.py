@@ -214,6 +214,24 @@ class Robot:
             _FK_ONE.extend((_kernels().one, _kernels().NO_J1))
         return P
 
+    def _check_out(self, out, shape: tuple) -> None:
+        """``out=`` must be a writeable C-contiguous float64 ndarray of ``shape``."""
+        if (
+            not isinstance(out, np.ndarray)
+            or out.shape != shape
+            or out.dtype != np.float64
+            or not out.flags.c_contiguous
+            or not out.flags.writeable
+        ):
+            got = (
+                f"{out.dtype} {out.shape}{'' if out.flags.writeable else ', read-only'}"
+                if isinstance(out, np.ndarray)
+                else type(out).__name__
+            )
+            raise JointValueError(
+                f"robot {self.name!r}: out must be a writeable C-contiguous float64 array of shape {shape}, got {got}"
+            )
+
     def fk(self, q, frame: str | None = None, base: str | None = None, out: np.ndarray | None = None) -> np.ndarray:
         """Pose of ``frame`` (default: the tool) in ``base`` (default: the robot's base).
 
@@ -237,11 +255,7 @@ class Robot:
         lead = q.shape[:-1]
         flat = q.reshape(math.prod(lead), self.dof)  # not -1: a 0-dof robot has size 0
         if out is not None:
-            if out.shape != lead + (4, 4) or out.dtype != np.float64 or not out.flags.c_contiguous:
-                raise JointValueError(
-                    f"robot {self.name!r}: out must be a C-contiguous float64 array of shape "
-                    f"{lead + (4, 4)}, got {out.dtype} {out.shape}"
-                )
+            self._check_out(out, lead + (4, 4))
             self._raise_nonfinite(q, ch.fk_checked(flat, out.reshape(-1, 4, 4))[1])
             return out
         T, bad = ch.fk_checked(flat)
@@ -272,11 +286,7 @@ class Robot:
         lead = q.shape[:-1]
         flat = q.reshape(math.prod(lead), self.dof)  # not -1: a 0-dof robot has size 0
         if out is not None:
-            if out.shape != lead + (6, self.dof) or out.dtype != np.float64 or not out.flags.c_contiguous:
-                raise JointValueError(
-                    f"robot {self.name!r}: out must be a C-contiguous float64 array of shape "
-                    f"{lead + (6, self.dof)}, got {out.dtype} {out.shape}"
-                )
+            self._check_out(out, lead + (6, self.dof))
             self._raise_nonfinite(q, self.chain(frame, base).jacobian_checked(flat, out.reshape(-1, 6, self.dof))[1])
             return out
         J, bad = self.chain(frame, base).jacobian_checked(flat)

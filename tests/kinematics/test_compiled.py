@@ -66,6 +66,14 @@ def test_out_writes_into_the_callers_array(rng):
 
     with pytest.raises(JointValueError, match="out must be"):
         r.fk(q, out=np.empty((4, 5, 3, 4)))
+    frozen = np.empty((4, 5, 4, 4))
+    frozen.setflags(write=False)  # numba refused it with a typing error (and tried to compile first)
+    with pytest.raises(JointValueError, match=r"'ur5e': out must be a writeable .* read-only"):
+        r.fk(q, out=frozen)
+    with pytest.raises(JointValueError, match=r"out must be .* got list"):
+        r.jacobian(q, out=[[0.0] * 6] * 6)
+    with pytest.raises(JointValueError, match=r"out must be .* C-contiguous"):
+        r.jacobian(q, out=np.empty((4, 5, 6, 6), order="F"))
 
 
 def test_numpy_backend_can_be_forced():
