@@ -2,10 +2,10 @@
 
 The formulas of :func:`kinematics.ur_ik._solve_nominal`, each of the 8 branches (shoulder,
 wrist, elbow) checked with the hand-multiplied UR forward kinematics of
-:func:`kinematics.ur_ik.fk_nominal`. Poses run in blocks, one SIMD lane per pose: the body of
-the pose loop has no branch and no call into the C library (the sine and cosine of
-:mod:`._chain_kernels`, the arctangent of :mod:`._atan_kernels`, choices as selects), so the
-compiler vectorizes it whole. Batches run on all cores.
+:func:`kinematics.ur_ik.fk_nominal`. Poses run in blocks through four stages, one SIMD lane per
+pose: no stage's loop body has a branch or a call into the C library (the sine and cosine of
+:mod:`._chain_kernels`, the arctangent of :mod:`._atan_kernels`, choices as products with 0.0
+or 1.0), so the compiler vectorizes every stage. Batches run on all cores.
 """
 
 from __future__ import annotations
@@ -87,10 +87,11 @@ def ik_batch(rows, T, q6_ref, tol, Q, V):
     split_run(ik_serial, len(T), lambda s, e: (rows, T[s:e], q6_ref[s:e], tol, Q[s:e], V[s:e]), BLOCK)
 
 
-# The stages are functions of their own: numba compiles four small functions faster than one
-# large one. Each is a loop over the poses (one SIMD lane each) with a body free of branches and
-# library calls; choices are products with 0.0 or 1.0, which are exact. error_model="numpy": a
-# division by zero in a value that such a choice then drops gives inf, not an exception.
+# The stages are functions of their own (three cold compiles each: 6.0-7.3 s, against 6.3-8.3 s
+# as one function; and each reads alone). Each is a loop over the poses (one SIMD lane each) with
+# a body free of branches and library calls; choices are products with 0.0 or 1.0, which are
+# exact. error_model="numpy": a division by zero in a value that such a choice then drops gives
+# inf, not an exception.
 @njit(cache=True, error_model="numpy")
 def _pose_stage(S, T, q6_ref, n0, nb, d4, d6):
     """The block's poses into column form; the wrist centre; θ1 = base ± φ + π/2."""
