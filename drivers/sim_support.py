@@ -51,21 +51,21 @@ def warm_up_kernels(robot) -> float:
     T = robot.fk(q)  # the single-configuration kernel
     robot.fk(np.stack([q, q]))  # the batch kernel (paths, blends)
     robot.jacobian(q)  # TCP speed
-    far = T.copy()
-    far[0, 3] += 10.0
     if isinstance(robot, URRobot):
         from kinematics import ur
 
         ur.ik_nearest(robot, T, q)  # moveL samples, get_inverse_kin
         # Out of reach, but not so far that the closed form's rescue skips its search (it does
-        # beyond the sum of the link lengths; a UR arm reaches at most 0.97-0.99 of that sum, as
-        # d4 lies across the arm's plane): this runs the search's numerical solver (a batch LM).
+        # beyond the chain's reach bound; a UR arm reaches at most 0.97-0.99 of it, as d4 lies
+        # across the arm's plane): this runs the search's numerical solver (a batch LM).
         ch = robot.chain("tool0")
         far = np.eye(4)
-        far[:3, 3] = ch.consts[0, :3, 3] + [0.998 * np.linalg.norm(ch.consts[1:, :3, 3], axis=1).sum(), 0.0, 0.0]
+        far[:3, 3] = ch.consts[0, :3, 3] + [0.998 * ch.reach(), 0.0, 0.0]
         ur.ik_nearest(robot, far @ robot.fk(np.zeros(6), frame=robot.tool, base="tool0"), q)
     else:
-        robot.ik(np.stack([T, far]), q0=q, restarts=0)  # out of reach: every LM step and restart
+        far = T.copy()
+        far[0, 3] += 10.0  # out of reach: every LM step and restart
+        robot.ik(np.stack([T, far]), q0=q, restarts=0)
     return time.perf_counter() - t0
 
 

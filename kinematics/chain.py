@@ -15,6 +15,7 @@ configurations takes whole 4×4 products instead, which costs fewer numpy calls.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -121,6 +122,15 @@ class Chain:
     def size(self) -> int:
         """Number of joints on the chain (mimic joints count; fixed edges do not)."""
         return len(self.revolute)
+
+    def reach(self) -> float:
+        """How far the end can be from the origin of ``C0`` (the base constant), at most: the
+        joints' motions are pure rotations, so the end is ``t(C0)`` plus rotated copies of
+        ``t(C1) … t(Cm)``, never farther than the sum of their lengths (the triangle inequality).
+        Infinite when a joint slides."""
+        if not self._all_revolute:
+            return math.inf
+        return float(np.linalg.norm(self.consts[1:, :3, 3], axis=1).sum())
 
     def values(self, q: np.ndarray) -> np.ndarray:
         """Chain joint values ``(..., m)`` from robot joint values ``(..., dof)``."""

@@ -269,17 +269,10 @@ def _unsolved(valid: np.ndarray) -> np.ndarray:
 
 
 def _beyond_reach(ch, targets: np.ndarray, tol: float) -> np.ndarray:
-    """Poses whose position no configuration of the all-revolute chain ``ch`` reaches within ``tol``.
-
-    The chain is ``C0·Z1(q1)·C1 ··· Z6(q6)·C6`` with the Z pure rotations, so the tool's origin
-    is ``t(C0)`` plus rotated copies of ``t(C1) … t(C6)``: never farther from ``t(C0)`` than the
-    sum of their lengths (the triangle inequality: it holds for every calibration).
-    """
-    if not ch.revolute.all():
-        return np.zeros(len(targets), bool)
-    reach = np.linalg.norm(ch.consts[1:, :3, 3], axis=1).sum()
+    """Poses whose position no configuration of the chain ``ch`` reaches within ``tol``: farther
+    from ``t(C0)`` than :meth:`Chain.reach` (it holds for every calibration)."""
     far = np.linalg.norm(targets[:, :3, 3] - ch.consts[0, :3, 3], axis=1)
-    return far > reach * (1 + 1e-12) + tol
+    return far > ch.reach() * (1 + 1e-12) + tol
 
 
 def _search(robot: URRobot, targets: np.ndarray, start: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:

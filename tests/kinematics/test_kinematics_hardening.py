@@ -267,6 +267,7 @@ def test_ur_ik_skips_the_search_for_poses_beyond_reach(calibrated, rng, monkeypa
     r = ur.model("ur5e", calibration=_random_calibration(rng) if calibrated else None)
     ch = r.chain("tool0")
     reach = np.linalg.norm(ch.consts[1:, :3, 3], axis=1).sum()
+    assert ch.reach() == pytest.approx(reach, rel=1e-15)
     # the bound holds: no configuration's tool0 origin is beyond it
     q = rng.uniform(-np.pi, np.pi, (20_000, 6))
     q[:, 1:4] = rng.choice([0.0, np.pi], (20_000, 3)) + rng.normal(0, 1e-3, (20_000, 3))  # near full stretch
