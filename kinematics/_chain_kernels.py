@@ -19,7 +19,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ._simd_store import store_fence, store_last_rows, store_last_rows_nt, store_transposed, store_transposed_nt
+from ._simd_store import store_fence, store_last_rows, store_transposed
 from ._threads import split_run
 
 BLOCK = 128  # configurations per block: the block's columns (about 21 KiB for 6 joints) stay in L1
@@ -293,14 +293,9 @@ def _blocks(qf, qi, dof, P, of, jf, nt):
         n4 = nb - nb % 4
         for b in range(0, n4, 4):  # four poses at a time: vector loads, a 4×4 transpose, vector stores
             i = 16 * (n0 + b)
-            if nt_pose:
-                for r in range(0, 12, 4):
-                    store_transposed_nt(T, r + col0, r + col1, r + col2, r + 3, b, of, i + r, 16, g0, g1, g2, 1.0)
-                store_last_rows_nt(of, i)
-            else:
-                for r in range(0, 12, 4):
-                    store_transposed(T, r + col0, r + col1, r + col2, r + 3, b, of, i + r, 16, g0, g1, g2, 1.0)
-                store_last_rows(of, i)
+            for r in range(0, 12, 4):
+                store_transposed(T, r + col0, r + col1, r + col2, r + 3, b, of, i + r, 16, g0, g1, g2, 1.0, nt_pose)
+            store_last_rows(of, i, nt_pose)
         for b in range(n4, nb):
             i = 16 * (n0 + b)
             for r in range(0, 12, 4):
@@ -328,10 +323,7 @@ def _blocks(qf, qi, dof, P, of, jf, nt):
             for b in range(0, n4, 4):
                 i = nj * (n0 + b)
                 for e in range(0, e4, 4):
-                    if nt_j:
-                        store_transposed_nt(JT, e, e + 1, e + 2, e + 3, b, jf, i + e, nj, 1.0, 1.0, 1.0, 1.0)
-                    else:
-                        store_transposed(JT, e, e + 1, e + 2, e + 3, b, jf, i + e, nj, 1.0, 1.0, 1.0, 1.0)
+                    store_transposed(JT, e, e + 1, e + 2, e + 3, b, jf, i + e, nj, 1.0, 1.0, 1.0, 1.0, nt_j)
                 for e in range(e4, nj):
                     for k in range(4):
                         jf[i + k * nj + e] = JT[e, b + k]
