@@ -2,9 +2,8 @@
 
 The chain is ``C0·Z1(v1)·C1 ··· Zm(vm)·Cm`` (see :mod:`kinematics.chain`), packed into one
 float array so that a call passes few arguments. Batches run in blocks of configurations
-in column form: the sine and cosine are a branch-free polynomial (fdlibm's kernels after a
-three-part Cody–Waite reduction, accurate to ~1 ulp for |v| < 1e5) that the compiler turns
-into SIMD code, where ``math.sin`` would stay one call per angle. Each constant's rotation is
+in column form: the sine and cosine are a branch-free polynomial (:mod:`._sincos_kernels`)
+that the compiler turns into SIMD code, where ``math.sin`` would stay one call per angle. Each constant's rotation is
 split into a signed permutation, which costs nothing (the kernel renames and re-signs columns),
 and at most three turns about coordinate axes; for DH arms and quarter-turn URDFs that leaves
 one turn per joint. FK and the Jacobian share one batch kernel and one single-configuration
@@ -20,6 +19,7 @@ import numpy as np
 from numba import njit
 
 from ._simd_store import store_fence, store_last_rows, store_transposed
+from ._sincos_kernels import BIG, SINCOS, sincos
 from ._threads import split_run
 
 BLOCK = 128  # configurations per block: the block's columns (about 21 KiB for 6 joints) stay in L1
@@ -30,50 +30,13 @@ PARALLEL = 10_000  # below this, one thread (a parallel launch costs more than i
 # a last-level cache, so such an output would not be read back from the cache anyway.
 STREAM = 16 << 20
 
-_2_PI = 0.63661977236758134308  # 2/π
-_P1 = 1.57079632673412561417e00  # π/2 in three parts (fdlibm): the products with k are exact
-_P2 = 6.07710050630396597660e-11
-_P3 = 2.02226624879595063154e-21
-_S1, _S2, _S3 = -1.66666666666666324348e-01, 8.33333333332248946124e-03, -1.98412698298579493134e-04
-_S4, _S5, _S6 = 2.75573137070700676789e-06, -2.50507602534068634195e-08, 1.58969099521155010221e-10
-_C1, _C2, _C3 = 4.16666666666666019037e-02, -1.38888888888741095749e-03, 2.48015872894767294178e-05
-_C4, _C5, _C6 = -2.75573143513906633035e-07, 2.08757232129817482790e-09, -1.13596475577881948265e-11
-BIG = 1e5  # beyond this the reduction above loses digits: such angles take math.sin/cos
 _ABS_BITS = 0x7FFF_FFFF_FFFF_FFFF  # a float64's bits without the sign
 _INF_BITS = 0x7FF0_0000_0000_0000  # infinity's; NaN's are above
 
 
-@njit(cache=True, inline="always")
-def _sincos(x):
-    k = np.floor(x * _2_PI + 0.5)  # np.floor stays a float: math.floor's int has no SIMD form on AVX2
-    r = ((x - k * _P1) - k * _P2) - k * _P3
-    z = r * r
-    sn = r + r * z * (_S1 + z * (_S2 + z * (_S3 + z * (_S4 + z * (_S5 + z * _S6)))))
-    cs = 1.0 - 0.5 * z + z * z * (_C1 + z * (_C2 + z * (_C3 + z * (_C4 + z * (_C5 + z * _C6)))))
-    q = k - 4.0 * np.floor(k * 0.25)  # the quadrant, 0..3
-    odd = q == 1.0 or q == 3.0
-    s = cs if odd else sn
-    c = sn if odd else cs
-    if q >= 2.0:
-        s = -s
-    if q == 1.0 or q == 2.0:
-        c = -c
-    return c, s
-
-
-@njit(cache=True)
-def sincos_array(v, c, s):
-    """cos and sin of ``v`` into ``c`` and ``s`` (any length), the kernels' own method."""
-    for i in range(len(v)):
-        x = v[i]
-        if abs(x) < BIG:
-            c[i], s[i] = _sincos(x)
-        else:
-            c[i], s[i] = math.cos(x), math.sin(x)
-
-
 REC = 29  # floats per joint record in the packed chain (see pack)
-_HEAD = 14  # m, REC, then C0's top 3×4 rows
+_K = 14  # where the sine's constants start in the packed chain (after m, REC and C0's top 3×4)
+_HEAD = _K + len(SINCOS)
 _SNAP = 1e-15  # rotation entries this close to 0 or ±1 are taken as exact (cos(π/2) is 6e-17)
 
 
@@ -90,14 +53,17 @@ def _signed_permutation(R: np.ndarray):
 
 
 def pack(ch) -> np.ndarray:
-    """One float array: ``m``, ``REC``, C0's top 3×4, then per joint k a record of REC floats:
+    """One float array: ``m``, ``REC``, C0's top 3×4, the constants of the batch kernel's sine
+    (:data:`~._sincos_kernels.SINCOS`: read at run time they stay in registers), then per joint k
+    a record of REC floats:
     revolute, index, mult, offset, whether C_{k+1}'s rotation R is ``Q`` alone, ``Q`` as p (3) and
     σ (3), C_{k+1}'s translation (3), R (9, row-major, for :func:`one`) and, when ``R = Q·R'`` with
     ``R' ≠ I``, the :func:`_zxz_factors` of ``R'`` (6)."""
     m = len(ch.revolute)
     P = np.zeros(_HEAD + REC * m)
     P[0], P[1] = m, REC
-    P[2:_HEAD] = ch.consts[0, :3, :].reshape(-1)
+    P[2:_K] = ch.consts[0, :3, :].reshape(-1)
+    P[_K:_HEAD] = SINCOS
     for k in range(m):
         o = _HEAD + REC * k
         C = ch.consts[k + 1]
@@ -251,7 +217,7 @@ def _blocks(qf, qi, dof, P, of, jf, nt):
                         s[b] = sf
                 elif amax * abs(mult) + abs(off) < BIG:
                     for b in range(nb):  # branch-free body: vectorized by the compiler
-                        c[b], sn = _sincos(x[b] * mult + off)
+                        c[b], sn = sincos(x[b] * mult + off, P, _K)
                         s[b] = h * sn
                 else:
                     for b in range(nb):

@@ -16,7 +16,7 @@ import numpy as np
 from numba import njit
 
 from ._atan_kernels import atan2
-from ._chain_kernels import _sincos
+from ._sincos_kernels import SINCOS, sincos
 from ._threads import split_run
 
 _PI = math.pi
@@ -116,7 +116,7 @@ def _pose_stage(S, T, q6_ref, n0, nb, d4, d6):
         S[_O_T1 + BLOCK + b] = base - phi + _PI / 2
         q6 = q6_ref[n0 + b]
         S[_O_Q6 + b] = q6
-        cq, sq = _sincos(q6)
+        cq, sq = sincos(q6, SINCOS, 0)
         S[_O_CQ6 + b] = cq
         S[_O_SQ6 + b] = sq
 
@@ -127,7 +127,7 @@ def _shoulder_stage(S, nb):
     for si in range(2):  # per shoulder branch: θ5 = ±atan2(h, c5r), θ6 = atan2(num, den)
         for b in range(nb):
             k = si * BLOCK + b
-            c1, s1 = _sincos(S[_O_T1 + k])
+            c1, s1 = sincos(S[_O_T1 + k], SINCOS, 0)
             num = S[_O_X5 + b] * c1 - S[_O_X1 + b] * s1
             den = S[_O_X0 + b] * s1 - S[_O_X4 + b] * c1
             c5r = S[_O_X2 + b] * s1 - S[_O_X6 + b] * c1
@@ -227,8 +227,8 @@ def _elbow_stage(S, QS, VS, nb, rows, tp2, tr2):
             QS[oq + 5 * BLOCK + b] = _wrap(S[_O_T6 + q])
             # FK of q: cos and sin of t2 and t4 (sums of angles) computed afresh; of t1, t3,
             # t5, t6 the values they were solved from (cos(acos c) = c, sin(atan2(y, x)) = y/r)
-            c2, s2 = _sincos(t2)
-            c4, s4 = _sincos(t4)
+            c2, s2 = sincos(t2, SINCOS, 0)
+            c4, s4 = sincos(t4, SINCOS, 0)
             X = (
                 S[_O_X0 + b], S[_O_X1 + b], S[_O_X2 + b], S[_O_X3 + b],
                 S[_O_X4 + b], S[_O_X5 + b], S[_O_X6 + b], S[_O_X7 + b],

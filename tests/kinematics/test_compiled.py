@@ -12,11 +12,23 @@ from published import reference_fk  # noqa: E402
 from robots import branchy_robot as _branchy  # noqa: E402
 
 from kinematics import ur  # noqa: E402
-from kinematics._chain_kernels import BIG, PARALLEL, sincos_array  # noqa: E402
+from kinematics._chain_kernels import PARALLEL  # noqa: E402
+from kinematics._sincos_kernels import BIG, sincos_array  # noqa: E402
 
 
 def test_sincos_within_an_ulp_of_numpy(rng):
-    v = np.concatenate([rng.uniform(-100, 100, 200_000), rng.uniform(-1e4, 1e4, 1000), [0.0, np.pi, -np.pi / 2]])
+    quarter = np.arange(-400, 401) * (np.pi / 4)  # every quadrant's edges and middles, signs of both
+    v = np.concatenate(
+        [
+            rng.uniform(-100, 100, 200_000),
+            rng.uniform(-1e4, 1e4, 1000),
+            rng.uniform(BIG * 0.99, BIG, 1000) * rng.choice([-1.0, 1.0], 1000),
+            quarter,
+            np.nextafter(quarter, np.inf),
+            np.nextafter(quarter, -np.inf),
+            [0.0, -0.0, np.pi, -np.pi / 2],
+        ]
+    )
     c, s = np.empty_like(v), np.empty_like(v)
     sincos_array(v, c, s)
     assert np.abs(c - np.cos(v)).max() <= 2.3e-16 and np.abs(s - np.sin(v)).max() <= 2.3e-16
