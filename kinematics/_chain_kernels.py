@@ -18,7 +18,7 @@ import math
 import numpy as np
 from numba import njit
 
-from ._simd_store import store_fence, store_last_rows, store_transposed
+from ._simd_store import load_transposed, store_fence, store_last_rows, store_transposed
 from ._sincos_kernels import BIG, SINCOS, sincos
 from ._threads import split_run
 
@@ -141,9 +141,17 @@ def _blocks(qf, qi, dof, P, of, jf, nt):
             row = JT[e]
             for b in range(nb):
                 row[b] = 0.0
-        for i in range(dof):  # column form: the angle loops below read contiguous memory
+        # q in column form (the angle loops below then read contiguous memory), four angles of four
+        # configurations at a time through a transpose in registers; one at a time, each load
+        # was ~9 instructions (numba's negative-index wrap among them)
+        g4 = nb - nb % 4 if dof >= 4 else 0
+        for b in range(0, g4, 4):
+            for i0 in range(0, dof, 4):
+                i = min(i0, dof - 4)  # the last four overlap the previous ones when 4 does not divide dof
+                load_transposed(qf, (n0 + b) * dof + i, dof, qt, i, b)
+        for i in range(dof):
             row = qt[i]
-            for b in range(nb):
+            for b in range(g4, nb):
                 row[b] = qf[(n0 + b) * dof + i]
         # The largest |q| of the block, from the bits (|x| orders as its bits with the sign cleared;
         # NaN and infinity are above every finite value): the NaN check, and one range check per

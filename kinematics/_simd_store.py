@@ -1,11 +1,12 @@
-"""Transposing stores for the batch kernel of :mod:`kinematics._chain_kernels` (numba intrinsics).
+"""Transposing loads and stores for the batch kernel of :mod:`kinematics._chain_kernels` (numba intrinsics).
 
-The kernel keeps a block of poses and Jacobians in column form (one row of the scratch per
-matrix entry, one column per configuration) and must write them as ``(n, 4, 4)`` and
-``(n, 6, dof)``: a 4×4 transpose per four entries of four configurations. Written as scalar
-code, LLVM stores each entry on its own (16 stores a pose); numba has no SIMD types, so these
-intrinsics emit the LLVM vector code directly: four vector loads, eight shuffles and four
-vector stores. For FK about 6% of the kernel's time in cache (UR5, AVX2). With their ``nt`` flag
+The kernel keeps a block of angles, poses and Jacobians in column form (one row of the scratch
+per matrix entry, one column per configuration), reads q as ``(n, dof)`` and must write
+``(n, 4, 4)`` and ``(n, 6, dof)``: a 4×4 transpose per four entries of four configurations.
+Written as scalar code, LLVM moves each entry on its own (16 stores a pose); numba has no SIMD
+types, so these intrinsics emit the LLVM vector code directly: four vector loads, eight
+shuffles and four vector stores. For FK about 6% of the kernel's time in cache for the stores,
+4-5% for the loads (UR5, AVX2). With their ``nt`` flag
 set they store past the cache (non-temporal), for outputs too large to stay in it: the line is
 not read first. Plain LLVM IR: any target LLVM knows lowers it.
 """
@@ -17,7 +18,7 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-__all__ = ["store_fence", "store_last_rows", "store_transposed"]
+__all__ = ["load_transposed", "store_fence", "store_last_rows", "store_transposed"]
 
 _F64 = ir.DoubleType()
 _V4 = ir.VectorType(_F64, 4)
@@ -33,6 +34,18 @@ def _vec_ptr(builder, data, index):
 
 def _shuffle(builder, x, y, lanes):
     return builder.shuffle_vector(x, y, ir.Constant(ir.VectorType(_I32, 4), lanes))
+
+
+def _transpose4(builder, A, B, C, D):
+    """The columns of the 4×4 matrix with rows A, B, C, D (eight shuffles)."""
+    t0, t1 = _shuffle(builder, A, B, [0, 4, 2, 6]), _shuffle(builder, A, B, [1, 5, 3, 7])
+    t2, t3 = _shuffle(builder, C, D, [0, 4, 2, 6]), _shuffle(builder, C, D, [1, 5, 3, 7])
+    return (
+        _shuffle(builder, t0, t2, [0, 1, 4, 5]),
+        _shuffle(builder, t1, t3, [0, 1, 4, 5]),
+        _shuffle(builder, t0, t2, [2, 3, 6, 7]),
+        _shuffle(builder, t1, t3, [2, 3, 6, 7]),
+    )
 
 
 def _stores(builder, data, pairs, nt) -> None:
@@ -71,14 +84,7 @@ def store_transposed(typingctx, S, ra, rb, rc, rd, b, of, i, stride, g0, g1, g2,
             builder.load(_vec_ptr(builder, Sa.data, builder.add(builder.mul(r, width), bv)), align=8)
             for r in (rav, rbv, rcv, rdv)
         )
-        t0, t1 = _shuffle(builder, A, B, [0, 4, 2, 6]), _shuffle(builder, A, B, [1, 5, 3, 7])
-        t2, t3 = _shuffle(builder, C, D, [0, 4, 2, 6]), _shuffle(builder, C, D, [1, 5, 3, 7])
-        rows = (
-            _shuffle(builder, t0, t2, [0, 1, 4, 5]),  # (A[b], B[b], C[b], D[b])
-            _shuffle(builder, t1, t3, [0, 1, 4, 5]),
-            _shuffle(builder, t0, t2, [2, 3, 6, 7]),
-            _shuffle(builder, t1, t3, [2, 3, 6, 7]),
-        )
+        rows = _transpose4(builder, A, B, C, D)  # (A[b], B[b], C[b], D[b]), ...
         G = ir.Constant(_V4, ir.Undefined)
         for lane, g in enumerate((g0v, g1v, g2v, g3v)):
             G = builder.insert_element(G, g, ir.Constant(_I32, lane))
@@ -119,3 +125,28 @@ def store_fence(typingctx):
         return context.get_dummy_value()
 
     return types.void(), codegen
+
+
+@intrinsic
+def load_transposed(typingctx, src, i, stride, S, r, b):
+    """``S[r + j, b + k] = src[i + k·stride + j]`` for j, k < 4: four entries of four configurations
+    (one every ``stride`` floats of the contiguous 1-D ``src``) into rows of the column-form scratch
+    ``S`` (C-contiguous 2-D). Nothing is checked."""
+    sig = types.void(src, i, stride, S, r, b)
+
+    def codegen(context, builder, signature, args):
+        srcv, iv, stv, Sv, rv, bv = args
+        Qa = cgutils.create_struct_proxy(signature.args[0])(context, builder, value=srcv)
+        Sa = cgutils.create_struct_proxy(signature.args[3])(context, builder, value=Sv)
+        width = builder.extract_value(Sa.shape, 1)
+        rows, idx = [], iv
+        for _ in range(4):
+            rows.append(builder.load(_vec_ptr(builder, Qa.data, idx), align=8))
+            idx = builder.add(idx, stv)
+        at = builder.add(builder.mul(rv, width), bv)
+        for col in _transpose4(builder, *rows):
+            builder.store(col, _vec_ptr(builder, Sa.data, at), align=8)
+            at = builder.add(at, width)
+        return context.get_dummy_value()
+
+    return sig, codegen

@@ -225,6 +225,27 @@ def test_compiled_equals_numpy_for_any_constant_rotation(angle, rng):
         np.testing.assert_allclose(ch.fk_single(qi), ch.fk_single_numpy(qi), atol=tol)
 
 
+@pytest.mark.parametrize("dof", range(1, 10))
+def test_every_number_of_joints_reads_its_own_angles(dof, rng):
+    """The batch kernel reads q four angles of four configurations at a time (the last four
+    overlapping when 4 does not divide dof; one at a time below 4 and for the last n mod 4
+    configurations): each joint must get its own angle. Joints take q's columns in reverse order,
+    so a column read for another would show."""
+    from scipy.spatial.transform import Rotation
+
+    from kinematics.chain import Chain
+
+    consts = np.tile(np.eye(4), (dof + 1, 1, 1))
+    consts[:, :3, :3] = Rotation.random(dof + 1, random_state=int(rng.integers(1 << 31))).as_matrix()
+    consts[:, :3, 3] = rng.normal(size=(dof + 1, 3))
+    ch = Chain(consts, np.ones(dof, bool), np.arange(dof)[::-1].copy(), np.ones(dof), np.zeros(dof), dof)
+    ch._prepare_single()
+    for n in (3, 4, 133):
+        q = rng.uniform(-3, 3, (n, dof))
+        np.testing.assert_allclose(ch.fk(q), ch.fk_numpy(q), atol=1e-13)
+        np.testing.assert_allclose(ch.jacobian(q), ch.jacobian_numpy(q), atol=1e-13)
+
+
 @pytest.mark.parametrize("backend", ["compiled", "numpy"])
 @pytest.mark.parametrize("n", [300, PARALLEL + 700])
 def test_nan_in_a_batch_names_its_first_place(backend, n, rng, monkeypatch):
