@@ -78,7 +78,12 @@ def write_floors(
 ) -> tuple[float, float, float]:
     """Seconds to fill an existing ``(n, 4, 4)`` array and for ``fill_with(out)`` to fill the same
     array (their rounds interleaved), and, with ``fresh``, to allocate a new one and fill it (what
-    a call without ``out=`` must pay: the first touch of every page; NaN otherwise)."""
+    a call without ``out=`` must pay: the first touch of every page; NaN otherwise).
+
+    Callers take 15 rounds at N = 1e6 (about 0.5 s): this machine's speed drops by up to half for
+    stretches, which slows the arithmetic-bound FK and not the memset. With 5 rounds all of them
+    once fell in one such stretch (0.29x, where 20 s of interleaved pairs a few minutes later gave
+    0.45-0.55x most of the time)."""
     out = np.empty((n, 4, 4))
     out.fill(0.0)
     fill, ours = best_interleaved([lambda: out.fill(1.0), lambda: fill_with(out)], repeat)

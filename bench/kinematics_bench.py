@@ -89,7 +89,7 @@ def run(quick: bool = False) -> None:
         "",
         f"{nj / j_np / 1e6:.2f}",
     )
-    fill, fk_out, fresh = write_floors(N, lambda out: ours.fk(qb, out=out), 5)
+    fill, fk_out, fresh = write_floors(N, lambda out: ours.fk(qb, out=out), 15)
     row("fill an existing (N, 4, 4) array (the write floor)", "", f"{N / fill / 1e6:.2f}")
     row("allocate and fill a new (N, 4, 4) array", "", f"{N / fresh / 1e6:.2f}")
     print(
@@ -98,7 +98,7 @@ def run(quick: bool = False) -> None:
     )
     if not quick:  # N = 1e7 into the caller's array: 1.28 GB of output
         big = rng.uniform(-np.pi, np.pi, size=(10_000_000, 6))
-        fill, fk_out, _ = write_floors(len(big), lambda out: ours.fk(big, out=out), 3, fresh=False)
+        fill, fk_out, _ = write_floors(len(big), lambda out: ours.fk(big, out=out), 5, fresh=False)
         print(
             f"  N = 10,000,000 with out=: {len(big) / fk_out / 1e6:.1f} M/s, fill {len(big) / fill / 1e6:.1f} M/s: "
             f"{fill / fk_out:.2f}x the write floor"

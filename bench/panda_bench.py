@@ -57,7 +57,7 @@ def run(quick: bool = False) -> None:
     warm_allocator(N)
     fk_b = best_s(lambda: robot.fk(qb), 3)
     fk_np = best_s(lambda: robot.chain().fk_numpy(qb), 3)
-    fill, fk_out, fresh = write_floors(N, lambda out: robot.fk(qb, out=out), 5)
+    fill, fk_out, fresh = write_floors(N, lambda out: robot.fk(qb, out=out), 15)
     row("framekin, compiled", f"{median_us(lambda: robot.fk(q1)):.2f}", f"{N / fk_b / 1e6:.2f}")
     row("framekin numpy path", "", f"{N / fk_np / 1e6:.2f}")
     row("fill an existing (N, 4, 4) array (the write floor)", "", f"{N / fill / 1e6:.2f}")
