@@ -51,6 +51,12 @@ SINCOS.setflags(write=False)
 
 
 @njit(cache=True, inline="always")
+def _poly(z, K, i):
+    """``K[i] + K[i+1]·z + ··· + K[i+5]·z⁵`` (Horner's scheme)."""
+    return K[i] + z * (K[i + 1] + z * (K[i + 2] + z * (K[i + 3] + z * (K[i + 4] + z * K[i + 5]))))
+
+
+@njit(cache=True, inline="always")
 def sincos(x, K, k):
     """``(cos x, sin x)`` for ``|x| < BIG``, with the constants :data:`SINCOS` at ``K[k:]`` (the
     global itself, or a run-time copy in a batch kernel's packed array)."""
@@ -61,20 +67,8 @@ def sincos(x, K, k):
     n = float_bits(kr)
     r = ((x - j * K[k + 2]) - j * K[k + 3]) - j * K[k + 4]
     z = r * r
-    s1 = K[k + 5]
-    s2 = K[k + 6]
-    s3 = K[k + 7]
-    s4 = K[k + 8]
-    s5 = K[k + 9]
-    s6 = K[k + 10]
-    c1 = K[k + 11]
-    c2 = K[k + 12]
-    c3 = K[k + 13]
-    c4 = K[k + 14]
-    c5 = K[k + 15]
-    c6 = K[k + 16]
-    sn = r + r * z * (s1 + z * (s2 + z * (s3 + z * (s4 + z * (s5 + z * s6)))))
-    cs = K[k + 17] - K[k + 18] * z + z * z * (c1 + z * (c2 + z * (c3 + z * (c4 + z * (c5 + z * c6)))))
+    sn = r + r * z * _poly(z, K, k + 5)
+    cs = K[k + 17] - K[k + 18] * z + z * z * _poly(z, K, k + 11)
     odd = (n & 1) != 0  # quadrant j mod 4: odd ones swap sine and cosine
     s = cs if odd else sn
     c = sn if odd else cs
