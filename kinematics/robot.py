@@ -225,6 +225,7 @@ class Robot:
         ):
             got = (
                 f"{out.dtype} {out.shape}{'' if out.flags.writeable else ', read-only'}"
+                f"{'' if out.flags.c_contiguous else ', not C-contiguous'}"
                 if isinstance(out, np.ndarray)
                 else type(out).__name__
             )

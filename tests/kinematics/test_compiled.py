@@ -84,7 +84,7 @@ def test_out_writes_into_the_callers_array(rng):
         r.fk(q, out=frozen)
     with pytest.raises(JointValueError, match=r"out must be .* got list"):
         r.jacobian(q, out=[[0.0] * 6] * 6)
-    with pytest.raises(JointValueError, match=r"out must be .* C-contiguous"):
+    with pytest.raises(JointValueError, match=r"out must be .* got float64 \(4, 5, 6, 6\), not C-contiguous"):
         r.jacobian(q, out=np.empty((4, 5, 6, 6), order="F"))
 
 
