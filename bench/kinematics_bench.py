@@ -143,6 +143,23 @@ def run(quick: bool = False) -> None:
             f"pinocchio; single Jacobian {fj_us:.2f} against {pj_us:.2f} µs = {fj_us / pj_us:.2f}x"
         )
 
+        def pin_all(q, as_arrays=True):  # every frame's placement, as 4×4 arrays as fk_all returns them
+            pin.forwardKinematics(m, d, q)
+            pin.updateFramePlacements(m, d)
+            return [d.oMf[i].homogeneous for i in range(m.nframes)] if as_arrays else None
+
+        a_us, pa_us, pp_us = median_us_interleaved(
+            [lambda: ours_urdf.fk_all(q1), lambda: pin_all(q1), lambda: pin_all(q1, False)]
+        )
+        ours_all, pin_frames = ours_urdf.fk_all(q1), pin_all(q1)
+        err_all = max(np.abs(ours_all[f.name] - T).max() for f, T in zip(m.frames, pin_frames) if f.name in ours_all)
+        print(
+            f"  every frame of the same URDF, one configuration (interleaved; the common frames differ by at most "
+            f"{err_all:.1e}): framekin fk_all "
+            f"({len(ours_urdf.tree.names)} frames) {a_us:.2f} µs; pinocchio ({m.nframes} frames) {pa_us:.2f} µs "
+            f"with each frame's 4x4 as an array, {pp_us:.2f} µs for the placements alone"
+        )
+
     rtb = optional("roboticstoolbox")
     if rtb is None:
         row("roboticstoolbox", "not installed")

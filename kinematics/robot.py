@@ -25,6 +25,8 @@ __all__ = ["Robot"]
 
 _F64 = np.dtype(np.float64)
 _FK_ONE: list = []  # the compiled single-configuration FK, once loaded
+_FRAMES_PASS: list = []  # the compiled one-pass fk_all, once loaded
+FRAMES_PASS = 64  # up to this many configurations, fk_all takes one pass through all frames each
 
 
 def _check_mimics(joints: Mapping, robot: str) -> None:
@@ -91,6 +93,7 @@ class Robot:
         lim.flags.writeable = False
         self.limits: np.ndarray = lim
         self._chains: dict[tuple[str, str], Chain] = {}
+        self._plans: dict[tuple[str, ...] | None, tuple] = {}  # fk_all's, by the frames asked for
         self._tree_version = tree.version
         self._q_shape = (self.dof,)
         self._packed_tool: np.ndarray | None = None  # the default chain for the compiled latency path
@@ -150,6 +153,7 @@ class Robot:
         key = (base or self.base, frame or self.tool)
         if self._tree_version != self.tree.version:  # the tree was edited: recompile
             self._chains.clear()
+            self._plans.clear()
             self._packed_tool = None
             self._tree_version = self.tree.version
         ch = self._chains.get(key)
@@ -264,13 +268,70 @@ class Robot:
         return T.reshape(lead + (4, 4))
 
     def fk_all(self, q, frames: Sequence[str] | None = None) -> dict[str, np.ndarray]:
-        """Poses in the base of every frame (or of ``frames``): name → ``(..., 4, 4)``."""
+        """Poses in the base of every frame (or of ``frames``): name → ``(..., 4, 4)``.
+
+        Compiled, up to :data:`FRAMES_PASS` configurations take one pass each through every
+        frame, each frame its predecessor's pose times one edge (:mod:`kinematics._frames_kernels`;
+        the poses are then views of one array); larger batches, and the numpy path, evaluate a
+        chain per frame.
+        """
+        if use_numba():
+            fast = type(q) is np.ndarray and q.dtype is _F64 and q.shape == self._q_shape
+            flat = q.reshape(1, self.dof) if fast else self.check_q(q, finite=False)
+            lead = () if fast else flat.shape[:-1]
+            flat = flat.reshape(math.prod(lead), self.dof)
+            if len(flat) <= FRAMES_PASS:
+                names, P, I = self._frames_plan(frames)
+                poses = np.empty((I.shape[1], len(flat), 4, 4))
+                if not _FRAMES_PASS:
+                    from ._frames_kernels import frames_serial
+
+                    _FRAMES_PASS.extend((frames_serial, _kernels().NO_J1))
+                if _FRAMES_PASS[0](flat, P, I, poses, np.empty((4, 4)), _FRAMES_PASS[1]):
+                    return dict(zip(names, poses.reshape((I.shape[1],) + lead + (4, 4))))
         q = self.check_q(q)
-        flat = q.reshape(math.prod(q.shape[:-1]), self.dof)  # not -1: a 0-dof robot has size 0
-        out = {}
-        for f in frames or self.tree.names:
-            out[f] = self.chain(f).fk(flat).reshape(q.shape[:-1] + (4, 4))
-        return out
+        lead = q.shape[:-1]
+        flat = q.reshape(math.prod(lead), self.dof)  # not -1: a 0-dof robot has size 0
+        names = self.tree.names if frames is None else list(frames)
+        return {f: self.chain(f).fk(flat).reshape(lead + (4, 4)) for f in names}
+
+    def _frames_plan(self, frames: Sequence[str] | None) -> tuple:
+        """For :func:`~kinematics._frames_kernels.frames_serial`: the names asked for (every frame
+        when ``frames`` is None, once each); the one-edge chains, packed one after another, from
+        each frame's predecessor to it, for the base and the frames on the paths from it to the
+        names, each after its predecessor; and the kernel's table of their offsets, predecessors
+        and output places (the names first, in their order). Cached until the tree is edited."""
+        if self._tree_version != self.tree.version:
+            self.chain()  # drops the chains and plans of the old tree
+        key = None if frames is None else tuple(frames)
+        plan = self._plans.get(key)
+        if plan is None:
+            names = list(dict.fromkeys(self.tree.names if frames is None else frames))
+            for f in names:
+                if f not in self.tree:
+                    raise UnknownFrameError(f, self.tree.names)
+            order, before = [self.base], {}
+            for f in names:
+                path = self.tree.path(self.base, f)
+                for a, b in zip(path, path[1:]):
+                    if b not in before and b != self.base:
+                        before[b] = a
+                        order.append(b)
+            at = {n: k for k, n in enumerate(order)}
+            out_place = {n: k for k, n in enumerate(names + [f for f in order if f not in set(names)])}
+            packs = [np.empty(0)] + [self.chain(b, base=before[b]).packed for b in order[1:]]
+            ends = np.cumsum([len(p) for p in packs])
+            I = np.array(
+                [
+                    ends - [len(p) for p in packs],
+                    ends,
+                    [0] + [at[before[b]] for b in order[1:]],
+                    [out_place[f] for f in order],
+                ],
+                dtype=np.int64,
+            )
+            plan = self._plans[key] = (names, np.concatenate(packs), I)
+        return plan
 
     def jacobian(
         self, q, frame: str | None = None, base: str | None = None, out: np.ndarray | None = None

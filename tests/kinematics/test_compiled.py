@@ -314,3 +314,43 @@ def test_outputs_written_past_the_cache_are_the_same(n, rng, monkeypatch):
     odd = odd.reshape(n, 4, 4)
     assert odd.ctypes.data % 16 == 8 and k.streaming(odd, k.NO_J) == 0
     np.testing.assert_array_equal(r.fk(q, out=odd), T0)
+
+
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda: ur.model("ur5e", tcp_offset=[0, 0, 0.1, 0, 0, 0]),
+        _branchy,
+        lambda: __import__("kinematics").Robot(_branchy().tree, "c", "d"),  # base on a branch: paths go up
+    ],
+    ids=["ur5e", "mimic-prismatic-branch", "based-at-a-leaf"],
+)
+def test_fk_all_in_one_pass_equals_a_chain_per_frame(make, rng):
+    """The one-pass fk_all (every frame its predecessor's pose times one edge) against the numpy
+    path's chain per frame, for one configuration, leading dimensions, none, and a batch above
+    FRAMES_PASS (which takes a compiled chain per frame)."""
+    from kinematics import JointValueError
+    from kinematics.robot import FRAMES_PASS
+
+    r = make()
+    names = r.tree.names
+    for shape in [(r.dof,), (2, 3, r.dof), (FRAMES_PASS + 1, r.dof)]:
+        q = rng.uniform(-3, 3, shape)
+        got = r.fk_all(q)
+        assert list(got) == names
+        for f in names:
+            assert got[f].shape == shape[:-1] + (4, 4)
+            want = r.chain(f).fk_numpy(q.reshape(-1, r.dof)).reshape(shape[:-1] + (4, 4))
+            np.testing.assert_allclose(got[f], want, atol=1e-14, err_msg=f)
+    assert {f: p.shape for f, p in r.fk_all(np.zeros((0, r.dof))).items()} == {f: (0, 4, 4) for f in names}
+    sub = r.fk_all(q[0], [names[-1], names[1], names[-1]])  # a subset, one name twice
+    assert list(sub) == [names[-1], names[1]]
+    np.testing.assert_allclose(sub[names[-1]], r.fk(q[0], frame=names[-1]), atol=1e-14)
+    bad = q[:2].copy()
+    bad[1, 0] = np.nan
+    with pytest.raises(JointValueError, match=r"NaN or infinity \(first at index \(1, 0\)\)"):
+        r.fk_all(bad)
+    moved = r.tree.pose(names[-1])
+    moved[:3, 3] += 0.25
+    r.tree.set_pose(names[-1], moved)  # an edited tree gets a new plan
+    np.testing.assert_allclose(r.fk_all(q[0])[names[-1]], r.chain(names[-1]).fk_numpy(q[:1])[0], atol=1e-14)
