@@ -318,7 +318,8 @@ class Robot:
                         before[b] = a
                         order.append(b)
             at = {n: k for k, n in enumerate(order)}
-            out_place = {n: k for k, n in enumerate(names + [f for f in order if f not in set(names)])}
+            asked = set(names)
+            out_place = {n: k for k, n in enumerate(names + [f for f in order if f not in asked])}
             packs = [np.empty(0)] + [self.chain(b, base=before[b]).packed for b in order[1:]]
             ends = np.cumsum([len(p) for p in packs])
             I = np.array(
