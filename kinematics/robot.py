@@ -26,7 +26,8 @@ __all__ = ["Robot"]
 _F64 = np.dtype(np.float64)
 _FK_ONE: list = []  # the compiled single-configuration FK, once loaded
 _FRAMES_PASS: list = []  # the compiled one-pass fk_all, once loaded
-FRAMES_PASS = 64  # up to this many configurations, fk_all takes one pass through all frames each
+FRAMES_PASS = 128  # up to this many configurations, fk_all takes one pass through all frames each (UR5:
+# 0.63 µs a configuration, where a chain per frame costs 62 µs plus 0.2 µs a configuration)
 
 
 def _check_mimics(joints: Mapping, robot: str) -> None:
