@@ -16,6 +16,12 @@ from kinematics.ur_urdf import ros_urdf
 
 from ._timing import best_s, median_us, median_us_interleaved, optional, row, warm_allocator, write_floors
 
+# Rounds of the batched rows (each 0.15 s apart: see _timing): this machine's speed drops by up
+# to half for stretches of several rounds, so a handful of ~10 ms rounds could all fall in one
+# (the batched Jacobian at N = 1e5 takes ~7 ms). The compared rows take the same number.
+ROUNDS = 10
+J_ROUNDS = 15
+
 
 def _compile_time() -> None:
     """First use of the compiled kernels in a fresh process with an empty numba cache (best of 3
@@ -64,12 +70,12 @@ def run(quick: bool = False) -> None:
     row("", "single FK µs", "batch FK M/s", "Jacobian µs", "batch J M/s")
 
     warm_allocator(N)
-    floor = best_s(lambda: (np.cos(qb), np.sin(qb)), 3)
+    floor = best_s(lambda: (np.cos(qb), np.sin(qb)), ROUNDS)
     row("numpy floor (np.cos + np.sin of q)", "", f"{N / floor / 1e6:.2f}")
-    fk_b = best_s(lambda: ours.fk(qb), 3)
+    fk_b = best_s(lambda: ours.fk(qb), ROUNDS)
     nj = min(N, 100_000)  # the issue's N for the batched Jacobian: under glibc's 32 MB mmap threshold, so a
     # repeated call reuses its pages (at 2e5 every call maps and zeroes 58 MB afresh)
-    j_b = best_s(lambda: ours.jacobian(qb[:nj]), 3)
+    j_b = best_s(lambda: ours.jacobian(qb[:nj]), J_ROUNDS)
     row(
         "framekin (DH catalog)",
         f"{median_us(lambda: ours.fk(q1)):.1f}",
@@ -77,11 +83,11 @@ def run(quick: bool = False) -> None:
         f"{median_us(lambda: ours.jacobian(q1)):.1f}",
         f"{nj / j_b / 1e6:.2f}",
     )
-    fk_u = best_s(lambda: ours_urdf.fk(qb), 3)
+    fk_u = best_s(lambda: ours_urdf.fk(qb), ROUNDS)
     row("framekin (same arm from URDF)", f"{median_us(lambda: ours_urdf.fk(q1)):.1f}", f"{N / fk_u / 1e6:.2f}")
     ch = ours.chain()
-    fk_np = best_s(lambda: ch.fk_numpy(qb), 3)
-    j_np = best_s(lambda: ch.jacobian_numpy(qb[:nj]), 3)
+    fk_np = best_s(lambda: ch.fk_numpy(qb), ROUNDS)
+    j_np = best_s(lambda: ch.jacobian_numpy(qb[:nj]), J_ROUNDS)
     row(
         "framekin numpy path (FRAMEKIN_BACKEND=numpy)",
         f"{median_us(lambda: ch.fk_single_numpy(q1)):.1f}",

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from ._timing import best_s, median_us, median_us_interleaved, optional, row, warm_allocator, write_floors
+from .kinematics_bench import ROUNDS
 
 ARM = [f"panda_joint{i}" for i in range(1, 8)]
 
@@ -55,8 +56,8 @@ def run(quick: bool = False) -> None:
     print(f"\npanda: 7-dof Franka Panda (example-robot-data URDF), batched N = {N:,}")
     row("", "single FK µs", "batch FK M/s")
     warm_allocator(N)
-    fk_b = best_s(lambda: robot.fk(qb), 3)
-    fk_np = best_s(lambda: robot.chain().fk_numpy(qb), 3)
+    fk_b = best_s(lambda: robot.fk(qb), ROUNDS)
+    fk_np = best_s(lambda: robot.chain().fk_numpy(qb), ROUNDS)
     fill, fk_out, fresh = write_floors(N, lambda out: robot.fk(qb, out=out), 15)
     row("framekin, compiled", f"{median_us(lambda: robot.fk(q1)):.2f}", f"{N / fk_b / 1e6:.2f}")
     row("framekin numpy path", "", f"{N / fk_np / 1e6:.2f}")
