@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 
 from ._simd_store import load_transposed, store_fence, store_last_rows, store_transposed
 from ._sincos_kernels import BIG, SINCOS, sincos
@@ -331,6 +331,19 @@ def streaming(out, J) -> int:
 
 NO_J = np.empty((0, 0, 0))  # fk_blocks without Jacobians
 NO_J1 = np.empty((0, 0))  # one without a Jacobian
+
+# one's argument types on the latency paths: q and P (dof,) and (len,), T (4, 4), J (6, dof) or
+# NO_J1, all float64, C-contiguous, aligned and writeable
+ONE_TYPES = (types.float64[::1], types.float64[::1], types.float64[:, ::1], types.float64[:, ::1])
+
+
+def one_entry():
+    """:func:`one` compiled (or loaded from the cache) for :data:`ONE_TYPES`, as the compiled
+    function itself: a call skips the dispatcher's matching of the arguments' types (about 165 ns
+    of a 1.3 µs ``Robot.fk`` here), so it is only for arguments known to be of exactly these
+    types. The dispatcher where numba does not give the function."""
+    entry = one.compile(ONE_TYPES)
+    return entry if callable(entry) else one
 
 
 def fk_blocks_parallel(q, P, out, J, nt=0):

@@ -216,7 +216,7 @@ class Robot:
         else:
             P = self.chain(frame, base).packed if use_numba() else None
         if P is not None and not _FK_ONE:
-            _FK_ONE.extend((_kernels().one, _kernels().NO_J1))
+            _FK_ONE.extend((_kernels().one_entry(), _kernels().NO_J1))
         return P
 
     def _check_out(self, out, shape: tuple) -> None:
@@ -246,8 +246,9 @@ class Robot:
         raises :class:`JointValueError` naming its first place; with ``out=``, some rows of
         ``out`` may have been written by then.
         """
-        if type(q) is np.ndarray and q.dtype is _F64 and q.shape == self._q_shape and out is None:
-            # the latency path: one kernel call, which checks finiteness itself
+        if type(q) is np.ndarray and q.dtype is _F64 and q.shape == self._q_shape and q.flags.carray and out is None:
+            # the latency path: one call of the compiled function for exactly these argument types
+            # (carray: C-contiguous, aligned, writeable), which checks finiteness itself
             P = self._latency_packed(frame, base)
             if P is not None:
                 T = np.empty((4, 4))
@@ -340,7 +341,7 @@ class Robot:
     ) -> np.ndarray:
         """Geometric Jacobian ``(..., 6, dof)``: rows ``v_x, v_y, v_z, ω_x, ω_y, ω_z`` of ``frame``'s
         origin, expressed in ``base``."""
-        if type(q) is np.ndarray and q.dtype is _F64 and q.shape == self._q_shape and out is None:
+        if type(q) is np.ndarray and q.dtype is _F64 and q.shape == self._q_shape and q.flags.carray and out is None:
             P = self._latency_packed(frame, base)  # the latency path, as in fk
             if P is not None:
                 J, T = np.empty((6, self._q_shape[0])), np.empty((4, 4))

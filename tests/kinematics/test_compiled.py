@@ -166,6 +166,40 @@ def test_latency_paths_work_in_any_order(rng):
     np.testing.assert_allclose(r2.fk(q), T_ref, atol=1e-14)
 
 
+class _Sub(np.ndarray):
+    pass
+
+
+def _layouts(q):
+    """q as arrays the latency paths' compiled function (called without numba's type matching)
+    must not be given: strided, read-only, unaligned, big-endian, float32, a subclass."""
+    strided = np.repeat(q, 2)[::2]
+    frozen = q.copy()
+    frozen.setflags(write=False)
+    raw = np.zeros(8 * len(q) + 1, np.uint8)
+    unaligned = raw[1:].view(np.float64)
+    unaligned[:] = q
+    return {
+        "strided": strided,
+        "read-only": frozen,
+        "unaligned": unaligned,
+        "big-endian": q.astype(">f8"),
+        "float32": q.astype(np.float32),
+        "subclass": q.view(_Sub),
+    }
+
+
+def test_latency_paths_take_any_layout_of_q(rng):
+    r = ur.model("ur5e")
+    q = rng.uniform(-3, 3, 6)
+    r.fk(q)  # the compiled function is loaded
+    for name, a in _layouts(q).items():
+        qa = np.asarray(a, dtype=float).reshape(6)  # the values as the caller meant them
+        T, J = r.fk(a), r.jacobian(a)
+        np.testing.assert_allclose(T.reshape(4, 4), r.chain().fk_single_numpy(qa), atol=1e-14, err_msg=name)
+        np.testing.assert_allclose(J.reshape(6, 6), r.chain().jacobian_numpy(qa[None])[0], atol=1e-14, err_msg=name)
+
+
 def _rot(axis: int, c: float, s: float) -> np.ndarray:
     """A turn about x (0) or z (2) from its cosine and sine, written out by hand."""
     R = np.eye(3)
