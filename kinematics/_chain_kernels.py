@@ -341,8 +341,9 @@ def one_entry():
     """:func:`one` compiled (or loaded from the cache) for :data:`ONE_TYPES`, as the compiled
     function itself: a call skips the dispatcher's matching of the arguments' types (about 165 ns
     of a 1.3 µs ``Robot.fk`` here), so it is only for arguments known to be of exactly these
-    types. The dispatcher where numba does not give the function."""
-    entry = one.compile(ONE_TYPES)
+    types. The function as it is where numba does not compile it (``NUMBA_DISABLE_JIT``)."""
+    compile_for = getattr(one, "compile", None)
+    entry = compile_for(ONE_TYPES) if compile_for is not None else None
     return entry if callable(entry) else one
 
 
