@@ -8,6 +8,8 @@ from __future__ import annotations
 import functools
 import os
 
+import numpy as np
+
 
 @functools.cache
 def use_numba() -> bool:
@@ -19,3 +21,13 @@ def use_numba() -> bool:
     except ImportError:
         return False
     return True
+
+
+def kernel_array(a: np.ndarray) -> np.ndarray:
+    """``a`` in the one layout the compiled kernels are compiled for: float64, C-contiguous,
+    aligned and writeable (a copy only when it is not). numba compiles a specialization of its
+    own, seconds on an empty cache, for every other layout it is given (read-only, Fortran order,
+    strided), and gains nothing from it; ``np.ascontiguousarray`` keeps a read-only array as it is."""
+    if a.dtype == np.float64 and a.flags.carray:
+        return a
+    return np.array(a, dtype=np.float64, order="C")

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from frames._backend import use_numba
+from frames._backend import kernel_array, use_numba
 from frames._checks import first_nonfinite_row
 from frames.transforms import align_z, rigid_inverse
 
@@ -141,7 +141,7 @@ class Chain:
         """One configuration ``(dof,)`` → ``(4, 4)``: the compiled kernel, or few numpy calls."""
         if use_numba():
             out = np.empty((4, 4))
-            _kernels().one(q, self.packed, out, _kernels().NO_J1)
+            _kernels().one(kernel_array(q), self.packed, out, _kernels().NO_J1)
             return out
         return self.fk_single_numpy(q)
 
@@ -218,7 +218,7 @@ class Chain:
         """:meth:`fk` into ``out`` through the compiled kernel (serial below ``PARALLEL``
         configurations); returns the first row of ``q`` that holds NaN or infinity, or −1."""
         k = _kernels()
-        q = np.ascontiguousarray(q)
+        q = kernel_array(q)
         run = k.fk_blocks_parallel if len(q) >= k.PARALLEL else k.fk_blocks
         return run(q, self.packed, out, k.NO_J, k.streaming(out, k.NO_J))
 
@@ -226,7 +226,7 @@ class Chain:
         """:meth:`jacobian` into ``out`` through the compiled kernel; returns the first row of ``q``
         that holds NaN or infinity, or −1."""
         k = _kernels()
-        q = np.ascontiguousarray(q)
+        q = kernel_array(q)
         n = len(q)
         run = k.fk_blocks_parallel if n >= k.PARALLEL else k.fk_blocks
         if pose_out is not None:

@@ -15,7 +15,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from frames._backend import use_numba
+from frames._backend import kernel_array, use_numba
 from frames._checks import as_array
 from frames.rotations import _matrix_to_quat, _quat_to_rotvec
 
@@ -201,8 +201,8 @@ def _lm_runs_compiled(ch, targets, q, lo, hi, tol2, max_iter, lam0, factor, resp
     from . import _ik_kernels as k
 
     q = np.array(q, dtype=np.float64, order="C")
-    targets = np.ascontiguousarray(targets)
-    lo, hi = np.ascontiguousarray(lo, dtype=float), np.ascontiguousarray(hi, dtype=float)
+    targets = kernel_array(targets)
+    lo, hi = kernel_array(np.asarray(lo, dtype=float)), kernel_array(np.asarray(hi, dtype=float))
     m = len(q)
     if m == 1:  # one run: no parallel launch
         c, ok, st = k.lm_run_one(
@@ -291,7 +291,7 @@ def solve(
     """
     target = as_array(T_target, (4, 4), "IK target")
     shape = target.shape[:-2]
-    targets = target.reshape(-1, 4, 4)
+    targets = kernel_array(target.reshape(-1, 4, 4))  # the compiled paths' layout
     n, dof = len(targets), robot.dof
     chain = robot.chain(frame)
     tol2 = np.array([tol_position**2, tol_rotation**2])

@@ -13,7 +13,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from frames import FrameTree
-from frames._backend import use_numba
+from frames._backend import kernel_array, use_numba
 from frames._checks import as_float_array, first_nonfinite_row
 from frames.errors import UnknownFrameError
 
@@ -278,10 +278,10 @@ class Robot:
         chain per frame.
         """
         if use_numba():
-            fast = type(q) is np.ndarray and q.dtype is _F64 and q.shape == self._q_shape
+            fast = type(q) is np.ndarray and q.dtype is _F64 and q.shape == self._q_shape and q.flags.carray
             flat = q.reshape(1, self.dof) if fast else self.check_q(q, finite=False)
             lead = () if fast else flat.shape[:-1]
-            flat = flat.reshape(math.prod(lead), self.dof)
+            flat = kernel_array(flat.reshape(math.prod(lead), self.dof))
             if len(flat) <= FRAMES_PASS:
                 names, P, I = self._frames_plan(frames)
                 poses = np.empty((I.shape[1], len(flat), 4, 4))

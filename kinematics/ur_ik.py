@@ -18,7 +18,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from frames._backend import use_numba
+from frames._backend import kernel_array, use_numba
 from frames._checks import as_array
 
 from .errors import KinematicsError
@@ -199,6 +199,7 @@ def ik_all(robot: URRobot, T, q_ref=None, tol: float = 1e-10) -> URIKResult:
         type(T) is np.ndarray
         and T.shape == (4, 4)
         and T.dtype == np.float64
+        and T.flags.carray  # the kernel's layout (others take the path below, which copies them)
         and q_ref is None
         and robot.tool == "tool0"
         and robot.is_nominal
@@ -225,8 +226,8 @@ def ik_all(robot: URRobot, T, q_ref=None, tol: float = 1e-10) -> URIKResult:
         k = _kernels()
         q = np.empty((len(Tf), 8, 6))
         valid = np.empty((len(Tf), 8), bool)
-        Tc = np.ascontiguousarray(Tf)
-        (k.ik_batch if len(Tf) >= 256 else k.ik_serial)(robot.nominal_dh, Tc, np.ascontiguousarray(q6), tol, q, valid)
+        Tc = kernel_array(Tf)
+        (k.ik_batch if len(Tf) >= 256 else k.ik_serial)(robot.nominal_dh, Tc, kernel_array(q6), tol, q, valid)
         none = _unsolved(valid)
         if len(none):  # the kernel zeroed the invalid branches of every other pose
             _rescue(robot, Tf[none], q, q[none].copy(), valid, none, tol)

@@ -388,3 +388,45 @@ def test_fk_all_in_one_pass_equals_a_chain_per_frame(make, rng):
     moved[:3, 3] += 0.25
     r.tree.set_pose(names[-1], moved)  # an edited tree gets a new plan
     np.testing.assert_allclose(r.fk_all(q[0])[names[-1]], r.chain(names[-1]).fk_numpy(q[:1])[0], atol=1e-14)
+
+
+_ODD_LAYOUTS = """
+import numpy as np
+from kinematics import ur
+from kinematics import _chain_kernels as K, _frames_kernels as F, _ik_kernels as I, _ur_ik_kernels as U
+
+def counts():
+    kernels = (K._blocks, K.one, F.frames_serial, U.ik_serial, I.lm_solve_one, I.lm_runs_serial)
+    return [len(f.signatures) for f in kernels]
+
+r = ur.model("ur5e")
+q = np.random.default_rng(0).uniform(-3, 3, (5, 6))
+T = r.fk(q)
+want = [r.fk(q), r.fk(q[0]), r.jacobian(q), r.jacobian(q[0]), r.fk_all(q)["link3"], r.fk_all(q[0])["link3"],
+        ur.ik(r, T).q, ur.ik(r, T[0]).q, r.ik(T[0]).q, r.ik(T[:2]).q]
+before = counts()
+
+def odd(a):
+    frozen = a.copy()
+    frozen.setflags(write=False)
+    return frozen, np.asfortranarray(a), np.repeat(a, 2, axis=-1)[..., ::2]
+
+worst = 0.0
+for qa in odd(q):
+    got = [r.fk(qa), r.fk(qa[0]), r.jacobian(qa), r.jacobian(qa[0]), r.fk_all(qa)["link3"], r.fk_all(qa[0])["link3"]]
+    worst = max([worst] + [float(np.abs(g - w).max()) for g, w in zip(got, want)])
+for Ta in odd(T):
+    got = [ur.ik(r, Ta).q, ur.ik(r, Ta[0]).q, r.ik(Ta[0]).q, r.ik(Ta[:2]).q]
+    worst = max([worst] + [float(np.abs(g - w).max()) for g, w in zip(got, want[6:])])
+print(before == counts(), before, counts(), worst)
+"""
+
+
+def test_odd_layouts_compile_no_kernel_of_their_own():
+    """Read-only, Fortran-ordered and strided q and poses reach every compiled path in the one
+    layout the kernels are compiled for (numba compiles a specialization, seconds on an empty
+    cache, for each other layout), with the same answers. In a fresh process, so that no
+    earlier test's calls count."""
+    out = subprocess.run([sys.executable, "-c", _ODD_LAYOUTS], capture_output=True, text=True, timeout=600)
+    same, *_, worst = out.stdout.split()
+    assert same == "True" and float(worst) < 1e-14, out.stdout + out.stderr  # other paths, same kernels
