@@ -85,3 +85,32 @@ def test_angles_are_wrapped_into_the_half_open_interval(monkeypatch):
             q = ur.ik(r, T[None]).q
         assert q.min() > -np.pi and q.max() <= np.pi
     np.testing.assert_array_equal(ur_ik._wrap(np.array([np.pi, -np.pi, 3 * np.pi, 0.0])), [np.pi, np.pi, np.pi, 0.0])
+
+
+def test_fk_check_accepts_exactly_the_rotations_within_tol(rng):
+    """The kernel's FK check (``_reaches``) against the analytic bound: a pose rotated by θ about
+    a random axis at the tool (position unchanged) is reached when θ ≤ tol, for every entry of
+    the rotation the error may fall on. The pose is the catalog FK (the compiled chain), the
+    rotation scipy's."""
+    from scipy.spatial.transform import Rotation
+
+    from kinematics._ur_ik_kernels import _reaches
+
+    r = ur.model("ur5e")
+    rows = r.nominal_dh
+    tol = 1e-6  # far above the FK's rounding, so only θ decides
+    tp2, tr2 = tol * tol, 8.0 * np.sin(0.5 * tol) ** 2
+    q = rng.uniform(-np.pi, np.pi, (200, 6))
+    T = r.fk(q, frame="tool0")  # in the DH base, as ur.ik takes it
+    axes = Rotation.random(200, random_state=1).as_rotvec()
+    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+    for scale, want in ((0.97, 1.0), (1.03, 0.0)):
+        E = np.tile(np.eye(4), (200, 1, 1))
+        E[:, :3, :3] = Rotation.from_rotvec(axes * scale * tol).as_matrix()
+        X = (T @ E)[:, :3, :].reshape(200, 12)
+        cs = np.cos(q), np.sin(q)
+        got = [
+            _reaches(rows, *[v for j in range(6) for v in (cs[0][i, j], cs[1][i, j])], tuple(X[i]), tp2, tr2)
+            for i in range(200)
+        ]
+        assert np.all(np.array(got) == want), (scale, int(np.sum(np.array(got) != want)))
