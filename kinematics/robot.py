@@ -277,23 +277,20 @@ class Robot:
         the poses are then views of one array); larger batches, and the numpy path, evaluate a
         chain per frame.
         """
-        if use_numba():
-            fast = type(q) is np.ndarray and q.dtype is _F64 and q.shape == self._q_shape and q.flags.carray
-            flat = q.reshape(1, self.dof) if fast else self.check_q(q, finite=False)
-            lead = () if fast else flat.shape[:-1]
-            flat = kernel_array(flat.reshape(math.prod(lead), self.dof))
-            if len(flat) <= FRAMES_PASS:
-                names, P, I = self._frames_plan(frames)
-                poses = np.empty((I.shape[1], len(flat), 4, 4))
-                if not _FRAMES_PASS:
-                    from ._frames_kernels import frames_serial
-
-                    _FRAMES_PASS.extend((frames_serial, _kernels().NO_J1))
-                if _FRAMES_PASS[0](flat, P, I, poses, np.empty((4, 4)), _FRAMES_PASS[1]):
-                    return dict(zip(names, poses.reshape((I.shape[1],) + lead + (4, 4))))
-        q = self.check_q(q)
+        if not (type(q) is np.ndarray and q.dtype is _F64 and q.shape == self._q_shape and q.flags.carray):
+            q = self.check_q(q, finite=False)  # (one configuration as it should be needs no check)
         lead = q.shape[:-1]
         flat = q.reshape(math.prod(lead), self.dof)  # not -1: a 0-dof robot has size 0
+        if use_numba() and len(flat) <= FRAMES_PASS:
+            names, P, I = self._frames_plan(frames)
+            poses = np.empty((I.shape[1], len(flat), 4, 4))
+            if not _FRAMES_PASS:
+                from ._frames_kernels import frames_serial
+
+                _FRAMES_PASS.extend((frames_serial, _kernels().NO_J1))
+            if _FRAMES_PASS[0](kernel_array(flat), P, I, poses, np.empty((4, 4)), _FRAMES_PASS[1]):
+                return dict(zip(names, poses.reshape((I.shape[1],) + lead + (4, 4))))
+        self._raise_nonfinite(q, first_nonfinite_row(q))  # the kernel computed nothing for NaN
         names = self.tree.names if frames is None else list(frames)
         return {f: self.chain(f).fk(flat).reshape(lead + (4, 4)) for f in names}
 
