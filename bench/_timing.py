@@ -7,6 +7,12 @@ from collections.abc import Callable
 
 import numpy as np
 
+# Rounds of the batched rows (each 0.15 s apart): this machine's speed drops by up to half for
+# stretches of several rounds, so a handful of ~10 ms rounds could all fall in one (the batched
+# Jacobian at N = 1e5 takes ~7 ms). The rows compared with them take the same number.
+ROUNDS = 10
+J_ROUNDS = 15
+
 
 def median_us(fn: Callable[[], object], repeat: int = 2000, rounds: int = 5) -> float:
     """Wall time of one call in microseconds: the median of each of ``rounds`` rounds of

@@ -14,13 +14,17 @@ import numpy as np
 from kinematics import Robot, ur
 from kinematics.ur_urdf import ros_urdf
 
-from ._timing import best_s, median_us, median_us_interleaved, optional, row, warm_allocator, write_floors
-
-# Rounds of the batched rows (each 0.15 s apart: see _timing): this machine's speed drops by up
-# to half for stretches of several rounds, so a handful of ~10 ms rounds could all fall in one
-# (the batched Jacobian at N = 1e5 takes ~7 ms). The compared rows take the same number.
-ROUNDS = 10
-J_ROUNDS = 15
+from ._timing import (
+    J_ROUNDS,
+    ROUNDS,
+    best_s,
+    median_us,
+    median_us_interleaved,
+    optional,
+    row,
+    warm_allocator,
+    write_floors,
+)
 
 
 def _compile_time() -> None:

@@ -13,8 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._timing import best_s, median_us, median_us_interleaved, optional, row, warm_allocator, write_floors
-from .kinematics_bench import ROUNDS
+from ._timing import ROUNDS, best_s, median_us, median_us_interleaved, optional, row, warm_allocator, write_floors
 
 ARM = [f"panda_joint{i}" for i in range(1, 8)]
 
