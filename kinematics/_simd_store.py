@@ -14,11 +14,10 @@ not read first. Plain LLVM IR: any target LLVM knows lowers it.
 from __future__ import annotations
 
 from llvmlite import ir
-from numba import types
-from numba.core import cgutils
-from numba.extending import intrinsic
 
-__all__ = ["load_transposed", "store_fence", "store_last_rows", "store_transposed"]
+from ._ir import Emitter
+
+__all__ = ["load_transposed", "store_entries", "store_last_rows", "store_transposed"]
 
 _F64 = ir.DoubleType()
 _V4 = ir.VectorType(_F64, 4)
@@ -66,87 +65,46 @@ def _stores(builder, data, pairs, nt) -> None:
                 builder.store(v, _vec_ptr(builder, data, index), align=8)
 
 
-@intrinsic
-def store_transposed(typingctx, S, ra, rb, rc, rd, b, of, i, stride, g0, g1, g2, g3, nt):
-    """``of[i + k·stride + j] = g_j · S[r_j, b + k]`` for k, j < 4, with ``(r_0, .., r_3) = (ra, .., rd)``:
-    four entries of four configurations, from rows of the column-form scratch ``S`` (a C-contiguous
-    2-D float array) into ``of`` (contiguous 1-D, one configuration every ``stride`` floats); past
-    the cache when ``nt`` is true (``of`` then 16-byte aligned, ``stride`` even). Nothing is checked.
-    """
-    sig = types.void(S, ra, rb, rc, rd, b, of, i, stride, g0, g1, g2, g3, nt)
-
-    def codegen(context, builder, signature, args):
-        Sv, rav, rbv, rcv, rdv, bv, ofv, iv, stv, g0v, g1v, g2v, g3v, ntv = args
-        Sa = cgutils.create_struct_proxy(signature.args[0])(context, builder, value=Sv)
-        Oa = cgutils.create_struct_proxy(signature.args[6])(context, builder, value=ofv)
-        width = builder.extract_value(Sa.shape, 1)
-        A, B, C, D = (
-            builder.load(_vec_ptr(builder, Sa.data, builder.add(builder.mul(r, width), bv)), align=8)
-            for r in (rav, rbv, rcv, rdv)
-        )
-        rows = _transpose4(builder, A, B, C, D)  # (A[b], B[b], C[b], D[b]), ...
-        G = ir.Constant(_V4, ir.Undefined)
-        for lane, g in enumerate((g0v, g1v, g2v, g3v)):
-            G = builder.insert_element(G, g, ir.Constant(_I32, lane))
-        pairs, idx = [], iv
-        for k in range(4):
-            pairs.append((idx, builder.fmul(rows[k], G)))
-            idx = builder.add(idx, stv)
-        _stores(builder, Oa.data, pairs, context.cast(builder, ntv, signature.args[13], types.boolean))
-        return context.get_dummy_value()
-
-    return sig, codegen
+def store_transposed(e: Emitter, rows, b, out, i, stride, signs, nt) -> None:
+    """``out[i + k·stride + j] = signs[j] · rows[j][b + k]`` for k, j < 4: four entries of four
+    configurations, from rows (pointers) of the column-form scratch into ``out``, one
+    configuration every ``stride`` floats; ``signs`` a vector, or None for all +1; past the
+    cache where ``nt`` (an i1) holds (``out`` then 16-byte aligned, ``stride`` even)."""
+    cols = _transpose4(e.b, *(e.vload(r, b) for r in rows))  # (rows[0][b], .., rows[3][b]), ...
+    pairs, idx = [], i
+    for k in range(4):
+        pairs.append((idx, cols[k] if signs is None else e.mul(cols[k], signs)))
+        idx = e.iadd(idx, stride)
+    _stores(e.b, out, pairs, nt)
 
 
-@intrinsic
-def store_last_rows(typingctx, of, i, nt):
-    """``of[i + 16k + 12 : i + 16k + 16] = 0, 0, 0, 1`` for k < 4: the last rows of four poses (past the
-    cache when ``nt`` is true)."""
-    sig = types.void(of, i, nt)
-
-    def codegen(context, builder, signature, args):
-        ofv, iv, ntv = args
-        Oa = cgutils.create_struct_proxy(signature.args[0])(context, builder, value=ofv)
-        row = ir.Constant(_V4, [0.0, 0.0, 0.0, 1.0])
-        pairs = [(builder.add(iv, ir.Constant(_I64, 12 + 16 * k)), row) for k in range(4)]
-        _stores(builder, Oa.data, pairs, context.cast(builder, ntv, signature.args[2], types.boolean))
-        return context.get_dummy_value()
-
-    return sig, codegen
+def store_last_rows(e: Emitter, out, i, nt) -> None:
+    """``out[i + 16k + 12 : i + 16k + 16] = 0, 0, 0, 1`` for k < 4: the last rows of four poses."""
+    row = ir.Constant(_V4, [0.0, 0.0, 0.0, 1.0])
+    _stores(e.b, out, [(e.iadd(i, e.i(12 + 16 * k)), row) for k in range(4)], nt)
 
 
-@intrinsic
-def store_fence(typingctx):
-    """A full fence: the non-temporal stores before it are visible to every thread after it (they
-    are weakly ordered)."""
+def load_transposed(e: Emitter, src, i, stride, rows, b) -> None:
+    """``rows[j][b + k] = src[i + k·stride + j]`` for j, k < 4: four entries of four configurations
+    (one every ``stride`` floats of ``src``) into rows (pointers) of the column-form scratch."""
+    loaded, idx = [], i
+    for _ in range(4):
+        loaded.append(e.vload(src, idx))
+        idx = e.iadd(idx, stride)
+    for row, col in zip(rows, _transpose4(e.b, *loaded)):
+        e.vstore(col, row, b)
 
-    def codegen(context, builder, signature, args):
-        builder.fence("seq_cst")
-        return context.get_dummy_value()
 
-    return types.void(), codegen
-
-
-@intrinsic
-def load_transposed(typingctx, src, i, stride, S, r, b):
-    """``S[r + j, b + k] = src[i + k·stride + j]`` for j, k < 4: four entries of four configurations
-    (one every ``stride`` floats of the contiguous 1-D ``src``) into rows of the column-form scratch
-    ``S`` (C-contiguous 2-D). Nothing is checked."""
-    sig = types.void(src, i, stride, S, r, b)
-
-    def codegen(context, builder, signature, args):
-        srcv, iv, stv, Sv, rv, bv = args
-        Qa = cgutils.create_struct_proxy(signature.args[0])(context, builder, value=srcv)
-        Sa = cgutils.create_struct_proxy(signature.args[3])(context, builder, value=Sv)
-        width = builder.extract_value(Sa.shape, 1)
-        rows, idx = [], iv
-        for _ in range(4):
-            rows.append(builder.load(_vec_ptr(builder, Qa.data, idx), align=8))
-            idx = builder.add(idx, stv)
-        at = builder.add(builder.mul(rv, width), bv)
-        for col in _transpose4(builder, *rows):
-            builder.store(col, _vec_ptr(builder, Sa.data, at), align=8)
-            at = builder.add(at, width)
-        return context.get_dummy_value()
-
-    return sig, codegen
+def store_entries(e: Emitter, out, pairs, nt) -> None:
+    """``out[index] = v`` for each ``(index, v)`` of ``pairs``, one float each; past the cache where
+    ``nt`` holds, like the vector stores around them (a line written partly past the cache and
+    partly through it is flushed half-full: Jacobians of 7 joints, whose rows of 42 entries end
+    in two such, wrote 5x slower)."""
+    md = e.b.module.add_metadata([ir.Constant(_I32, 1)])
+    with e.either(nt) as (past_cache, ordinary):
+        with past_cache:
+            for index, v in pairs:
+                e.b.store(v, e.at(out, index), align=8).set_metadata("nontemporal", md)
+        with ordinary:
+            for index, v in pairs:
+                e.store(v, out, index)

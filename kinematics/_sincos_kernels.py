@@ -12,11 +12,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from llvmlite import ir
+from numba import njit, types
+from numba.extending import intrinsic
 
-from ._float_bits import bits_float, float_bits
+from ._ir import Emitter, array_parts
 
-__all__ = ["BIG", "SINCOS", "sincos", "sincos_array"]
+__all__ = ["BIG", "SINCOS", "emit_sincos", "sincos", "sincos_array"]
 
 BIG = 1e5  # beyond this the reduction loses digits: callers take math.sin/cos for such angles
 
@@ -50,31 +52,57 @@ SINCOS = np.array(
 SINCOS.setflags(write=False)
 
 
-@njit(cache=True, inline="always")
-def _poly(z, K, i):
+def _poly(e: Emitter, z, K, i: int):
     """``K[i] + K[i+1]·z + ··· + K[i+5]·z⁵`` (Horner's scheme)."""
-    return K[i] + z * (K[i + 1] + z * (K[i + 2] + z * (K[i + 3] + z * (K[i + 4] + z * K[i + 5]))))
+    acc = K[i + 5]
+    for j in range(i + 4, i - 1, -1):
+        acc = e.fma(z, acc, K[j])
+    return acc
 
 
-@njit(cache=True, inline="always")
-def sincos(x, K, k):
-    """``(cos x, sin x)`` for ``|x| < BIG``, with the constants :data:`SINCOS` at ``K[k:]`` (the
-    global itself, or a run-time copy in a batch kernel's packed array)."""
-    two_over_pi = K[k]
-    magic = K[k + 1]
-    kr = x * two_over_pi + magic  # rounded to an integer j, held in the low bits
-    j = kr - magic
-    n = float_bits(kr)
-    r = ((x - j * K[k + 2]) - j * K[k + 3]) - j * K[k + 4]
-    z = r * r
-    sn = r + r * z * _poly(z, K, k + 5)
-    cs = K[k + 17] - K[k + 18] * z + z * z * _poly(z, K, k + 11)
-    odd = (n & 1) != 0  # quadrant j mod 4: odd ones swap sine and cosine
-    s = cs if odd else sn
-    c = sn if odd else cs
-    s = bits_float(float_bits(s) ^ ((n & 2) << 62))  # sine negative in quadrants 2, 3
-    c = bits_float(float_bits(c) ^ (((n + 1) & 2) << 62))  # cosine in 1, 2
+def emit_sincos(e: Emitter, x, K):
+    """``(cos x, sin x)`` for ``|x| < BIG``, lane-wise: ``x`` a double or a vector of them, ``K`` the
+    constants :data:`SINCOS` as values of x's type (loaded from an array, or IR constants)."""
+    b = e.b
+    ity = ir.IntType(64) if isinstance(x.type, ir.DoubleType) else ir.VectorType(ir.IntType(64), x.type.count)
+
+    def ints(v):
+        return ir.Constant(ity, v) if isinstance(ity, ir.IntType) else ir.Constant(ity, [v] * ity.count)
+
+    kr = e.fma(x, K[0], K[1])  # x·2/π rounded to an integer j, held in the low bits
+    j = e.sub(kr, K[1])
+    n = b.bitcast(kr, ity)
+    r = e.fms(j, K[4], e.fms(j, K[3], e.fms(j, K[2], x)))  # x − j·π/2 in three parts
+    z = e.mul(r, r)
+    sn = e.fma(e.mul(r, z), _poly(e, z, K, 5), r)
+    cs = e.fma(e.mul(z, z), _poly(e, z, K, 11), e.fms(K[18], z, K[17]))
+    odd = b.icmp_signed("<", b.shl(n, ints(63)), ints(0))  # quadrant j mod 4: odd ones swap the two
+    s = b.select(odd, cs, sn)
+    c = b.select(odd, sn, cs)
+    flip_s = b.shl(b.and_(n, ints(2)), ints(62))  # sine negative in quadrants 2, 3
+    flip_c = b.shl(b.and_(b.add(n, ints(1)), ints(2)), ints(62))  # cosine in 1, 2
+    s = b.bitcast(b.xor(b.bitcast(s, ity), flip_s), x.type)
+    c = b.bitcast(b.xor(b.bitcast(c, ity), flip_c), x.type)
     return c, s
+
+
+@intrinsic
+def sincos(typingctx, x, K, k):
+    """``(cos x, sin x)`` for ``|x| < BIG`` (a float64), with the constants :data:`SINCOS` at
+    ``K[k:]`` (the global itself, or a run-time copy in a kernel's packed array: read from an
+    array, a loop keeps them in registers, where literals would be rematerialized from the
+    constant pool in every iteration)."""
+    sig = types.UniTuple(types.float64, 2)(types.float64, K, k)
+
+    def codegen(context, builder, signature, args):
+        xv, Kv, kv = args
+        data, _ = array_parts(context, builder, signature.args[1], Kv)
+        e = Emitter(builder)
+        k0 = context.cast(builder, kv, signature.args[2], types.int64)
+        consts = [e.load(data, builder.add(k0, e.i(i))) for i in range(len(SINCOS))]
+        return context.make_tuple(builder, signature.return_type, emit_sincos(e, xv, consts))
+
+    return sig, codegen
 
 
 @njit(cache=True)

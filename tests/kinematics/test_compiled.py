@@ -212,7 +212,8 @@ def test_every_packed_constant_rebuilds_its_rotation(rng):
     """The kernel applies C's rotation as a signed permutation Q, then Rz(a)·Rx(b)·Rz(c); rebuilt
     here from the packed numbers, each equals the chain's constant. UR's DH constants (α = 0, ±90°)
     are all permutations: no turns at all."""
-    from kinematics._chain_kernels import _HEAD, REC, pack
+    from kinematics._packed import HEAD as _HEAD
+    from kinematics._packed import REC, pack
 
     for r, all_perm in ((ur.model("ur5e"), True), (_branchy(), False)):
         ch = r.chain()
@@ -326,23 +327,34 @@ def test_a_chain_gives_nan_for_nan(backend, rng, monkeypatch):
     np.testing.assert_allclose(T[keep][:3], [reference_fk("ur5e", x) for x in q[keep][:3]], atol=1e-12)
 
 
+def _seven_joints():
+    """7 joints: the Jacobian's rows of 42 entries end in two that are not a group of four."""
+    from kinematics import Robot
+
+    return Robot.from_dh([(0.34, 0, -1.5), (0, 0.1, 1.5), (0.4, 0, 1.5), (0, 0, -1.5), (0.4, 0, -1.5), (0, 0, 1.5), (0.1, 0, 0)])
+
+
+@pytest.mark.parametrize("make", [lambda: ur.model("ur5e"), _seven_joints], ids=["ur5e", "7-joints"])
 @pytest.mark.parametrize("n", [7, 1001, PARALLEL + 333])
-def test_outputs_written_past_the_cache_are_the_same(n, rng, monkeypatch):
+def test_outputs_written_past_the_cache_are_the_same(make, n, rng, monkeypatch):
     """Large outputs take non-temporal stores (above ``STREAM`` bytes, lowered here so that small
     ones do): FK and Jacobians equal the ordinary stores' bit for bit, with and without ``out=``,
-    for batch sizes with partial blocks and groups of four; an output that is not 16-byte aligned
-    (where those stores would fault) takes the ordinary ones."""
+    for batch sizes with partial blocks and groups of four, and the numpy path's to 1e-14; an
+    output that is not 16-byte aligned (where those stores would fault) takes the ordinary ones."""
     from kinematics import _chain_kernels as k
 
-    r = ur.model("ur5e")
-    q = rng.uniform(-3, 3, (n, 6))
+    r = make()
+    q = rng.uniform(-3, 3, (n, r.dof))
     T0, J0 = r.fk(q), r.jacobian(q)
+    ch = r.chain()
+    np.testing.assert_allclose(T0, ch.fk_numpy(q), atol=1e-14)
+    np.testing.assert_allclose(J0, ch.jacobian_numpy(q), atol=1e-14)
     monkeypatch.setattr(k, "STREAM", 0)
     assert k.streaming(T0, J0) == 3
     np.testing.assert_array_equal(r.fk(q), T0)
     np.testing.assert_array_equal(r.jacobian(q), J0)
     np.testing.assert_array_equal(r.fk(q, out=np.empty((n, 4, 4))), T0)
-    np.testing.assert_array_equal(r.jacobian(q, out=np.empty((n, 6, 6))), J0)
+    np.testing.assert_array_equal(r.jacobian(q, out=np.empty((n, 6, r.dof))), J0)
     raw = np.empty(n * 16 + 1)
     odd = raw[1:] if raw[1:].ctypes.data % 16 else raw[:-1]  # 8 mod 16
     odd = odd.reshape(n, 4, 4)
