@@ -331,7 +331,8 @@ def _seven_joints():
     """7 joints: the Jacobian's rows of 42 entries end in two that are not a group of four."""
     from kinematics import Robot
 
-    return Robot.from_dh([(0.34, 0, -1.5), (0, 0.1, 1.5), (0.4, 0, 1.5), (0, 0, -1.5), (0.4, 0, -1.5), (0, 0, 1.5), (0.1, 0, 0)])
+    rows = [(0.34, 0, -1.5), (0, 0.1, 1.5), (0.4, 0, 1.5), (0, 0, -1.5), (0.4, 0, -1.5), (0, 0, 1.5), (0.1, 0, 0)]
+    return Robot.from_dh(rows)
 
 
 @pytest.mark.parametrize("make", [lambda: ur.model("ur5e"), _seven_joints], ids=["ur5e", "7-joints"])
