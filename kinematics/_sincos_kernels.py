@@ -76,7 +76,7 @@ def emit_sincos(e: Emitter, x, K):
     z = e.mul(r, r)
     sn = e.fma(e.mul(r, z), _poly(e, z, K, 5), r)
     cs = e.fma(e.mul(z, z), _poly(e, z, K, 11), e.fms(K[18], z, K[17]))
-    odd = b.icmp_signed("<", b.shl(n, ints(63)), ints(0))  # quadrant j mod 4: odd ones swap the two
+    odd = b.icmp_unsigned("!=", b.and_(n, ints(1)), ints(0))  # quadrant j mod 4: odd ones swap the two
     s = b.select(odd, cs, sn)
     c = b.select(odd, sn, cs)
     flip_s = b.shl(b.and_(n, ints(2)), ints(62))  # sine negative in quadrants 2, 3
