@@ -6,7 +6,9 @@
 from __future__ import annotations
 
 import functools
+import hashlib
 import os
+from pathlib import Path
 
 import numpy as np
 
@@ -31,3 +33,29 @@ def kernel_array(a: np.ndarray) -> np.ndarray:
     if a.dtype == np.float64 and a.flags.carray:
         return a
     return np.array(a, dtype=np.float64, order="C")
+
+
+@functools.cache
+def _digest(paths: tuple[Path, ...]) -> str:
+    h = hashlib.sha256()
+    for p in paths:
+        h.update(p.read_bytes())
+    return h.hexdigest()
+
+
+def key_caches_on_sources(namespace: dict, package: str, *extra: str) -> None:
+    """Make numba's disk cache of every cached kernel defined in the module ``namespace`` (its
+    ``globals()``) hold only for the present sources of the package's private modules (``_*.py``
+    in the directory of the file ``package``) and of ``extra`` files there, as well as its own file.
+
+    numba checks a cached kernel against its own source file alone, so editing a kernel it calls
+    or inlines from another file (or the IR emitted by an intrinsic) left the old machine code in
+    use. Reads a few dozen KiB once per package; where numba's cache is not as expected (another
+    numba version, ``NUMBA_DISABLE_JIT``), nothing changes."""
+    here = Path(package).parent
+    digest = _digest(tuple(sorted(here.glob("_*.py"))) + tuple(here / x for x in extra))
+    for obj in list(namespace.values()):
+        cache_file = getattr(getattr(obj, "_cache", None), "_cache_file", None)
+        own = getattr(getattr(obj, "py_func", None), "__module__", None) == namespace["__name__"]
+        if own and cache_file is not None and hasattr(cache_file, "_source_stamp"):
+            cache_file._source_stamp = (cache_file._source_stamp, digest)

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from numba import njit
 
+from ._backend import key_caches_on_sources
 from ._pose7 import compose7, inverse7
 from .time_cache import slerp_floats
 
@@ -97,3 +98,6 @@ def lookup_sorted(times, order, kinds, args, statics, stamps, values, offsets, n
         out[o, 3, 1] = 0.0
         out[o, 3, 2] = 0.0
         out[o, 3, 3] = 1.0
+
+
+key_caches_on_sources(globals(), __file__, "time_cache.py")  # kernels here call others across files

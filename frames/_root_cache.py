@@ -24,6 +24,7 @@ import math
 import numpy as np
 from numba import njit
 
+from ._backend import key_caches_on_sources
 from ._checks import orthonormal_columns
 
 __all__ = ["RootCache"]
@@ -228,3 +229,6 @@ class RootCache:
         out = np.empty((4, 4))
         root_pose(self.index[name], self.I, self.ER, out)
         return out
+
+
+key_caches_on_sources(globals(), __file__, "time_cache.py")  # kernels here call others across files

@@ -16,6 +16,8 @@ import math
 
 from numba import njit
 
+from frames._backend import key_caches_on_sources
+
 _PI = 3.14159265358979311600e00
 _PI_LO = 1.2246467991473531772e-16  # π − _PI
 # atan of the anchors 0.5, 1, 1.5 and ∞ in two parts, fdlibm's atanhi and atanlo
@@ -81,3 +83,6 @@ def acos_array(c, out):
     """:func:`acos` of ``c`` into ``out`` (any length)."""
     for i in range(len(c)):
         out[i] = acos(c[i])
+
+
+key_caches_on_sources(globals(), __file__)  # this package's kernels call and inline each other across files

@@ -19,6 +19,8 @@ import threading
 import numpy as np
 from numba import njit, types
 
+from frames._backend import key_caches_on_sources
+
 from ._blocks_ir import BLOCK, chain_blocks, work_size
 from ._packed import HEAD, REC, pack  # noqa: F401 (pack: the kernels' input, made by Chain.packed)
 from ._threads import split_run
@@ -155,3 +157,6 @@ def one(q, P, T, J):
             J[1, d] += wz * px - wx * pz
             J[2, d] += wx * py - wy * px
     return True
+
+
+key_caches_on_sources(globals(), __file__)  # this package's kernels call and inline each other across files

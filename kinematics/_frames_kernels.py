@@ -16,6 +16,8 @@ import math
 
 from numba import njit
 
+from frames._backend import key_caches_on_sources
+
 from ._chain_kernels import one
 
 
@@ -54,3 +56,6 @@ def frames_serial(q, P, I, out, S, J):
             B[3, 2] = 0.0
             B[3, 3] = 1.0
     return True
+
+
+key_caches_on_sources(globals(), __file__)  # this package's kernels call and inline each other across files

@@ -13,6 +13,8 @@ import math
 import numpy as np
 from numba import njit
 
+from frames._backend import key_caches_on_sources
+
 from ._chain_kernels import one
 from ._threads import split_run
 
@@ -215,3 +217,6 @@ def errors(T, G):
     e = np.empty(6)
     _error(T, G, e)
     return math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]), math.sqrt(e[3] * e[3] + e[4] * e[4] + e[5] * e[5])
+
+
+key_caches_on_sources(globals(), __file__)  # this package's kernels call and inline each other across files

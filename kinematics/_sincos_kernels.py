@@ -16,6 +16,8 @@ from llvmlite import ir
 from numba import njit, types
 from numba.extending import intrinsic
 
+from frames._backend import key_caches_on_sources
+
 from ._ir import Emitter, array_parts
 
 __all__ = ["BIG", "SINCOS", "emit_sincos", "sincos", "sincos_array"]
@@ -114,3 +116,6 @@ def sincos_array(v, c, s):
             c[i], s[i] = sincos(x, SINCOS, 0)
         else:
             c[i], s[i] = math.cos(x), math.sin(x)
+
+
+key_caches_on_sources(globals(), __file__)  # this package's kernels call and inline each other across files

@@ -15,6 +15,8 @@ import math
 import numpy as np
 from numba import njit
 
+from frames._backend import key_caches_on_sources
+
 from ._atan_kernels import atan2
 from ._sincos_kernels import SINCOS, sincos
 from ._threads import split_run
@@ -275,3 +277,6 @@ def ik_serial(rows, T, q6_ref, tol, Q, V):
                 z = keep or some < 0.5
                 for j in range(6):
                     Q[i, br, j] = QS[(6 * br + j) * BLOCK + b] if z else 0.0
+
+
+key_caches_on_sources(globals(), __file__)  # this package's kernels call and inline each other across files

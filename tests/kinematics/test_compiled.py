@@ -1,7 +1,9 @@
 """The compiled evaluator (numba, extra ``fast``) against the numpy path and independent references."""
 
+import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -443,3 +445,42 @@ def test_odd_layouts_compile_no_kernel_of_their_own():
     out = subprocess.run([sys.executable, "-c", _ODD_LAYOUTS], capture_output=True, text=True, timeout=600)
     same, *_, worst = out.stdout.split()
     assert same == "True" and float(worst) < 1e-14, out.stdout + out.stderr  # other paths, same kernels
+
+
+_CACHE_USE = """
+import sys
+sys.meta_path[:] = [f for f in sys.meta_path if "__editable__" not in repr(f)]  # an editable install maps the names
+sys.path.insert(0, sys.argv[1])
+import numpy as np
+from kinematics import ur, _chain_kernels as K
+ur.model("ur5e").fk(np.zeros((5, 6)))
+s = K._blocks.stats
+print(K.__file__, sum(s.cache_hits.values()), sum(s.cache_misses.values()))
+"""
+
+
+def test_a_cached_kernel_is_recompiled_when_a_file_it_uses_changes(tmp_path):
+    """numba checks a cached kernel against its own file only; the batch kernel's IR comes from
+    other files (`_blocks_ir.py` and the helpers it uses). Editing one of them must not leave the
+    old machine code in use: a fresh copy of the packages compiles (a miss), loads (a hit), and
+    compiles again after `_blocks_ir.py` changes."""
+    import shutil
+
+    root = Path(__file__).resolve().parents[2]
+    for pkg in ("frames", "kinematics"):
+        shutil.copytree(root / pkg, tmp_path / pkg, ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+
+    def use():
+        run = [sys.executable, "-c", _CACHE_USE, str(tmp_path)]
+        out = subprocess.run(run, capture_output=True, text=True, env=env, timeout=300)
+        where, hits, misses = out.stdout.split()
+        assert where.startswith(str(tmp_path)), out.stderr
+        return int(hits), int(misses)
+
+    assert use() == (0, 1)
+    assert use() == (1, 0)
+    with open(tmp_path / "kinematics" / "_blocks_ir.py", "a") as f:
+        f.write("\n# edited\n")
+    assert use() == (0, 1)
+    assert use() == (1, 0)
