@@ -209,7 +209,7 @@ class _Kernel:
                         self.angles(x, mult, off, h, nbv)
                     with libm:
                         self.angles_libm(x, mult, off, h, nbv)
-                self.turn(col[0], col[1], col[2], None, t, nbv)
+                self.turn(col[0], col[1], col[2], self.from_rows(), t, nbv)
             with slide:  # a shift along the z column by x·gm + go, and C's translation
                 gm = e.splat(e.mul(g[2], mult))
                 go = e.splat(e.fma(g[2], off, t[2]))
@@ -233,8 +233,9 @@ class _Kernel:
                 second = b.icmp_signed("==", ps, e.i(2))  # Rx turns slots 1, 2; the Rz turn 0, 1
                 h = e.select(second, e.mul(g[1], g[2]), e.mul(g[0], g[1]))
                 at = e.iadd(o, e.imul(ps, e.i(2)))
-                cs = (self.param(at, 21), e.mul(h, self.param(at, 22)))
-                self.turn(e.select(second, col[1], col[0]), e.select(second, col[2], col[1]), None, cs, None, nbv)
+                cs = (e.splat(self.param(at, 21)), e.splat(e.mul(h, self.param(at, 22))))
+                su, sv = e.select(second, col[1], col[0]), e.select(second, col[2], col[1])
+                self.turn(su, sv, None, lambda i: cs, None, nbv)
 
     def angles(self, x, mult, off, h, nbv) -> None:
         """Rows cos and sin (times h) of ``x·mult + off``, by the polynomial."""
@@ -255,22 +256,26 @@ class _Kernel:
             e.store(e.call_intrinsic("llvm.cos", [v]), C, i)
             e.store(e.mul(h, e.call_intrinsic("llvm.sin", [v])), S, i)
 
-    def turn(self, su, sv, sw, cs, t, nbv) -> None:
-        """Turn slots su, sv of every row by the rows cos and sin (``cs`` None) or by the constants
-        ``cs``; with the translation ``t`` (a joint), slot 3 gains ``t0·u' + t1·v' + t2·w``."""
+    def from_rows(self):
+        """``cs_at`` for :meth:`turn`: the scratch rows cos and sin."""
         e = self.e
-        if cs is None:
-            C, S = self.row(_ROW_C), self.row(_ROW_S)
-        else:
-            cv, sv_ = e.splat(cs[0]), e.splat(cs[1])
+        C, S = self.row(_ROW_C), self.row(_ROW_S)
+        return lambda i: (e.vload(C, i), e.vload(S, i))
+
+    def turn(self, su, sv, sw, cs_at, t, nbv) -> None:
+        """Turn slots su, sv of every row by ``cs_at(i)`` (the cosines and sines of lanes i..);
+        with the translation ``t`` (a joint), slot 3 gains ``t0·u' + t1·v' + t2·w``."""
+        e = self.e
         if t is not None:
             ta, tb, es = (e.splat(v) for v in t)
-        for r in range(0, 12, 4):  # a loop per row: one over all three runs out of registers
+        rows = []
+        for r in range(0, 12, 4):
             X, Y = self.row(e.iadd(su, e.i(r))), self.row(e.iadd(sv, e.i(r)))
-            if t is not None:
-                Z, W = self.row(e.iadd(sw, e.i(r))), self.row(r + 3)
-            with e.lanes(nbv) as i:
-                c, s = (e.vload(C, i), e.vload(S, i)) if cs is None else (cv, sv_)
+            Z, W = (self.row(e.iadd(sw, e.i(r))), self.row(r + 3)) if t is not None else (None, None)
+            rows.append((X, Y, Z, W))
+        with e.lanes(nbv) as i:  # the three rows in one loop: c and s read once (with the angles too, it spilled)
+            c, s = cs_at(i)
+            for X, Y, Z, W in rows:
                 xv, yv = e.vload(X, i), e.vload(Y, i)
                 xx = e.fma(xv, c, e.mul(yv, s))
                 yy = e.fms(xv, s, e.mul(yv, c))
