@@ -15,14 +15,17 @@ import numpy as np
 
 @functools.cache
 def use_numba() -> bool:
-    """True when the compiled kernels are to be used."""
+    """True when the compiled kernels are to be used: numba importable, ``FRAMEKIN_BACKEND`` not
+    ``numpy`` and ``NUMBA_DISABLE_JIT`` not set."""
     if os.environ.get("FRAMEKIN_BACKEND", "").lower() == "numpy":
         return False
     try:
-        import numba  # noqa: F401
+        import numba
     except ImportError:
         return False
-    return True
+    # NUMBA_DISABLE_JIT (for debugging one's own kernels) would run framekin's as Python, and its
+    # IR-emitting intrinsics cannot run as Python at all: the numpy path serves instead
+    return not numba.config.DISABLE_JIT
 
 
 def kernel_array(a: np.ndarray) -> np.ndarray:

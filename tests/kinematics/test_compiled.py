@@ -90,20 +90,21 @@ def test_out_writes_into_the_callers_array(rng):
         r.jacobian(q, out=np.empty((4, 5, 6, 6), order="F"))
 
 
-def test_numpy_backend_can_be_forced():
+@pytest.mark.parametrize("env", [{"FRAMEKIN_BACKEND": "numpy"}, {"NUMBA_DISABLE_JIT": "1"}], ids=["forced", "jit-off"])
+def test_numpy_backend_can_be_forced(env):
+    """``FRAMEKIN_BACKEND=numpy`` forces the numpy path, and so does numba's ``NUMBA_DISABLE_JIT``
+    (under it the kernels would run as Python, and the IR-emitting ones cannot run at all): FK,
+    the Jacobian and UR IK answer (UR5e's DH table gives the zero pose's x, −0.8172 m)."""
     code = (
         "from frames._backend import use_numba; import numpy as np; from kinematics import ur\n"
-        "r = ur.model('ur5e'); print(use_numba(), r.fk(np.zeros(6))[0, 3])"
+        "r = ur.model('ur5e'); q = np.full((3, 6), 0.3); T = r.fk(q); r.jacobian(q)\n"
+        "near = np.abs(ur.ik(r, T).q - q[:, None]).max(-1).min(-1)  # the branch that is q\n"
+        "print(use_numba(), r.fk(np.zeros(6))[0, 3], near.max())"
     )
-    out = subprocess.run(
-        [sys.executable, "-c", code],
-        capture_output=True,
-        text=True,
-        timeout=120,
-        env={**__import__("os").environ, "FRAMEKIN_BACKEND": "numpy"},
-    )
-    flag, x = out.stdout.split()
-    assert flag == "False" and abs(float(x) + 0.8172) < 1e-12, out.stderr
+    run = [sys.executable, "-c", code]
+    out = subprocess.run(run, capture_output=True, text=True, timeout=120, env={**os.environ, **env})
+    flag, x, err = out.stdout.split()
+    assert flag == "False" and abs(float(x) + 0.8172) < 1e-12 and float(err) < 1e-9, out.stderr
 
 
 @pytest.mark.parametrize("make", [lambda: ur.model("ur5e"), _branchy], ids=["ur5e", "mimic-prismatic-branch"])
