@@ -135,10 +135,13 @@ def _run(P, dof, G, q, lo, hi, tol2p, tol2r, max_iter, lam0, factor, respect):
         for i in range(6):
             cn += en[i] * en[i]
         steps += 1
-        if cn < cost:
-            q[:] = qn
-            J[:, :] = Jn
-            e[:] = en
+        if cn < cost:  # loops: a slice assignment compiles numba's array-copy machinery (seconds)
+            for i in range(dof):
+                q[i] = qn[i]
+                for a in range(6):
+                    J[a, i] = Jn[a, i]
+            for a in range(6):
+                e[a] = en[a]
             cost = cn
             lam = max(lam / factor, 1e-9)
         else:
