@@ -97,6 +97,15 @@ def write_floors(
     return fill, ours, new
 
 
+def phase_us() -> float:
+    """This machine's current speed, as the µs of ``sum(range(100))`` (best of 5 × 20,000): about
+    0.75 in its fast phases and up to 1.5 in its slow ones, in which arithmetic-bound kernels slow
+    down and memory-bound ones (``fill``) do not. Printed beside the ratios to the write floor."""
+    import timeit
+
+    return min(timeit.repeat("sum(range(100))", number=20_000, repeat=5)) / 20_000 * 1e6
+
+
 def row(name: str, *cells: str) -> None:
     print(f"  {name:<44}" + "".join(f"{c:>16}" for c in cells), flush=True)
 

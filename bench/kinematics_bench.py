@@ -21,6 +21,7 @@ from ._timing import (
     median_us,
     median_us_interleaved,
     optional,
+    phase_us,
     row,
     warm_allocator,
     write_floors,
@@ -104,14 +105,15 @@ def run(quick: bool = False) -> None:
     row("allocate and fill a new (N, 4, 4) array", "", f"{N / fresh / 1e6:.2f}")
     print(
         f"  framekin batched FK: {fk_np / fk_b:.1f}x its numpy path, {floor / fk_b:.1f}x the numpy sin/cos floor; "
-        f"{fill / fk_out:.2f}x the write floor (fk with out=), {fresh / fk_b:.2f}x allocate-and-fill (fk without out=)"
+        f"{fill / fk_out:.2f}x the write floor (fk with out=), {fresh / fk_b:.2f}x allocate-and-fill (fk without out=);"
+        f" machine phase {phase_us():.2f} us (sum(range(100)): fast 0.75, slow up to 1.5)"
     )
     if not quick:  # N = 1e7 into the caller's array: 1.28 GB of output
         big = rng.uniform(-np.pi, np.pi, size=(10_000_000, 6))
         fill, fk_out, _ = write_floors(len(big), lambda out: ours.fk(big, out=out), 5, fresh=False)
         print(
             f"  N = 10,000,000 with out=: {len(big) / fk_out / 1e6:.1f} M/s, fill {len(big) / fill / 1e6:.1f} M/s: "
-            f"{fill / fk_out:.2f}x the write floor"
+            f"{fill / fk_out:.2f}x the write floor; machine phase {phase_us():.2f} us"
         )
         del big
     _compile_time()

@@ -13,7 +13,17 @@ from pathlib import Path
 
 import numpy as np
 
-from ._timing import ROUNDS, best_s, median_us, median_us_interleaved, optional, row, warm_allocator, write_floors
+from ._timing import (
+    ROUNDS,
+    best_s,
+    median_us,
+    median_us_interleaved,
+    optional,
+    phase_us,
+    row,
+    warm_allocator,
+    write_floors,
+)
 
 ARM = [f"panda_joint{i}" for i in range(1, 8)]
 
@@ -64,7 +74,7 @@ def run(quick: bool = False) -> None:
     row("allocate and fill a new (N, 4, 4) array", "", f"{N / fresh / 1e6:.2f}")
     print(
         f"  batched FK: {fk_np / fk_b:.1f}x the numpy path; {fill / fk_out:.2f}x the write floor (out=), "
-        f"{fresh / fk_b:.2f}x allocate-and-fill (without out=)"
+        f"{fresh / fk_b:.2f}x allocate-and-fill (without out=); machine phase {phase_us():.2f} us"
     )
     pin = optional("pinocchio")
     if pin is not None:

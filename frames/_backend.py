@@ -25,7 +25,7 @@ def use_numba() -> bool:
         return False
     # NUMBA_DISABLE_JIT (for debugging one's own kernels) would run framekin's as Python, and its
     # IR-emitting intrinsics cannot run as Python at all: the numpy path serves instead
-    return not numba.config.DISABLE_JIT
+    return not getattr(numba.config, "DISABLE_JIT", False)  # set from the environment at import
 
 
 def kernel_array(a: np.ndarray) -> np.ndarray:
