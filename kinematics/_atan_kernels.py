@@ -6,17 +6,21 @@ intervals, constants and polynomial) written without branches: each interval's r
 ``t = (p·a + q)/(r·a + p)`` and the arctangent of its anchor are picked by comparisons turned
 into 0.0 or 1.0 (a product with them is exact), which compile to SIMD blends. Accurate to
 about an ulp, as the C library's; the closed-form UR IK (:mod:`kinematics._ur_ik_kernels`)
-uses them on blocks of poses. No ``if`` either: numba's compile time grows with the branches
-of a function, and these are inlined many times over.
+uses them on blocks of poses. No ``if`` either, and the arctangent is emitted as LLVM IR (a
+numba intrinsic): numba's compile time grows with the statements and branches of a function,
+and the arctangent is used many times over.
 """
 
 from __future__ import annotations
 
 import math
 
-from numba import njit
+from numba import njit, types
+from numba.extending import intrinsic
 
 from frames._backend import key_caches_on_sources
+
+from ._ir import Emitter
 
 _PI = 3.14159265358979311600e00
 _PI_LO = 1.2246467991473531772e-16  # π − _PI
@@ -31,37 +35,58 @@ _A6, _A7, _A8 = 6.66107313738753120669e-02, -5.83357013379057348645e-02, 4.97687
 _A9, _A10 = -3.65315727442169155270e-02, 1.62858201153657823623e-02
 
 
-@njit(cache=True, inline="always")
-def atan_nonnegative(a):
+def _atan_nonnegative(e: Emitter, a):
     """atan(a) for finite ``a ≥ 0``."""
+    f = e.f
     # fdlibm's intervals: [0, 7/16) as is (t = a), then the anchors 0.5 (t = (2a − 1)/(2 + a)),
     # 1 (t = (a − 1)/(a + 1)), 1.5 (t = (a − 1.5)/(1 + 1.5a)) and ∞ (t = −1/a)
-    f1 = 1.0 * (a >= 0.4375)
-    f2 = 1.0 * (a >= 0.6875)
-    f3 = 1.0 * (a >= 1.1875)
-    f4 = 1.0 * (a >= 2.4375)
-    p = 1.0 + f1 - f2 - f4
-    q = 0.5 * (f4 - f3) - f1
-    r = f1 + 0.5 * (f3 - f4)
-    hi = _H0 * (f1 - f2) + _H1 * (f2 - f3) + _H2 * (f3 - f4) + _H3 * f4  # one term is not 0
-    lo = _L0 * (f1 - f2) + _L1 * (f2 - f3) + _L2 * (f3 - f4) + _L3 * f4
-    t = (p * a + q) / (r * a + p)
-    z = t * t
-    w = z * z
-    s1 = z * (_A0 + w * (_A2 + w * (_A4 + w * (_A6 + w * (_A8 + w * _A10)))))
-    s2 = w * (_A1 + w * (_A3 + w * (_A5 + w * (_A7 + w * _A9))))
-    return hi - ((t * (s1 + s2) - lo) - t)  # below 7/16: hi = lo = 0, and this is t − t·(s1 + s2)
+    f1, f2, f3, f4 = (
+        e.select(e.b.fcmp_ordered(">=", a, f(c)), f(1.0), f(0.0)) for c in (0.4375, 0.6875, 1.1875, 2.4375)
+    )
+    d01, d12, d23 = e.sub(f1, f2), e.sub(f2, f3), e.sub(f3, f4)
+    p = e.sub(e.sub(e.add(f(1.0), f1), f2), f4)
+    q = e.sub(e.mul(f(0.5), e.sub(f4, f3)), f1)
+    r = e.add(f1, e.mul(f(0.5), d23))
+    hi = e.fma(f(_H3), f4, e.fma(f(_H2), d23, e.fma(f(_H1), d12, e.mul(f(_H0), d01))))  # one term is not 0
+    lo = e.fma(f(_L3), f4, e.fma(f(_L2), d23, e.fma(f(_L1), d12, e.mul(f(_L0), d01))))
+    t = e.b.fdiv(e.fma(p, a, q), e.fma(r, a, p), flags=("contract",))
+    z = e.mul(t, t)
+    w = e.mul(z, z)
+    s1 = z
+    acc = f(_A10)
+    for c in (_A8, _A6, _A4, _A2, _A0):
+        acc = e.fma(w, acc, f(c))
+    s1 = e.mul(z, acc)
+    acc = f(_A9)
+    for c in (_A7, _A5, _A3, _A1):
+        acc = e.fma(w, acc, f(c))
+    s2 = e.mul(w, acc)
+    return e.sub(hi, e.sub(e.sub(e.mul(t, e.add(s1, s2)), lo), t))  # below 7/16: hi = lo = 0: t − t·(s1 + s2)
 
 
-@njit(cache=True, inline="always")
-def atan2(y, x):
-    """``math.atan2(y, x)`` for finite y and x (``atan2(±0, 0)`` is ±0)."""
-    ay = abs(y)
-    a = min(ay / (abs(x) + 1.0 * (ay == 0.0)), 1e300)  # y = 0: 0 (for x = 0 too); x = 0: inf, capped
-    z = atan_nonnegative(a)
-    fx = 1.0 * (x < 0.0)
-    z = fx * (_PI - (z - _PI_LO)) + (1.0 - fx) * z
-    return math.copysign(z, y)
+def emit_atan2(e: Emitter, y, x):
+    """``atan2(y, x)`` for finite doubles y and x (``atan2(±0, 0)`` is ±0), without branches."""
+    f = e.f
+    ay = e.call_intrinsic("llvm.fabs", [y])
+    zero_y = e.select(e.b.fcmp_ordered("==", ay, f(0.0)), f(1.0), f(0.0))
+    a = e.b.fdiv(ay, e.add(e.call_intrinsic("llvm.fabs", [x]), zero_y), flags=("contract",))
+    a = e.select(e.lt(a, f(1e300)), a, f(1e300))  # y = 0: 0 (for x = 0 too); x = 0: inf, capped
+    z = _atan_nonnegative(e, a)
+    fx = e.select(e.lt(x, f(0.0)), f(1.0), f(0.0))
+    z = e.fma(fx, e.sub(f(_PI), e.sub(z, f(_PI_LO))), e.mul(e.sub(f(1.0), fx), z))
+    return e.call_intrinsic("llvm.copysign", [z, y])
+
+
+@intrinsic
+def atan2(typingctx, y, x):
+    """``math.atan2(y, x)`` for finite float64 y and x (``atan2(±0, 0)`` is ±0): the IR of
+    :func:`emit_atan2`, a few instructions for numba to type where the same arithmetic as Python
+    was some fifty statements at each of the UR IK kernel's eight call sites."""
+
+    def codegen(context, builder, signature, args):
+        return emit_atan2(Emitter(builder), *args)
+
+    return types.float64(types.float64, types.float64), codegen
 
 
 @njit(cache=True, inline="always")

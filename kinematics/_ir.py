@@ -166,6 +166,8 @@ class Emitter:
         return self.b.if_else(cond)
 
     def call_intrinsic(self, name: str, args: Sequence[ir.Value]):
-        """An LLVM intrinsic such as ``llvm.cos`` on ``args`` (overloaded on their type)."""
-        fn = self.b.module.declare_intrinsic(name, [args[0].type])
+        """An LLVM intrinsic such as ``llvm.cos`` on ``args``, overloaded on their type and returning
+        it (``llvm.cos``, ``llvm.fabs``, ``llvm.copysign``)."""
+        ty = args[0].type
+        fn = self.b.module.declare_intrinsic(name, [ty], ir.FunctionType(ty, [a.type for a in args]))
         return self.b.call(fn, list(args))
