@@ -103,8 +103,9 @@ def store_entries(e: Emitter, out, pairs, nt) -> None:
     md = e.b.module.add_metadata([ir.Constant(_I32, 1)])
     with e.either(nt) as (past_cache, ordinary):
         with past_cache:
-            for index, v in pairs:
-                e.b.store(v, e.at(out, index), align=8).set_metadata("nontemporal", md)
+            for index, v in pairs:  # as an int64: x86-64 has a non-temporal store of one (movnti) on every CPU
+                bits, at = e.b.bitcast(v, _I64), e.b.bitcast(e.at(out, index), _I64.as_pointer())
+                e.b.store(bits, at, align=8).set_metadata("nontemporal", md)
         with ordinary:
             for index, v in pairs:
                 e.store(v, out, index)
