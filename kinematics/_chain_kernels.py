@@ -1,14 +1,12 @@
 """Compiled evaluation of a :class:`~kinematics.chain.Chain` (numba, extra ``fast``).
 
 The chain is ``C0·Z1(v1)·C1 ··· Zm(vm)·Cm`` (see :mod:`kinematics.chain`), packed into one
-float array so that a call passes few arguments. Batches run in blocks of configurations
-in column form: the sine and cosine are a branch-free polynomial (:mod:`._sincos_kernels`)
-that the compiler turns into SIMD code, where ``math.sin`` would stay one call per angle. Each constant's rotation is
-split into a signed permutation, which costs nothing (the kernel renames and re-signs columns),
-and at most three turns about coordinate axes; for DH arms and quarter-turn URDFs that leaves
-one turn per joint. FK and the Jacobian share one batch kernel and one single-configuration
-kernel, so a process compiles two. Above a threshold the blocks run on all cores. The numpy
-path of :mod:`kinematics.chain` is the fallback and the cross-check (tested equal to 1e-14).
+float array (:mod:`._packed`) so that a call passes few arguments. FK and the Jacobian share
+two kernels, so a process compiles two: :func:`fk_blocks` for batches, in blocks of
+configurations in column form on SIMD vectors (LLVM IR written out by :mod:`._blocks_ir`, run
+on all cores above :data:`PARALLEL`), and :func:`one` for a single configuration (numba-compiled
+Python, also the step of the compiled LM solver and of :mod:`._frames_kernels`). The numpy path
+of :mod:`kinematics.chain` is the fallback and the cross-check (tested equal to 1e-14).
 """
 
 from __future__ import annotations
@@ -31,10 +29,6 @@ PARALLEL = 10_000  # below this, one thread (a parallel launch costs more than i
 # Outputs of more than this many bytes are written past the cache (non-temporal stores): about half
 # a last-level cache, so such an output would not be read back from the cache anyway.
 STREAM = 16 << 20
-
-_ABS_BITS = 0x7FFF_FFFF_FFFF_FFFF  # a float64's bits without the sign
-_INF_BITS = 0x7FF0_0000_0000_0000  # infinity's; NaN's are above
-
 
 _LOCAL = threading.local()  # each thread's scratch for the batch kernel
 

@@ -3,7 +3,7 @@
 The frames are ordered so that each comes after the frame it hangs from on the way from the
 base (its *predecessor*, the tree's parent or, going up, its child), and each is its
 predecessor's pose times the one-edge chain between them (a constant and at most one joint,
-packed as :func:`._chain_kernels.pack` packs any chain and evaluated by its single-configuration
+packed as :func:`._packed.pack` packs any chain and evaluated by its single-configuration
 kernel ``one``). One pass over a configuration shares every prefix, where a chain per frame
 recomputed the path from the base for each. Scalar code, for a few configurations at a time
 (:data:`kinematics.robot.FRAMES_PASS`): for large batches the chains' SIMD kernel per frame is

@@ -1,14 +1,13 @@
-"""Transposing loads and stores for the batch kernel of :mod:`kinematics._chain_kernels` (numba intrinsics).
+"""Transposing loads and stores of the batch chain kernel (:mod:`._blocks_ir`): LLVM IR emitters.
 
 The kernel keeps a block of angles, poses and Jacobians in column form (one row of the scratch
 per matrix entry, one column per configuration), reads q as ``(n, dof)`` and must write
-``(n, 4, 4)`` and ``(n, 6, dof)``: a 4×4 transpose per four entries of four configurations.
-Written as scalar code, LLVM moves each entry on its own (16 stores a pose); numba has no SIMD
-types, so these intrinsics emit the LLVM vector code directly: four vector loads, eight
-shuffles and four vector stores. For FK about 6% of the kernel's time in cache for the stores,
-4-5% for the loads (UR5, AVX2). With their ``nt`` flag
-set they store past the cache (non-temporal), for outputs too large to stay in it: the line is
-not read first. Plain LLVM IR: any target LLVM knows lowers it.
+``(n, 4, 4)`` and ``(n, 6, dof)``: a 4×4 transpose per four entries of four configurations,
+as four vector loads, eight shuffles and four vector stores (written as scalar code, LLVM moves
+each entry on its own: 16 stores a pose). For FK about 6% of the kernel's time in cache for
+the stores, 4–5% for the loads (UR5, AVX2). Where the kernel's ``nt`` flag is set they store
+past the cache (non-temporal), for outputs too large to stay in it: the line is not read first.
+Plain LLVM IR: any target LLVM knows lowers it.
 """
 
 from __future__ import annotations
