@@ -97,6 +97,26 @@ def write_floors(
     return fill, ours, new
 
 
+def floor_windows(n: int, fill_with: Callable[[np.ndarray], object], seconds: float = 20.0) -> list[float]:
+    """Ratios to the write floor (best fill / best ``fill_with(out)``) over consecutive windows of 15
+    back-to-back pairs for ``seconds``: how the ratio holds over time. On this machine the slow
+    stretches are the second vCPU being taken away (FK, on two threads, then runs at one thread's
+    speed; ``fill`` is one thread anyway), and they come when the process idles between calls."""
+    out = np.empty((n, 4, 4))
+    out.fill(0.0)
+    pairs: list[tuple[float, float]] = []
+    end = time.perf_counter() + seconds
+    while time.perf_counter() < end:
+        t0 = time.perf_counter()
+        out.fill(1.0)
+        t1 = time.perf_counter()
+        fill_with(out)
+        pairs.append((t1 - t0, time.perf_counter() - t1))
+    return [
+        min(f for f, _ in w) / min(k for _, k in w) for w in (pairs[i : i + 15] for i in range(0, len(pairs) - 14, 15))
+    ]
+
+
 def phase_us() -> float:
     """This machine's current speed, as the µs of ``sum(range(100))`` (best of 5 × 20,000): about
     0.75 in its fast phases and up to 1.5 in its slow ones, in which arithmetic-bound kernels slow

@@ -16,6 +16,7 @@ import numpy as np
 from ._timing import (
     ROUNDS,
     best_s,
+    floor_windows,
     median_us,
     median_us_interleaved,
     optional,
@@ -76,6 +77,13 @@ def run(quick: bool = False) -> None:
         f"  batched FK: {fk_np / fk_b:.1f}x the numpy path; {fill / fk_out:.2f}x the write floor (out=), "
         f"{fresh / fk_b:.2f}x allocate-and-fill (without out=); machine phase {phase_us():.2f} us"
     )
+    if not quick:  # the same ratio over 20 s of back-to-back pairs, in windows of 15
+        w = np.array(floor_windows(N, lambda out: robot.fk(qb, out=out)))
+        print(
+            f"  over 20 s back to back ({len(w)} windows of 15 pairs): the write-floor ratio "
+            f"{w.min():.2f} / {np.median(w):.2f} / {w.max():.2f} (min / median / max), "
+            f"{np.mean(w >= 0.4):.0%} of windows >= 0.4"
+        )
     pin = optional("pinocchio")
     if pin is not None:
         m = pin.buildModelFromUrdf(str(path))
