@@ -117,6 +117,16 @@ def floor_windows(n: int, fill_with: Callable[[np.ndarray], object], seconds: fl
     ]
 
 
+def print_floor_windows(n: int, fill_with: Callable[[np.ndarray], object]) -> None:
+    """Print :func:`floor_windows` over 20 s: min / median / max and the share of windows at 0.4 or more."""
+    w = np.array(floor_windows(n, fill_with))
+    print(
+        f"  over 20 s back to back ({len(w)} windows of 15 pairs): the write-floor ratio "
+        f"{w.min():.2f} / {np.median(w):.2f} / {w.max():.2f} (min / median / max), "
+        f"{np.mean(w >= 0.4):.0%} of windows >= 0.4"
+    )
+
+
 def phase_us() -> float:
     """This machine's current speed, as the µs of ``sum(range(100))`` (best of 5 × 20,000): about
     0.75 in its fast phases and up to 1.5 in its slow ones, in which arithmetic-bound kernels slow

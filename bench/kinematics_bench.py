@@ -18,11 +18,11 @@ from ._timing import (
     J_ROUNDS,
     ROUNDS,
     best_s,
-    floor_windows,
     median_us,
     median_us_interleaved,
     optional,
     phase_us,
+    print_floor_windows,
     row,
     warm_allocator,
     write_floors,
@@ -110,12 +110,7 @@ def run(quick: bool = False) -> None:
         f" machine phase {phase_us():.2f} us (sum(range(100)): fast 0.75, slow up to 1.5)"
     )
     if not quick:  # the same ratio over 20 s of back-to-back pairs, in windows of 15
-        w = np.array(floor_windows(N, lambda out: ours.fk(qb, out=out)))
-        print(
-            f"  over 20 s back to back ({len(w)} windows of 15 pairs): the write-floor ratio "
-            f"{w.min():.2f} / {np.median(w):.2f} / {w.max():.2f} (min / median / max), "
-            f"{np.mean(w >= 0.4):.0%} of windows >= 0.4"
-        )
+        print_floor_windows(N, lambda out: ours.fk(qb, out=out))
     if not quick:  # N = 1e7 into the caller's array: 1.28 GB of output
         big = rng.uniform(-np.pi, np.pi, size=(10_000_000, 6))
         fill, fk_out, _ = write_floors(len(big), lambda out: ours.fk(big, out=out), 5, fresh=False)

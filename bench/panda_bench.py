@@ -16,11 +16,11 @@ import numpy as np
 from ._timing import (
     ROUNDS,
     best_s,
-    floor_windows,
     median_us,
     median_us_interleaved,
     optional,
     phase_us,
+    print_floor_windows,
     row,
     warm_allocator,
     write_floors,
@@ -78,12 +78,7 @@ def run(quick: bool = False) -> None:
         f"{fresh / fk_b:.2f}x allocate-and-fill (without out=); machine phase {phase_us():.2f} us"
     )
     if not quick:  # the same ratio over 20 s of back-to-back pairs, in windows of 15
-        w = np.array(floor_windows(N, lambda out: robot.fk(qb, out=out)))
-        print(
-            f"  over 20 s back to back ({len(w)} windows of 15 pairs): the write-floor ratio "
-            f"{w.min():.2f} / {np.median(w):.2f} / {w.max():.2f} (min / median / max), "
-            f"{np.mean(w >= 0.4):.0%} of windows >= 0.4"
-        )
+        print_floor_windows(N, lambda out: robot.fk(qb, out=out))
     pin = optional("pinocchio")
     if pin is not None:
         m = pin.buildModelFromUrdf(str(path))
