@@ -28,7 +28,7 @@ from __future__ import annotations
 from numba import types
 from numba.extending import intrinsic
 
-from ._ir import LANES, VI, Emitter, array_parts
+from ._ir import F64, I64, LANES, VI, Emitter, array_parts
 from ._packed import HEAD, K_SINCOS, REC
 from ._simd_store import load_transposed, store_entries, store_last_rows, store_transposed
 from ._sincos_kernels import BIG, SINCOS, emit_sincos
@@ -172,7 +172,7 @@ class _Kernel:
             x, cur = b.extract_element(vec, e.i(j)), e.get(top)
             e.set(top, e.select(b.icmp_signed(">", x, cur), x, cur))
         with e.loop(b.and_(count, e.i(-4 * LANES)), count) as j:
-            x = b.and_(b.bitcast(e.load(self.q, e.iadd(lo, j)), e.i(0).type), e.i(_ABS))
+            x = b.and_(b.bitcast(e.load(self.q, e.iadd(lo, j)), I64), e.i(_ABS))
             cur = e.get(top)
             e.set(top, e.select(b.icmp_signed(">", x, cur), x, cur))
         top = e.get(top)
@@ -180,12 +180,12 @@ class _Kernel:
         with e.when(first_bad), e.loop(0, nb) as i:
             first = e.imul(e.iadd(n0, i), self.dof)
             with e.loop(0, self.dof) as a:
-                bits = b.and_(b.bitcast(e.load(self.q, e.iadd(first, a)), e.i(0).type), e.i(_ABS))
+                bits = b.and_(b.bitcast(e.load(self.q, e.iadd(first, a)), I64), e.i(_ABS))
                 found = b.and_(b.icmp_signed(">=", bits, e.i(_INF)), b.icmp_signed("<", e.get(self.bad), e.i(0)))
                 with e.when(found):
                     e.set(self.bad, e.iadd(n0, i))
         exponent = e.imin(b.add(b.lshr(top, e.i(52)), e.i(1)), e.i(2047))
-        return b.bitcast(b.shl(exponent, e.i(52)), e.f(0.0).type)
+        return b.bitcast(b.shl(exponent, e.i(52)), F64)
 
     def joint(self, o, nbv, amax) -> None:
         """Joint record ``o``: its Jacobian columns, its motion with the next constant's translation,
