@@ -13,11 +13,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.extending import intrinsic
 
 from frames._backend import key_caches_on_sources
 
 from ._atan_kernels import atan2
+from ._ir import Emitter
 from ._sincos_kernels import SINCOS, sincos
 from ._threads import split_run
 
@@ -25,11 +27,18 @@ _PI = math.pi
 BLOCK = 64  # poses per block: the scratch (42 rows of 4 × 64) stays in L2, its rows of a stage in L1
 
 
-@njit(cache=True, inline="always")
-def _wrap(a):
-    """``a`` into (−π, π]: rounding half down keeps π (np.round, which compiles an overload of its
-    own, rounds half to even)."""
-    return a + 2.0 * _PI * np.floor(0.5 - a / (2.0 * _PI))
+@intrinsic
+def _wrap(typingctx, a):
+    """``a`` into (−π, π]: ``a + 2π·floor(1/2 − a/(2π))`` (rounding half down keeps π; np.round
+    rounds half to even). LLVM IR: as inlined Python it was a dozen statements at six call sites."""
+
+    def codegen(context, builder, signature, args):
+        e = Emitter(builder)
+        two_pi = e.f(2.0 * _PI)
+        turns = e.call_intrinsic("llvm.floor", [e.b.fsub(e.f(0.5), e.b.fdiv(args[0], two_pi))])
+        return e.b.fadd(args[0], e.b.fmul(two_pi, turns))
+
+    return types.float64(types.float64), codegen
 
 
 @njit(cache=True, inline="always")
