@@ -4,14 +4,13 @@ The chain is ``C0·Z1(v1)·C1 ··· Zm(vm)·Cm`` (see :mod:`kinematics.chain`),
 float array (:mod:`._packed`) so that a call passes few arguments. FK and the Jacobian share
 two kernels, so a process compiles two: :func:`fk_blocks` for batches, in blocks of
 configurations in column form on SIMD vectors (LLVM IR written out by :mod:`._blocks_ir`, run
-on all cores above :data:`PARALLEL`), and :func:`one` for a single configuration (numba-compiled
-Python, also the step of the compiled LM solver and of :mod:`._frames_kernels`). The numpy path
+on all cores above :data:`PARALLEL`), and :func:`one` for a single configuration (IR written
+out by :mod:`._single_ir`, also the step of the compiled LM solver and of :mod:`._frames_kernels`). The numpy path
 of :mod:`kinematics.chain` is the fallback and the cross-check (tested equal to 1e-14).
 """
 
 from __future__ import annotations
 
-import math
 import threading
 
 import numpy as np
@@ -20,7 +19,8 @@ from numba import njit, types
 from frames._backend import key_caches_on_sources
 
 from ._blocks_ir import BLOCK, chain_blocks, work_size
-from ._packed import HEAD, REC, pack  # noqa: F401 (pack: the kernels' input, made by Chain.packed)
+from ._packed import pack  # noqa: F401 (the kernels' input, made by Chain.packed)
+from ._single_ir import chain_one
 from ._threads import split_run
 
 PARALLEL = 10_000  # below this, one thread (a parallel launch costs more than it saves)
@@ -97,60 +97,9 @@ def fk_blocks_parallel(q, P, out, J, nt=0):
 @njit(cache=True)
 def one(q, P, T, J):
     """One configuration ``q (dof,)`` → its pose ``T (4, 4)`` and, when ``J (6, dof)`` is not empty, its
-    geometric Jacobian. Returns False (and computes nothing) when q holds NaN or infinity.
-
-    The Jacobian is gathered on the way out: a revolute joint adds ``mult·z`` to its angular column
-    and ``−mult·(z × o)`` to its linear one, a prismatic joint ``mult·z`` to the linear one; at the
-    end every linear column gains ``ω × p`` (``z × (p − o)`` summed, with p known only then).
-    """
-    for i in range(q.shape[0]):
-        if not math.isfinite(q[i]):
-            return False
-    m = int(P[0])
-    want_j = J.shape[0] > 0
-    for a in range(J.shape[0]):  # a loop: slice assignment compiles machinery of its own
-        for d in range(J.shape[1]):
-            J[a, d] = 0.0
-    for r in range(3):  # T is the running product: rows r of C0·Z1·C1 ···
-        for j in range(4):
-            T[r, j] = P[2 + 4 * r + j]
-    T[3, 0], T[3, 1], T[3, 2], T[3, 3] = 0.0, 0.0, 0.0, 1.0
-    for k in range(m):
-        o = HEAD + REC * k
-        idx, mult = int(P[o + 1]), P[o + 2]
-        v = q[idx] * mult + P[o + 3]
-        if P[o] > 0.5:
-            if want_j:  # the joint's z is T's column 2, its origin column 3
-                zx, zy, zz, ox, oy, oz = T[0, 2], T[1, 2], T[2, 2], T[0, 3], T[1, 3], T[2, 3]
-                J[0, idx] -= mult * (zy * oz - zz * oy)
-                J[1, idx] -= mult * (zz * ox - zx * oz)
-                J[2, idx] -= mult * (zx * oy - zy * ox)
-                J[3, idx] += mult * zx
-                J[4, idx] += mult * zy
-                J[5, idx] += mult * zz
-            c, s = math.cos(v), math.sin(v)  # one angle: the library's, as fast here as the polynomial
-            for r in range(3):
-                x, y = T[r, 0], T[r, 1]
-                T[r, 0], T[r, 1] = x * c + y * s, y * c - x * s
-        else:
-            for r in range(3):
-                if want_j:
-                    J[r, idx] += mult * T[r, 2]
-                T[r, 3] += T[r, 2] * v
-        for r in range(3):
-            x, y, z = T[r, 0], T[r, 1], T[r, 2]
-            T[r, 0] = x * P[o + 14] + y * P[o + 17] + z * P[o + 20]
-            T[r, 1] = x * P[o + 15] + y * P[o + 18] + z * P[o + 21]
-            T[r, 2] = x * P[o + 16] + y * P[o + 19] + z * P[o + 22]
-            T[r, 3] += x * P[o + 11] + y * P[o + 12] + z * P[o + 13]
-    if want_j:  # linear columns += ω × p
-        px, py, pz = T[0, 3], T[1, 3], T[2, 3]
-        for d in range(J.shape[1]):
-            wx, wy, wz = J[3, d], J[4, d], J[5, d]
-            J[0, d] += wy * pz - wz * py
-            J[1, d] += wz * px - wx * pz
-            J[2, d] += wx * py - wy * px
-    return True
+    geometric Jacobian (:func:`~._single_ir.chain_one`, emitted as IR, as a compiled function).
+    Returns False (and computes nothing) when q holds NaN or infinity."""
+    return chain_one(q, P, T, J)
 
 
 key_caches_on_sources(globals(), __file__)  # this package's kernels call and inline each other across files

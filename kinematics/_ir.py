@@ -37,8 +37,9 @@ class Emitter:
     """Emit into ``builder``: ``e.add(x, y)``, ``e.vload(p, i)``, ``with e.loop(0, n) as i: ...``.
     Arithmetic works lane-wise on doubles and on vectors of them alike."""
 
-    def __init__(self, builder: ir.IRBuilder):
+    def __init__(self, builder: ir.IRBuilder, fuse: bool = True):
         self.b = builder
+        self.flags = _FAST if fuse else ()  # fuse=False: every operation rounded on its own
 
     # ---------------------------------------------------------------- constants
     @staticmethod
@@ -60,13 +61,13 @@ class Emitter:
 
     # --------------------------------------------------------------- arithmetic
     def add(self, x, y):
-        return self.b.fadd(x, y, flags=_FAST)
+        return self.b.fadd(x, y, flags=self.flags)
 
     def sub(self, x, y):
-        return self.b.fsub(x, y, flags=_FAST)
+        return self.b.fsub(x, y, flags=self.flags)
 
     def mul(self, x, y):
-        return self.b.fmul(x, y, flags=_FAST)
+        return self.b.fmul(x, y, flags=self.flags)
 
     def fma(self, x, y, z):
         """``x·y + z`` (one rounding where the target fuses them)."""
