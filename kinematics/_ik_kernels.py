@@ -16,79 +16,9 @@ from numba import njit
 from frames._backend import key_caches_on_sources
 
 from ._chain_kernels import one
+from ._ik_ir import pose_error as _error
+from ._ik_ir import solve_spd as _solve_spd
 from ._threads import split_run
-
-
-@njit(cache=True)
-def _error(T, G, e):
-    """``e (6,)``: position error, then the rotation vector of ``R*·Rᵀ`` (as :func:`kinematics.ik._error`)."""
-    for i in range(3):
-        e[i] = G[i, 3] - T[i, 3]
-    d = np.empty((3, 3))
-    for i in range(3):
-        for j in range(3):
-            d[i, j] = G[i, 0] * T[j, 0] + G[i, 1] * T[j, 1] + G[i, 2] * T[j, 2]
-    vx, vy, vz = 0.5 * (d[2, 1] - d[1, 2]), 0.5 * (d[0, 2] - d[2, 0]), 0.5 * (d[1, 0] - d[0, 1])
-    s = math.sqrt(vx * vx + vy * vy + vz * vz)
-    c = 0.5 * (d[0, 0] + d[1, 1] + d[2, 2] - 1.0)
-    if c < -0.99 and s < 0.1:  # near π the axis from sin θ is inaccurate: Shepperd's quaternion
-        tr = d[0, 0] + d[1, 1] + d[2, 2]
-        k, best = 0, tr
-        if d[0, 0] > best:
-            k, best = 1, d[0, 0]
-        if d[1, 1] > best:
-            k, best = 2, d[1, 1]
-        if d[2, 2] > best:
-            k = 3
-        if k == 0:
-            r = math.sqrt(max(1.0 + tr, 0.0)) * 2
-            x, y, z, w = (d[2, 1] - d[1, 2]) / r, (d[0, 2] - d[2, 0]) / r, (d[1, 0] - d[0, 1]) / r, r / 4
-        elif k == 1:
-            r = math.sqrt(max(1.0 + d[0, 0] - d[1, 1] - d[2, 2], 0.0)) * 2
-            x, y, z, w = r / 4, (d[0, 1] + d[1, 0]) / r, (d[0, 2] + d[2, 0]) / r, (d[2, 1] - d[1, 2]) / r
-        elif k == 2:
-            r = math.sqrt(max(1.0 - d[0, 0] + d[1, 1] - d[2, 2], 0.0)) * 2
-            x, y, z, w = (d[0, 1] + d[1, 0]) / r, r / 4, (d[1, 2] + d[2, 1]) / r, (d[0, 2] - d[2, 0]) / r
-        else:
-            r = math.sqrt(max(1.0 - d[0, 0] - d[1, 1] + d[2, 2], 0.0)) * 2
-            x, y, z, w = (d[0, 2] + d[2, 0]) / r, (d[1, 2] + d[2, 1]) / r, r / 4, (d[1, 0] - d[0, 1]) / r
-        if w < 0:
-            x, y, z, w = -x, -y, -z, -w
-        n = math.sqrt(x * x + y * y + z * z)
-        f = 2.0 * math.atan2(n, w) / n if n > 1e-300 else 2.0
-        e[3], e[4], e[5] = x * f, y * f, z * f
-        return
-    f = math.atan2(s, c) / s if s > 0 else 1.0
-    e[3], e[4], e[5] = vx * f, vy * f, vz * f
-
-
-@njit(cache=True)
-def _solve_spd(A, b, x):
-    """``A x = b`` for a small symmetric positive definite ``A`` (Cholesky, in place of A)."""
-    n = A.shape[0]
-    for j in range(n):
-        s = A[j, j]
-        for k in range(j):
-            s -= A[j, k] * A[j, k]
-        if s <= 0.0:
-            return False
-        A[j, j] = math.sqrt(s)
-        for i in range(j + 1, n):
-            t = A[i, j]
-            for k in range(j):
-                t -= A[i, k] * A[j, k]
-            A[i, j] = t / A[j, j]
-    for i in range(n):
-        t = b[i]
-        for k in range(i):
-            t -= A[i, k] * x[k]
-        x[i] = t / A[i, i]
-    for i in range(n - 1, -1, -1):
-        t = x[i]
-        for k in range(i + 1, n):
-            t -= A[k, i] * x[k]
-        x[i] = t / A[i, i]
-    return True
 
 
 @njit(cache=True)

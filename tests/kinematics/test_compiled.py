@@ -485,3 +485,46 @@ def test_a_cached_kernel_is_recompiled_when_a_file_it_uses_changes(tmp_path):
         f.write("\n# edited\n")
     assert use() == (0, 1)
     assert use() == (1, 0)
+
+
+def test_lm_pose_error_and_solve_against_scipy_and_numpy(rng):
+    """The LM kernel's pose error (IR): the position difference, then the rotation vector of
+    ``R_G·R_Tᵀ``, against scipy's ``as_rotvec``, for random rotations and ones within 1e-9 of π
+    (Shepperd's quaternion branch, each of the three cases that occur there: axes near x, y, z);
+    its Cholesky solve against ``np.linalg.solve``, and False for a matrix that is not positive
+    definite."""
+    from numba import njit
+    from scipy.spatial.transform import Rotation
+
+    from kinematics._ik_ir import pose_error, solve_spd
+
+    @njit
+    def error_of(T, G, e):
+        pose_error(T, G, e)
+
+    @njit
+    def solve(A, b, x):
+        return solve_spd(A, b, x)
+
+    axes = [rng.normal(size=3) for _ in range(20)] + [np.eye(3)[k] + 1e-3 * rng.normal(size=3) for k in range(3)]
+    angles = [rng.uniform(0, np.pi) for _ in range(20)] + [np.pi - 1e-9, np.pi, np.pi - 1e-3]
+    for axis, angle in zip(axes * 2, angles + angles[::-1]):
+        T, G = np.eye(4), np.eye(4)
+        T[:3, :3] = Rotation.from_rotvec(rng.normal(size=3)).as_matrix()
+        T[:3, 3], G[:3, 3] = rng.normal(size=3), rng.normal(size=3)
+        step = Rotation.from_rotvec(angle * axis / np.linalg.norm(axis)).as_matrix()
+        G[:3, :3] = step @ T[:3, :3]
+        e = np.empty(6)
+        error_of(T, G, e)
+        np.testing.assert_allclose(e[:3], G[:3, 3] - T[:3, 3], atol=1e-15)
+        want = Rotation.from_matrix(G[:3, :3] @ T[:3, :3].T).as_rotvec()
+        if np.linalg.norm(want) > np.pi - 1e-6:  # at π, ±axis are the same rotation
+            want = want if want @ e[3:] >= 0 else -want
+        np.testing.assert_allclose(e[3:], want, atol=1e-8)
+    for n in (1, 3, 6, 7):
+        M = rng.normal(size=(n, n))
+        A, b = M @ M.T + n * np.eye(n), rng.normal(size=n)
+        x = np.empty(n)
+        assert solve(A.copy(), b, x)
+        np.testing.assert_allclose(x, np.linalg.solve(A, b), rtol=1e-12)
+    assert not solve(np.array([[1.0, 2.0], [2.0, 1.0]]), np.ones(2), np.empty(2))
