@@ -12,13 +12,9 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from ._ir import F64, Emitter
+from ._ir import F64, Emitter, c_float_arrays
 
 __all__ = ["pose_error", "solve_spd"]
-
-
-def _c_floats(*arrays) -> bool:
-    return all(isinstance(a, types.Array) and a.dtype == types.float64 and a.layout == "C" for a in arrays)
 
 
 def _atan2(e: Emitter, y, x):
@@ -36,7 +32,7 @@ def pose_error(typingctx, T, G, err):
     """``err (6,)`` = the position error ``G·o − T·o``, then the rotation vector of ``R_G·R_Tᵀ``
     (as :func:`kinematics.ik._error`; near π the axis comes from Shepperd's quaternion, where
     the one from sin θ is inaccurate). T and G are C-contiguous 4×4 float64 arrays."""
-    if not (_c_floats(T, G, err) and T.ndim == 2 and G.ndim == 2 and err.ndim == 1):
+    if not (c_float_arrays(T, G, err) and T.ndim == 2 and G.ndim == 2 and err.ndim == 1):
         return None
 
     def codegen(context, builder, signature, args):
@@ -116,7 +112,7 @@ def _emit_error(e: Emitter, Ta, Ga, out) -> None:
 def solve_spd(typingctx, A, b, x):
     """``A x = b`` for a small symmetric positive definite ``A`` (Cholesky, in place of A's lower
     triangle); False, with x not to be used, when A is not positive definite. C-contiguous float64."""
-    if not (_c_floats(A, b, x) and A.ndim == 2 and b.ndim == 1 and x.ndim == 1):
+    if not (c_float_arrays(A, b, x) and A.ndim == 2 and b.ndim == 1 and x.ndim == 1):
         return None
 
     def codegen(context, builder, signature, args):

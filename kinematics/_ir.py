@@ -16,7 +16,7 @@ from contextlib import contextmanager
 from llvmlite import ir
 from numba.core import cgutils
 
-__all__ = ["F64", "I64", "LANES", "V", "VI", "Emitter", "array_parts"]
+__all__ = ["F64", "I64", "LANES", "V", "VI", "Emitter", "array_parts", "c_float_arrays"]
 
 F64 = ir.DoubleType()
 I64 = ir.IntType(64)
@@ -25,6 +25,13 @@ LANES = 4  # doubles per vector: AVX2's width; LLVM splits or joins them for oth
 V = ir.VectorType(F64, LANES)
 VI = ir.VectorType(I64, LANES)
 _FAST = ("contract",)  # a·b + c may be one fused multiply-add; no other reassociation
+
+
+def c_float_arrays(*arrays) -> bool:
+    """Whether every numba type given is a C-contiguous float64 array (what the intrinsics accept)."""
+    from numba import types
+
+    return all(isinstance(a, types.Array) and a.dtype == types.float64 and a.layout == "C" for a in arrays)
 
 
 def array_parts(context, builder, arrty, value):

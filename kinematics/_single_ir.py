@@ -16,7 +16,7 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from ._ir import I64, Emitter
+from ._ir import I64, Emitter, c_float_arrays
 from ._packed import HEAD, REC
 
 __all__ = ["chain_one"]
@@ -25,16 +25,12 @@ _ABS = 0x7FFF_FFFF_FFFF_FFFF  # a float64's bits without the sign
 _INF = 0x7FF0_0000_0000_0000  # infinity's; NaN's are above
 
 
-def _c_floats(*arrays) -> bool:
-    return all(isinstance(a, types.Array) and a.dtype == types.float64 and a.layout == "C" for a in arrays)
-
-
 @intrinsic
 def chain_one(typingctx, q, P, T, J):
     """Pose ``T`` and, when ``J`` has rows, Jacobian ``J`` of the one configuration ``q``, all
     C-contiguous float64 (q and the packed chain P 1-D, T and J 2-D). Returns False, having
     written nothing, when q holds NaN or infinity. Nothing else is checked."""
-    if not (_c_floats(q, P, T, J) and q.ndim == 1 and P.ndim == 1 and T.ndim == 2 and J.ndim == 2):
+    if not (c_float_arrays(q, P, T, J) and q.ndim == 1 and P.ndim == 1 and T.ndim == 2 and J.ndim == 2):
         return None
     sig = types.boolean(q, P, T, J)
 
