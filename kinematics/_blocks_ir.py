@@ -28,7 +28,7 @@ from __future__ import annotations
 from numba import types
 from numba.extending import intrinsic
 
-from ._ir import F64, I64, LANES, VI, Emitter, array_parts
+from ._ir import F64, INF_BITS, LANES, Emitter, array_parts
 from ._packed import HEAD, K_SINCOS, REC
 from ._simd_store import load_transposed, store_entries, store_last_rows, store_transposed
 from ._sincos_kernels import BIG, SINCOS, emit_sincos
@@ -40,8 +40,6 @@ BLOCK = 128  # configurations per block: the block's rows (about 21 KiB for 6 jo
 # not exactly 4 KiB apart (a load 4 KiB from a pending store waits for it: "4K aliasing").
 ROW = BLOCK + 8
 _ROW_C, _ROW_S, _ROW_Q = 12, 13, 14  # rows of the scratch: the pose's 12, cos, sin, q's dof, then J's 6·dof
-_ABS = 0x7FFF_FFFF_FFFF_FFFF  # a float64's bits without the sign
-_INF = 0x7FF0_0000_0000_0000  # infinity's; NaN's are above
 
 
 def work_size(dof: int, jacobian: bool) -> int:
@@ -155,12 +153,11 @@ class _Kernel:
         e, b = self.e, self.e.b
         lo = e.imul(n0, self.dof)
         count = e.imul(nb, self.dof)
-        mask = e.splat(e.i(_ABS))
         accs = [e.var(e.splat(e.i(0))) for _ in range(4)]  # four, so that the maxima do not wait on each other
         with e.loop(0, b.and_(count, e.i(-4 * LANES)), 4 * LANES) as j:
             at = e.iadd(lo, j)
             for u, acc in enumerate(accs):
-                bits = b.and_(b.bitcast(e.vload(self.q, e.iadd(at, e.i(LANES * u))), VI), mask)
+                bits = e.abs_bits(e.vload(self.q, e.iadd(at, e.i(LANES * u))))
                 cur = e.get(acc)
                 e.set(acc, e.select(b.icmp_signed(">", bits, cur), bits, cur))
         vec = e.get(accs[0])
@@ -172,16 +169,16 @@ class _Kernel:
             x, cur = b.extract_element(vec, e.i(j)), e.get(top)
             e.set(top, e.select(b.icmp_signed(">", x, cur), x, cur))
         with e.loop(b.and_(count, e.i(-4 * LANES)), count) as j:
-            x = b.and_(b.bitcast(e.load(self.q, e.iadd(lo, j)), I64), e.i(_ABS))
+            x = e.abs_bits(e.load(self.q, e.iadd(lo, j)))
             cur = e.get(top)
             e.set(top, e.select(b.icmp_signed(">", x, cur), x, cur))
         top = e.get(top)
-        first_bad = b.and_(b.icmp_signed(">=", top, e.i(_INF)), b.icmp_signed("<", e.get(self.bad), e.i(0)))
+        first_bad = b.and_(b.icmp_signed(">=", top, e.i(INF_BITS)), b.icmp_signed("<", e.get(self.bad), e.i(0)))
         with e.when(first_bad), e.loop(0, nb) as i:
             first = e.imul(e.iadd(n0, i), self.dof)
             with e.loop(0, self.dof) as a:
-                bits = b.and_(b.bitcast(e.load(self.q, e.iadd(first, a)), I64), e.i(_ABS))
-                found = b.and_(b.icmp_signed(">=", bits, e.i(_INF)), b.icmp_signed("<", e.get(self.bad), e.i(0)))
+                bits = e.abs_bits(e.load(self.q, e.iadd(first, a)))
+                found = b.and_(b.icmp_signed(">=", bits, e.i(INF_BITS)), b.icmp_signed("<", e.get(self.bad), e.i(0)))
                 with e.when(found):
                     e.set(self.bad, e.iadd(n0, i))
         exponent = e.imin(b.add(b.lshr(top, e.i(52)), e.i(1)), e.i(2047))

@@ -12,7 +12,7 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
-from ._ir import F64, Emitter, c_float_arrays
+from ._ir import F64, Emitter, array_structs, c_float_arrays
 
 __all__ = ["pose_error", "solve_spd"]
 
@@ -32,11 +32,11 @@ def pose_error(typingctx, T, G, err):
     """``err (6,)`` = the position error ``G·o − T·o``, then the rotation vector of ``R_G·R_Tᵀ``
     (as :func:`kinematics.ik._error`; near π the axis comes from Shepperd's quaternion, where
     the one from sin θ is inaccurate). T and G are C-contiguous 4×4 float64 arrays."""
-    if not (c_float_arrays(T, G, err) and T.ndim == 2 and G.ndim == 2 and err.ndim == 1):
+    if not c_float_arrays((T, 2), (G, 2), (err, 1)):
         return None
 
     def codegen(context, builder, signature, args):
-        Ta, Ga, ea = (cgutils.create_struct_proxy(t)(context, builder, value=v) for t, v in zip(signature.args, args))
+        Ta, Ga, ea = array_structs(context, builder, signature, args)
         _emit_error(Emitter(builder, fuse=False), Ta, Ga, ea.data)
         return context.get_dummy_value()
 
@@ -112,11 +112,11 @@ def _emit_error(e: Emitter, Ta, Ga, out) -> None:
 def solve_spd(typingctx, A, b, x):
     """``A x = b`` for a small symmetric positive definite ``A`` (Cholesky, in place of A's lower
     triangle); False, with x not to be used, when A is not positive definite. C-contiguous float64."""
-    if not (c_float_arrays(A, b, x) and A.ndim == 2 and b.ndim == 1 and x.ndim == 1):
+    if not c_float_arrays((A, 2), (b, 1), (x, 1)):
         return None
 
     def codegen(context, builder, signature, args):
-        Aa, ba, xa = (cgutils.create_struct_proxy(t)(context, builder, value=v) for t, v in zip(signature.args, args))
+        Aa, ba, xa = array_structs(context, builder, signature, args)
         return _emit_cholesky(Emitter(builder, fuse=False), Aa, ba.data, xa.data)
 
     return types.boolean(A, b, x), codegen

@@ -14,9 +14,22 @@ from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 
 from llvmlite import ir
+from numba import types
 from numba.core import cgutils
 
-__all__ = ["F64", "I64", "LANES", "V", "VI", "Emitter", "array_parts", "c_float_arrays"]
+__all__ = [
+    "ABS_BITS",
+    "F64",
+    "I64",
+    "INF_BITS",
+    "LANES",
+    "V",
+    "VI",
+    "Emitter",
+    "array_parts",
+    "array_structs",
+    "c_float_arrays",
+]
 
 F64 = ir.DoubleType()
 I64 = ir.IntType(64)
@@ -25,13 +38,21 @@ LANES = 4  # doubles per vector: AVX2's width; LLVM splits or joins them for oth
 V = ir.VectorType(F64, LANES)
 VI = ir.VectorType(I64, LANES)
 _FAST = ("contract",)  # a·b + c may be one fused multiply-add; no other reassociation
+ABS_BITS = 0x7FFF_FFFF_FFFF_FFFF  # a float64's bits without the sign
+INF_BITS = 0x7FF0_0000_0000_0000  # infinity's; NaN's are above: |x| as bits orders as |x| does
 
 
-def c_float_arrays(*arrays) -> bool:
-    """Whether every numba type given is a C-contiguous float64 array (what the intrinsics accept)."""
-    from numba import types
+def c_float_arrays(*typed) -> bool:
+    """Whether each ``(numba type, ndim)`` given is a C-contiguous float64 array of that many
+    dimensions (what the intrinsics accept)."""
+    return all(
+        isinstance(a, types.Array) and a.dtype == types.float64 and a.layout == "C" and a.ndim == nd for a, nd in typed
+    )
 
-    return all(isinstance(a, types.Array) and a.dtype == types.float64 and a.layout == "C" for a in arrays)
+
+def array_structs(context, builder, signature, args) -> list:
+    """The numba array structs (``.data``, ``.nitems``, ``.shape``) of an intrinsic's arguments."""
+    return [cgutils.create_struct_proxy(t)(context, builder, value=v) for t, v in zip(signature.args, args)]
 
 
 def array_parts(context, builder, arrty, value):
@@ -65,6 +86,13 @@ class Emitter:
         """A vector of ``x`` (a double or an int64) in every lane."""
         one = self.b.insert_element(ir.Constant(ir.VectorType(x.type, LANES), ir.Undefined), x, ir.Constant(I32, 0))
         return self.b.shuffle_vector(one, one, ir.Constant(ir.VectorType(I32, LANES), [0] * LANES))
+
+    def abs_bits(self, x):
+        """The bits of ``|x|`` (a double, or a vector of them) as int64: compared as integers they
+        order as the values do, NaN and infinity (at :data:`INF_BITS` and above) over every finite one."""
+        ity = VI if isinstance(x.type, ir.VectorType) else I64
+        mask = self.splat(self.i(ABS_BITS)) if ity is VI else self.i(ABS_BITS)
+        return self.b.and_(self.b.bitcast(x, ity), mask)
 
     # --------------------------------------------------------------- arithmetic
     def add(self, x, y):

@@ -4,7 +4,9 @@ fdlibm's polynomial kernels on ``[−π/4, π/4]`` after a three-part Cody–Wai
 π/2, accurate to ~1 ulp for ``|x| < BIG`` (tested against numpy); ``math.sin`` would stay one
 call into the C library per angle. The quadrant comes from the low bits of ``x·2/π + 1.5·2⁵²``
 (adding that constant rounds to an integer, which the mantissa then holds) and picks the
-result by a select and two sign flips, all in the SIMD registers (:mod:`._float_bits`).
+result by a select and two sign flips, all in the SIMD registers (an LLVM bitcast between the
+float and its bits: :func:`emit_sincos` writes the IR, for vectors in the batch chain kernel and
+for one double in the :func:`sincos` intrinsic).
 """
 
 from __future__ import annotations

@@ -13,16 +13,12 @@ did. Why IR: numba took 0.75 s to compile the same kernel from Python on first u
 from __future__ import annotations
 
 from numba import types
-from numba.core import cgutils
 from numba.extending import intrinsic
 
-from ._ir import I64, Emitter, c_float_arrays
+from ._ir import INF_BITS, Emitter, array_structs, c_float_arrays
 from ._packed import HEAD, REC
 
 __all__ = ["chain_one"]
-
-_ABS = 0x7FFF_FFFF_FFFF_FFFF  # a float64's bits without the sign
-_INF = 0x7FF0_0000_0000_0000  # infinity's; NaN's are above
 
 
 @intrinsic
@@ -30,13 +26,12 @@ def chain_one(typingctx, q, P, T, J):
     """Pose ``T`` and, when ``J`` has rows, Jacobian ``J`` of the one configuration ``q``, all
     C-contiguous float64 (q and the packed chain P 1-D, T and J 2-D). Returns False, having
     written nothing, when q holds NaN or infinity. Nothing else is checked."""
-    if not (c_float_arrays(q, P, T, J) and q.ndim == 1 and P.ndim == 1 and T.ndim == 2 and J.ndim == 2):
+    if not c_float_arrays((q, 1), (P, 1), (T, 2), (J, 2)):
         return None
     sig = types.boolean(q, P, T, J)
 
     def codegen(context, builder, signature, args):
-        parts = [cgutils.create_struct_proxy(t)(context, builder, value=v) for t, v in zip(signature.args, args)]
-        return _emit(Emitter(builder, fuse=False), *parts)
+        return _emit(Emitter(builder, fuse=False), *array_structs(context, builder, signature, args))
 
     return sig, codegen
 
@@ -56,10 +51,10 @@ def _emit(e: Emitter, qa, Pa, Ta, Ja):
 
     worst = e.var(e.i(0))  # the largest |q| as bits: infinity's or above when q holds NaN or infinity
     with e.loop(0, qa.nitems) as i:
-        bits = b.and_(b.bitcast(e.load(q, i), I64), e.i(_ABS))
+        bits = e.abs_bits(e.load(q, i))
         cur = e.get(worst)
         e.set(worst, e.select(b.icmp_signed(">", bits, cur), bits, cur))
-    finite = b.icmp_signed("<", e.get(worst), e.i(_INF))
+    finite = b.icmp_signed("<", e.get(worst), e.i(INF_BITS))
     with e.when(finite):
         with e.loop(0, Ja.nitems) as i:
             e.store(e.f(0.0), J, i)
