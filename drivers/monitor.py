@@ -241,7 +241,7 @@ def read_monitor(path) -> dict[str, np.ndarray]:
     -------
     dict of str to ndarray
     """
-    from frames._checks import check_input_file
+    from frames.checks import check_input_file
 
     path = check_input_file(path, DriverDataError, "monitor")
     if path.endswith(".npz"):

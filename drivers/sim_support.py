@@ -22,7 +22,7 @@ def load_trajectory(path) -> np.ndarray:
     -------
     ndarray, shape (n, 6)
     """
-    from frames._checks import check_input_file
+    from frames.checks import check_input_file
 
     path = check_input_file(path, ValueError, "trajectory")
     if path.endswith(".npz"):
@@ -36,11 +36,11 @@ def load_trajectory(path) -> np.ndarray:
 
 
 def warm_up_kernels(robot) -> float:
-    """Run once every compiled kernel the simulated controller can reach; returns the seconds taken.
+    """Run once every kinematic path the simulated controller can reach; returns the seconds taken.
 
-    numba compiles a kernel (or loads it from the disk cache) on its first call, holding Python's
-    lock for seconds when cold: a simulator serving clients then would stall, and ur_rtde's
-    clients drop the connection and reconnect in a loop. The servers start after this.
+    The compiled core is built ahead of time, so this only imports and sets up what those paths
+    load lazily (the IK modules, their caches) before the servers start: a first client's call
+    then waits for nothing, where a stall would make ur_rtde drop the connection and reconnect.
     """
     import time
 

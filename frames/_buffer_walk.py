@@ -278,12 +278,12 @@ class BufferWalk:
         out[:, idx] = np.asarray(pose)[:, None] if isinstance(pose, tuple) else pose
 
     def _compiled(self, target: int, source: int, ts: np.ndarray, out: np.ndarray, order: np.ndarray) -> bool:
-        """The numba kernel, where one walk serves every time (each dynamic edge of the path has one parent
+        """The compiled core (``core/tree.cpp``), where one walk serves every time (each dynamic edge of the path has one parent
         and data over the whole span); False leaves the call to the numpy path (and its error messages)."""
         plan = self._plan(target, source, float(ts[0]), float(ts[-1]))
         if plan is None:
             return False
-        from ._buffer_kernel import lookup_sorted
+        from .backend import core, kernel_array
 
         src_ops, tgt_ops = plan
         kinds: list[int] = []
@@ -303,14 +303,14 @@ class BufferWalk:
         offsets = np.cumsum([0] + [len(r) for r in rows])
         stamps = np.concatenate([c.arrays()[0] for c in caches]) if caches else np.zeros(1)
         values = np.concatenate(rows) if caches else np.zeros((1, 7))
-        lookup_sorted(
-            ts,
-            order,
+        core().buffer_lookup_sorted(  # type: ignore[union-attr]
+            kernel_array(ts),
+            np.ascontiguousarray(order, np.int64),
             np.array(kinds, np.int64),
             np.array(args, np.int64),
             np.array(statics).reshape(-1, 7) if statics else np.zeros((1, 7)),
-            stamps,
-            values,
+            kernel_array(stamps),
+            kernel_array(values),
             offsets.astype(np.int64),
             len(src_ops),
             out,

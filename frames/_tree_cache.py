@@ -1,6 +1,7 @@
 """How a :class:`~frames.FrameTree` caches root poses: the edge of a frame, the numpy path's dict
 cache with subtree invalidation, and the hand-over to the compiled cache of
-:mod:`frames._root_cache` (with numba) and back.
+:mod:`frames._root_cache` (with the compiled core), which serves from a tree's first use so that
+an answer never depends on which cache gave it.
 
 A mixin of :class:`frames.tree.FrameTree` (its methods use the tree's attributes), kept apart so
 that each file holds one idea: the tree's structure and lookups there, its caches here.
@@ -48,21 +49,21 @@ class TreeCaches:
     _pending: set
     _uses: int
 
-    HOT = 32  # uses of the dict cache after which a tree builds the compiled one
+    HOT = 1  # uses of the dict cache after which a tree builds the compiled one: at once (same bits)
 
     parent_first: Callable[[], list[str]]  # FrameTree's
 
     def _count_use(self) -> None:
-        """One more lookup or set_pose: a tree in use builds the compiled cache (with numba)."""
+        """One more lookup or set_pose: a tree in use builds the compiled cache (with the core)."""
         self._uses += 1
         if self._uses == self.HOT and self._fast is None:
             self._build_fast()
 
     def _build_fast(self) -> bool:
-        """Build the compiled cache from the tree as it is; False without numba."""
-        from ._backend import use_numba
+        """Build the compiled cache from the tree as it is; False without the compiled core."""
+        from .backend import use_compiled
 
-        if not use_numba():
+        if not use_compiled():
             return False
         from ._root_cache import RootCache
 

@@ -24,9 +24,9 @@ from typing import Any
 
 import numpy as np
 
-from ._backend import use_numba
+from .backend import use_compiled
 from ._buffer_walk import MAX_DEPTH, BufferWalk, _matrices, _matrix, _Stop
-from ._checks import as_finite_array, check_rigid
+from .checks import as_finite_array, check_rigid
 from .errors import (
     ConnectivityError,
     CycleError,
@@ -301,7 +301,7 @@ class TransformBuffer(BufferWalk):
             order = np.argsort(flat, kind="stable")  # sorted times: one pass through each edge's samples
             ts = flat[order]
             out = np.empty((len(flat), 4, 4))
-            if len(flat) and use_numba() and self._compiled(tid, sid, ts, out, order):
+            if len(flat) and use_compiled() and self._compiled(tid, sid, ts, out, order):
                 return out.reshape(t.shape + (4, 4))
             cols = np.empty((7, min(len(flat), _CHUNK)))
             for s in range(0, len(flat), _CHUNK):  # chunks keep the temporaries in cache

@@ -341,7 +341,7 @@ def plot_trajectory(
             times = np.linspace(t0, t1, 200) if t1 > t0 else np.array([t1])
         poses = source.lookup(reference, frame, np.asarray(times, float))
     else:
-        from ._checks import as_array
+        from .checks import as_array
 
         poses = as_array(source, (4, 4), "poses of plot_trajectory").reshape(-1, 4, 4)
     if every < 1:

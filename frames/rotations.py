@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from ._checks import ORTHONORMAL_TOL, as_array, orthonormal_columns, orthonormal_error, scaled_norm
+from .checks import ORTHONORMAL_TOL, as_array, orthonormal_columns, orthonormal_error, scaled_norm
 from .errors import InvalidTransformError
 from .transforms import identity, skew
 

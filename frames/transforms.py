@@ -11,7 +11,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ._checks import ORTHONORMAL_TOL, as_array, as_finite_array, orthonormal_error, unit
+from .checks import ORTHONORMAL_TOL, as_array, as_finite_array, orthonormal_error, unit
 from .errors import InvalidTransformError
 
 __all__ = [

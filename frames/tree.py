@@ -19,7 +19,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from ._checks import ORTHONORMAL_TOL, as_array, as_finite_array, check_rigid, orthonormal_columns
+from .checks import ORTHONORMAL_TOL, as_array, as_finite_array, check_rigid, orthonormal_columns
 from ._tree_cache import _EYE4, TreeCaches
 from .errors import (
     CycleError,
@@ -132,8 +132,7 @@ class FrameTree(TreeCaches, TreePersistence):
         self._cache_inv: dict[str, np.ndarray] = {root: _EYE4}  # T_frame_root
         self._lock = threading.RLock()
         self.version = 0  # bumped by every edit of structure or poses (compiled chains check it)
-        # The compiled root-pose cache (frames._root_cache), built once the tree is in use: a
-        # script that looks up a few poses never pays for importing numba.
+        # The compiled root-pose cache (frames._root_cache), built at the tree's first use.
         self._fast: Any = None
         self._pending: set[str] = set()  # joint frames whose edge the compiled cache still needs
         self._uses = 0  # lookups and set_poses on the dict cache so far
@@ -144,7 +143,7 @@ class FrameTree(TreeCaches, TreePersistence):
         del d["_lock"]
         d["_cache"] = {self.root: _EYE4}
         d["_cache_inv"] = {self.root: _EYE4}
-        d["_fast"] = None  # rebuilt where it lands, once in use: numba may be there or not
+        d["_fast"] = None  # rebuilt where it lands, once in use: the core may be there or not
         d["_pending"] = set()
         d["_uses"] = 0
         return d

@@ -18,7 +18,7 @@ import tempfile
 from collections.abc import Callable, Mapping
 from typing import Any, TypeVar
 
-from ._checks import read_text
+from .checks import read_text
 from .errors import FrameError, FrameFileError
 
 FORMAT = "framekin.FrameTree"

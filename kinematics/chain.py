@@ -8,9 +8,11 @@ another becomes ``C0·Z1(v1)·C1 ··· Zm(vm)·Cm``. Going *up* an edge uses it
 inverse ``B·Z(−v)·B⁻¹·P⁻¹``, so any two frames of a tree give one chain.
 
 Joint values are ``v = multiplier·q[index] + offset`` (mimic joints share an index).
-Batches are evaluated in structure-of-arrays form (column, row, configuration
-of the top 3×4 block) on chunks small enough to stay in cache; a handful of
-configurations takes whole 4×4 products instead, which costs fewer numpy calls.
+Two evaluators, each one formula for every batch size (same question, same bits): the compiled
+core (``core/chain_kernel.hpp``, through :mod:`frames.backend`) and the numpy path here, which
+holds the top 3×4 block in structure-of-arrays form (column, row, configuration) on chunks small
+enough to stay in cache and uses only elementwise operations (no BLAS, whose results may depend
+on where an element sits in a batch).
 """
 
 from __future__ import annotations
@@ -20,28 +22,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from frames._backend import kernel_array, use_numba
-from frames._checks import first_nonfinite_row
+from frames.backend import core, kernel_array, threads
+from frames.checks import first_nonfinite_row
 from frames.transforms import align_z, rigid_inverse
 
+from ._packed import pack
+from .errors import JointValueError
 from .joints import Prismatic, Revolute
-from .trig import half_angle_cos_sin
 
-CHUNK = 2048  # configurations per chunk: ~12·2048 doubles per temporary, well inside L2
-JCHUNK = 16384  # configurations per compiled Jacobian chunk without pose_out (2 MiB of scratch poses)
-_KERNELS: list = []
-
-
-def _kernels():
-    """The compiled kernels module, imported once (numba compiles or loads its cache then)."""
-    if not _KERNELS:
-        from . import _chain_kernels
-
-        _KERNELS.append(_chain_kernels)
-    return _KERNELS[0]
-
-
-SMALL = 32  # up to this many configurations, evaluate whole 4×4 products instead
+CHUNK = 2048  # configurations per numpy chunk: ~12·2048 doubles per temporary, well inside L2
+PARALLEL = 10_000  # from this many configurations the compiled core runs on every core
+# Outputs of more than this many bytes are written past the cache (non-temporal stores): about half
+# a last-level cache, so such an output would not be read back from the cache anyway.
+STREAM = 16 << 20
 
 
 def _axis_frame(joint) -> np.ndarray:
@@ -55,9 +48,35 @@ def _axis_frame(joint) -> np.ndarray:
     return B
 
 
-_LEVI_CIVITA = np.zeros((3, 3, 3))
-_LEVI_CIVITA[0, 1, 2] = _LEVI_CIVITA[1, 2, 0] = _LEVI_CIVITA[2, 0, 1] = 1.0
-_LEVI_CIVITA[0, 2, 1] = _LEVI_CIVITA[2, 1, 0] = _LEVI_CIVITA[1, 0, 2] = -1.0
+def check_out(out, shape: tuple, what: str = "out") -> np.ndarray:
+    """``out`` if it is a writeable, aligned, C-contiguous float64 ndarray of ``shape``; otherwise
+    :class:`JointValueError` saying what it is (an output of another layout is never ignored)."""
+    if (
+        isinstance(out, np.ndarray)
+        and out.shape == shape
+        and out.dtype == np.float64
+        and out.flags.c_contiguous
+        and out.flags.writeable
+        and out.flags.aligned
+    ):
+        return out
+    got = (
+        f"{out.dtype} {out.shape}{'' if out.flags.writeable else ', read-only'}"
+        f"{'' if out.flags.c_contiguous else ', not C-contiguous'}"
+        if isinstance(out, np.ndarray)
+        else type(out).__name__
+    )
+    raise JointValueError(f"{what} must be a writeable C-contiguous float64 array of shape {shape}, got {got}")
+
+
+def streaming(*outs: np.ndarray) -> int:
+    """The compiled core's ``nt`` bits: bit k set sends output k past the cache (larger than
+    :data:`STREAM` bytes and 16-byte aligned, as numpy's large arrays are)."""
+    nt = 0
+    for k, a in enumerate(outs):
+        if a is not None and a.nbytes > STREAM and a.ctypes.data % 16 == 0:
+            nt |= 1 << k
+    return nt
 
 
 @dataclass
@@ -90,25 +109,12 @@ class Chain:
             mult.append(m)
             off.append(o)
         consts.append(C)
-        ch = cls(
+        return cls(
             np.array(consts), np.array(rev, bool), np.array(idx, int), np.array(mult, float), np.array(off, float), dof
         )
-        ch._prepare_single()
-        return ch
 
-    def _prepare_single(self) -> None:
-        # For one configuration: Zk(v)·Ck = K0 + a·Ka + b·Kb with (a, b) = (cos v, sin v) or (v, 0).
+    def __post_init__(self) -> None:
         m = len(self.revolute)
-        C = self.consts[1:]
-        K0, Ka, Kb = C.copy(), np.zeros((m, 4, 4)), np.zeros((m, 4, 4))
-        r = self.revolute
-        K0[r, 0:2] = 0.0
-        Ka[r, 0], Ka[r, 1] = C[r, 0], C[r, 1]
-        Kb[r, 0], Kb[r, 1] = -C[r, 1], C[r, 0]
-        p = ~r
-        Ka[p, 2] = C[p, 3]  # Tz(v)·C adds v·(row 3 of C) to row 2
-        self._K = (K0, Ka, Kb)
-        self._Kflat = np.stack([K0.reshape(m, 16), Ka.reshape(m, 16), Kb.reshape(m, 16)], 1)  # (m, 3, 16)
         self._unique = len(set(self.index.tolist())) == len(self.index)
         self._all_revolute = bool(self.revolute.all())
         self._identity_map = (
@@ -117,6 +123,7 @@ class Chain:
             and np.all(self.mult == 1)
             and np.all(self.offset == 0)
         )
+        self.packed = pack(self)  # the compiled core's input
 
     @property
     def size(self) -> int:
@@ -138,136 +145,37 @@ class Chain:
 
     # ----------------------------------------------------------- evaluation
     def fk_single(self, q: np.ndarray) -> np.ndarray:
-        """One configuration ``(dof,)`` → ``(4, 4)``: the compiled kernel, or few numpy calls."""
-        if use_numba():
+        """One configuration ``(dof,)`` → ``(4, 4)`` (the same bits as any row of :meth:`fk`)."""
+        c = core()
+        if c is not None:
             out = np.empty((4, 4))
-            _kernels().one(kernel_array(q), self.packed, out, _kernels().NO_J1)
+            c.fk_one(kernel_array(q), self.packed, out, None)
             return out
-        return self.fk_single_numpy(q)
-
-    def fk_single_numpy(self, q: np.ndarray) -> np.ndarray:
-        """:meth:`fk_single` on the numpy path (the latency path without numba)."""
-        v = q[self.index] * self.mult + self.offset
-        coef = np.empty((len(v), 3))  # local: fk_single may run in several threads at once
-        coef[:, 0] = 1.0
-        if self._all_revolute:
-            coef[:, 1] = np.cos(v)
-            coef[:, 2] = np.sin(v)
-        else:
-            coef[:, 1] = np.where(self.revolute, np.cos(v), v)
-            coef[:, 2] = np.where(self.revolute, np.sin(v), 0.0)
-        L = np.matmul(coef[:, None, :], self._Kflat)[:, 0].reshape(-1, 4, 4)  # Σ coef·K, all joints at once
-        T = self.consts[0]
-        m = len(L)
-        if m >= 2:  # pair neighbours in one batched product: fewer small numpy calls
-            P = L[0 : m - 1 : 2] @ L[1:m:2]
-            for k in range(len(P)):
-                T = T @ P[k]
-            return T @ L[-1] if m % 2 else T
-        return T @ L[0] if m else T.copy()
-
-    def _local(self, q: np.ndarray) -> np.ndarray:
-        """``Zk(vk)·Ck`` for all joints of a small batch: ``(n, m, 4, 4)``."""
-        v = q[:, self.index] * self.mult + self.offset
-        a = np.where(self.revolute, np.cos(v), v)[..., None, None]
-        b = np.where(self.revolute, np.sin(v), 0.0)[..., None, None]
-        K0, Ka, Kb = self._K
-        return K0 + a * Ka + b * Kb
-
-    def _small(self, q: np.ndarray, want_jacobian: bool):
-        # Few configurations: whole 4×4 products beat the chunked SoA loop's call overhead.
-        L = self._local(q)
-        n, m = len(q), self.size
-        Ts = np.empty((m + 1, n, 4, 4))  # Ts[k]: the frame of joint k (its z is the axis)
-        Ts[0] = self.consts[0]
-        for k in range(m):
-            np.matmul(Ts[k], L[:, k], out=Ts[k + 1])
-        T = Ts[m]
-        if not want_jacobian:
-            return T, None
-        z = Ts[:m, :, :3, 2]  # (m, n, 3)
-        d = T[None, :, :3, 3] - Ts[:m, :, :3, 3]
-        J = np.empty((n, 6, self.dof)) if self._unique and m == self.dof else np.zeros((n, 6, self.dof))
-        lin = np.einsum("ijk,mnj,mnk->nim", _LEVI_CIVITA, z, d)  # z × (p − o), (n, 3, m)
-        ang = z.transpose(1, 2, 0)
-        if not self._all_revolute:
-            p = ~self.revolute
-            lin[:, :, p] = ang[:, :, p]
-            ang = np.where(self.revolute, ang, 0.0)
-        if self._identity_map:
-            J[:, :3], J[:, 3:] = lin, ang
-        else:
-            cols = np.concatenate([lin, ang], 1) * self.mult
-            if self._unique:
-                J[:, :, self.index] = cols
-            else:
-                for k in range(m):
-                    J[:, :, self.index[k]] += cols[:, :, k]
-        return T, J
-
-    # ------------------------------------------------------ compiled kernels
-    @property
-    def packed(self) -> np.ndarray:
-        """The chain as one float array for the compiled kernels (:mod:`kinematics._chain_kernels`)."""
-        P = self.__dict__.get("_packed")
-        if P is None:
-            P = self._packed = _kernels().pack(self)
-        return P
-
-    def fk_compiled(self, q: np.ndarray, out: np.ndarray) -> int:
-        """:meth:`fk` into ``out`` through the compiled kernel (serial below ``PARALLEL``
-        configurations); returns the first row of ``q`` that holds NaN or infinity, or −1."""
-        k = _kernels()
-        q = kernel_array(q)
-        run = k.fk_blocks_parallel if len(q) >= k.PARALLEL else k.fk_blocks
-        return run(q, self.packed, out, k.NO_J, k.streaming(out, k.NO_J))
-
-    def jacobian_compiled(self, q: np.ndarray, out: np.ndarray, pose_out: np.ndarray | None = None) -> int:
-        """:meth:`jacobian` into ``out`` through the compiled kernel; returns the first row of ``q``
-        that holds NaN or infinity, or −1."""
-        k = _kernels()
-        q = kernel_array(q)
-        n = len(q)
-        run = k.fk_blocks_parallel if n >= k.PARALLEL else k.fk_blocks
-        if pose_out is not None:
-            return run(q, self.packed, pose_out, out, k.streaming(pose_out, out))
-        T = np.empty((min(n, JCHUNK), 4, 4))  # the poses are scratch here: a chunk's worth, reused
-        nt = k.streaming(T, out)
-        for s in range(0, n, JCHUNK):
-            e = min(n, s + JCHUNK)
-            bad = run(q[s:e], self.packed, T[: e - s], out[s:e], nt)
-            if bad >= 0:
-                return s + bad
-        return -1
+        return self.fk_numpy(q[None])[0]
 
     def fk(self, q: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """Batched forward kinematics: ``q (n, dof)`` → ``(n, 4, 4)`` (NaN in, NaN out: the checks
         are the caller's, see :meth:`fk_checked`)."""
-        if use_numba():
-            if out is None:
-                out = np.empty((q.shape[0], 4, 4))
-            self.fk_compiled(q, out)
-            return out
-        return self.fk_numpy(q, out)
+        return self.fk_checked(q, out)[0]
 
     def fk_checked(self, q: np.ndarray, out: np.ndarray | None = None) -> tuple[np.ndarray, int]:
         """:meth:`fk`, and the first row of ``q`` that holds NaN or infinity (−1: none). The compiled
-        kernel finds it while it reads q; the numpy path scans q first and then skips the work.
+        core finds it while it reads q; the numpy path scans q first and then skips the work.
         When there is one, the poses are not to be used (with ``out=``, some rows are written)."""
-        if use_numba():
-            if out is None:
-                out = np.empty((q.shape[0], 4, 4))
-            return out, self.fk_compiled(q, out)
+        n = q.shape[0]
+        out = np.empty((n, 4, 4)) if out is None else check_out(out, (n, 4, 4))
+        c = core()
+        if c is not None:
+            par = threads() if n >= PARALLEL else 1
+            return out, c.fk_batch(kernel_array(q), self.packed, out, None, streaming(out), par)
         bad = first_nonfinite_row(q)
         if bad >= 0:
-            return (np.empty((q.shape[0], 4, 4)) if out is None else out), bad
+            return out, bad
         return self.fk_numpy(q, out), -1
 
     def fk_numpy(self, q: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-        """:meth:`fk` on the numpy path (the fallback, and the check of the kernels)."""
+        """:meth:`fk` on the numpy path (the fallback, and the check of the compiled core)."""
         n = q.shape[0]
-        if n <= SMALL and out is None:
-            return self._small(q, False)[0]
         if out is None:
             out = np.empty((n, 4, 4))
         for s in range(0, n, CHUNK):
@@ -308,34 +216,30 @@ class Chain:
     def jacobian(self, q: np.ndarray, out: np.ndarray | None = None, pose_out: np.ndarray | None = None):
         """Geometric Jacobian ``(n, 6, dof)`` (linear rows first) in the chain's first frame (NaN in,
         NaN out; see :meth:`jacobian_checked`)."""
-        if use_numba():
-            if out is None:
-                out = np.empty((len(q), 6, self.dof))
-            self.jacobian_compiled(q, out, pose_out)
-            return out
-        return self.jacobian_numpy(q, out, pose_out)
+        return self.jacobian_checked(q, out, pose_out)[0]
 
     def jacobian_checked(
         self, q: np.ndarray, out: np.ndarray | None = None, pose_out: np.ndarray | None = None
     ) -> tuple[np.ndarray, int]:
         """:meth:`jacobian`, and the first row of ``q`` that holds NaN or infinity (−1: none)."""
-        if use_numba():
-            if out is None:
-                out = np.empty((len(q), 6, self.dof))
-            return out, self.jacobian_compiled(q, out, pose_out)
+        n = len(q)
+        out = np.empty((n, 6, self.dof)) if out is None else check_out(out, (n, 6, self.dof))
+        if pose_out is not None:
+            check_out(pose_out, (n, 4, 4), "pose_out")
+        c = core()
+        if c is not None:
+            T = np.empty((n, 4, 4)) if pose_out is None else pose_out
+            par = threads() if n >= PARALLEL else 1
+            return out, c.fk_batch(kernel_array(q), self.packed, T, out, streaming(T, out), par)
         bad = first_nonfinite_row(q)
         if bad >= 0:
-            return (np.empty((len(q), 6, self.dof)) if out is None else out), bad
+            return out, bad
         return self.jacobian_numpy(q, out, pose_out), -1
 
     def jacobian_numpy(self, q: np.ndarray, out: np.ndarray | None = None, pose_out: np.ndarray | None = None):
-        """:meth:`jacobian` on the numpy path."""
+        """:meth:`jacobian` on the numpy path: ``z × (p − o)`` per joint (an independent check of
+        the core's ``Σ z × o`` then ``ω × p``)."""
         n = q.shape[0]
-        if n <= SMALL and out is None:
-            T, J = self._small(q, True)
-            if pose_out is not None:
-                pose_out[...] = T
-            return J
         if out is None:
             out = np.empty((n, 6, self.dof))
         m = self.size
@@ -361,55 +265,41 @@ class Chain:
         return out
 
     def _run(self, q: np.ndarray, axes: np.ndarray | None) -> np.ndarray:
-        """Evaluate one chunk; returns rows 0..2 of the result as ``(4, 3, nc)``: column, row, config.
-
-        Columns first makes each column a contiguous block, so the rotation about z
-        mixes two blocks and the product with a fixed matrix is one BLAS call
-        ``(4×4)·(4 × 3nc)``.
-        """
+        """Evaluate one chunk; returns rows 0..2 of the result as ``(4, 3, nc)``: column, row, config."""
         return self._run_joint_major(np.ascontiguousarray(q.T), axes)
 
     def _run_joint_major(self, qT: np.ndarray, axes: np.ndarray | None) -> np.ndarray:
-        """:meth:`_run` for joint-major values ``qT (dof, nc)``."""
+        """:meth:`_run` for joint-major values ``qT (dof, nc)``: elementwise operations only, so a
+        configuration's bits do not depend on the chunk it is in."""
         nc = qT.shape[1]
         v = qT if self._identity_map else qT[self.index] * self.mult[:, None] + self.offset[:, None]
-        rev = self.revolute
-        empty = np.empty((0, nc))
-        cos, sin = half_angle_cos_sin(v if self._all_revolute else v[rev]) if rev.any() else (empty, empty)
         acc = np.empty((4, 3, nc))
-        C0 = self.consts[0][:3, :].T  # its columns, (4, 3)
-        acc[...] = C0[:, :, None]
-        buf = np.empty_like(acc)
-        t1 = np.empty((3, nc))
-        t2 = np.empty((3, nc))
-        r = 0
+        acc[...] = self.consts[0][:3, :].T[:, :, None]
+        new = np.empty((3, 3, nc))
+        t = np.empty((3, nc))
         for k in range(self.size):
             if axes is not None:
                 axes[k, 0] = acc[2]
                 axes[k, 1] = acc[3]
-            x, y = acc[0], acc[1]
-            if k == 0 and rev[0]:
-                # The first rotation acts on constant columns: outer products, no read of acc.
-                c, s = cos[0], sin[0]
-                r = 1
-                np.multiply.outer(C0[0], c, out=x)
-                x += np.multiply.outer(C0[1], s, out=t1)
-                np.multiply.outer(C0[1], c, out=y)
-                y -= np.multiply.outer(C0[0], s, out=t2)
-            elif rev[k]:
-                c, s = cos[r], sin[r]
-                r += 1
-                np.multiply(x, c, out=t1)
-                np.multiply(y, s, out=t2)
-                t1 += t2
-                np.multiply(y, c, out=y)
-                np.multiply(x, s, out=t2)
-                y -= t2
-                x[...] = t1
+            if self.revolute[k]:
+                c, s = np.cos(v[k]), np.sin(v[k])
+                x, y = acc[0].copy(), acc[1]
+                acc[0] *= c
+                acc[0] += np.multiply(y, s, out=t)
+                y *= c
+                y -= np.multiply(x, s, out=t)
             else:
                 acc[3] += acc[2] * v[k]
-            np.matmul(self.consts[k + 1].T, acc.reshape(4, 3 * nc), out=buf.reshape(4, 3 * nc))
-            acc, buf = buf, acc
+            C = self.consts[k + 1]
+            for j in range(3):  # new column j: x·R0j + y·R1j + z·R2j
+                np.multiply(acc[0], C[0, j], out=new[j])
+                new[j] += np.multiply(acc[1], C[1, j], out=t)
+                new[j] += np.multiply(acc[2], C[2, j], out=t)
+            tr = np.multiply(acc[0], C[0, 3])
+            tr += np.multiply(acc[1], C[1, 3], out=t)
+            tr += np.multiply(acc[2], C[2, 3], out=t)
+            acc[3] += tr
+            acc[:3] = new
         return acc
 
 
@@ -446,4 +336,4 @@ def chain_items(tree, source: str, target: str, index_of) -> list:
     return items
 
 
-__all__ = ["Chain", "chain_items", "CHUNK", "Prismatic", "Revolute"]
+__all__ = ["Chain", "chain_items", "check_out", "streaming", "CHUNK", "PARALLEL", "Prismatic", "Revolute"]

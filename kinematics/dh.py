@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from frames import FrameTree, rot_x, rot_z, translation
-from frames._checks import as_float_array
+from frames.checks import as_float_array
 from frames.transforms import rigid_inverse
 
 from .description import RobotDescription

@@ -15,8 +15,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from frames._backend import kernel_array, use_numba
-from frames._checks import as_array
+from frames.backend import core, kernel_array, threads
+from frames.checks import as_array
 from frames.rotations import _matrix_to_quat, _quat_to_rotvec
 
 __all__ = ["IKResult", "solve", "newton_refine"]
@@ -197,21 +197,16 @@ def _lm_runs(
 
 
 def _lm_runs_compiled(ch, targets, q, lo, hi, tol2, max_iter, lam0, factor, respect) -> _Runs:
-    """:func:`_lm_runs` through the compiled kernel (:mod:`kinematics._ik_kernels`)."""
-    from . import _ik_kernels as k
-
+    """:func:`_lm_runs` through the compiled core (``core/lm.cpp``), the runs side by side on every core."""
+    c = core()
     q = np.array(q, dtype=np.float64, order="C")
     targets = kernel_array(targets)
     lo, hi = kernel_array(np.asarray(lo, dtype=float)), kernel_array(np.asarray(hi, dtype=float))
     m = len(q)
-    if m == 1:  # one run: no parallel launch
-        c, ok, st = k.lm_run_one(
-            ch.packed, ch.dof, targets[0], q[0], lo, hi, tol2[0], tol2[1], max_iter, lam0, factor, respect
-        )
-        return _Runs(q, np.array([c]), np.array([ok]), np.array([st]))
     cost, conv, steps = np.empty(m), np.empty(m, np.bool_), np.empty(m, np.int64)
-    k.lm_runs(
-        ch.packed, ch.dof, targets, q, lo, hi, tol2[0], tol2[1], max_iter, lam0, factor, respect, cost, conv, steps
+    c.lm_runs(  # type: ignore[union-attr]
+        ch.packed, targets, q, lo, hi, tol2[0], tol2[1], max_iter, lam0, factor, respect, cost, conv, steps,
+        threads() if m > 1 else 1,
     )
     return _Runs(q, cost, conv, steps)
 
@@ -219,16 +214,14 @@ def _lm_runs_compiled(ch, targets, q, lo, hi, tol2, max_iter, lam0, factor, resp
 def _solve_one_compiled(
     robot, chain, target, q0, shape, tol2, max_iter, lam0, factor, respect
 ) -> tuple[_Runs, float, float]:
-    """One target: start, run and errors in one compiled call (:func:`kinematics._ik_kernels.lm_solve_one`):
-    the run, and the position and rotation errors of its answer."""
-    from . import _ik_kernels as k
-
+    """One target: start, run and errors in one call of the compiled core (``lm_solve_one``): the
+    run, and the position and rotation errors of its answer."""
     dof = robot.dof
     start = _NO_START if q0 is None else np.broadcast_to(robot.check_q(q0), shape + (dof,)).reshape(dof)
     q = np.empty(dof)
     lim = np.ascontiguousarray(robot.limits, dtype=float)
-    c, ok, st, pe, re = k.lm_solve_one(
-        chain.packed, dof, target, start, lim, q, tol2[0], tol2[1], max_iter, lam0, factor, respect
+    c, ok, st, pe, re = core().lm_solve_one(  # type: ignore[union-attr]
+        chain.packed, target, kernel_array(start), lim, q, tol2[0], tol2[1], max_iter, lam0, factor, respect
     )
     return _Runs(q[None], np.array([c]), np.array([ok]), np.array([st])), pe, re
 
@@ -296,7 +289,7 @@ def solve(
     chain = robot.chain(frame)
     tol2 = np.array([tol_position**2, tol_rotation**2])
     first_run = None
-    if n == 1 and use_numba():  # the latency path: start, one run and its check in one compiled call
+    if n == 1 and core() is not None:  # the latency path: start, one run and its check in one compiled call
         first_run, pe1, re1 = _solve_one_compiled(
             robot, chain, targets[0], q0, shape, tol2, max_iter, lam0, factor, respect_limits
         )
@@ -331,7 +324,7 @@ def solve(
         if attempt and rng is None:
             rng = np.random.default_rng(seed)  # made only when needed: it costs tens of microseconds
         q = start[todo].copy() if attempt == 0 else _sample(robot, len(group), rng)
-        if use_numba():
+        if core() is not None:
             runs = _lm_runs_compiled(chain, targets[group], q, lo, hi, tol2, max_iter, lam0, factor, respect_limits)
         else:
             runs = _lm_runs(

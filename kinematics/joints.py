@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from frames._checks import as_array, as_float_array
+from frames.checks import as_array, as_float_array
 from frames.errors import InvalidTransformError
 from frames.transforms import skew
 from frames.tree_io import register_joint_type

@@ -13,21 +13,17 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from frames import FrameTree
-from frames._backend import kernel_array, use_numba
-from frames._checks import as_float_array, first_nonfinite_row
+from frames.backend import core, kernel_array, threads
+from frames.checks import as_float_array, first_nonfinite_row
 from frames.errors import UnknownFrameError
 
-from .chain import Chain, _kernels, chain_items
+from .chain import Chain, chain_items, check_out
 from .description import RobotDescription
 from .errors import JointValueError, KinematicsError
 
 __all__ = ["Robot"]
 
 _F64 = np.dtype(np.float64)
-_FK_ONE: list = []  # the compiled single-configuration FK, once loaded
-_FRAMES_PASS: list = []  # the compiled one-pass fk_all, once loaded
-FRAMES_PASS = 128  # up to this many configurations, fk_all takes one pass through all frames each (UR5:
-# 0.63 µs a configuration, where a chain per frame costs 62 µs plus 0.2 µs a configuration)
 
 
 def _check_mimics(joints: Mapping, robot: str) -> None:
@@ -164,7 +160,7 @@ class Robot:
                     raise UnknownFrameError(f, self.tree.names)
             ch = Chain.from_edges(chain_items(self.tree, key[0], key[1], self._index_of), self.dof)
             self._chains[key] = ch
-            if key == (self.base, self.tool) and use_numba():
+            if key == (self.base, self.tool):
                 self._packed_tool = ch.packed
         return ch
 
@@ -209,34 +205,20 @@ class Robot:
 
     # -------------------------------------------------------------- kinematics
     def _latency_packed(self, frame: str | None, base: str | None) -> np.ndarray | None:
-        """The packed chain for the single-configuration kernel (loaded into ``_FK_ONE`` here), or
-        None without numba: the latency paths of :meth:`fk` and :meth:`jacobian`."""
+        """The packed chain for the compiled core's single-configuration call, or None on the numpy
+        path: the latency paths of :meth:`fk` and :meth:`jacobian`."""
+        if core() is None:
+            return None
         if frame is None and base is None and self._tree_version == self.tree.version:
-            P = self._packed_tool
-        else:
-            P = self.chain(frame, base).packed if use_numba() else None
-        if P is not None and not _FK_ONE:
-            _FK_ONE.extend((_kernels().one_entry(), _kernels().NO_J1))
-        return P
+            return self._packed_tool
+        return self.chain(frame, base).packed
 
-    def _check_out(self, out, shape: tuple) -> None:
-        """``out=`` must be a writeable C-contiguous float64 ndarray of ``shape``."""
-        if (
-            not isinstance(out, np.ndarray)
-            or out.shape != shape
-            or out.dtype != np.float64
-            or not out.flags.c_contiguous
-            or not out.flags.writeable
-        ):
-            got = (
-                f"{out.dtype} {out.shape}{'' if out.flags.writeable else ', read-only'}"
-                f"{'' if out.flags.c_contiguous else ', not C-contiguous'}"
-                if isinstance(out, np.ndarray)
-                else type(out).__name__
-            )
-            raise JointValueError(
-                f"robot {self.name!r}: out must be a writeable C-contiguous float64 array of shape {shape}, got {got}"
-            )
+    def _check_out(self, out, shape: tuple) -> np.ndarray:
+        """``out=`` must be a writeable C-contiguous float64 ndarray of ``shape`` (never ignored)."""
+        try:
+            return check_out(out, shape)
+        except JointValueError as e:
+            raise JointValueError(f"robot {self.name!r}: {e}") from None
 
     def fk(self, q, frame: str | None = None, base: str | None = None, out: np.ndarray | None = None) -> np.ndarray:
         """Pose of ``frame`` (default: the tool) in ``base`` (default: the robot's base).
@@ -252,7 +234,7 @@ class Robot:
             P = self._latency_packed(frame, base)
             if P is not None:
                 T = np.empty((4, 4))
-                if _FK_ONE[0](q, P, T, _FK_ONE[1]):
+                if core().fk_one(q, P, T, None):  # type: ignore[union-attr]
                     return T
         ch = self.chain(frame, base)
         q = self.check_q(q, finite=False)
@@ -272,65 +254,39 @@ class Robot:
     def fk_all(self, q, frames: Sequence[str] | None = None) -> dict[str, np.ndarray]:
         """Poses in the base of every frame (or of ``frames``): name → ``(..., 4, 4)``.
 
-        Compiled, up to :data:`FRAMES_PASS` configurations take one pass each through every
-        frame, each frame its predecessor's pose times one edge (:mod:`kinematics._frames_kernels`;
-        the poses are then views of one array); larger batches, and the numpy path, evaluate a
-        chain per frame.
+        Each frame's pose is the one :meth:`fk` gives for it (the same chain, the same bits),
+        all frames in one call of the compiled core (the poses are then views of one array).
         """
         if not (type(q) is np.ndarray and q.dtype is _F64 and q.shape == self._q_shape and q.flags.carray):
             q = self.check_q(q, finite=False)  # (one configuration as it should be needs no check)
         lead = q.shape[:-1]
         flat = q.reshape(math.prod(lead), self.dof)  # not -1: a 0-dof robot has size 0
-        if use_numba() and len(flat) <= FRAMES_PASS:
-            names, P, I = self._frames_plan(frames)
-            poses = np.empty((I.shape[1], len(flat), 4, 4))
-            if not _FRAMES_PASS:
-                from ._frames_kernels import frames_serial
-
-                _FRAMES_PASS.extend((frames_serial, _kernels().NO_J1))
-            if _FRAMES_PASS[0](kernel_array(flat), P, I, poses, np.empty((4, 4)), _FRAMES_PASS[1]):
-                return dict(zip(names, poses.reshape((I.shape[1],) + lead + (4, 4))))
-        self._raise_nonfinite(q, first_nonfinite_row(q))  # the kernel computed nothing for NaN
+        c = core()
+        if c is not None:
+            names, P, offsets = self._frames_plan(frames)
+            poses = np.empty((len(names), len(flat), 4, 4))
+            par = threads() if len(flat) >= 10_000 else 1
+            bad = c.fk_chains(kernel_array(flat), P, offsets, poses, par) if len(names) else -1
+            self._raise_nonfinite(q, bad)
+            return dict(zip(names, poses.reshape((len(names),) + lead + (4, 4))))
+        self._raise_nonfinite(q, first_nonfinite_row(q))
         names = self.tree.names if frames is None else list(frames)
         return {f: self.chain(f).fk(flat).reshape(lead + (4, 4)) for f in names}
 
     def _frames_plan(self, frames: Sequence[str] | None) -> tuple:
-        """For :func:`~kinematics._frames_kernels.frames_serial`: the names asked for (every frame
-        when ``frames`` is None, once each); the one-edge chains, packed one after another, from
-        each frame's predecessor to it, for the base and the frames on the paths from it to the
-        names, each after its predecessor; and the kernel's table of their offsets, predecessors
-        and output places (the names first, in their order). Cached until the tree is edited."""
+        """For the compiled :meth:`fk_all`: the names asked for (every frame when ``frames`` is None,
+        once each), their chains from the base packed one after another, and where each starts.
+        Cached until the tree is edited."""
         if self._tree_version != self.tree.version:
             self.chain()  # drops the chains and plans of the old tree
         key = None if frames is None else tuple(frames)
         plan = self._plans.get(key)
         if plan is None:
             names = list(dict.fromkeys(self.tree.names if frames is None else frames))
-            for f in names:
-                if f not in self.tree:
-                    raise UnknownFrameError(f, self.tree.names)
-            order, before = [self.base], {}
-            for f in names:
-                path = self.tree.path(self.base, f)
-                for a, b in zip(path, path[1:]):
-                    if b not in before and b != self.base:
-                        before[b] = a
-                        order.append(b)
-            at = {n: k for k, n in enumerate(order)}
-            asked = set(names)
-            out_place = {n: k for k, n in enumerate(names + [f for f in order if f not in asked])}
-            packs = [np.empty(0)] + [self.chain(b, base=before[b]).packed for b in order[1:]]
-            ends = np.cumsum([len(p) for p in packs])
-            I = np.array(
-                [
-                    ends - [len(p) for p in packs],
-                    ends,
-                    [0] + [at[before[b]] for b in order[1:]],
-                    [out_place[f] for f in order],
-                ],
-                dtype=np.int64,
-            )
-            plan = self._plans[key] = (names, np.concatenate(packs), I)
+            packs = [self.chain(f).packed for f in names]  # raises UnknownFrameError for a bad name
+            offsets = np.concatenate([[0], np.cumsum([len(p) for p in packs])]).astype(np.int64)
+            P = np.concatenate(packs) if packs else np.zeros(0)
+            plan = self._plans[key] = (names, P, offsets)
         return plan
 
     def jacobian(
@@ -342,7 +298,7 @@ class Robot:
             P = self._latency_packed(frame, base)  # the latency path, as in fk
             if P is not None:
                 J, T = np.empty((6, self._q_shape[0])), np.empty((4, 4))
-                if _FK_ONE[0](q, P, T, J):
+                if core().fk_one(q, P, T, J):  # type: ignore[union-attr]
                     return J
         q = self.check_q(q, finite=False)
         lead = q.shape[:-1]

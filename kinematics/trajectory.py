@@ -17,7 +17,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from frames._checks import as_array, as_finite_array
+from frames.checks import as_array, as_finite_array
 from frames.rotations import matrix_to_quat, quat_to_matrix
 
 from .errors import KinematicsError

@@ -23,7 +23,7 @@ import re
 import numpy as np
 
 from frames import FrameTree, rot_z
-from frames._checks import as_array, read_text
+from frames.checks import as_array, read_text
 from frames.rotations import pose_to_matrix, rpy_to_matrix
 from frames.transforms import rigid_inverse
 

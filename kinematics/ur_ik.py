@@ -18,8 +18,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from frames._backend import kernel_array, use_numba
-from frames._checks import as_array
+from frames.backend import core, kernel_array, threads
+from frames.checks import as_array
 
 from .errors import KinematicsError
 from .ik import newton_refine
@@ -157,17 +157,6 @@ def _residual_nominal(rows: np.ndarray, QT: np.ndarray, T: np.ndarray) -> tuple[
 
 
 _ZERO1 = np.zeros(1)
-_KERNELS: list = []
-
-
-def _kernels():
-    if not _KERNELS:
-        from . import _ur_ik_kernels
-
-        _KERNELS.append(_ur_ik_kernels)
-    return _KERNELS[0]
-
-
 def ik_all(robot: URRobot, T, q_ref=None, tol: float = 1e-10) -> URIKResult:
     """All closed-form solutions for the pose ``T`` of the robot's tool in ``base``.
 
@@ -203,12 +192,11 @@ def ik_all(robot: URRobot, T, q_ref=None, tol: float = 1e-10) -> URIKResult:
         and q_ref is None
         and robot.tool == "tool0"
         and robot.is_nominal
-        and use_numba()
+        and core() is not None
         and math.isfinite(T.sum())
     ):
-        k = _kernels()  # the latency path of one pose
-        q1, v1 = np.empty((1, 8, 6)), np.empty((1, 8), bool)
-        k.ik_serial(robot.nominal_dh, T.reshape(1, 4, 4), _ZERO1, tol, q1, v1)
+        q1, v1 = np.empty((1, 8, 6)), np.empty((1, 8), bool)  # the latency path of one pose
+        core().ur_ik(robot.nominal_dh, T.reshape(1, 4, 4), _ZERO1, tol, q1, v1, 1)  # type: ignore[union-attr]
         if v1.any():  # the kernel has set the invalid branches to 0
             return URIKResult(q1[0], v1[0])
     T = as_array(T, (4, 4), "target pose")
@@ -222,12 +210,12 @@ def ik_all(robot: URRobot, T, q_ref=None, tol: float = 1e-10) -> URIKResult:
         else _wrap(np.broadcast_to(np.asarray(q_ref, float)[..., 5], shape).reshape(-1))
     )
     nominal = robot.is_nominal
-    if nominal and use_numba():
-        k = _kernels()
+    c = core()
+    if nominal and c is not None:
         q = np.empty((len(Tf), 8, 6))
         valid = np.empty((len(Tf), 8), bool)
-        Tc = kernel_array(Tf)
-        (k.ik_batch if len(Tf) >= 256 else k.ik_serial)(robot.nominal_dh, Tc, kernel_array(q6), tol, q, valid)
+        par = threads() if len(Tf) >= 256 else 1
+        c.ur_ik(kernel_array(robot.nominal_dh), kernel_array(Tf), kernel_array(q6), tol, q, valid, par)
         none = _unsolved(valid)
         if len(none):  # the kernel zeroed the invalid branches of every other pose
             _rescue(robot, Tf[none], q, q[none].copy(), valid, none, tol)

@@ -28,7 +28,7 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 
 from frames import FrameTree
-from frames._checks import read_bytes
+from frames.checks import read_bytes
 from frames.rotations import matrix_to_rpy, rpy_to_matrix
 
 from .description import RobotDescription

@@ -1,4 +1,8 @@
-"""Input checks used once at the public boundary (never inside hot loops)."""
+"""Input checks used once at the public boundary (never inside hot loops).
+
+An internal module shared by the packages: kinematics and drivers call these checks so that every
+layer words its errors the same way (documented here; not part of the user-facing API).
+"""
 
 from __future__ import annotations
 

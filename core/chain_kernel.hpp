@@ -1,0 +1,179 @@
+// The chain kernel: poses (and geometric Jacobians) of a packed chain C0 Z1(v1) C1 ... Zm(vm) Cm
+// (see kinematics/chain.py, Chain.packed) for a block of configurations held in column form.
+//
+// Row r of a column of the running pose is one row of the scratch with a value per configuration
+// of the block, so every update is a loop over configurations (SIMD lanes). Columns 0-2 live in
+// slots (cols[j]) with signs (g[j]): the pose's column j is g[j] times its slot. A constant whose
+// rotation is a signed permutation (DH alphas of 0 or +-90 degrees, URDF rpy of quarter turns)
+// renames slots and flips signs, exactly, with no arithmetic. Multiplying by +-1 commutes with
+// rounding, so the same formula with one configuration (W = 1) gives the same bits as any lane of
+// a block: the single-configuration path and the batch path are this one code.
+#pragma once
+#include <algorithm>
+#include <cstdint>
+
+#include "fmath.hpp"
+
+namespace fk {
+
+constexpr int64_t PACK_HEAD = 14;  // m, dof, C0's top 3x4 (row-major)
+constexpr int64_t PACK_REC = 23;   // per joint: see Chain.packed
+constexpr int64_t BLOCK = 128;     // configurations per block: its rows stay in L1
+constexpr int64_t ROW = BLOCK + 8;  // rows four apart are not 4 KiB apart (4K aliasing)
+constexpr int64_t SLOTS = 7;        // six slots for columns 0-2 (double-buffered), slot 6 is column 3
+constexpr int64_t R_COS = 3 * SLOTS, R_SIN = R_COS + 1, R_V = R_COS + 2, R_J = R_COS + 3;
+
+inline int64_t chain_work_rows(int64_t dof, bool jacobian) { return R_J + (jacobian ? 6 * dof : 0); }
+
+// The first configuration of q (nb rows of dof values) holding NaN or infinity, or -1.
+template <int W>
+inline int64_t first_nonfinite(const double* q, int64_t nb_dyn, int64_t dof) {
+  const int64_t nb = W > 0 ? W : nb_dyn;
+  uint64_t worst = 0;
+  for (int64_t i = 0; i < nb * dof; ++i) worst = std::max(worst, bits_of(q[i]) & ABS_MASK);
+  if (worst < INF_BITS) return -1;
+  for (int64_t i = 0; i < nb * dof; ++i)
+    if ((bits_of(q[i]) & ABS_MASK) >= INF_BITS) return i / dof;
+  return -1;
+}
+
+// Poses out (nb, 4, 4) and, when WANT_J, Jacobians J (nb, 6, dof) of the configurations q
+// (nb, dof), with scratch S of chain_work_rows(dof, WANT_J) rows of stride RS (1 when W = 1).
+// q is assumed finite (first_nonfinite is the caller's). Store writes the outputs.
+template <int W, bool WANT_J, class Store>
+inline void chain_block(const double* q, int64_t nb_dyn, int64_t dof, const double* P, double* S, Store store) {
+  constexpr int64_t RS = W == 1 ? 1 : ROW;
+  const int64_t nb = W > 0 ? W : nb_dyn;
+  auto row = [&](int64_t r) { return S + r * RS; };
+  auto slot = [&](int64_t s, int64_t r) { return S + (3 * s + r) * RS; };
+  int cols[3] = {0, 1, 2};
+  double g[3] = {1.0, 1.0, 1.0};
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) {
+      double* d = slot(c < 3 ? c : 6, r);
+      const double v = P[2 + 4 * r + c];
+      for (int64_t b = 0; b < nb; ++b) d[b] = v;
+    }
+  if (WANT_J)
+    for (int64_t r = 0; r < 6 * dof; ++r) {
+      double* d = row(R_J + r);
+      for (int64_t b = 0; b < nb; ++b) d[b] = 0.0;
+    }
+  const int64_t m = static_cast<int64_t>(P[0]);
+  double* cs = row(R_COS);
+  double* sn = row(R_SIN);
+  double* v = row(R_V);
+  for (int64_t k = 0; k < m; ++k) {
+    const double* rec = P + PACK_HEAD + PACK_REC * k;
+    const bool revolute = rec[0] > 0.5;
+    const int64_t idx = static_cast<int64_t>(rec[1]);
+    const double mult = rec[2], off = rec[3];
+    for (int64_t b = 0; b < nb; ++b) v[b] = q[b * dof + idx] * mult + off;
+    if (WANT_J) {  // this joint's columns, from its axis z (column 2) and origin o (column 3)
+      const double mg = mult * g[2];
+      const double* z[3] = {slot(cols[2], 0), slot(cols[2], 1), slot(cols[2], 2)};
+      const double* o[3] = {slot(6, 0), slot(6, 1), slot(6, 2)};
+      for (int a = 0; a < 3; ++a) {
+        double* lin = row(R_J + a * dof + idx);
+        const double* za = z[a];
+        if (revolute) {
+          const int u = (a + 1) % 3, x = (a + 2) % 3;
+          const double *zu = z[u], *zx = z[x], *ou = o[u], *ox = o[x];
+          double* ang = row(R_J + (3 + a) * dof + idx);
+          for (int64_t b = 0; b < nb; ++b) {
+            ang[b] = ang[b] + mg * za[b];
+            lin[b] = lin[b] - mg * (zu[b] * ox[b] - zx[b] * ou[b]);
+          }
+        } else {
+          for (int64_t b = 0; b < nb; ++b) lin[b] = lin[b] + mg * za[b];
+        }
+      }
+    }
+    if (revolute) {
+      uint64_t vmax = 0;  // the largest |v| as bits (an integer maximum vectorizes)
+      for (int64_t b = 0; b < nb; ++b) {
+        sincos_poly(v[b], cs[b], sn[b]);
+        vmax = std::max(vmax, bits_of(v[b]) & ABS_MASK);
+      }
+      const double h = g[0] * g[1];
+      if (vmax >= bits_of(SINCOS_BIG))
+        for (int64_t b = 0; b < nb; ++b) sincos_any(v[b], cs[b], sn[b]);
+      for (int64_t b = 0; b < nb; ++b) sn[b] = sn[b] * h;
+      for (int r = 0; r < 3; ++r) {  // T <- T Rz(v) on the two slots of columns 0 and 1
+        double* X = slot(cols[0], r);
+        double* Y = slot(cols[1], r);
+        for (int64_t b = 0; b < nb; ++b) {
+          const double x = X[b], y = Y[b];
+          X[b] = x * cs[b] + y * sn[b];
+          Y[b] = y * cs[b] - x * sn[b];
+        }
+      }
+    } else {
+      for (int64_t b = 0; b < nb; ++b) v[b] = v[b] * g[2];
+      for (int r = 0; r < 3; ++r) {  // T <- T Tz(v)
+        const double* Z = slot(cols[2], r);
+        double* O = slot(6, r);
+        for (int64_t b = 0; b < nb; ++b) O[b] = O[b] + Z[b] * v[b];
+      }
+    }
+    // T <- T C: the translation from the old columns, then the rotation
+    const double t0 = rec[11] * g[0], t1 = rec[12] * g[1], t2 = rec[13] * g[2];
+    for (int r = 0; r < 3; ++r) {
+      const double* X = slot(cols[0], r);
+      const double* Y = slot(cols[1], r);
+      const double* Z = slot(cols[2], r);
+      double* O = slot(6, r);
+      for (int64_t b = 0; b < nb; ++b) O[b] = O[b] + ((X[b] * t0 + Y[b] * t1) + Z[b] * t2);
+    }
+    if (rec[4] > 0.5) {  // a signed permutation: column j of R is sigma_j e_{p_j}
+      int nc[3];
+      double ng[3];
+      for (int j = 0; j < 3; ++j) {
+        const int p = static_cast<int>(rec[5 + j]);
+        nc[j] = cols[p];
+        ng[j] = rec[8 + j] * g[p];
+      }
+      for (int j = 0; j < 3; ++j) cols[j] = nc[j], g[j] = ng[j];
+    } else {  // any rotation: three new columns in the three free slots
+      int freed[3], nf = 0;
+      for (int s = 0; s < 6 && nf < 3; ++s)
+        if (s != cols[0] && s != cols[1] && s != cols[2]) freed[nf++] = s;
+      const double* R = rec + 14;
+      for (int j = 0; j < 3; ++j) {
+        const double r0 = R[j] * g[0], r1 = R[3 + j] * g[1], r2 = R[6 + j] * g[2];
+        for (int r = 0; r < 3; ++r) {
+          const double* X = slot(cols[0], r);
+          const double* Y = slot(cols[1], r);
+          const double* Z = slot(cols[2], r);
+          double* N = slot(freed[j], r);
+          for (int64_t b = 0; b < nb; ++b) N[b] = (X[b] * r0 + Y[b] * r1) + Z[b] * r2;
+        }
+      }
+      for (int j = 0; j < 3; ++j) cols[j] = freed[j], g[j] = 1.0;
+    }
+  }
+  for (int j = 0; j < 3; ++j) {  // the signs into the slots: the pose's columns as they are
+    if (g[j] == 1.0) continue;
+    for (int r = 0; r < 3; ++r) {
+      double* X = slot(cols[j], r);
+      for (int64_t b = 0; b < nb; ++b) X[b] = X[b] * g[j];
+    }
+  }
+  if (WANT_J)  // every linear column gains w x p (p the end's origin)
+    for (int64_t d = 0; d < dof; ++d)
+      for (int a = 0; a < 3; ++a) {
+        const int u = (a + 1) % 3, x = (a + 2) % 3;
+        double* lin = row(R_J + a * dof + d);
+        const double* wu = row(R_J + (3 + u) * dof + d);
+        const double* wx = row(R_J + (3 + x) * dof + d);
+        const double* pu = slot(6, u);
+        const double* px = slot(6, x);
+        for (int64_t b = 0; b < nb; ++b) lin[b] = lin[b] + (wu[b] * px[b] - wx[b] * pu[b]);
+      }
+  const double* T[12];
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) T[4 * r + c] = slot(c < 3 ? cols[c] : 6, r);
+  store(nb, T, row(R_J), RS);
+}
+
+}  // namespace fk

@@ -1,0 +1,110 @@
+// The kernels' own sine, cosine, arctangent and angle wrap: branch-free, so that a loop over them
+// vectorizes, and compiled without fused multiply-add, so that a SIMD lane and a scalar call give
+// the same bits. Sine and cosine: Cody-Waite reduction by pi/2 in three parts and musl's (fdlibm's)
+// polynomial kernels on [-pi/4, pi/4]; the quadrant picks the result by bit masks. Arctangent:
+// fdlibm's intervals, each interval's reduction chosen by comparisons turned into 0.0 or 1.0.
+#pragma once
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+
+namespace fk {
+
+constexpr double SINCOS_BIG = 1e5;  // beyond this the reduction loses digits: the C library serves
+constexpr uint64_t ABS_MASK = 0x7fffffffffffffffULL;
+constexpr uint64_t INF_BITS = 0x7ff0000000000000ULL;
+
+inline uint64_t bits_of(double x) {
+  uint64_t u;
+  std::memcpy(&u, &x, 8);
+  return u;
+}
+inline double double_of(uint64_t u) {
+  double x;
+  std::memcpy(&x, &u, 8);
+  return x;
+}
+
+// (cos x, sin x) for |x| < SINCOS_BIG.
+inline void sincos_poly(double x, double& c, double& s) {
+  const double round = 6755399441055744.0;  // 1.5 * 2^52: adding it rounds to an integer
+  const double kr = x * 0.63661977236758134308 + round;
+  const double j = kr - round;
+  const uint64_t n = bits_of(kr);  // the integer j in the low bits of the mantissa
+  const double r = ((x - j * 1.57079632673412561417e+00) - j * 6.07710050630396597660e-11) -
+                   j * 2.02226624879595063154e-21;
+  const double z = r * r;
+  const double w = z * z;
+  // musl's __sin(r, 0) and __cos(r, 0)
+  const double rs = 8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04 + z * 2.75573137070700676789e-06) +
+                    z * w * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10);
+  const double sn = r + (z * r) * (-1.66666666666666324348e-01 + z * rs);
+  const double rc = z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03 + z * 2.48015872894767294178e-05)) +
+                    w * w * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11));
+  const double hz = 0.5 * z;
+  const double one_hz = 1.0 - hz;
+  const double cs = one_hz + (((1.0 - one_hz) - hz) + z * rc);
+  const uint64_t odd = 0 - (n & 1);  // all ones in odd quadrants: sine and cosine swap
+  const uint64_t sb = bits_of(sn), cb = bits_of(cs);
+  const uint64_t s_bits = ((cb & odd) | (sb & ~odd)) ^ ((n & 2) << 62);        // sine < 0 in quadrants 2, 3
+  const uint64_t c_bits = ((sb & odd) | (cb & ~odd)) ^ (((n + 1) & 2) << 62);  // cosine < 0 in 1, 2
+  s = double_of(s_bits);
+  c = double_of(c_bits);
+}
+
+// (cos x, sin x) for any finite x: the polynomial, or the C library for |x| >= SINCOS_BIG.
+inline void sincos_any(double x, double& c, double& s) {
+  if (std::fabs(x) < SINCOS_BIG) {
+    sincos_poly(x, c, s);
+  } else {
+    c = std::cos(x);
+    s = std::sin(x);
+  }
+}
+
+// atan(a) for finite a >= 0 (fdlibm's reduction intervals and polynomial).
+inline double atan_nonnegative(double a) {
+  const double f1 = a >= 0.4375 ? 1.0 : 0.0, f2 = a >= 0.6875 ? 1.0 : 0.0;
+  const double f3 = a >= 1.1875 ? 1.0 : 0.0, f4 = a >= 2.4375 ? 1.0 : 0.0;
+  const double d01 = f1 - f2, d12 = f2 - f3, d23 = f3 - f4;
+  // t = (p*a + q) / (r*a + p): a, (2a - 1)/(2 + a), (a - 1)/(a + 1), (a - 1.5)/(1 + 1.5a), -1/a
+  const double p = ((1.0 + f1) - f2) - f4;
+  const double q = 0.5 * (f4 - f3) - f1;
+  const double r = f1 + 0.5 * d23;
+  const double hi = 1.57079632679489655800e+00 * f4 +
+                    (9.82793723247329054082e-01 * d23 + (7.85398163397448278999e-01 * d12 + 4.63647609000806093515e-01 * d01));
+  const double lo = 6.12323399573676603587e-17 * f4 +
+                    (1.39033110312309984516e-17 * d23 + (3.06161699786838301793e-17 * d12 + 2.26987774529616870924e-17 * d01));
+  const double t = (p * a + q) / (r * a + p);
+  const double z = t * t, w = z * z;
+  const double s1 = z * (3.33333333333329318027e-01 +
+                         w * (1.42857142725034663711e-01 +
+                              w * (9.09088713343650656196e-02 +
+                                   w * (6.66107313738753120669e-02 +
+                                        w * (4.97687799461593236017e-02 + w * 1.62858201153657823623e-02)))));
+  const double s2 = w * (-1.99999999998764832476e-01 +
+                         w * (-1.11111104054623557880e-01 +
+                              w * (-7.69187620504482999495e-02 +
+                                   w * (-5.83357013379057348645e-02 + w * -3.65315727442169155270e-02))));
+  return hi - ((t * (s1 + s2) - lo) - t);
+}
+
+// atan2(y, x) for finite y and x (atan2(+-0, 0) is +-0), without branches.
+inline double atan2_nb(double y, double x) {
+  const double ay = std::fabs(y);
+  const double zero_y = ay == 0.0 ? 1.0 : 0.0;
+  double a = ay / (std::fabs(x) + zero_y);
+  a = a < 1e300 ? a : 1e300;  // x = 0: inf, capped
+  double z = atan_nonnegative(a);
+  const double fx = x < 0.0 ? 1.0 : 0.0;
+  z = fx * (3.14159265358979311600e+00 - (z - 1.2246467991473531772e-16)) + (1.0 - fx) * z;
+  return std::copysign(z, y);
+}
+
+// a into (-pi, pi]: a + 2 pi floor(1/2 - a / (2 pi)).
+inline double wrap_angle(double a) {
+  const double two_pi = 6.283185307179586;
+  return a + two_pi * std::floor(0.5 - a / two_pi);
+}
+
+}  // namespace fk

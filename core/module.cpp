@@ -1,0 +1,256 @@
+// frames._core: the compiled core's Python bindings (nanobind). The Python side checks every
+// argument once at the public boundary (frames/backend.py and its callers) and passes arrays in
+// the one layout these functions take (float64, C-contiguous); nanobind refuses any other with a
+// TypeError rather than converting an output into a copy that would be dropped.
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+#include <nanobind/stl/optional.h>
+#include <nanobind/stl/string.h>
+#include <nanobind/stl/tuple.h>
+
+#include <algorithm>
+#include <cmath>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "kernels.hpp"
+#include "lm.hpp"
+#include "tree.hpp"
+
+namespace nb = nanobind;
+using namespace nb::literals;
+
+namespace {
+
+template <class T, class... Extra>
+using Arr = nb::ndarray<T, nb::c_contig, nb::device::cpu, Extra...>;
+using F = Arr<double>;         // outputs (writeable)
+using CF = Arr<const double>;  // inputs
+using I64 = Arr<int64_t>;
+using CI64 = Arr<const int64_t>;
+using B = Arr<bool>;
+
+bool has_avx2() {
+#if defined(__x86_64__) && defined(__GNUC__)
+  static const bool yes = __builtin_cpu_supports("avx2");
+  return yes;
+#else
+  return false;
+#endif
+}
+
+bool use_avx2 = has_avx2();
+
+int64_t chain_blocks(const double* q, int64_t n, int64_t dof, const double* P, double* out, double* J, int nt) {
+  return use_avx2 ? fk::avx2::chain_blocks(q, n, dof, P, out, J, nt) : fk::base::chain_blocks(q, n, dof, P, out, J, nt);
+}
+
+void ur_ik_serial(const double* rows, const double* T, const double* q6, int64_t n, double tol, double* Q, bool* V) {
+  if (use_avx2)
+    fk::avx2::ur_ik_serial(rows, T, q6, n, tol, Q, V);
+  else
+    fk::base::ur_ik_serial(rows, T, q6, n, tol, Q, V);
+}
+
+// fn(i, s, e) on consecutive slices [s, e) of [0, n) (cut at multiples of align), one per thread
+// (this one included); returns the number of slices.
+template <class Fn>
+int64_t split_run(int64_t n, int64_t align, int threads, Fn fn) {
+  align = std::max<int64_t>(align, 1);
+  const int64_t k = std::max<int64_t>(1, std::min<int64_t>(threads, n / align));
+  if (k <= 1) {
+    fn(0, 0, n);
+    return 1;
+  }
+  std::vector<int64_t> cut(k + 1);
+  for (int64_t i = 0; i < k; ++i) cut[i] = std::min(n, (n * i / k) / align * align);
+  cut[k] = n;
+  std::vector<std::thread> pool;
+  for (int64_t i = 1; i < k; ++i)
+    if (cut[i + 1] > cut[i]) pool.emplace_back(fn, i, cut[i], cut[i + 1]);
+  fn(0, cut[0], cut[1]);
+  for (auto& t : pool) t.join();
+  return k;
+}
+
+template <class A>
+int64_t dim(const A& a, size_t i) { return a.ndim() > i ? static_cast<int64_t>(a.shape(i)) : 0; }
+
+// Poses out (n, 4, 4) and, with J (n, 6, dof), Jacobians of q (n, dof); the first row of q that
+// holds NaN or infinity, or -1 (the outputs then are not to be used).
+int64_t fk_batch(CF q, CF P, F out, std::optional<F> J, int nt, int threads) {
+  const int64_t n = dim(q, 0), dof = dim(q, 1);
+  const double *qd = q.data(), *Pd = P.data();
+  double *od = out.data(), *Jd = J ? J->data() : nullptr;
+  std::vector<int64_t> found(std::max(threads, 1), -1);
+  {
+    nb::gil_scoped_release unlocked;
+    split_run(n, 128, threads, [&](int64_t i, int64_t s, int64_t e) {
+      const int64_t r = chain_blocks(qd + s * dof, e - s, dof, Pd, od + 16 * s, Jd ? Jd + 6 * dof * s : nullptr, nt);
+      found[i] = r >= 0 ? s + r : -1;
+    });
+  }
+  int64_t bad = -1;
+  for (int64_t r : found)
+    if (r >= 0 && (bad < 0 || r < bad)) bad = r;
+  return bad;
+}
+
+// One configuration: its pose into T (4, 4) and, with J (6, dof), its Jacobian; False when q
+// holds NaN or infinity (nothing written).
+bool fk_one(CF q, CF P, F T, std::optional<F> J) {
+  return fk::base::chain_one(q.data(), dim(q, 0), P.data(), T.data(), J ? J->data() : nullptr);
+}
+
+// Several chains (packed one after another in P, chain f at P[offsets[f]:offsets[f + 1]]) for
+// the configurations q (n, dof) into out (F, n, 4, 4): Robot.fk_all. -1, or the first bad row.
+int64_t fk_chains(CF q, CF P, CI64 offsets, F out, int threads) {
+  const int64_t n = dim(q, 0), dof = dim(q, 1), nf = static_cast<int64_t>(offsets.shape(0)) - 1;
+  const double *qd = q.data(), *Pd = P.data();
+  const int64_t* off = offsets.data();
+  double* od = out.data();
+  int64_t bad = -1;
+  {
+    nb::gil_scoped_release unlocked;
+    if (n == 1) {
+      if (fk::base::chain_one(qd, dof, Pd + off[0], od, nullptr))
+        for (int64_t f = 1; f < nf; ++f) fk::base::chain_one(qd, dof, Pd + off[f], od + 16 * f, nullptr);
+      else
+        bad = 0;
+    } else {
+      std::vector<int64_t> found(std::max(threads, 1), -1);
+      split_run(n, 128, threads, [&](int64_t i, int64_t s, int64_t e) {
+        for (int64_t f = 0; f < nf && found[i] < 0; ++f) {
+          const int64_t r = chain_blocks(qd + s * dof, e - s, dof, Pd + off[f], od + 16 * (f * n + s), nullptr, 0);
+          found[i] = r >= 0 ? s + r : -1;
+        }
+      });
+      for (int64_t r : found)
+        if (r >= 0 && (bad < 0 || r < bad)) bad = r;
+    }
+  }
+  return bad;
+}
+
+void ur_ik(CF rows, CF T, CF q6, double tol, F Q, B V, int threads) {
+  const int64_t n = dim(T, 0);
+  const double *rd = rows.data(), *Td = T.data(), *qd = q6.data();
+  double* Qd = Q.data();
+  bool* Vd = V.data();
+  nb::gil_scoped_release unlocked;
+  split_run(n, 64, threads, [&](int64_t, int64_t s, int64_t e) {
+    ur_ik_serial(rd, Td + 16 * s, qd + s, e - s, tol, Qd + 48 * s, Vd + 8 * s);
+  });
+}
+
+fk::LmOptions lm_options(double tol2p, double tol2r, int64_t max_iter, double lam0, double factor, bool respect) {
+  return fk::LmOptions{tol2p, tol2r, lam0, factor, max_iter, respect};
+}
+
+// Independent LM runs, one per row of q (overwritten), side by side on threads.
+void lm_runs(CF P, CF targets, F q, CF lo, CF hi, double tol2p, double tol2r, int64_t max_iter, double lam0,
+             double factor, bool respect, F cost, B conv, I64 steps, int threads) {
+  const int64_t m = dim(q, 0), dof = dim(q, 1);
+  const fk::LmOptions o = lm_options(tol2p, tol2r, max_iter, lam0, factor, respect);
+  const double *Pd = P.data(), *G = targets.data(), *l = lo.data(), *h = hi.data();
+  double *qd = q.data(), *cd = cost.data();
+  bool* vd = conv.data();
+  int64_t* sd = steps.data();
+  nb::gil_scoped_release unlocked;
+  split_run(m, 1, threads, [&](int64_t, int64_t s, int64_t e) {
+    for (int64_t r = s; r < e; ++r) {
+      const fk::LmResult res = fk::lm_run(Pd, dof, G + 16 * r, qd + dof * r, l, h, o);
+      cd[r] = res.cost, vd[r] = res.converged, sd[r] = res.steps;
+    }
+  });
+}
+
+// The latency path of one target: the start (q0, or the middle of the limits lim (dof, 2) when q0
+// is empty; 0 for an unbounded joint; moved onto the limits when respect), one run, the errors of
+// the answer: (cost, converged, steps, position error, rotation error); q receives the answer.
+std::tuple<double, bool, int64_t, double, double> lm_solve_one(CF P, CF target, CF q0, CF lim, F q, double tol2p,
+                                                               double tol2r, int64_t max_iter, double lam0,
+                                                               double factor, bool respect) {
+  const int64_t dof = dim(q, 0);
+  const double* L = lim.data();
+  std::vector<double> lo(dof), hi(dof);
+  double* qd = q.data();
+  for (int64_t i = 0; i < dof; ++i) {
+    lo[i] = L[2 * i], hi[i] = L[2 * i + 1];
+    double v;
+    if (dim(q0, 0) > 0)
+      v = q0.data()[i];
+    else if (std::isfinite(lo[i]) && std::isfinite(hi[i]))
+      v = 0.5 * (lo[i] + hi[i]);
+    else
+      v = 0.0;
+    qd[i] = respect ? std::min(std::max(v, lo[i]), hi[i]) : v;
+  }
+  const fk::LmResult r =
+      fk::lm_run(P.data(), dof, target.data(), qd, lo.data(), hi.data(), lm_options(tol2p, tol2r, max_iter, lam0, factor, respect));
+  double T[16], e[6];
+  fk::base::chain_one(qd, dof, P.data(), T, nullptr);
+  fk::pose_error(T, target.data(), e);
+  const double pe = std::sqrt((e[0] * e[0] + e[1] * e[1]) + e[2] * e[2]);
+  const double re = std::sqrt((e[3] * e[3] + e[4] * e[4]) + e[5] * e[5]);
+  return {r.cost, r.converged, r.steps, pe, re};
+}
+
+fk::RootArrays root_arrays(I64& I, F& ER) {
+  return fk::RootArrays{I.data(), ER.data(), static_cast<int64_t>(I.shape(1))};
+}
+
+}  // namespace
+
+NB_MODULE(_core, m) {
+  m.doc() = "framekin's compiled core (C++17, built when the package is installed).";
+  m.def("isa", [] { return use_avx2 ? "avx2" : "base"; }, "The instruction set the batch kernels run on.");
+  m.def("set_isa", [](const std::string& name) {
+    if (name == "avx2" && !has_avx2()) throw nb::value_error("this processor has no AVX2");
+    if (name != "avx2" && name != "base") throw nb::value_error("isa is 'avx2' or 'base'");
+    use_avx2 = name == "avx2";
+  }, "Pick the batch kernels' instruction set (for tests: both give the same bits).");
+  m.def("fk_batch", &fk_batch, "q"_a.noconvert(), "P"_a.noconvert(), "out"_a.noconvert(), "J"_a.noconvert().none(),
+        "nt"_a, "threads"_a);
+  m.def("fk_one", &fk_one, "q"_a.noconvert(), "P"_a.noconvert(), "T"_a.noconvert(), "J"_a.noconvert().none());
+  m.def("fk_chains", &fk_chains, "q"_a.noconvert(), "P"_a.noconvert(), "offsets"_a.noconvert(), "out"_a.noconvert(),
+        "threads"_a);
+  m.def("ur_ik", &ur_ik, "rows"_a.noconvert(), "T"_a.noconvert(), "q6"_a.noconvert(), "tol"_a, "Q"_a.noconvert(),
+        "V"_a.noconvert(), "threads"_a);
+  m.def("lm_runs", &lm_runs);
+  m.def("lm_solve_one", &lm_solve_one);
+  m.def("pose_error", [](CF T, CF G, F err) { fk::pose_error(T.data(), G.data(), err.data()); });
+  m.def("solve_spd", [](F A, CF b, F x) { return fk::solve_spd(A.data(), b.data(), x.data(), dim(b, 0)); });
+  m.def("sincos", [](CF v, F c, F s) {
+    (use_avx2 ? fk::avx2::sincos_array : fk::base::sincos_array)(v.data(), dim(v, 0), c.data(), s.data());
+  });
+  m.def("atan2", [](CF y, CF x, F out) {
+    (use_avx2 ? fk::avx2::atan2_array : fk::base::atan2_array)(y.data(), x.data(), dim(y, 0), out.data());
+  });
+  m.def("root_lookup", [](int64_t t, int64_t s, I64 I, F ER, F out) {
+    fk::root_lookup(root_arrays(I, ER), t, s, out.data());
+  }, "t"_a, "s"_a, "I"_a.noconvert(), "ER"_a.noconvert(), "out"_a.noconvert());
+  m.def("root_pose", [](int64_t i, I64 I, F ER, F out) { fk::root_pose(root_arrays(I, ER), i, out.data()); },
+        "i"_a, "I"_a.noconvert(), "ER"_a.noconvert(), "out"_a.noconvert());
+  m.def("root_set_checked",
+        [](int64_t i, nb::ndarray<const double, nb::ndim<2>, nb::device::cpu> P, I64 I, F ER, double tol) {
+          if (P.shape(0) != 4 || P.shape(1) != 4) return false;
+          return fk::root_set_checked(root_arrays(I, ER), i, P.data(), P.stride(0), P.stride(1), tol);
+        },
+        "i"_a, "P"_a.noconvert(), "I"_a.noconvert(), "ER"_a.noconvert(), "tol"_a);
+  m.def("buffer_lookup_sorted",
+        [](CF times, CI64 order, CI64 kinds, CI64 args, CF statics, CF stamps, CF values, CI64 offsets, int64_t n_source,
+           F out) {
+          const fk::BufferOps ops{kinds.data(), args.data(), static_cast<int64_t>(kinds.shape(0)), n_source,
+                                  statics.data(), stamps.data(), values.data(), offsets.data(),
+                                  static_cast<int64_t>(offsets.shape(0)) - 1};
+          const double* t = times.data();
+          const int64_t* o = order.data();
+          const int64_t n = static_cast<int64_t>(times.shape(0));
+          double* od = out.data();
+          nb::gil_scoped_release unlocked;
+          fk::buffer_lookup_sorted(ops, t, o, n, od);
+        });
+}

@@ -1,0 +1,61 @@
+"""The one backend facade: which evaluator runs, the compiled core or numpy.
+
+The compiled core is the extension ``frames._core`` (C++17, ``core/`` in the source tree), built
+ahead of time when the package is installed: no process compiles or loads a JIT. Where it is
+absent (a source checkout that was not installed) or ``FRAMEKIN_BACKEND=numpy`` is set, the numpy
+path serves; it is also the independent check of the core (the two agree within 1e-15).
+
+An internal module shared by the packages (documented here so that no package imports another's
+private names); users read :func:`name` to see which backend runs.
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+from types import ModuleType
+
+import numpy as np
+
+__all__ = ["core", "use_compiled", "kernel_array", "name", "threads"]
+
+
+@functools.cache
+def core() -> ModuleType | None:
+    """The compiled core's module, or None where it is not to be used (absent, or
+    ``FRAMEKIN_BACKEND=numpy``)."""
+    if os.environ.get("FRAMEKIN_BACKEND", "").lower() == "numpy":
+        return None
+    try:
+        from . import _core  # type: ignore[attr-defined]
+    except ImportError:
+        return None
+    return _core
+
+
+def use_compiled() -> bool:
+    """True when the compiled core runs."""
+    return core() is not None
+
+
+def name() -> str:
+    """``"compiled (avx2)"``, ``"compiled (base)"`` or ``"numpy"``: the backend that runs."""
+    c = core()
+    return "numpy" if c is None else f"compiled ({c.isa()})"
+
+
+@functools.cache
+def threads() -> int:
+    """Threads the compiled core may use for a large batch: the cores this process may run on."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # pragma: no cover - not Linux
+        return max(1, os.cpu_count() or 1)
+
+
+def kernel_array(a: np.ndarray) -> np.ndarray:
+    """``a`` in the one layout the compiled core takes: float64, C-contiguous, aligned (a copy only
+    when it is not). Inputs only: an output of another layout is refused by its caller."""
+    if a.dtype == np.float64 and a.flags.c_contiguous and a.flags.aligned:
+        return a
+    return np.array(a, dtype=np.float64, order="C")
