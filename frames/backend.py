@@ -11,19 +11,21 @@ private names); users read :func:`name` to see which backend runs.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import os
+from collections.abc import Iterator
 from types import ModuleType
 
 import numpy as np
 
-__all__ = ["core", "use_compiled", "kernel_array", "name", "threads"]
+__all__ = ["core", "use_compiled", "numpy_backend", "kernel_array", "name", "threads"]
+
+_FORCED = [False]  # numpy_backend() in force
 
 
 @functools.cache
-def core() -> ModuleType | None:
-    """The compiled core's module, or None where it is not to be used (absent, or
-    ``FRAMEKIN_BACKEND=numpy``)."""
+def _loaded() -> ModuleType | None:
     if os.environ.get("FRAMEKIN_BACKEND", "").lower() == "numpy":
         return None
     try:
@@ -31,6 +33,24 @@ def core() -> ModuleType | None:
     except ImportError:
         return None
     return _core
+
+
+def core() -> ModuleType | None:
+    """The compiled core's module, or None where it is not to be used (absent,
+    ``FRAMEKIN_BACKEND=numpy``, or inside :func:`numpy_backend`)."""
+    return None if _FORCED[0] else _loaded()
+
+
+@contextlib.contextmanager
+def numpy_backend() -> Iterator[None]:
+    """Run the block on the numpy path (as ``FRAMEKIN_BACKEND=numpy`` does for a whole process):
+    for comparing the two backends in one process. Not thread-safe: for tests and benchmarks."""
+    before = _FORCED[0]
+    _FORCED[0] = True
+    try:
+        yield
+    finally:
+        _FORCED[0] = before
 
 
 def use_compiled() -> bool:

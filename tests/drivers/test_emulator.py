@@ -159,7 +159,7 @@ def test_framekin_sim_command(tmp_path):
         text=True,
     )
     try:
-        deadline = time.monotonic() + 120  # a cold numba cache: the simulator compiles its kernels first
+        deadline = time.monotonic() + 120  # a slow machine: the simulator starts its servers after its warm-up
         while True:
             try:
                 probe(host, timeout=0.5)

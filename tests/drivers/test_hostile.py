@@ -24,8 +24,7 @@ TIMEOUT = 1.0
 
 @pytest.fixture(scope="module", autouse=True)
 def compiled_kernels_on_disk():
-    # The emulators run in child processes: with the kernels compiled (and cached on disk) here first,
-    # they load them in a fraction of a second instead of compiling for seconds while the test waits.
+    # The emulators run in child processes; the first calls here set up what they load lazily.
     from kinematics import ur
 
     ur.model("ur5e").fk(np.zeros(6))

@@ -104,7 +104,7 @@ def test_the_readme_user_script_runs_against_framekin_sim():
     host = free_loopback_host()
     sim = subprocess.Popen([sys.executable, "-m", "framekin", "sim", "ur5e", "--host", host], stdout=subprocess.PIPE)
     try:
-        deadline = time.monotonic() + 120  # a cold numba cache: the simulator compiles its kernels first
+        deadline = time.monotonic() + 120  # a slow machine: the simulator starts its servers after its warm-up
         while True:
             try:
                 assert _serving(host) == "Robotmode: RUNNING"

@@ -175,49 +175,35 @@ def test_path_parsing_and_blends_within_the_acceleration():
     assert np.abs(p.qdd).max() == pytest.approx(2.0, rel=1e-6)  # exactly the acceleration, no more
 
 
-def test_the_warm_up_runs_every_kernel_the_simulated_moves_use():
-    # numba compiles (or loads) a kernel on its first call, holding Python's lock for seconds when
-    # the disk cache is cold: a simulator doing so while serving ur_rtde's clients made them drop
-    # and reconnect in a loop. numba's own record of each kernel's signatures tells whether any
-    # move after the warm-up still had one to make. A fresh process: this one has them all already.
+def test_the_simulated_moves_compile_nothing_at_run_time():
+    # The compiled core is built when the package is installed: the warm-up and a simulated move
+    # load no JIT (numba compiled kernels for seconds while holding Python's lock, and ur_rtde's
+    # clients dropped and reconnected in a loop). A fresh process, so that nothing here counts.
     import subprocess
     import sys
 
     code = """
+import sys
 import numpy as np
 from drivers.sim_controller import Controller
 from drivers.sim_motion import Playback
 from drivers.sim_support import warm_up_kernels
-from kinematics import _chain_kernels, _ik_kernels, _ur_ik_kernels, ur
+from kinematics import ur
 from kinematics import trajectory as tr
-from kinematics.errors import KinematicsError
-
-def signatures():
-    mods = (_chain_kernels, _ik_kernels, _ur_ik_kernels)
-    return {(m.__name__, k): len(f.signatures) for m in mods for k, f in vars(m).items() if hasattr(f, "signatures")}
 
 robot = ur.model("ur5e")
-warm_up_kernels(robot)
-before = signatures()
+took = warm_up_kernels(robot)
 home = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
-T = robot.fk(home)
-down = T.copy(); down[2, 3] -= 0.1
-ch = robot.chain('tool0')  # out of reach, but inside the link lengths' sum: the rescue searches
-far = T.copy(); far[:3, 3] = ch.consts[0, :3, 3] + [0, 0.998 * np.linalg.norm(ch.consts[1:, :3, 3], axis=1).sum(), 0]
+down = robot.fk(home); down[2, 3] -= 0.1
 c = Controller(robot, 1 / 500, home)
 c.start(Playback(tr.move_l(robot, home, down, 0.25, 1.2)))
 for _ in range(50):
     c.step()
-tr.path_l(robot, home, np.stack([down, T]), 0.25, 1.2, blend=0.02)
-tr.path_j(np.stack([home, home + 0.3, home]), 1.0, 1.4, blend=0.05)
-try:
-    tr.move_l(robot, home, far, 0.25, 1.2)
-except KinematicsError:
-    pass
-assert ur.ik_nearest(robot, far, home) is None
-ur.ik_nearest(robot, down, home)
-after = signatures()
-print(sorted(k for k in after if after[k] != before[k]))
+print(sorted(m for m in ("numba", "llvmlite") if m in sys.modules), took)
 """
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600, check=True)
-    assert out.stdout.strip() == "[]", out.stdout + out.stderr
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    jits, took = out.stdout.rsplit(maxsplit=1)
+    assert jits == "[]", out.stdout + out.stderr
+    assert float(took) < 5.0, took  # imports and first calls only (numba's cold compile took 9-20 s)
+
+

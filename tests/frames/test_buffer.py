@@ -408,15 +408,15 @@ def test_one_sample_at_a_time_equals_the_batched_insert(rng):
     np.testing.assert_allclose(T1[np.argsort(np.argsort(stamps))], poses, atol=1e-15)
 
 
-def test_compiled_and_numpy_paths_agree(monkeypatch, rng):
-    import frames.buffer as fb
+def test_compiled_and_numpy_paths_agree(rng):
+    from frames.backend import numpy_backend
 
     b = _robot_world()
     b.set_transform("camera", "tool", np.array([_pose(rng) for _ in range(30)]), np.linspace(0, 9, 30))
     t = rng.uniform(0, 4, 5000)
     fast = b.lookup("marker", "tool", t)
-    monkeypatch.setattr(fb, "use_numba", lambda: False)
-    slow = b.lookup("marker", "tool", t)
+    with numpy_backend():
+        slow = b.lookup("marker", "tool", t)
     np.testing.assert_allclose(fast, slow, atol=1e-14)
     for i in (0, 1, 4999):  # and both equal the one-time path
         np.testing.assert_allclose(fast[i], b.lookup("marker", "tool", float(t[i])), atol=1e-14)

@@ -9,10 +9,10 @@ from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 from frames import FrameTree
-from frames._backend import use_numba
+from frames.backend import use_compiled
 from frames.transforms import rot_z
 
-pytestmark = pytest.mark.skipif(not use_numba(), reason="the compiled cache needs numba (the fast extra)")
+pytestmark = pytest.mark.skipif(not use_compiled(), reason="the compiled core is switched off (FRAMEKIN_BACKEND=numpy)")
 
 
 class SpinZ:
@@ -203,10 +203,12 @@ def test_a_tree_in_use_builds_its_cache_and_a_pickled_one_again():
     t = FrameTree()
     t.add_frame("a", "world", rot_z(0.3))
     t.add_frame("b", "a", rot_z(0.4))
-    for _ in range(t.HOT):  # a script's first few lookups use the dict cache (no numba import)
-        assert t._fast is None
-        np.testing.assert_allclose(t.lookup("world", "b"), rot_z(0.7), atol=1e-15)
+    assert t._fast is None  # built at the first use
+    first = t.lookup("world", "b")
+    np.testing.assert_allclose(first, rot_z(0.7), atol=1e-15)
     assert t._fast is not None
+    for _ in range(40):  # the same bits at every use (the dict cache never answers in between)
+        np.testing.assert_array_equal(t.lookup("world", "b"), first)
     u = pickle.loads(pickle.dumps(t))
     assert u._fast is None  # rebuilt where it lands, once in use there
     for _ in range(u.HOT + 1):

@@ -1,4 +1,4 @@
-"""The compiled evaluator (numba, extra ``fast``) against the numpy path and independent references."""
+"""The compiled core (frames._core, C++) against the numpy path and independent references."""
 
 import os
 import subprocess
@@ -8,14 +8,24 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-pytest.importorskip("numba", reason="the fast extra (numba) is installed by .ci/run")
+from published import reference_fk
+from robots import branchy_robot as _branchy
 
-from published import reference_fk  # noqa: E402
-from robots import branchy_robot as _branchy  # noqa: E402
+from frames.backend import core, numpy_backend
+from kinematics import ur
+from kinematics.chain import PARALLEL
 
-from kinematics import ur  # noqa: E402
-from kinematics._chain_kernels import PARALLEL  # noqa: E402
-from kinematics._sincos_kernels import BIG, sincos_array  # noqa: E402
+# the numpy pass of CI (FRAMEKIN_BACKEND=numpy) has no core to check; every other run does
+pytestmark = pytest.mark.skipif(core() is None, reason="the compiled core is switched off (FRAMEKIN_BACKEND=numpy)")
+BIG = 1e5  # core/fmath.hpp's SINCOS_BIG: beyond it the C library's sine serves
+
+
+def sincos_array(v, c, s):
+    core().sincos(np.ascontiguousarray(v), c, s)
+
+
+def _single_numpy(ch, q):
+    return ch.fk_numpy(np.asarray(q, float)[None])[0]
 
 
 def test_sincos_within_an_ulp_of_numpy(rng):
@@ -45,7 +55,7 @@ def test_compiled_equals_numpy_fk_and_jacobian(make, n, rng):
         ch = r.chain(frame, base)
         np.testing.assert_allclose(ch.fk(q), ch.fk_numpy(q), atol=1e-14)
         np.testing.assert_allclose(ch.jacobian(q), ch.jacobian_numpy(q), atol=1e-14)
-        np.testing.assert_allclose(r.fk(q[0], frame=frame, base=base), ch.fk_single_numpy(q[0]), atol=1e-14)
+        np.testing.assert_allclose(r.fk(q[0], frame=frame, base=base), _single_numpy(ch, q[0]), atol=1e-14)
     np.testing.assert_allclose(r.jacobian(q[0]), r.chain().jacobian_numpy(q[:1])[0], atol=1e-14)
 
 
@@ -64,7 +74,7 @@ def test_huge_angles_take_the_library_sine(rng):
     q[3] = BIG * 3.3
     ch = r.chain()
     np.testing.assert_allclose(ch.fk(q), ch.fk_numpy(q), atol=1e-9)
-    np.testing.assert_allclose(r.fk(q[3]), ch.fk_single_numpy(q[3]), atol=1e-9)
+    np.testing.assert_allclose(r.fk(q[3]), _single_numpy(ch, q[3]), atol=1e-9)
 
 
 def test_out_writes_into_the_callers_array(rng):
@@ -81,7 +91,7 @@ def test_out_writes_into_the_callers_array(rng):
     with pytest.raises(JointValueError, match="out must be"):
         r.fk(q, out=np.empty((4, 5, 3, 4)))
     frozen = np.empty((4, 5, 4, 4))
-    frozen.setflags(write=False)  # numba refused it with a typing error (and tried to compile first)
+    frozen.setflags(write=False)
     with pytest.raises(JointValueError, match=r"'ur5e': out must be a writeable .* read-only"):
         r.fk(q, out=frozen)
     with pytest.raises(JointValueError, match=r"out must be .* got list"):
@@ -90,35 +100,34 @@ def test_out_writes_into_the_callers_array(rng):
         r.jacobian(q, out=np.empty((4, 5, 6, 6), order="F"))
 
 
-@pytest.mark.parametrize("env", [{"FRAMEKIN_BACKEND": "numpy"}, {"NUMBA_DISABLE_JIT": "1"}], ids=["forced", "jit-off"])
-def test_numpy_backend_can_be_forced(env):
-    """``FRAMEKIN_BACKEND=numpy`` forces the numpy path, and so does numba's ``NUMBA_DISABLE_JIT``
-    (under it the kernels would run as Python, and the IR-emitting ones cannot run at all): FK,
-    the Jacobian and UR IK answer (UR5e's DH table gives the zero pose's x, −0.8172 m)."""
+def test_numpy_backend_can_be_forced():
+    """``FRAMEKIN_BACKEND=numpy`` forces the numpy path: FK, the Jacobian and UR IK answer (UR5e's
+    DH table gives the zero pose's x, −0.8172 m), and the core is never imported."""
     code = (
-        "from frames._backend import use_numba; import numpy as np; from kinematics import ur\n"
+        "import sys; from frames import backend; import numpy as np; from kinematics import ur\n"
         "r = ur.model('ur5e'); q = np.full((3, 6), 0.3); T = r.fk(q); r.jacobian(q)\n"
         "near = np.abs(ur.ik(r, T).q - q[:, None]).max(-1).min(-1)  # the branch that is q\n"
-        "print(use_numba(), r.fk(np.zeros(6))[0, 3], near.max())"
+        "print(backend.name(), 'frames._core' in sys.modules, r.fk(np.zeros(6))[0, 3], near.max())"
     )
     run = [sys.executable, "-c", code]
-    out = subprocess.run(run, capture_output=True, text=True, timeout=120, env={**os.environ, **env})
-    flag, x, err = out.stdout.split()
-    assert flag == "False" and abs(float(x) + 0.8172) < 1e-12 and float(err) < 1e-9, out.stderr
+    out = subprocess.run(
+        run, capture_output=True, text=True, timeout=120, env={**os.environ, "FRAMEKIN_BACKEND": "numpy"}
+    )
+    name, loaded, x, err = out.stdout.split()
+    assert name == "numpy" and loaded == "False", out.stderr
+    assert abs(float(x) + 0.8172) < 1e-12 and float(err) < 1e-9, out.stderr
 
 
 @pytest.mark.parametrize("make", [lambda: ur.model("ur5e"), _branchy], ids=["ur5e", "mimic-prismatic-branch"])
-def test_compiled_lm_solves_and_agrees_with_the_numpy_loop(make, rng, monkeypatch):
-    import kinematics.ik as ik
-
+def test_compiled_lm_solves_and_agrees_with_the_numpy_loop(make, rng):
     r = make()
     lo, hi = r.sampling_limits()
     q_true = rng.uniform(lo, hi, (300, r.dof))
     T = r.fk(q_true)
     fast = r.ik(T)
     single = [r.ik(T[i]) for i in range(20)]
-    monkeypatch.setattr(ik, "use_numba", lambda: False)
-    slow = r.ik(T)
+    with numpy_backend():
+        slow = r.ik(T)
     assert fast.success.mean() >= 0.99 and slow.success.mean() >= 0.99
     from frames.rotations import pose_error
 
@@ -158,7 +167,7 @@ def test_calls_allocate_their_output_and_a_few_mib_only(rng):
 def test_latency_paths_work_in_any_order(rng):
     q = rng.uniform(-3, 3, 6)
     ref = ur.model("ur5e")
-    J_ref, T_ref = ref.chain().jacobian_numpy(q[None])[0], ref.chain().fk_single_numpy(q)
+    J_ref, T_ref = ref.chain().jacobian_numpy(q[None])[0], _single_numpy(ref.chain(), q)
     r = ur.model("ur5e")  # a fresh robot: its default chain not compiled yet
     np.testing.assert_allclose(r.jacobian(q), J_ref, atol=1e-14)
     np.testing.assert_allclose(r.fk(q), T_ref, atol=1e-14)
@@ -174,8 +183,8 @@ class _Sub(np.ndarray):
 
 
 def _layouts(q):
-    """q as arrays the latency paths' compiled function (called without numba's type matching)
-    must not be given: strided, read-only, unaligned, big-endian, float32, a subclass."""
+    """q as arrays the latency paths' compiled function must not be given as they are: strided,
+    read-only, unaligned, big-endian, float32, a subclass."""
     strided = np.repeat(q, 2)[::2]
     frozen = q.copy()
     frozen.setflags(write=False)
@@ -199,22 +208,14 @@ def test_latency_paths_take_any_layout_of_q(rng):
     for name, a in _layouts(q).items():
         qa = np.asarray(a, dtype=float).reshape(6)  # the values as the caller meant them
         T, J = r.fk(a), r.jacobian(a)
-        np.testing.assert_allclose(T.reshape(4, 4), r.chain().fk_single_numpy(qa), atol=1e-14, err_msg=name)
+        np.testing.assert_allclose(T.reshape(4, 4), _single_numpy(r.chain(), qa), atol=1e-14, err_msg=name)
         np.testing.assert_allclose(J.reshape(6, 6), r.chain().jacobian_numpy(qa[None])[0], atol=1e-14, err_msg=name)
 
 
-def _rot(axis: int, c: float, s: float) -> np.ndarray:
-    """A turn about x (0) or z (2) from its cosine and sine, written out by hand."""
-    R = np.eye(3)
-    i, j = (1, 2) if axis == 0 else (0, 1)
-    R[i, i], R[i, j], R[j, i], R[j, j] = c, -s, s, c
-    return R
-
-
 def test_every_packed_constant_rebuilds_its_rotation(rng):
-    """The kernel applies C's rotation as a signed permutation Q, then Rz(a)·Rx(b)·Rz(c); rebuilt
-    here from the packed numbers, each equals the chain's constant. UR's DH constants (α = 0, ±90°)
-    are all permutations: no turns at all."""
+    """The core applies C's rotation as a signed permutation (column j is σ_j·e_{p_j}) or, when it is
+    not one, as its 3×3; rebuilt here from the packed numbers, each equals the chain's constant.
+    UR's DH constants (α = 0, ±90°) are all permutations."""
     from kinematics._packed import HEAD as _HEAD
     from kinematics._packed import REC, pack
 
@@ -224,14 +225,11 @@ def test_every_packed_constant_rebuilds_its_rotation(rng):
         flags = []
         for k in range(ch.size):
             o = _HEAD + REC * k
-            Q = np.zeros((3, 3))
-            for j in range(3):
-                Q[int(P[o + 5 + j]), j] = P[o + 8 + j]
-            R = Q
-            if P[o + 4] < 0.5:
-                ca, sa, cb, sb, cc, sc = P[o + 23 : o + 29]
-                assert sb >= 0.8  # clear of gimbal lock
-                R = Q @ _rot(2, ca, sa) @ _rot(0, cb, sb) @ _rot(2, cc, sc)
+            R = P[o + 14 : o + 23].reshape(3, 3)
+            if P[o + 4] > 0.5:
+                R = np.zeros((3, 3))
+                for j in range(3):
+                    R[int(P[o + 5 + j]), j] = P[o + 8 + j]
             flags.append(P[o + 4] > 0.5)
             np.testing.assert_allclose(R, ch.consts[k + 1][:3, :3], atol=1e-15)
             np.testing.assert_allclose(P[o + 11 : o + 14], ch.consts[k + 1][:3, 3], atol=0)
@@ -254,21 +252,18 @@ def test_compiled_equals_numpy_for_any_constant_rotation(angle, rng):
     consts[:, :3, 3] = rng.normal(size=(m + 1, 3))
     revolute = np.array([1, 1, 0, 1, 1, 0, 1], bool)
     ch = Chain(consts, revolute, np.array([0, 1, 2, 3, 4, 2, 5]), rng.normal(size=m), rng.normal(size=m), 6)
-    ch._prepare_single()
     q = rng.uniform(-3, 3, (300, 6))
     tol = 1e-13  # the tool lies metres away here: 1e-14 relative
     np.testing.assert_allclose(ch.fk(q), ch.fk_numpy(q), atol=tol)
     np.testing.assert_allclose(ch.jacobian(q), ch.jacobian_numpy(q), atol=tol)
     for qi in q[:5]:
-        np.testing.assert_allclose(ch.fk_single(qi), ch.fk_single_numpy(qi), atol=tol)
+        np.testing.assert_allclose(ch.fk_single(qi), _single_numpy(ch, qi), atol=tol)
 
 
 @pytest.mark.parametrize("dof", range(1, 10))
 def test_every_number_of_joints_reads_its_own_angles(dof, rng):
-    """The batch kernel reads q four angles of four configurations at a time (the last four
-    overlapping when 4 does not divide dof; one at a time below 4 and for the last n mod 4
-    configurations): each joint must get its own angle. Joints take q's columns in reverse order,
-    so a column read for another would show."""
+    """Each joint must get its own angle, for every number of joints and batches with partial
+    blocks. Joints take q's columns in reverse order, so a column read for another would show."""
     from scipy.spatial.transform import Rotation
 
     from kinematics.chain import Chain
@@ -277,7 +272,6 @@ def test_every_number_of_joints_reads_its_own_angles(dof, rng):
     consts[:, :3, :3] = Rotation.random(dof + 1, random_state=int(rng.integers(1 << 31))).as_matrix()
     consts[:, :3, 3] = rng.normal(size=(dof + 1, 3))
     ch = Chain(consts, np.ones(dof, bool), np.arange(dof)[::-1].copy(), np.ones(dof), np.zeros(dof), dof)
-    ch._prepare_single()
     for n in (3, 4, 133):
         q = rng.uniform(-3, 3, (n, dof))
         np.testing.assert_allclose(ch.fk(q), ch.fk_numpy(q), atol=1e-13)
@@ -286,14 +280,18 @@ def test_every_number_of_joints_reads_its_own_angles(dof, rng):
 
 @pytest.mark.parametrize("backend", ["compiled", "numpy"])
 @pytest.mark.parametrize("n", [300, PARALLEL + 700])
-def test_nan_in_a_batch_names_its_first_place(backend, n, rng, monkeypatch):
-    """The compiled kernels find NaN and infinity while they read q (no pass of their own); both
-    backends name the first bad place, for FK and the Jacobian, with and without out=."""
-    import kinematics.chain as chain_mod
+def test_nan_in_a_batch_names_its_first_place(backend, n, rng):
+    """The core finds NaN and infinity while it reads q (no pass of its own); both backends name
+    the first bad place, for FK and the Jacobian, with and without out=."""
+    import contextlib
+
+    with numpy_backend() if backend == "numpy" else contextlib.nullcontext():
+        _nan_places(n, rng)
+
+
+def _nan_places(n, rng):
     from kinematics import JointValueError
 
-    if backend == "numpy":
-        monkeypatch.setattr(chain_mod, "use_numba", lambda: False)
     r = ur.model("ur5e")
     q = rng.uniform(-3, 3, (2, n // 2, 6))
     q[1, n // 2 - 3, 4] = np.inf
@@ -314,20 +312,20 @@ def test_nan_in_a_batch_names_its_first_place(backend, n, rng, monkeypatch):
 
 
 @pytest.mark.parametrize("backend", ["compiled", "numpy"])
-def test_a_chain_gives_nan_for_nan(backend, rng, monkeypatch):
-    """Below the robot's boundary check, a chain evaluates what it is given: NaN rows come out NaN
-    (never uninitialised memory) and the other rows are right."""
-    import kinematics.chain as chain_mod
+def test_a_chain_reports_nan_and_is_right_elsewhere(backend, rng):
+    """Below the robot's boundary check, a chain reports the first row holding NaN; the rows of the
+    batch without NaN that it computed are right."""
+    import contextlib
 
-    if backend == "numpy":
-        monkeypatch.setattr(chain_mod, "use_numba", lambda: False)
-    ch = ur.model("ur5e").chain()
-    q = rng.uniform(-3, 3, (600, 6))
-    q[5, 2] = np.nan
-    T, J = ch.fk(q), ch.jacobian(q)
-    assert np.isnan(T[5, :3]).any() and np.isnan(J[5]).any()
-    keep = np.arange(600) != 5
-    np.testing.assert_allclose(T[keep][:3], [reference_fk("ur5e", x) for x in q[keep][:3]], atol=1e-12)
+    with numpy_backend() if backend == "numpy" else contextlib.nullcontext():
+        ch = ur.model("ur5e").chain()
+        q = rng.uniform(-3, 3, (600, 6))
+        q[300, 2] = np.nan
+        T, bad = ch.fk_checked(q)
+        J, bad_j = ch.jacobian_checked(q)
+        assert bad == bad_j == 300
+        T_ok = ch.fk(q[:300])
+    np.testing.assert_allclose(T_ok[:3], [reference_fk("ur5e", x) for x in q[:3]], atol=1e-12)
 
 
 def _seven_joints():
@@ -345,7 +343,7 @@ def test_outputs_written_past_the_cache_are_the_same(make, n, rng, monkeypatch):
     ones do): FK and Jacobians equal the ordinary stores' bit for bit, with and without ``out=``,
     for batch sizes with partial blocks and groups of four, and the numpy path's to 1e-14; an
     output that is not 16-byte aligned (where those stores would fault) takes the ordinary ones."""
-    from kinematics import _chain_kernels as k
+    from kinematics import chain as k
 
     r = make()
     q = rng.uniform(-3, 3, (n, r.dof))
@@ -362,7 +360,7 @@ def test_outputs_written_past_the_cache_are_the_same(make, n, rng, monkeypatch):
     raw = np.empty(n * 16 + 1)
     odd = raw[1:] if raw[1:].ctypes.data % 16 else raw[:-1]  # 8 mod 16
     odd = odd.reshape(n, 4, 4)
-    assert odd.ctypes.data % 16 == 8 and k.streaming(odd, k.NO_J) == 0
+    assert odd.ctypes.data % 16 == 8 and k.streaming(odd) == 0
     np.testing.assert_array_equal(r.fk(q, out=odd), T0)
 
 
@@ -376,12 +374,11 @@ def test_outputs_written_past_the_cache_are_the_same(make, n, rng, monkeypatch):
     ids=["ur5e", "mimic-prismatic-branch", "based-at-a-leaf"],
 )
 def test_fk_all_in_one_pass_equals_a_chain_per_frame(make, rng):
-    """The one-pass fk_all (every frame its predecessor's pose times one edge) against the numpy
-    path's chain per frame, for one configuration, leading dimensions, none, and a batch above
-    FRAMES_PASS (which takes a compiled chain per frame)."""
+    """fk_all (every frame's chain in one call) against the numpy path's chain per frame, for one
+    configuration, leading dimensions, none, and a batch; each frame's pose bit for bit what fk gives."""
     from kinematics import JointValueError
-    from kinematics.robot import FRAMES_PASS
 
+    FRAMES_PASS = 128
     r = make()
     names = r.tree.names
     for shape in [(r.dof,), (2, 3, r.dof), (FRAMES_PASS + 1, r.dof)]:
@@ -392,6 +389,7 @@ def test_fk_all_in_one_pass_equals_a_chain_per_frame(make, rng):
             assert got[f].shape == shape[:-1] + (4, 4)
             want = r.chain(f).fk_numpy(q.reshape(-1, r.dof)).reshape(shape[:-1] + (4, 4))
             np.testing.assert_allclose(got[f], want, atol=1e-14, err_msg=f)
+            np.testing.assert_array_equal(got[f], r.fk(q, frame=f), err_msg=f)
     assert {f: p.shape for f, p in r.fk_all(np.zeros((0, r.dof))).items()} == {f: (0, 4, 4) for f in names}
     sub = r.fk_all(q[0], [names[-1], names[1], names[-1]])  # a subset, one name twice
     assert list(sub) == [names[-1], names[1]]
@@ -406,105 +404,39 @@ def test_fk_all_in_one_pass_equals_a_chain_per_frame(make, rng):
     np.testing.assert_allclose(r.fk_all(q[0])[names[-1]], r.chain(names[-1]).fk_numpy(q[:1])[0], atol=1e-14)
 
 
-_ODD_LAYOUTS = """
-import numpy as np
-from kinematics import ur
-from kinematics import _chain_kernels as K, _frames_kernels as F, _ik_kernels as I, _ur_ik_kernels as U
-
-def counts():
-    kernels = (K._blocks, K.one, F.frames_serial, U.ik_serial, I.lm_solve_one, I.lm_runs_serial)
-    return [len(f.signatures) for f in kernels]
-
-r = ur.model("ur5e")
-q = np.random.default_rng(0).uniform(-3, 3, (5, 6))
-T = r.fk(q)
-want = [r.fk(q), r.fk(q[0]), r.jacobian(q), r.jacobian(q[0]), r.fk_all(q)["link3"], r.fk_all(q[0])["link3"],
-        ur.ik(r, T).q, ur.ik(r, T[0]).q, r.ik(T[0]).q, r.ik(T[:2]).q]
-before = counts()
-
-def odd(a):
-    frozen = a.copy()
-    frozen.setflags(write=False)
-    return frozen, np.asfortranarray(a), np.repeat(a, 2, axis=-1)[..., ::2]
-
-worst = 0.0
-for qa in odd(q):
-    got = [r.fk(qa), r.fk(qa[0]), r.jacobian(qa), r.jacobian(qa[0]), r.fk_all(qa)["link3"], r.fk_all(qa[0])["link3"]]
-    worst = max([worst] + [float(np.abs(g - w).max()) for g, w in zip(got, want)])
-for Ta in odd(T):
-    got = [ur.ik(r, Ta).q, ur.ik(r, Ta[0]).q, r.ik(Ta[0]).q, r.ik(Ta[:2]).q]
-    worst = max([worst] + [float(np.abs(g - w).max()) for g, w in zip(got, want[6:])])
-print(before == counts(), before, counts(), worst)
-"""
-
-
-def test_odd_layouts_compile_no_kernel_of_their_own():
+def test_odd_layouts_give_the_same_answers(rng):
     """Read-only, Fortran-ordered and strided q and poses reach every compiled path in the one
-    layout the kernels are compiled for (numba compiles a specialization, seconds on an empty
-    cache, for each other layout), with the same answers. In a fresh process, so that no
-    earlier test's calls count."""
-    out = subprocess.run([sys.executable, "-c", _ODD_LAYOUTS], capture_output=True, text=True, timeout=600)
-    same, *_, worst = out.stdout.split()
-    assert same == "True" and float(worst) < 1e-14, out.stdout + out.stderr  # other paths, same kernels
+    layout the core takes, with the same answers (bit for bit: the same formula)."""
+    r = ur.model("ur5e")
+    q = rng.uniform(-3, 3, (5, 6))
+    T = r.fk(q)
+    want = [r.fk(q), r.fk(q[0]), r.jacobian(q), r.jacobian(q[0]), r.fk_all(q)["link3"], r.fk_all(q[0])["link3"]]
+    want_ik = [ur.ik(r, T).q, ur.ik(r, T[0]).q, r.ik(T[0]).q, r.ik(T[:2]).q]
 
+    def odd(a):
+        frozen = a.copy()
+        frozen.setflags(write=False)
+        return frozen, np.asfortranarray(a), np.repeat(a, 2, axis=-1)[..., ::2]
 
-_CACHE_USE = """
-import sys
-sys.meta_path[:] = [f for f in sys.meta_path if "__editable__" not in repr(f)]  # an editable install maps the names
-sys.path.insert(0, sys.argv[1])
-import numpy as np
-from kinematics import ur, _chain_kernels as K
-ur.model("ur5e").fk(np.zeros((5, 6)))
-s = K._blocks.stats
-print(K.__file__, sum(s.cache_hits.values()), sum(s.cache_misses.values()))
-"""
-
-
-def test_a_cached_kernel_is_recompiled_when_a_file_it_uses_changes(tmp_path):
-    """numba checks a cached kernel against its own file only; the batch kernel's IR comes from
-    other files (`_blocks_ir.py` and the helpers it uses). Editing one of them must not leave the
-    old machine code in use: a fresh copy of the packages compiles (a miss), loads (a hit), and
-    compiles again after `_blocks_ir.py` changes."""
-    import shutil
-
-    root = Path(__file__).resolve().parents[2]
-    for pkg in ("frames", "kinematics"):
-        shutil.copytree(root / pkg, tmp_path / pkg, ignore=shutil.ignore_patterns("__pycache__", "*.nbi", "*.nbc"))
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
-
-    def use():
-        run = [sys.executable, "-c", _CACHE_USE, str(tmp_path)]
-        out = subprocess.run(run, capture_output=True, text=True, env=env, timeout=300)
-        where, hits, misses = out.stdout.split()
-        assert where.startswith(str(tmp_path)), out.stderr
-        return int(hits), int(misses)
-
-    assert use() == (0, 1)
-    assert use() == (1, 0)
-    with open(tmp_path / "kinematics" / "_blocks_ir.py", "a") as f:
-        f.write("\n# edited\n")
-    assert use() == (0, 1)
-    assert use() == (1, 0)
+    for qa in odd(q):
+        got = [r.fk(qa), r.fk(qa[0]), r.jacobian(qa), r.jacobian(qa[0]), r.fk_all(qa)["link3"], r.fk_all(qa[0])["link3"]]
+        for g, w in zip(got, want):
+            np.testing.assert_array_equal(g, w)
+    for Ta in odd(T):
+        got = [ur.ik(r, Ta).q, ur.ik(r, Ta[0]).q, r.ik(Ta[0]).q, r.ik(Ta[:2]).q]
+        for g, w in zip(got, want_ik):
+            np.testing.assert_array_equal(g, w)
 
 
 def test_lm_pose_error_and_solve_against_scipy_and_numpy(rng):
-    """The LM kernel's pose error (IR): the position difference, then the rotation vector of
+    """The LM kernel's pose error: the position difference, then the rotation vector of
     ``R_G·R_Tᵀ``, against scipy's ``as_rotvec``, for random rotations and ones within 1e-9 of π
     (Shepperd's quaternion branch, each of the three cases that occur there: axes near x, y, z);
     its Cholesky solve against ``np.linalg.solve``, and False for a matrix that is not positive
     definite."""
-    from numba import njit
     from scipy.spatial.transform import Rotation
 
-    from kinematics._ik_ir import pose_error, solve_spd
-
-    @njit
-    def error_of(T, G, e):
-        pose_error(T, G, e)
-
-    @njit
-    def solve(A, b, x):
-        return solve_spd(A, b, x)
+    error_of, solve = core().pose_error, core().solve_spd
 
     axes = [rng.normal(size=3) for _ in range(20)] + [np.eye(3)[k] + 1e-3 * rng.normal(size=3) for k in range(3)]
     angles = [rng.uniform(0, np.pi) for _ in range(20)] + [np.pi - 1e-9, np.pi, np.pi - 1e-3]

@@ -1,12 +1,23 @@
-"""The vectorizable arctangent and the compiled closed-form UR IK against numpy and the numpy path."""
+"""The core's vectorizable arctangent and closed-form UR IK against numpy and the numpy path."""
+
+import contextlib
 
 import numpy as np
 import pytest
 
-pytest.importorskip("numba", reason="the fast extra (numba) is installed by .ci/run")
+from frames.backend import core, numpy_backend
+from kinematics import ur
 
-from kinematics import ur  # noqa: E402
-from kinematics._atan_kernels import acos_array, atan2_array  # noqa: E402
+pytestmark = pytest.mark.skipif(core() is None, reason="the compiled core is switched off (FRAMEKIN_BACKEND=numpy)")
+
+
+def atan2_array(y, x, out):
+    core().atan2(np.ascontiguousarray(y), np.ascontiguousarray(x), out)
+
+
+def acos_array(c, out):
+    """acos as the UR IK kernel computes it: atan2(√((1 − c)(1 + c)), c)."""
+    atan2_array(np.sqrt((1.0 - c) * (1.0 + c)), c, out)
 
 
 def _ulps(got, want):
@@ -44,15 +55,13 @@ def test_acos_within_two_ulps_of_numpy(rng):
 
 
 @pytest.mark.parametrize("name", ["ur5e", "ur10", "ur3e"])
-def test_compiled_ur_ik_equals_the_numpy_path(name, rng, monkeypatch):
+def test_compiled_ur_ik_equals_the_numpy_path(name, rng):
     """Every branch of the blocks kernel against the numpy formulas of ``ur_ik._solve_nominal``
     (a separate implementation with the C library's functions): the same valid flags for random
     poses, the wrist singularity, a straight elbow and poses out of reach, and the same angles
     where the problem is well conditioned (at the singularities an ulp of input moves an angle by
     its square root: there both answers pass the FK check that ``valid`` is), through every block
     size (one pose, a partial block, many blocks on both threads)."""
-    import kinematics.ur_ik as ur_ik
-
     r = ur.model(name)
     q = rng.uniform(-np.pi, np.pi, (3000, 6))
     q[:100, 4] = 0.0
@@ -63,8 +72,7 @@ def test_compiled_ur_ik_equals_the_numpy_path(name, rng, monkeypatch):
     T[400:410, :3, 3] = [3.0, 0.5, 0.2]  # out of reach of them all
     for n in (1, 37, len(T)):
         got = ur.ik(r, T[:n], q_ref=q[:n])
-        with monkeypatch.context() as m:
-            m.setattr(ur_ik, "use_numba", lambda: False)
+        with numpy_backend():
             want = ur.ik(r, T[:n], q_ref=q[:n])
         assert np.array_equal(got.valid, want.valid)
         d = np.abs(got.q - want.q)
@@ -73,44 +81,14 @@ def test_compiled_ur_ik_equals_the_numpy_path(name, rng, monkeypatch):
     assert got.valid[:400].any(-1).all() and not got.valid[400:410].any()
 
 
-def test_angles_are_wrapped_into_the_half_open_interval(monkeypatch):
+def test_angles_are_wrapped_into_the_half_open_interval():
     """``URIKResult.q`` is in (−π, π] on both paths: a pose whose θ1 is exactly ±π gives π."""
     import kinematics.ur_ik as ur_ik
 
     r = ur.model("ur5e")
     T = r.fk([np.pi, -1.0, 1.2, -0.4, 0.9, -np.pi])
-    for numba in (True, False):
-        with monkeypatch.context() as m:
-            m.setattr(ur_ik, "use_numba", lambda numba=numba: numba)
+    for compiled in (True, False):
+        with contextlib.nullcontext() if compiled else numpy_backend():
             q = ur.ik(r, T[None]).q
         assert q.min() > -np.pi and q.max() <= np.pi
     np.testing.assert_array_equal(ur_ik._wrap(np.array([np.pi, -np.pi, 3 * np.pi, 0.0])), [np.pi, np.pi, np.pi, 0.0])
-
-
-def test_fk_check_accepts_exactly_the_rotations_within_tol(rng):
-    """The kernel's FK check (``_reaches``) against the analytic bound: a pose rotated by θ about
-    a random axis at the tool (position unchanged) is reached when θ ≤ tol, for every entry of
-    the rotation the error may fall on. The pose is the catalog FK (the compiled chain), the
-    rotation scipy's."""
-    from scipy.spatial.transform import Rotation
-
-    from kinematics._ur_ik_kernels import _reaches
-
-    r = ur.model("ur5e")
-    rows = r.nominal_dh
-    tol = 1e-6  # far above the FK's rounding, so only θ decides
-    tp2, tr2 = tol * tol, 8.0 * np.sin(0.5 * tol) ** 2
-    q = rng.uniform(-np.pi, np.pi, (200, 6))
-    T = r.fk(q, frame="tool0")  # in the DH base, as ur.ik takes it
-    axes = Rotation.random(200, random_state=1).as_rotvec()
-    axes /= np.linalg.norm(axes, axis=1, keepdims=True)
-    for scale, want in ((0.97, 1.0), (1.03, 0.0)):
-        E = np.tile(np.eye(4), (200, 1, 1))
-        E[:, :3, :3] = Rotation.from_rotvec(axes * scale * tol).as_matrix()
-        X = (T @ E)[:, :3, :].reshape(200, 12)
-        cs = np.cos(q), np.sin(q)
-        got = [
-            _reaches(rows, *[v for j in range(6) for v in (cs[0][i, j], cs[1][i, j])], tuple(X[i]), tp2, tr2)
-            for i in range(200)
-        ]
-        assert np.all(np.array(got) == want), (scale, int(np.sum(np.array(got) != want)))
