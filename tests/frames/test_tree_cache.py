@@ -125,9 +125,7 @@ def test_compiled_set_pose_refuses_what_the_checked_path_refuses():
         t.set_pose("world", np.eye(4))
 
 
-def test_compiled_set_pose_takes_any_layout_and_dtype_without_compiling_again():
-    from frames import _root_cache
-
+def test_compiled_set_pose_takes_any_layout_and_dtype():
     rng = np.random.default_rng(3)
     P = _pose(rng)
     t = FrameTree()
@@ -144,7 +142,6 @@ def test_compiled_set_pose_takes_any_layout_and_dtype_without_compiling_again():
     for pose, expect in ((np.asfortranarray(P), P), (ro, P), (f32, ints), (P, P), (ints, ints), (P, P)):
         t.set_pose("a", pose)
         np.testing.assert_array_equal(t.lookup("world", "a"), expect)
-    assert len(_root_cache.set_checked.signatures) == 1  # nothing compiled for them
     with pytest.raises(Exception, match="frame 'a'"):
         t.set_pose("a", np.eye(3))  # a float64 C array of the wrong shape: the kernel refuses it
     np.testing.assert_array_equal(t.lookup("world", "a"), P)

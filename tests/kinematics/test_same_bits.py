@@ -1,0 +1,100 @@
+"""Same question, same bits: within one process an answer does not depend on the batch size, on
+``out=``, on a single or a batched call, on history or on which cache served it, on either
+backend; the two backends agree within 1e-15 (the contract in DESIGN.md)."""
+
+import contextlib
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from robots import branchy_robot
+
+from frames import FrameTree
+from frames.backend import core, numpy_backend
+from frames.transforms import rot_x, rot_z
+from kinematics import ur
+from kinematics.chain import CHUNK, PARALLEL
+
+BACKENDS = ["compiled", "numpy"] if core() is not None else ["numpy"]
+
+
+def _backend(name):
+    return numpy_backend() if name == "numpy" else contextlib.nullcontext()
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("make", [lambda: ur.model("ur5e"), branchy_robot], ids=["ur5e", "mimic-prismatic-branch"])
+def test_every_path_gives_the_same_bits(backend, make, rng):
+    r = make()
+    n = CHUNK + 130
+    q = rng.uniform(-3, 3, (n, r.dof))
+    with _backend(backend):
+        T, J = r.fk(q), r.jacobian(q)
+        out, Jout = np.empty_like(T), np.empty_like(J)
+        r.fk(q, out=out)
+        r.jacobian(q, out=Jout)
+        np.testing.assert_array_equal(out, T)
+        np.testing.assert_array_equal(Jout, J)
+        for i in (0, 1, 127, 128, CHUNK - 1, CHUNK, n - 1):  # single calls: the same bits as the row
+            np.testing.assert_array_equal(r.fk(q[i]), T[i])
+            np.testing.assert_array_equal(r.jacobian(q[i]), J[i])
+        for m in (1, 5, 33, 129):  # any batch size
+            np.testing.assert_array_equal(r.fk(q[:m]), T[:m])
+            np.testing.assert_array_equal(r.jacobian(q[-m:]), J[-m:])
+        np.testing.assert_array_equal(r.fk(q.reshape(2, -1, r.dof)).reshape(-1, 4, 4), T)
+        np.testing.assert_array_equal(r.fk(q[:7]), T[:7])  # and after all that: no history
+        for f in r.tree.names[:4]:
+            np.testing.assert_array_equal(r.fk_all(q[:3])[f], r.fk(q[:3], frame=f))
+
+
+@pytest.mark.skipif(core() is None, reason="the compiled core is switched off (FRAMEKIN_BACKEND=numpy)")
+def test_parallel_batches_give_the_same_bits(rng):
+    r = ur.model("ur5e")
+    q = rng.uniform(-3, 3, (PARALLEL + 333, 6))
+    T, J = r.fk(q), r.jacobian(q)
+    np.testing.assert_array_equal(T[-500:], r.fk(q[-500:]))
+    np.testing.assert_array_equal(J[:500], r.jacobian(q[:500]))
+
+
+@pytest.mark.skipif(core() is None, reason="the compiled core is switched off (FRAMEKIN_BACKEND=numpy)")
+@settings(max_examples=40, deadline=None)
+@given(st.integers(0, 2**31 - 1))
+def test_backends_agree_within_1e_15(seed):
+    rng = np.random.default_rng(seed)
+    r = ur.model("ur5e")
+    q = rng.uniform(-2 * np.pi, 2 * np.pi, (50, 6))
+    T, J = r.fk(q), r.jacobian(q)
+    with numpy_backend():
+        Tn, Jn = r.fk(q), r.jacobian(q)
+    assert np.abs(T - Tn).max() <= 1e-15 and np.abs(J - Jn).max() <= 1e-15
+
+
+@pytest.mark.skipif(core() is None, reason="the compiled core is switched off (FRAMEKIN_BACKEND=numpy)")
+def test_both_instruction_sets_give_the_same_bits(rng):
+    c = core()
+    if c.isa() != "avx2":
+        pytest.skip("this processor has no AVX2: one instruction set only")
+    r = ur.model("ur5e")
+    q = rng.uniform(-3, 3, (1000, 6))
+    T, J = r.fk(q), r.jacobian(q)
+    try:
+        c.set_isa("base")
+        np.testing.assert_array_equal(r.fk(q), T)
+        np.testing.assert_array_equal(r.jacobian(q), J)
+    finally:
+        c.set_isa("avx2")
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_tree_lookups_do_not_change_with_use(backend):
+    with _backend(backend):
+        t = FrameTree()
+        t.add_frame("a", "world", rot_z(0.3) @ rot_x(0.2))
+        t.add_frame("b", "a", rot_z(0.4))
+        t.add_frame("c", "world", rot_x(1.1))
+        first = t.lookup("c", "b")
+        for _ in range(100):  # past any switch of caches
+            np.testing.assert_array_equal(t.lookup("c", "b"), first)
+        t.set_pose("a", rot_z(0.3) @ rot_x(0.2))  # an edit back to the same pose: the same answer
+        np.testing.assert_array_equal(t.lookup("c", "b"), first)
