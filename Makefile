@@ -6,19 +6,32 @@ BIN := $(VENV)/bin
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
 
-$(VENV)/.installed: pyproject.toml | $(BIN)/python
+$(VENV)/.installed: pyproject.toml CMakeLists.txt $(wildcard core/*.cpp core/*.hpp) | $(BIN)/python
 	$(BIN)/pip install -q --upgrade pip
 	$(BIN)/pip install -q -e ".[all,test,dev,docs]"
 	touch $@
 
-.PHONY: demo test check docs bench install clean-numba
+.PHONY: demo test test-compiled test-numpy wheel-check check docs bench install
 install: $(VENV)/.installed
 
 demo: $(VENV)/.installed
 	$(BIN)/python -m framekin demo --out out
 
-test: $(VENV)/.installed
+# The whole suite on both backends: the compiled core, then the numpy path that checks it.
+test: test-compiled test-numpy
+
+test-compiled: $(VENV)/.installed
 	$(BIN)/python -m pytest -q -p no:cacheprovider
+
+test-numpy: $(VENV)/.installed
+	FRAMEKIN_BACKEND=numpy $(BIN)/python -m pytest -q -p no:cacheprovider
+
+# A wheel built as a user's pip builds it, installed into a fresh venv, answers.
+wheel-check: $(VENV)/.installed
+	rm -rf build/wheel-check && $(BIN)/python -m build --wheel -C build-dir=build/wheel-check/cmake --outdir build/wheel-check/dist . >/dev/null
+	$(PY) -m venv build/wheel-check/venv
+	build/wheel-check/venv/bin/pip install -q build/wheel-check/dist/*.whl
+	cd build/wheel-check && venv/bin/python -c "$$WHEEL_SMOKE"
 
 # Lint, format, types, layers: CI fails on any finding.
 check: $(VENV)/.installed
@@ -34,7 +47,15 @@ bench: $(VENV)/.installed
 	$(BIN)/pip install -q -e ".[bench]"
 	$(BIN)/python -m bench
 
-# numba drops a cached kernel when its own file changes, not when a kernel it calls from another
-# file does: after editing one kernel module in a checkout, clear them all.
-clean-numba:
-	find frames kinematics -name '*.nbi' -delete -o -name '*.nbc' -delete
+export WHEEL_SMOKE
+define WHEEL_SMOKE
+import numpy as np
+from frames import backend
+from kinematics import ur
+assert backend.name().startswith("compiled"), backend.name()
+r = ur.model("ur5e")
+T = r.fk(np.zeros(6))
+assert abs(T[0, 3] + 0.8172) < 1e-12, T
+assert ur.ik(r, T).valid.any()
+print("wheel:", backend.name(), "UR5e x at q = 0:", T[0, 3])
+endef

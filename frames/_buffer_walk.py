@@ -278,8 +278,9 @@ class BufferWalk:
         out[:, idx] = np.asarray(pose)[:, None] if isinstance(pose, tuple) else pose
 
     def _compiled(self, target: int, source: int, ts: np.ndarray, out: np.ndarray, order: np.ndarray) -> bool:
-        """The compiled core (``core/tree.cpp``), where one walk serves every time (each dynamic edge of the path has one parent
-        and data over the whole span); False leaves the call to the numpy path (and its error messages)."""
+        """The compiled core (``core/tree.cpp``), where one walk serves every time (each dynamic edge of
+        the path has one parent and data over the whole span); False leaves the call to the numpy
+        path (and its error messages)."""
         plan = self._plan(target, source, float(ts[0]), float(ts[-1]))
         if plan is None:
             return False

@@ -127,4 +127,3 @@ class RootCache:
         out = np.empty((4, 4))
         self._root_pose_kernel(self.index[name], self.I, self.ER, out)
         return out
-

@@ -24,8 +24,8 @@ from typing import Any
 
 import numpy as np
 
-from .backend import use_compiled
 from ._buffer_walk import MAX_DEPTH, BufferWalk, _matrices, _matrix, _Stop
+from .backend import use_compiled
 from .checks import as_finite_array, check_rigid
 from .errors import (
     ConnectivityError,

@@ -19,8 +19,8 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from .checks import ORTHONORMAL_TOL, as_array, as_finite_array, check_rigid, orthonormal_columns
 from ._tree_cache import _EYE4, TreeCaches
+from .checks import ORTHONORMAL_TOL, as_array, as_finite_array, check_rigid, orthonormal_columns
 from .errors import (
     CycleError,
     DuplicateFrameError,

@@ -70,7 +70,7 @@ def check_out(out, shape: tuple, what: str = "out") -> np.ndarray:
     raise JointValueError(f"{what} must be a writeable C-contiguous float64 array of shape {shape}, got {got}")
 
 
-def streaming(*outs: np.ndarray) -> int:
+def streaming(*outs: np.ndarray | None) -> int:
     """The compiled core's ``nt`` bits: bit k set sends output k past the cache (larger than
     :data:`STREAM` bytes and 16-byte aligned, as numpy's large arrays are)."""
     nt = 0
@@ -125,6 +125,8 @@ class Chain:
             and np.all(self.offset == 0)
         )
         self.packed = pack(self)  # the compiled core's input
+        self._consts_list = self.consts[1:, :3, :].tolist()  # for _fk_floats
+        self._rev_list = self.revolute.tolist()
 
     @property
     def size(self) -> int:
@@ -152,7 +154,37 @@ class Chain:
             out = np.empty((4, 4))
             c.fk_one(kernel_array(q), self.packed, out, None)
             return out
-        return self.fk_numpy(q[None])[0]
+        return self._fk_floats(q)
+
+    def _fk_floats(self, q: np.ndarray) -> np.ndarray:
+        """:meth:`fk_numpy` of one configuration in plain floats (the numpy calls would cost ten
+        times more than the arithmetic): the same operations in the same order, so the same bits
+        as the configuration's row of a batch (the cosines and sines from one numpy call each)."""
+        v = q[self.index] * self.mult + self.offset if not self._identity_map else q
+        cos, sin = np.cos(v).tolist(), np.sin(v).tolist()
+        vals = v.tolist()
+        C0 = self.consts[0].tolist()
+        T = [C0[0], C0[1], C0[2]]  # rows of the running top 3×4
+        consts = self._consts_list
+        rev = self._rev_list
+        for k in range(len(rev)):
+            if rev[k]:
+                c, s = cos[k], sin[k]
+                T = [[x * c + y * s, y * c - x * s, z, o] for x, y, z, o in T]
+            else:
+                w = vals[k]
+                T = [[x, y, z, o + z * w] for x, y, z, o in T]
+            (a0, a1, a2, a3), (b0, b1, b2, b3), (c0, c1, c2, c3) = consts[k]
+            T = [
+                [
+                    (x * a0 + y * b0) + z * c0,
+                    (x * a1 + y * b1) + z * c1,
+                    (x * a2 + y * b2) + z * c2,
+                    o + ((x * a3 + y * b3) + z * c3),
+                ]
+                for x, y, z, o in T
+            ]
+        return np.array(T + [[0.0, 0.0, 0.0, 1.0]])
 
     def fk(self, q: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """Batched forward kinematics: ``q (n, dof)`` → ``(n, 4, 4)`` (NaN in, NaN out: the checks

@@ -205,7 +205,20 @@ def _lm_runs_compiled(ch, targets, q, lo, hi, tol2, max_iter, lam0, factor, resp
     m = len(q)
     cost, conv, steps = np.empty(m), np.empty(m, np.bool_), np.empty(m, np.int64)
     c.lm_runs(  # type: ignore[union-attr]
-        ch.packed, targets, q, lo, hi, tol2[0], tol2[1], max_iter, lam0, factor, respect, cost, conv, steps,
+        ch.packed,
+        targets,
+        q,
+        lo,
+        hi,
+        tol2[0],
+        tol2[1],
+        max_iter,
+        lam0,
+        factor,
+        respect,
+        cost,
+        conv,
+        steps,
         threads() if m > 1 else 1,
     )
     return _Runs(q, cost, conv, steps)

@@ -157,6 +157,8 @@ def _residual_nominal(rows: np.ndarray, QT: np.ndarray, T: np.ndarray) -> tuple[
 
 
 _ZERO1 = np.zeros(1)
+
+
 def ik_all(robot: URRobot, T, q_ref=None, tol: float = 1e-10) -> URIKResult:
     """All closed-form solutions for the pose ``T`` of the robot's tool in ``base``.
 

@@ -205,5 +205,3 @@ print(sorted(m for m in ("numba", "llvmlite") if m in sys.modules), took)
     jits, took = out.stdout.rsplit(maxsplit=1)
     assert jits == "[]", out.stdout + out.stderr
     assert float(took) < 5.0, took  # imports and first calls only (numba's cold compile took 9-20 s)
-
-

@@ -3,11 +3,9 @@
 import os
 import subprocess
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
-
 from published import reference_fk
 from robots import branchy_robot as _branchy
 
@@ -419,7 +417,14 @@ def test_odd_layouts_give_the_same_answers(rng):
         return frozen, np.asfortranarray(a), np.repeat(a, 2, axis=-1)[..., ::2]
 
     for qa in odd(q):
-        got = [r.fk(qa), r.fk(qa[0]), r.jacobian(qa), r.jacobian(qa[0]), r.fk_all(qa)["link3"], r.fk_all(qa[0])["link3"]]
+        got = [
+            r.fk(qa),
+            r.fk(qa[0]),
+            r.jacobian(qa),
+            r.jacobian(qa[0]),
+            r.fk_all(qa)["link3"],
+            r.fk_all(qa[0])["link3"],
+        ]
         for g, w in zip(got, want):
             np.testing.assert_array_equal(g, w)
     for Ta in odd(T):
