@@ -14,6 +14,9 @@ execute_process(
   COMMAND "${Python_EXECUTABLE}" -m nanobind --cmake_dir
   OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE nanobind_ROOT)
 find_package(nanobind CONFIG REQUIRED)
+execute_process(
+  COMMAND "${Python_EXECUTABLE}" -c "import numpy; print(numpy.get_include())"
+  OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE NUMPY_INCLUDE COMMAND_ERROR_IS_FATAL ANY)
 
 # Fixed floating-point semantics: IEEE operations in the written order, no fused multiply-add
 # (which would make the SIMD and scalar paths, and the machines, disagree in the last bit).
@@ -34,9 +37,12 @@ foreach(t fk_kernels_base fk_kernels_avx2)
 endforeach()
 
 nanobind_add_module(_core NB_STATIC
-  core/module.cpp core/lm.cpp core/tree.cpp
+  core/module.cpp core/latency.cpp core/lm.cpp core/tree.cpp
   $<TARGET_OBJECTS:fk_kernels_base> $<TARGET_OBJECTS:fk_kernels_avx2>)
 target_compile_options(_core PRIVATE ${FK_FLAGS})
+# numpy's C API for the latency paths: an array's pointer in a few nanoseconds (nanobind's
+# ndarray conversion costs about 0.3 us an argument, a third of a one-configuration FK)
+target_include_directories(_core PRIVATE ${NUMPY_INCLUDE})
 find_package(Threads REQUIRED)
 target_link_libraries(_core PRIVATE Threads::Threads)
 install(TARGETS _core LIBRARY DESTINATION frames)

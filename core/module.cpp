@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "kernels.hpp"
+#include "latency.hpp"
 #include "lm.hpp"
 #include "tree.hpp"
 
@@ -214,7 +215,8 @@ NB_MODULE(_core, m) {
   }, "Pick the batch kernels' instruction set (for tests: both give the same bits).");
   m.def("fk_batch", &fk_batch, "q"_a.noconvert(), "P"_a.noconvert(), "out"_a.noconvert(), "J"_a.noconvert().none(),
         "nt"_a, "threads"_a);
-  m.def("fk_one", &fk_one, "q"_a.noconvert(), "P"_a.noconvert(), "T"_a.noconvert(), "J"_a.noconvert().none());
+  m.def("fk_one_into", &fk_one, "q"_a.noconvert(), "P"_a.noconvert(), "T"_a.noconvert(), "J"_a.noconvert().none());
+  fk::bind_latency(m);
   m.def("fk_chains", &fk_chains, "q"_a.noconvert(), "P"_a.noconvert(), "offsets"_a.noconvert(), "out"_a.noconvert(),
         "threads"_a);
   m.def("ur_ik", &ur_ik, "rows"_a.noconvert(), "T"_a.noconvert(), "q6"_a.noconvert(), "tol"_a, "Q"_a.noconvert(),

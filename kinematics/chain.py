@@ -152,7 +152,7 @@ class Chain:
         c = core()
         if c is not None:
             out = np.empty((4, 4))
-            c.fk_one(kernel_array(q), self.packed, out, None)
+            c.fk_one_into(kernel_array(q), self.packed, out, None)
             return out
         return self._fk_floats(q)
 

@@ -228,13 +228,13 @@ class Robot:
         raises :class:`JointValueError` naming its first place; with ``out=``, some rows of
         ``out`` may have been written by then.
         """
-        if type(q) is np.ndarray and q.dtype is _F64 and q.shape == self._q_shape and q.flags.carray and out is None:
-            # the latency path: one call of the compiled function for exactly these argument types
-            # (carray: C-contiguous, aligned, writeable), which checks finiteness itself
+        if out is None:
+            # the latency path: one call of the compiled core, which takes q only as it should be
+            # (one configuration, float64, C-contiguous, finite) and answers None otherwise
             P = self._latency_packed(frame, base)
             if P is not None:
-                T = np.empty((4, 4))
-                if core().fk_one(q, P, T, None):  # type: ignore[union-attr]
+                T = core().fk_one(q, P)  # type: ignore[union-attr]
+                if T is not None:
                     return T
         ch = self.chain(frame, base)
         q = self.check_q(q, finite=False)
@@ -294,11 +294,11 @@ class Robot:
     ) -> np.ndarray:
         """Geometric Jacobian ``(..., 6, dof)``: rows ``v_x, v_y, v_z, ω_x, ω_y, ω_z`` of ``frame``'s
         origin, expressed in ``base``."""
-        if type(q) is np.ndarray and q.dtype is _F64 and q.shape == self._q_shape and q.flags.carray and out is None:
+        if out is None:
             P = self._latency_packed(frame, base)  # the latency path, as in fk
             if P is not None:
-                J, T = np.empty((6, self._q_shape[0])), np.empty((4, 4))
-                if core().fk_one(q, P, T, J):  # type: ignore[union-attr]
+                J = core().jac_one(q, P)  # type: ignore[union-attr]
+                if J is not None:
                     return J
         q = self.check_q(q, finite=False)
         lead = q.shape[:-1]

@@ -1,0 +1,90 @@
+#include "latency.hpp"
+
+#define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
+#include <numpy/arrayobject.h>
+
+#include "kernels.hpp"
+#include "tree.hpp"
+
+namespace nb = nanobind;
+
+namespace {
+
+// The data of a float64 array of `size` entries in the layout the core takes, or null.
+double* f64(PyObject* o, npy_intp size, bool write) {
+  if (!PyArray_CheckExact(o)) return nullptr;
+  auto* a = reinterpret_cast<PyArrayObject*>(o);
+  if (PyArray_TYPE(a) != NPY_DOUBLE || !PyArray_ISCARRAY_RO(a) || !PyArray_ISNOTSWAPPED(a) || PyArray_SIZE(a) != size)
+    return nullptr;
+  if (write && !PyArray_ISWRITEABLE(a)) return nullptr;
+  return static_cast<double*>(PyArray_DATA(a));
+}
+
+PyObject* new_array(npy_intp rows, npy_intp cols) {
+  npy_intp dims[2] = {rows, cols};
+  return PyArray_SimpleNew(2, dims, NPY_DOUBLE);
+}
+
+// (q, P) -> T (4, 4) or None; with jacobian, J (6, dof) or None.
+PyObject* one(PyObject* const* args, Py_ssize_t nargs, bool jacobian) {
+  if (nargs != 2) {
+    PyErr_SetString(PyExc_TypeError, "expected (q, P)");
+    return nullptr;
+  }
+  PyObject* Po = args[1];
+  if (!PyArray_CheckExact(Po) || PyArray_SIZE(reinterpret_cast<PyArrayObject*>(Po)) < 14) Py_RETURN_NONE;
+  const double* P = f64(Po, PyArray_SIZE(reinterpret_cast<PyArrayObject*>(Po)), false);
+  if (P == nullptr) Py_RETURN_NONE;
+  const npy_intp dof = static_cast<npy_intp>(P[1]);
+  const double* q = f64(args[0], dof, false);
+  if (q == nullptr || PyArray_NDIM(reinterpret_cast<PyArrayObject*>(args[0])) != 1) Py_RETURN_NONE;
+  PyObject* T = new_array(4, 4);
+  if (T == nullptr) return nullptr;
+  PyObject* J = nullptr;
+  if (jacobian && (J = new_array(6, dof)) == nullptr) {
+    Py_DECREF(T);
+    return nullptr;
+  }
+  double* Td = static_cast<double*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(T)));
+  double* Jd = J ? static_cast<double*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(J))) : nullptr;
+  if (!fk::base::chain_one(q, dof, P, Td, Jd)) {
+    Py_DECREF(T);
+    Py_XDECREF(J);
+    Py_RETURN_NONE;
+  }
+  if (J) {
+    Py_DECREF(T);
+    return J;
+  }
+  return T;
+}
+
+PyObject* fk_one(PyObject*, PyObject* const* args, Py_ssize_t nargs) { return one(args, nargs, false); }
+PyObject* jac_one(PyObject*, PyObject* const* args, Py_ssize_t nargs) { return one(args, nargs, true); }
+
+PyMethodDef methods[] = {
+    {"fk_one", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(fk_one)), METH_FASTCALL,
+     "fk_one(q, P): the pose (4, 4) of one configuration of the packed chain P, or None (q not as the core "
+     "takes it, or holding NaN or infinity)."},
+    {"jac_one", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(jac_one)), METH_FASTCALL,
+     "jac_one(q, P): the geometric Jacobian (6, dof) of one configuration, or None (as fk_one)."},
+    {nullptr, nullptr, 0, nullptr}};
+
+int init_numpy() {
+  import_array1(-1);
+  return 0;
+}
+
+}  // namespace
+
+namespace fk {
+
+void bind_latency(nb::module_& m) {
+  if (init_numpy() < 0) throw nb::python_error();
+  for (PyMethodDef* d = methods; d->ml_name != nullptr; ++d) {
+    PyObject* f = PyCFunction_NewEx(d, nullptr, m.attr("__name__").ptr());
+    if (f == nullptr || PyModule_AddObject(m.ptr(), d->ml_name, f) < 0) throw nb::python_error();
+  }
+}
+
+}  // namespace fk
