@@ -8,6 +8,7 @@ import platform
 import sys
 
 SUITES = {
+    "startup": "bench.startup_bench",
     "frames": "bench.frames_bench",
     "buffer": "bench.buffer_bench",
     "kinematics": "bench.kinematics_bench",

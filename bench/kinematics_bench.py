@@ -29,38 +29,26 @@ from ._timing import (
 )
 
 
-def _compile_time() -> None:
-    """First use of the compiled kernels in a fresh process with an empty numba cache (best of 3
-    processes: this machine's speed switches between two levels), then from the disk cache."""
+def _first_use() -> None:
+    """A fresh process's import and first FK, Jacobian and batch (the compiled core is built when
+    the package is installed: nothing compiles here); best of 3 processes."""
     import subprocess
     import sys
 
     code = (
-        "import time, numpy as np; from kinematics import ur; r = ur.model('ur5e'); t = [time.perf_counter()]; "
-        "r.fk(np.zeros((20000, 6))); t.append(time.perf_counter()); r.fk(np.zeros(6)); t.append(time.perf_counter()); "
-        "r.fk(np.zeros((10, 6))); r.jacobian(np.zeros((10, 6))); r.jacobian(np.zeros(6)); "
-        "t.append(time.perf_counter()); "
-        "print(t[-1] - t[0], t[1] - t[0], t[2] - t[1], t[3] - t[2])"
+        "import time; t = [time.perf_counter()]; import numpy as np; from kinematics import ur; "
+        "r = ur.model('ur5e'); t.append(time.perf_counter()); r.fk(np.zeros((20000, 6))); r.fk(np.zeros(6)); "
+        "r.jacobian(np.zeros((10, 6))); r.jacobian(np.zeros(6)); t.append(time.perf_counter()); "
+        "print(t[-1] - t[0], t[1] - t[0], t[2] - t[1])"
     )
-
-    def once(env):
-        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300)
-        return [float(x) for x in out.stdout.split()] or [float("nan")] * 4
-
     runs = []
     for _ in range(3):
-        with tempfile.TemporaryDirectory() as d:
-            env = {**os.environ, "NUMBA_CACHE_DIR": d}
-            runs.append(once(env))
-    with tempfile.TemporaryDirectory() as d:
-        env = {**os.environ, "NUMBA_CACHE_DIR": d}
-        once(env)
-        warm = once(env)[0]
-    cold = min(runs)
+        out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+        runs.append([float(x) for x in out.stdout.split()] or [float("nan")] * 3)
+    best = min(runs)
     print(
-        f"  compiled kernels, first use: {cold[0]:.2f} s (numba import and the batch kernel {cold[1]:.2f} s, "
-        f"the single-configuration kernel {cold[2]:.2f} s, the Jacobian calls {cold[3]:.2f} s; "
-        f"cold runs {', '.join(f'{r[0]:.2f}' for r in runs)}); {warm:.2f} s from the disk cache"
+        f"  first use in a fresh process: {best[0]:.2f} s (import and model {best[1]:.2f} s, the first FK, "
+        f"Jacobian and batch calls {best[2]:.3f} s; runs {', '.join(f'{r[0]:.2f}' for r in runs)})"
     )
 
 
@@ -96,7 +84,7 @@ def run(quick: bool = False) -> None:
     j_np = best_s(lambda: ch.jacobian_numpy(qb[:nj]), J_ROUNDS)
     row(
         "framekin numpy path (FRAMEKIN_BACKEND=numpy)",
-        f"{median_us(lambda: ch.fk_single_numpy(q1)):.1f}",
+        f"{median_us(lambda: ch._fk_floats(q1)):.1f}",
         f"{N / fk_np / 1e6:.2f}",
         "",
         f"{nj / j_np / 1e6:.2f}",
@@ -119,7 +107,7 @@ def run(quick: bool = False) -> None:
             f"{fill / fk_out:.2f}x the write floor; machine phase {phase_us():.2f} us"
         )
         del big
-    _compile_time()
+    _first_use()
 
     pin = optional("pinocchio")
     if pin is None:

@@ -5,8 +5,9 @@ row-vector matrices are the transposes (``M_seed == T.T``, see :mod:`frames.text
 quaternions ``(x, y, z, w)``; UR pose vectors ``[x, y, z, rx, ry, rz]``.
 """
 
-from . import rotations, textbook, transforms
-from .buffer import TransformBuffer
+from typing import TYPE_CHECKING, Any
+
+from . import rotations, transforms
 from .errors import (
     ConnectivityError,
     CycleError,
@@ -84,10 +85,30 @@ __all__ = [
     "matrix_to_pose",
     "pose_error",
 ]
-from importlib.metadata import PackageNotFoundError as _NotInstalled
-from importlib.metadata import version as _version
+if TYPE_CHECKING:
+    from . import textbook
+    from .buffer import TransformBuffer
 
-try:
-    __version__ = _version("framekin")  # written once, in pyproject.toml
-except _NotInstalled:  # a source tree that is not installed
-    __version__ = "unknown"
+# Loaded on first use, so that a script that only needs a tree does not pay for them at import.
+_LAZY = {"TransformBuffer": ("buffer", "TransformBuffer"), "textbook": ("textbook", None)}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        import importlib
+
+        module, attr = _LAZY[name]
+        mod = importlib.import_module(f"{__name__}.{module}")
+        value = mod if attr is None else getattr(mod, attr)
+        globals()[name] = value
+        return value
+    if name == "__version__":
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            v = version("framekin")  # written once, in pyproject.toml
+        except PackageNotFoundError:  # a source tree that is not installed
+            v = "unknown"
+        globals()["__version__"] = v
+        return v
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

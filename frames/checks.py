@@ -8,12 +8,14 @@ from __future__ import annotations
 
 import os
 import stat
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import numpy.typing as npt
 
 from .errors import InvalidTransformError
+
+if TYPE_CHECKING:  # numpy.typing costs tens of milliseconds of import time
+    import numpy.typing as npt
 
 ORTHONORMAL_TOL = 1e-9
 MAX_INPUT_BYTES = 256 * 2**20  # input files larger than this are refused before they are read
