@@ -25,12 +25,14 @@ constexpr int64_t R_COS = 3 * SLOTS, R_SIN = R_COS + 1, R_V = R_COS + 2, R_J = R
 
 inline int64_t chain_work_rows(int64_t dof, bool jacobian) { return R_J + (jacobian ? 6 * dof : 0); }
 
-// The first configuration of q (nb rows of dof values) holding NaN or infinity, or -1.
+// The first configuration of q (nb rows of dof values) holding NaN or infinity, or -1; qmax gets
+// the largest |q| (an upper bound of it: the bits of the largest |q| read as a double).
 template <int W>
-inline int64_t first_nonfinite(const double* q, int64_t nb_dyn, int64_t dof) {
+inline int64_t first_nonfinite(const double* q, int64_t nb_dyn, int64_t dof, double& qmax) {
   const int64_t nb = W > 0 ? W : nb_dyn;
   uint64_t worst = 0;
   for (int64_t i = 0; i < nb * dof; ++i) worst = std::max(worst, bits_of(q[i]) & ABS_MASK);
+  qmax = double_of(worst);
   if (worst < INF_BITS) return -1;
   for (int64_t i = 0; i < nb * dof; ++i)
     if ((bits_of(q[i]) & ABS_MASK) >= INF_BITS) return i / dof;
@@ -39,9 +41,10 @@ inline int64_t first_nonfinite(const double* q, int64_t nb_dyn, int64_t dof) {
 
 // Poses out (nb, 4, 4) and, when WANT_J, Jacobians J (nb, 6, dof) of the configurations q
 // (nb, dof), with scratch S of chain_work_rows(dof, WANT_J) rows of stride RS (1 when W = 1).
-// q is assumed finite (first_nonfinite is the caller's). Store writes the outputs.
+// q is assumed finite, with |q| <= qmax (first_nonfinite is the caller's). Store writes the outputs.
 template <int W, bool WANT_J, class Store>
-inline void chain_block(const double* q, int64_t nb_dyn, int64_t dof, const double* P, double* S, Store store) {
+inline void chain_block(const double* q, int64_t nb_dyn, int64_t dof, double qmax, const double* P, double* S,
+                        Store store) {
   constexpr int64_t RS = W == 1 ? 1 : ROW;
   const int64_t nb = W > 0 ? W : nb_dyn;
   auto row = [&](int64_t r) { return S + r * RS; };
@@ -90,15 +93,14 @@ inline void chain_block(const double* q, int64_t nb_dyn, int64_t dof, const doub
       }
     }
     if (revolute) {
-      uint64_t vmax = 0;  // the largest |v| as bits (an integer maximum vectorizes)
-      for (int64_t b = 0; b < nb; ++b) {
-        sincos_poly(v[b], cs[b], sn[b]);
-        vmax = std::max(vmax, bits_of(v[b]) & ABS_MASK);
-      }
-      const double h = g[0] * g[1];
-      if (vmax >= bits_of(SINCOS_BIG))
+      for (int64_t b = 0; b < nb; ++b) sincos_poly(v[b], cs[b], sn[b]);
+      // |v| <= |mult| qmax + |off|: only when that bound reaches the polynomial's range does a lane
+      // need the C library (sincos_any picks per lane)
+      if (std::fabs(mult) * qmax + std::fabs(off) >= 0.5 * SINCOS_BIG)
         for (int64_t b = 0; b < nb; ++b) sincos_any(v[b], cs[b], sn[b]);
-      for (int64_t b = 0; b < nb; ++b) sn[b] = sn[b] * h;
+      const double h = g[0] * g[1];
+      if (h != 1.0)
+        for (int64_t b = 0; b < nb; ++b) sn[b] = sn[b] * h;
       for (int r = 0; r < 3; ++r) {  // T <- T Rz(v) on the two slots of columns 0 and 1
         double* X = slot(cols[0], r);
         double* Y = slot(cols[1], r);
@@ -116,14 +118,29 @@ inline void chain_block(const double* q, int64_t nb_dyn, int64_t dof, const doub
         for (int64_t b = 0; b < nb; ++b) O[b] = O[b] + Z[b] * v[b];
       }
     }
-    // T <- T C: the translation from the old columns, then the rotation
-    const double t0 = rec[11] * g[0], t1 = rec[12] * g[1], t2 = rec[13] * g[2];
-    for (int r = 0; r < 3; ++r) {
-      const double* X = slot(cols[0], r);
-      const double* Y = slot(cols[1], r);
-      const double* Z = slot(cols[2], r);
+    // T <- T C: the translation from the old columns, then the rotation. Terms with a zero
+    // translation entry are left out (DH constants have one or two): x*0 is +-0, which adds
+    // nothing to a finite sum but the sign of a zero, so the values are those of all three terms.
+    int nz = 0, which[3];
+    double tz[3];
+    for (int j = 0; j < 3; ++j)
+      if (rec[11 + j] != 0.0) which[nz] = j, tz[nz++] = rec[11 + j] * g[j];
+    for (int r = 0; r < 3 && nz > 0; ++r) {
       double* O = slot(6, r);
-      for (int64_t b = 0; b < nb; ++b) O[b] = O[b] + ((X[b] * t0 + Y[b] * t1) + Z[b] * t2);
+      const double* A = slot(cols[which[0]], r);
+      if (nz == 1) {
+        const double ta = tz[0];
+        for (int64_t b = 0; b < nb; ++b) O[b] = O[b] + A[b] * ta;
+      } else if (nz == 2) {
+        const double* B = slot(cols[which[1]], r);
+        const double ta = tz[0], tb = tz[1];
+        for (int64_t b = 0; b < nb; ++b) O[b] = O[b] + (A[b] * ta + B[b] * tb);
+      } else {
+        const double* B = slot(cols[1], r);
+        const double* C = slot(cols[2], r);
+        const double ta = tz[0], tb = tz[1], tc = tz[2];
+        for (int64_t b = 0; b < nb; ++b) O[b] = O[b] + ((A[b] * ta + B[b] * tb) + C[b] * tc);
+      }
     }
     if (rec[4] > 0.5) {  // a signed permutation: column j of R is sigma_j e_{p_j}
       int nc[3];

@@ -8,6 +8,9 @@
 #include <emmintrin.h>
 #define FK_HAVE_STREAM 1
 #endif
+#if defined(FK_HAVE_AVX2)
+#include <immintrin.h>
+#endif
 
 #include "chain_kernel.hpp"
 #include "ur_ik_kernel.hpp"
@@ -17,34 +20,83 @@ namespace FK_NS {
 
 namespace {
 
-// Writes a block's poses and Jacobians, past the cache (non-temporal) when asked.
+// Writes a block's poses and Jacobians (column form: row k holds entry k of every configuration)
+// in configuration order, past the cache (non-temporal) when asked. Pure data movement: the
+// AVX2 path (4x4 transposes in registers) and the scalar one write the same bits.
 struct BlockStore {
   double* out;  // (nb, 4, 4) of this block
   double* J;    // (nb, 6, dof) or null
   int64_t dof;
   int nt;
+
   void operator()(int64_t nb, const double* const* T, const double* Jrows, int64_t rs) const {
-    for (int64_t b = 0; b < nb; ++b) {
+    const bool so = nt & 1, sj = (nt & 2) != 0;
+    int64_t b = 0;
+#if defined(FK_HAVE_AVX2)
+    const __m256d last = _mm256_set_pd(1.0, 0.0, 0.0, 0.0);
+    for (; b + 4 <= nb; b += 4) {
+      for (int k0 = 0; k0 < 12; k0 += 4) {
+        __m256d c[4];
+        transpose4(T[k0] + b, T[k0 + 1] + b, T[k0 + 2] + b, T[k0 + 3] + b, c);
+        for (int i = 0; i < 4; ++i) put4(out + 16 * (b + i) + k0, c[i], so);
+      }
+      for (int i = 0; i < 4; ++i) put4(out + 16 * (b + i) + 12, last, so);
+    }
+#endif
+    for (; b < nb; ++b) {
       alignas(16) double o[16];
       for (int k = 0; k < 12; ++k) o[k] = T[k][b];
       o[12] = o[13] = o[14] = 0.0;
       o[15] = 1.0;
-      put(out + 16 * b, o, 16, nt & 1);
+      put(out + 16 * b, o, 16, so);
     }
     if (J == nullptr) return;
     const int64_t nj = 6 * dof;
-    std::vector<double> tmp;  // one configuration's Jacobian
-    alignas(16) double small[64];
-    double* o = small;
-    if (nj > 64) {
-      tmp.resize(nj);
-      o = tmp.data();
+    b = 0;
+#if defined(FK_HAVE_AVX2)
+    for (; b + 4 <= nb; b += 4) {
+      int64_t r = 0;
+      for (; r + 4 <= nj; r += 4) {
+        __m256d c[4];
+        const double* R = Jrows + r * rs + b;
+        transpose4(R, R + rs, R + 2 * rs, R + 3 * rs, c);
+        for (int i = 0; i < 4; ++i) put4(J + nj * (b + i) + r, c[i], sj);
+      }
+      for (; r < nj; r += 2)  // 6 dof is even: the rest is one pair of rows
+        for (int i = 0; i < 4; ++i) {
+          alignas(16) double two[2] = {Jrows[r * rs + b + i], Jrows[(r + 1) * rs + b + i]};
+          put(J + nj * (b + i) + r, two, 2, sj);
+        }
     }
-    for (int64_t b = 0; b < nb; ++b) {
-      for (int64_t r = 0; r < nj; ++r) o[r] = Jrows[r * rs + b];
-      put(J + nj * b, o, nj, (nt & 2) && nj <= 64);
+#endif
+    std::vector<double> tmp(b < nb ? nj : 0);  // one configuration's Jacobian
+    for (; b < nb; ++b) {
+      for (int64_t r = 0; r < nj; ++r) tmp[r] = Jrows[r * rs + b];
+      put(J + nj * b, tmp.data(), nj, sj);
     }
   }
+
+#if defined(FK_HAVE_AVX2)
+  // rows a..d (4 values each) -> c[i] = (a[i], b[i], c[i], d[i])
+  static void transpose4(const double* a, const double* b, const double* cc, const double* d, __m256d* c) {
+    const __m256d r0 = _mm256_loadu_pd(a), r1 = _mm256_loadu_pd(b), r2 = _mm256_loadu_pd(cc), r3 = _mm256_loadu_pd(d);
+    const __m256d t0 = _mm256_unpacklo_pd(r0, r1), t1 = _mm256_unpackhi_pd(r0, r1);
+    const __m256d t2 = _mm256_unpacklo_pd(r2, r3), t3 = _mm256_unpackhi_pd(r2, r3);
+    c[0] = _mm256_permute2f128_pd(t0, t2, 0x20);
+    c[1] = _mm256_permute2f128_pd(t1, t3, 0x20);
+    c[2] = _mm256_permute2f128_pd(t0, t2, 0x31);
+    c[3] = _mm256_permute2f128_pd(t1, t3, 0x31);
+  }
+  static void put4(double* dst, __m256d v, bool stream) {
+    if (stream) {  // dst is 16-byte aligned (checked by the caller)
+      _mm_stream_pd(dst, _mm256_castpd256_pd128(v));
+      _mm_stream_pd(dst + 2, _mm256_extractf128_pd(v, 1));
+    } else {
+      _mm256_storeu_pd(dst, v);
+    }
+  }
+#endif
+
   static void put(double* dst, const double* src, int64_t len, bool stream) {
 #ifdef FK_HAVE_STREAM
     if (stream) {  // dst is 16-byte aligned (checked by the caller) and len even
@@ -70,16 +122,17 @@ int64_t chain_blocks(const double* q, int64_t n, int64_t dof, const double* P, d
   for (int64_t n0 = 0; n0 < n; n0 += BLOCK) {
     const int64_t nb = std::min(BLOCK, n - n0);
     const double* qb = q + n0 * dof;
-    const int64_t f = first_nonfinite<0>(qb, nb, dof);
+    double qmax;
+    const int64_t f = first_nonfinite<0>(qb, nb, dof, qmax);
     if (f >= 0) {
       bad = n0 + f;
       break;
     }
     BlockStore store{out + 16 * n0, want_j ? J + 6 * dof * n0 : nullptr, dof, nt};
     if (want_j)
-      chain_block<0, true>(qb, nb, dof, P, S, store);
+      chain_block<0, true>(qb, nb, dof, qmax, P, S, store);
     else
-      chain_block<0, false>(qb, nb, dof, P, S, store);
+      chain_block<0, false>(qb, nb, dof, qmax, P, S, store);
   }
 #ifdef FK_HAVE_STREAM
   if (nt) _mm_sfence();  // non-temporal stores are weakly ordered
@@ -89,7 +142,8 @@ int64_t chain_blocks(const double* q, int64_t n, int64_t dof, const double* P, d
 }
 
 bool chain_one(const double* q, int64_t dof, const double* P, double* T, double* J) {
-  if (first_nonfinite<1>(q, 1, dof) >= 0) return false;
+  double qmax;
+  if (first_nonfinite<1>(q, 1, dof, qmax) >= 0) return false;
   const int64_t rows = chain_work_rows(dof, J != nullptr);
   double local[R_J + 6 * 16];
   std::vector<double> big;
@@ -100,9 +154,9 @@ bool chain_one(const double* q, int64_t dof, const double* P, double* T, double*
   }
   BlockStore store{T, J, dof, 0};
   if (J != nullptr)
-    chain_block<1, true>(q, 1, dof, P, S, store);
+    chain_block<1, true>(q, 1, dof, qmax, P, S, store);
   else
-    chain_block<1, false>(q, 1, dof, P, S, store);
+    chain_block<1, false>(q, 1, dof, qmax, P, S, store);
   return true;
 }
 
