@@ -3,6 +3,8 @@
 #define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
 #include <numpy/arrayobject.h>
 
+#include <vector>
+
 #include "kernels.hpp"
 #include "tree.hpp"
 
@@ -59,6 +61,53 @@ PyObject* one(PyObject* const* args, Py_ssize_t nargs, bool jacobian) {
   return T;
 }
 
+// One side of a path for buffer_lookup_one: a tuple of edges, each a float64 array of 7 values
+// (a static edge) or a tuple (stamps (n,), rows (n, 7)) (a dynamic one). False if it is not so.
+bool edge_views(PyObject* side, std::vector<fk::EdgeView>& out) {
+  if (!PyTuple_Check(side)) return false;
+  const Py_ssize_t n = PyTuple_GET_SIZE(side);
+  out.resize(n);
+  for (Py_ssize_t k = 0; k < n; ++k) {
+    PyObject* e = PyTuple_GET_ITEM(side, k);
+    if (PyTuple_Check(e) && PyTuple_GET_SIZE(e) == 2) {
+      PyObject *so = PyTuple_GET_ITEM(e, 0), *ro = PyTuple_GET_ITEM(e, 1);
+      if (!PyArray_CheckExact(so)) return false;
+      const npy_intp m = PyArray_SIZE(reinterpret_cast<PyArrayObject*>(so));
+      const double* st = f64(so, m, false);
+      const double* rows = f64(ro, 7 * m, false);
+      if (st == nullptr || rows == nullptr) return false;
+      out[k] = fk::EdgeView{nullptr, st, rows, static_cast<int64_t>(m)};
+    } else {
+      const double* pose = f64(e, 7, false);
+      if (pose == nullptr) return false;
+      out[k] = fk::EdgeView{pose, nullptr, nullptr, 0};
+    }
+  }
+  return true;
+}
+
+// (t, src, tgt) -> T_target_source (4, 4), or None (an edge without data at t, or arguments not
+// as described at edge_views: the caller's Python path then answers or words the error).
+PyObject* buffer_lookup_one(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 3) {
+    PyErr_SetString(PyExc_TypeError, "expected (t, src, tgt)");
+    return nullptr;
+  }
+  const double t = PyFloat_AsDouble(args[0]);
+  if (t == -1.0 && PyErr_Occurred()) return nullptr;
+  thread_local std::vector<fk::EdgeView> src, tgt;
+  if (!edge_views(args[1], src) || !edge_views(args[2], tgt)) Py_RETURN_NONE;
+  PyObject* T = new_array(4, 4);
+  if (T == nullptr) return nullptr;
+  double* Td = static_cast<double*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(T)));
+  if (!fk::buffer_lookup_one(src.data(), static_cast<int64_t>(src.size()), tgt.data(),
+                             static_cast<int64_t>(tgt.size()), t, Td)) {
+    Py_DECREF(T);
+    Py_RETURN_NONE;
+  }
+  return T;
+}
+
 PyObject* fk_one(PyObject*, PyObject* const* args, Py_ssize_t nargs) { return one(args, nargs, false); }
 PyObject* jac_one(PyObject*, PyObject* const* args, Py_ssize_t nargs) { return one(args, nargs, true); }
 
@@ -68,6 +117,10 @@ PyMethodDef methods[] = {
      "takes it, or holding NaN or infinity)."},
     {"jac_one", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(jac_one)), METH_FASTCALL,
      "jac_one(q, P): the geometric Jacobian (6, dof) of one configuration, or None (as fk_one)."},
+    {"buffer_lookup_one", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(buffer_lookup_one)),
+     METH_FASTCALL,
+     "buffer_lookup_one(t, src, tgt): T_target_source (4, 4) at time t from the edges up from the source and "
+     "from the target (bottom first), or None where an edge has no data at t."},
     {nullptr, nullptr, 0, nullptr}};
 
 int init_numpy() {

@@ -1,5 +1,6 @@
 #include "tree.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <vector>
 
@@ -143,7 +144,52 @@ void slerp(const double* q0, const double* q1, double u, double* o) {
 
 Pose7 load7(const double* v) { return {v[0], v[1], v[2], v[3], v[4], v[5], v[6]}; }
 
+// The pose between samples a and b (7 values each) at fraction u: lerp and slerp, as
+// time_cache.py's EdgeCache.at.
+Pose7 between(const double* a, const double* b, double u) {
+  double q[4];
+  slerp(a + 3, b + 3, u, q);
+  return {a[0] + u * (b[0] - a[0]), a[1] + u * (b[1] - a[1]), a[2] + u * (b[2] - a[2]), q[0], q[1], q[2], q[3]};
+}
+
+// p as a 4x4 (row-major), as _buffer_walk.py's _matrix.
+void to_matrix(const Pose7& p, double* o) {
+  const double qx = p.qx, qy = p.qy, qz = p.qz, qw = p.qw;
+  o[0] = 1 - 2 * (qy * qy + qz * qz), o[1] = 2 * (qx * qy - qz * qw), o[2] = 2 * (qx * qz + qy * qw), o[3] = p.x;
+  o[4] = 2 * (qx * qy + qz * qw), o[5] = 1 - 2 * (qx * qx + qz * qz), o[6] = 2 * (qy * qz - qx * qw), o[7] = p.y;
+  o[8] = 2 * (qx * qz - qy * qw), o[9] = 2 * (qy * qz + qx * qw), o[10] = 1 - 2 * (qx * qx + qy * qy), o[11] = p.z;
+  o[12] = o[13] = o[14] = 0.0;
+  o[15] = 1.0;
+}
+
+// E_top o ... o E_bottom of a path's edges at t; false where one has no data.
+bool fold(const EdgeView* e, int64_t n, double t, Pose7& pose) {
+  pose = {0, 0, 0, 0, 0, 0, 1};
+  for (int64_t k = 0; k < n; ++k) {
+    Pose7 edge;
+    if (e[k].pose != nullptr) {
+      edge = load7(e[k].pose);
+    } else {
+      const double* st = e[k].stamps;
+      const int64_t m = e[k].n;
+      if (m == 0 || !(t >= st[0] && t <= st[m - 1])) return false;
+      const int64_t i = std::upper_bound(st, st + m, t) - st - 1;  // bisect_right - 1
+      const double* a = e[k].rows + 7 * i;
+      edge = (st[i] == t) ? load7(a) : between(a, a + 7, (t - st[i]) / (st[i + 1] - st[i]));
+    }
+    pose = compose(edge, pose);
+  }
+  return true;
+}
+
 }  // namespace
+
+bool buffer_lookup_one(const EdgeView* src, int64_t ns, const EdgeView* tgt, int64_t nt, double t, double* out) {
+  Pose7 pose, up;
+  if (!fold(src, ns, t, pose) || !fold(tgt, nt, t, up)) return false;
+  to_matrix(nt > 0 ? compose(inverse(up), pose) : pose, out);
+  return true;
+}
 
 void buffer_lookup_sorted(const BufferOps& ops, const double* times, const int64_t* order, int64_t n, double* out) {
   std::vector<int64_t> ptr(ops.offsets, ops.offsets + ops.n_edges);
@@ -160,29 +206,17 @@ void buffer_lookup_sorted(const BufferOps& ops, const double* times, const int64
         while (i + 1 < hi && ops.stamps[i + 1] <= t) ++i;
         ptr[d] = i;
         const double* a = ops.values + 7 * i;
-        if (ops.stamps[i] == t || i + 1 >= hi || i < lo) {
+        if (ops.stamps[i] == t || i + 1 >= hi || i < lo)
           e = load7(a);
-        } else {
-          const double* b = a + 7;
-          const double u = (t - ops.stamps[i]) / (ops.stamps[i + 1] - ops.stamps[i]);
-          double q[4];
-          slerp(a + 3, b + 3, u, q);
-          e = {a[0] + u * (b[0] - a[0]), a[1] + u * (b[1] - a[1]), a[2] + u * (b[2] - a[2]), q[0], q[1], q[2], q[3]};
-        }
+        else
+          e = between(a, a + 7, (t - ops.stamps[i]) / (ops.stamps[i + 1] - ops.stamps[i]));
       }
       if (k < ops.n_source)
         src = compose(e, src);
       else
         tgt = compose(e, tgt);
     }
-    const Pose7 p = compose(inverse(tgt), src);
-    double* o = out + 16 * order[m];
-    const double qx = p.qx, qy = p.qy, qz = p.qz, qw = p.qw;
-    o[0] = 1 - 2 * (qy * qy + qz * qz), o[1] = 2 * (qx * qy - qz * qw), o[2] = 2 * (qx * qz + qy * qw), o[3] = p.x;
-    o[4] = 2 * (qx * qy + qz * qw), o[5] = 1 - 2 * (qx * qx + qz * qz), o[6] = 2 * (qy * qz - qx * qw), o[7] = p.y;
-    o[8] = 2 * (qx * qz - qy * qw), o[9] = 2 * (qy * qz + qx * qw), o[10] = 1 - 2 * (qx * qx + qy * qy), o[11] = p.z;
-    o[12] = o[13] = o[14] = 0.0;
-    o[15] = 1.0;
+    to_matrix(compose(inverse(tgt), src), out + 16 * order[m]);
   }
 }
 

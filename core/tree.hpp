@@ -32,4 +32,17 @@ struct BufferOps {
 // out[order[m]] (4, 4) for the sorted times[m], m < n.
 void buffer_lookup_sorted(const BufferOps& ops, const double* times, const int64_t* order, int64_t n, double* out);
 
+// One edge of a path for a lookup at one time: a static pose (7 values) or a dynamic edge's
+// samples (n stamps, n rows of 7 values).
+struct EdgeView {
+  const double* pose;  // static: 7 values; null for a dynamic edge
+  const double* stamps;
+  const double* rows;
+  int64_t n;
+};
+
+// T_target_source (4, 4, row-major) at time t from the edges up from the source (src, bottom
+// first) and up from the target (tgt); false when a dynamic edge has no data at t.
+bool buffer_lookup_one(const EdgeView* src, int64_t ns, const EdgeView* tgt, int64_t nt, double t, double* out);
+
 }  // namespace fk

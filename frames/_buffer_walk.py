@@ -97,6 +97,8 @@ class BufferWalk:
     _dynamic: dict[int, EdgeCache]
     _structure: int  # bumped whenever an edge or a parent is new: cached paths then expire
     _paths: dict[tuple[int, int], tuple[int, list, list] | None]
+    _kernel_paths: dict[tuple[int, int], list]
+    _data: int
 
     def _parent_at(self, f: int, t: float | None) -> int | None:
         s = self._static.get(f)
@@ -176,6 +178,39 @@ class BufferWalk:
         if pose is None or up is None:
             return None
         return compose7(inverse7(up), pose) if path[1] else pose
+
+    def _lookup_compiled(self, target: int, source: int, t: float) -> np.ndarray | None:
+        """``T_target_source`` at one time through the compiled core along the cached path (the same
+        formula as :meth:`_lookup_one`, the same bits); None where the core is off, the path depends
+        on the time, an edge keeps changing (see ``EdgeCache.kernel_view``) or has no data at ``t``."""
+        from .backend import core
+
+        c = core()
+        if c is None:
+            return None
+        kp = self._kernel_paths.get((target, source))  # [structure, src, tgt, data, sides]
+        if kp is not None and kp[3] == self._data and kp[0] == self._structure:
+            return c.buffer_lookup_one(t, kp[4][0], kp[4][1])  # nothing changed since: the same views
+        if kp is None or kp[0] != self._structure:
+            path = self._path(target, source)
+            if path is None:
+                return None
+            src, tgt = ([np.array(e, dtype=np.float64) if type(e) is tuple else e for e in side] for side in path)
+            kp = self._kernel_paths[(target, source)] = [self._structure, src, tgt, -1, None]
+        sides = []
+        for side in (kp[1], kp[2]):
+            ops = []
+            for e in side:
+                if type(e) is np.ndarray:
+                    ops.append(e)
+                else:
+                    view = e.kernel_view()
+                    if view is None:
+                        return None
+                    ops.append(view)
+            sides.append(tuple(ops))
+        kp[3], kp[4] = self._data, sides
+        return c.buffer_lookup_one(t, sides[0], sides[1])
 
     def _lookup_one(self, target: int, source: int, t: float) -> tuple:
         if target == source:

@@ -89,6 +89,8 @@ class TransformBuffer(BufferWalk):
         self._robots: dict[int, Any] = {}
         self._structure = 0  # bumped whenever an edge or a parent is new: cached paths then expire
         self._paths: dict[tuple[int, int], tuple[int, list, list] | None] = {}
+        self._kernel_paths: dict[tuple[int, int], list] = {}
+        self._data = 0  # bumped by every insert
 
     # ------------------------------------------------------------------ frames
     def _id(self, name: str) -> int:
@@ -187,6 +189,7 @@ class TransformBuffer(BufferWalk):
             if p not in self._ever_parents.setdefault(c, set()):
                 self._ever_parents[c].add(p)
                 self._structure += 1
+            self._data += 1  # any sample or edge: the compiled one-time paths read their views again
             self._changed.notify_all()
             return kept
 
@@ -209,6 +212,7 @@ class TransformBuffer(BufferWalk):
             if self.cache_time is not None and cache.stamps and t < cache.stamps[-1] - self.cache_time:
                 return 0
             kept = cache.insert_one(t, p, value)
+            self._data += 1  # any sample or edge: the compiled one-time paths read their views again
             self._changed.notify_all()
             return kept
 
@@ -226,6 +230,7 @@ class TransformBuffer(BufferWalk):
             self._static[c] = (p, tuple(v[0].tolist()))
             self._ever_parents[c] = {p}
             self._structure += 1
+            self._data += 1  # any sample or edge: the compiled one-time paths read their views again
             self._changed.notify_all()
 
     def _check_no_cycle(self, parent: int, child: int, stamps: np.ndarray | None) -> None:
@@ -293,6 +298,9 @@ class TransformBuffer(BufferWalk):
             if isinstance(time, (int, float)) and not isinstance(time, bool):
                 if not math.isfinite(time):
                     raise FrameError(f"lookup time must be finite, got {time!r}")
+                T = self._lookup_compiled(tid, sid, float(time))
+                if T is not None:
+                    return T
                 return _matrix(self._lookup_one(tid, sid, float(time)))
             t = as_finite_array(time, "lookup time")
             if t.ndim == 0:

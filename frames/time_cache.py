@@ -108,6 +108,8 @@ class EdgeCache:
         self._arrays: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # stamps, parents, values
         self.parent_ids: set[int] = set()  # every parent the child has had
         self._rows: np.ndarray | None = None
+        self._view: tuple[np.ndarray, np.ndarray] | None = None  # (stamps, rows) for the compiled core
+        self._quiet = 0  # single lookups since the last change
 
     # ---------------------------------------------------------------- writing
     def insert(self, stamps: np.ndarray, parent: int, values: np.ndarray) -> int:
@@ -127,6 +129,7 @@ class EdgeCache:
             self.parent_ids.add(parent)
             self._prune()
             self._arrays = None
+            self._view, self._quiet = None, 0
         return kept
 
     def insert_one(self, t: float, parent: int, value: tuple) -> int:
@@ -147,6 +150,7 @@ class EdgeCache:
         if self.cache_time is not None and st[0] < st[-1] - self.cache_time:
             self._prune()
         self._arrays = None
+        self._view, self._quiet = None, 0
         return 1
 
     def _prune(self) -> None:
@@ -173,6 +177,17 @@ class EdgeCache:
         if self._rows is None or self._arrays is None:
             self._rows = np.ascontiguousarray(self.arrays()[2].T)
         return self._rows
+
+    def kernel_view(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """``(stamps, rows)`` for the compiled core's one-time lookup, or None while the edge keeps
+        changing: the arrays are built (O(n)) at the second lookup after a change, so a publisher
+        that inserts between every two lookups keeps the O(log n) plain-float path."""
+        if self._view is None:
+            self._quiet += 1
+            if self._quiet < 2:
+                return None
+            self._view = (self.arrays()[0], self.rows())
+        return self._view
 
     # ---------------------------------------------------------------- reading
     @property

@@ -420,3 +420,31 @@ def test_compiled_and_numpy_paths_agree(rng):
     np.testing.assert_allclose(fast, slow, atol=1e-14)
     for i in (0, 1, 4999):  # and both equal the one-time path
         np.testing.assert_allclose(fast[i], b.lookup("marker", "tool", float(t[i])), atol=1e-14)
+
+
+def test_one_time_lookups_give_the_same_bits_on_every_path(rng):
+    """A lookup at one time answers through the compiled core once an edge has settled (the
+    second lookup after a change), through plain floats before, and as a row of a batched lookup:
+    the same formula, so the same bits; and within 1e-15 of the numpy path."""
+    from frames.backend import numpy_backend
+
+    b = _robot_world()
+    b.set_transform("camera", "tool", np.array([_pose(rng) for _ in range(30)]), np.linspace(0, 9, 30))
+    t = np.sort(rng.uniform(0, 4, 50))
+    first = [b.lookup("marker", "tool", float(x)) for x in t]  # the first walks build the views
+    again = [b.lookup("marker", "tool", float(x)) for x in t]
+    batch = b.lookup("marker", "tool", t)
+    with numpy_backend():
+        plain = [b.lookup("marker", "tool", float(x)) for x in t]
+        cols = b.lookup("marker", "tool", t)
+    for i in range(len(t)):
+        np.testing.assert_array_equal(first[i], again[i])
+        np.testing.assert_array_equal(again[i], plain[i])
+        np.testing.assert_array_equal(again[i], batch[i])
+    np.testing.assert_allclose(cols, batch, atol=1e-15)
+    assert np.array_equal(b.lookup("tool", "tool", 1.0), np.eye(4))
+    b.set_transform("camera", "tool", _pose(rng), 9.5)  # a change: the plain path again, then the core
+    for _ in range(3):
+        np.testing.assert_array_equal(b.lookup("marker", "tool", float(t[3])), again[3])
+    with pytest.raises(ExtrapolationError):
+        b.lookup("marker", "tool", 11.0)  # past the data: the core declines, the walk words the error
