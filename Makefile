@@ -11,20 +11,24 @@ $(VENV)/.installed: pyproject.toml CMakeLists.txt $(wildcard core/*.cpp core/*.h
 	$(BIN)/pip install -q -e ".[all,test,dev,docs]"
 	touch $@
 
-.PHONY: demo test test-compiled test-numpy wheel-check check docs bench install
+.PHONY: demo test test-compiled test-numpy test-fast wheel-check check docs bench install
 install: $(VENV)/.installed
 
 demo: $(VENV)/.installed
 	$(BIN)/python -m framekin demo --out out
 
-# The whole suite on both backends: the compiled core, then the numpy path that checks it.
+# The whole suite on the compiled core, then again on the numpy path that checks it (there
+# without the tests marked slow: calibrated UR IK on 900,000 poses takes minutes in numpy).
 test: test-compiled test-numpy
 
 test-compiled: $(VENV)/.installed
 	$(BIN)/python -m pytest -q -p no:cacheprovider
 
 test-numpy: $(VENV)/.installed
-	FRAMEKIN_BACKEND=numpy $(BIN)/python -m pytest -q -p no:cacheprovider
+	FRAMEKIN_BACKEND=numpy $(BIN)/python -m pytest -q -p no:cacheprovider -m "not slow"
+
+test-fast: $(VENV)/.installed
+	$(BIN)/python -m pytest -q -p no:cacheprovider -m "not slow"
 
 # A wheel built as a user's pip builds it, installed into a fresh venv, answers.
 wheel-check: $(VENV)/.installed

@@ -7,7 +7,9 @@
 // rotation is a signed permutation (DH alphas of 0 or +-90 degrees, URDF rpy of quarter turns)
 // renames slots and flips signs, exactly, with no arithmetic. Multiplying by +-1 commutes with
 // rounding, so the same formula with one configuration (W = 1) gives the same bits as any lane of
-// a block: the single-configuration path and the batch path are this one code.
+// a block: the single-configuration path and the batch path are this one code. The rows of the
+// scratch never overlap, so the loops over a block carry no dependence (GCC ivdep: otherwise it
+// versions them on run-time overlap checks, and with more than a few rows keeps them scalar).
 #pragma once
 #include <algorithm>
 #include <cstdint>
@@ -15,6 +17,9 @@
 #include "fmath.hpp"
 
 namespace fk {
+// Internal linkage: kernels.cpp is compiled once per instruction set, and each copy must keep its
+// own code (as inline functions the linker would keep one for both).
+namespace {
 
 constexpr int64_t PACK_HEAD = 14;  // m, dof, C0's top 3x4 (row-major)
 constexpr int64_t PACK_REC = 23;   // per joint: see Chain.packed
@@ -55,11 +60,13 @@ inline void chain_block(const double* q, int64_t nb_dyn, int64_t dof, double qma
     for (int c = 0; c < 4; ++c) {
       double* d = slot(c < 3 ? c : 6, r);
       const double v = P[2 + 4 * r + c];
+#pragma GCC ivdep
       for (int64_t b = 0; b < nb; ++b) d[b] = v;
     }
   if (WANT_J)
     for (int64_t r = 0; r < 6 * dof; ++r) {
       double* d = row(R_J + r);
+#pragma GCC ivdep
       for (int64_t b = 0; b < nb; ++b) d[b] = 0.0;
     }
   const int64_t m = static_cast<int64_t>(P[0]);
@@ -71,6 +78,7 @@ inline void chain_block(const double* q, int64_t nb_dyn, int64_t dof, double qma
     const bool revolute = rec[0] > 0.5;
     const int64_t idx = static_cast<int64_t>(rec[1]);
     const double mult = rec[2], off = rec[3];
+#pragma GCC ivdep
     for (int64_t b = 0; b < nb; ++b) v[b] = q[b * dof + idx] * mult + off;
     if (WANT_J) {  // this joint's columns, from its axis z (column 2) and origin o (column 3)
       const double mg = mult * g[2];
@@ -83,27 +91,33 @@ inline void chain_block(const double* q, int64_t nb_dyn, int64_t dof, double qma
           const int u = (a + 1) % 3, x = (a + 2) % 3;
           const double *zu = z[u], *zx = z[x], *ou = o[u], *ox = o[x];
           double* ang = row(R_J + (3 + a) * dof + idx);
+#pragma GCC ivdep
           for (int64_t b = 0; b < nb; ++b) {
             ang[b] = ang[b] + mg * za[b];
             lin[b] = lin[b] - mg * (zu[b] * ox[b] - zx[b] * ou[b]);
           }
         } else {
+#pragma GCC ivdep
           for (int64_t b = 0; b < nb; ++b) lin[b] = lin[b] + mg * za[b];
         }
       }
     }
     if (revolute) {
+#pragma GCC ivdep
       for (int64_t b = 0; b < nb; ++b) sincos_poly(v[b], cs[b], sn[b]);
       // |v| <= |mult| qmax + |off|: only when that bound reaches the polynomial's range does a lane
       // need the C library (sincos_any picks per lane)
       if (std::fabs(mult) * qmax + std::fabs(off) >= 0.5 * SINCOS_BIG)
+#pragma GCC ivdep
         for (int64_t b = 0; b < nb; ++b) sincos_any(v[b], cs[b], sn[b]);
       const double h = g[0] * g[1];
       if (h != 1.0)
+#pragma GCC ivdep
         for (int64_t b = 0; b < nb; ++b) sn[b] = sn[b] * h;
       for (int r = 0; r < 3; ++r) {  // T <- T Rz(v) on the two slots of columns 0 and 1
         double* X = slot(cols[0], r);
         double* Y = slot(cols[1], r);
+#pragma GCC ivdep
         for (int64_t b = 0; b < nb; ++b) {
           const double x = X[b], y = Y[b];
           X[b] = x * cs[b] + y * sn[b];
@@ -111,10 +125,12 @@ inline void chain_block(const double* q, int64_t nb_dyn, int64_t dof, double qma
         }
       }
     } else {
+#pragma GCC ivdep
       for (int64_t b = 0; b < nb; ++b) v[b] = v[b] * g[2];
       for (int r = 0; r < 3; ++r) {  // T <- T Tz(v)
         const double* Z = slot(cols[2], r);
         double* O = slot(6, r);
+#pragma GCC ivdep
         for (int64_t b = 0; b < nb; ++b) O[b] = O[b] + Z[b] * v[b];
       }
     }
@@ -130,15 +146,18 @@ inline void chain_block(const double* q, int64_t nb_dyn, int64_t dof, double qma
       const double* A = slot(cols[which[0]], r);
       if (nz == 1) {
         const double ta = tz[0];
+#pragma GCC ivdep
         for (int64_t b = 0; b < nb; ++b) O[b] = O[b] + A[b] * ta;
       } else if (nz == 2) {
         const double* B = slot(cols[which[1]], r);
         const double ta = tz[0], tb = tz[1];
+#pragma GCC ivdep
         for (int64_t b = 0; b < nb; ++b) O[b] = O[b] + (A[b] * ta + B[b] * tb);
       } else {
         const double* B = slot(cols[1], r);
         const double* C = slot(cols[2], r);
         const double ta = tz[0], tb = tz[1], tc = tz[2];
+#pragma GCC ivdep
         for (int64_t b = 0; b < nb; ++b) O[b] = O[b] + ((A[b] * ta + B[b] * tb) + C[b] * tc);
       }
     }
@@ -163,6 +182,7 @@ inline void chain_block(const double* q, int64_t nb_dyn, int64_t dof, double qma
           const double* Y = slot(cols[1], r);
           const double* Z = slot(cols[2], r);
           double* N = slot(freed[j], r);
+#pragma GCC ivdep
           for (int64_t b = 0; b < nb; ++b) N[b] = (X[b] * r0 + Y[b] * r1) + Z[b] * r2;
         }
       }
@@ -173,6 +193,7 @@ inline void chain_block(const double* q, int64_t nb_dyn, int64_t dof, double qma
     if (g[j] == 1.0) continue;
     for (int r = 0; r < 3; ++r) {
       double* X = slot(cols[j], r);
+#pragma GCC ivdep
       for (int64_t b = 0; b < nb; ++b) X[b] = X[b] * g[j];
     }
   }
@@ -185,6 +206,7 @@ inline void chain_block(const double* q, int64_t nb_dyn, int64_t dof, double qma
         const double* wx = row(R_J + (3 + x) * dof + d);
         const double* pu = slot(6, u);
         const double* px = slot(6, x);
+#pragma GCC ivdep
         for (int64_t b = 0; b < nb; ++b) lin[b] = lin[b] + (wu[b] * px[b] - wx[b] * pu[b]);
       }
   const double* T[12];
@@ -193,4 +215,5 @@ inline void chain_block(const double* q, int64_t nb_dyn, int64_t dof, double qma
   store(nb, T, row(R_J), RS);
 }
 
+}  // namespace
 }  // namespace fk

@@ -9,6 +9,9 @@
 #include <cstring>
 
 namespace fk {
+// Internal linkage: kernels.cpp is compiled once per instruction set, and each copy must keep its
+// own code (as inline functions the linker would keep one for both).
+namespace {
 
 constexpr double SINCOS_BIG = 1e5;  // beyond this the reduction loses digits: the C library serves
 constexpr uint64_t ABS_MASK = 0x7fffffffffffffffULL;
@@ -107,4 +110,5 @@ inline double wrap_angle(double a) {
   return a + two_pi * std::floor(0.5 - a / two_pi);
 }
 
+}  // namespace
 }  // namespace fk

@@ -69,10 +69,12 @@ struct BlockStore {
         }
     }
 #endif
-    std::vector<double> tmp(b < nb ? nj : 0);  // one configuration's Jacobian
+    alignas(16) double local[96];  // one configuration's Jacobian (16 joints), or on the heap
+    std::vector<double> heap(b < nb && nj > 96 ? nj : 0);
+    double* tmp = nj > 96 ? heap.data() : local;
     for (; b < nb; ++b) {
       for (int64_t r = 0; r < nj; ++r) tmp[r] = Jrows[r * rs + b];
-      put(J + nj * b, tmp.data(), nj, sj);
+      put(J + nj * b, tmp, nj, sj);
     }
   }
 
@@ -183,7 +185,8 @@ void ur_ik_serial(const double* rows, const double* T, const double* q6_ref, int
   const UrDims D{rows[0], rows[12], rows[16], rows[20], rows[5], rows[9]};  // rows (6, 4): d, a, alpha, theta
   const double tp2 = tol * tol;
   const double tr2 = tol < IK_PI ? 8.0 * std::sin(0.5 * tol) * std::sin(0.5 * tol) : 8.0;  // any rotation is within pi
-  std::vector<double> S(IK_ROWS * IK_LANES), QS(48 * IK_BLOCK), VS(8 * IK_BLOCK);
+  // this thread's scratch, allocated once (zeroing 90 KiB per call was most of a one-pose call)
+  thread_local std::vector<double> S(IK_ROWS * IK_LANES), QS(48 * IK_BLOCK), VS(8 * IK_BLOCK);
   for (int64_t n0 = 0; n0 < n; n0 += IK_BLOCK) {
     const int64_t nb = std::min(IK_BLOCK, n - n0);
     ur_ik_block(D, T + 16 * n0, q6_ref + n0, nb, tp2, tr2, S.data(), QS.data(), VS.data());

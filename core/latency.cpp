@@ -40,23 +40,21 @@ PyObject* one(PyObject* const* args, Py_ssize_t nargs, bool jacobian) {
   const npy_intp dof = static_cast<npy_intp>(P[1]);
   const double* q = f64(args[0], dof, false);
   if (q == nullptr || PyArray_NDIM(reinterpret_cast<PyArrayObject*>(args[0])) != 1) Py_RETURN_NONE;
+  if (jacobian) {  // the pose is scratch here
+    PyObject* J = new_array(6, dof);
+    if (J == nullptr) return nullptr;
+    double T[16];
+    if (!fk::base::chain_one(q, dof, P, T, static_cast<double*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(J))))) {
+      Py_DECREF(J);
+      Py_RETURN_NONE;
+    }
+    return J;
+  }
   PyObject* T = new_array(4, 4);
   if (T == nullptr) return nullptr;
-  PyObject* J = nullptr;
-  if (jacobian && (J = new_array(6, dof)) == nullptr) {
+  if (!fk::base::chain_one(q, dof, P, static_cast<double*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(T))), nullptr)) {
     Py_DECREF(T);
-    return nullptr;
-  }
-  double* Td = static_cast<double*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(T)));
-  double* Jd = J ? static_cast<double*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(J))) : nullptr;
-  if (!fk::base::chain_one(q, dof, P, Td, Jd)) {
-    Py_DECREF(T);
-    Py_XDECREF(J);
     Py_RETURN_NONE;
-  }
-  if (J) {
-    Py_DECREF(T);
-    return J;
   }
   return T;
 }

@@ -11,6 +11,9 @@
 #include "fmath.hpp"
 
 namespace fk {
+// Internal linkage: kernels.cpp is compiled once per instruction set, and each copy must keep its
+// own code (as inline functions the linker would keep one for both).
+namespace {
 
 constexpr int64_t IK_BLOCK = 64;
 constexpr int64_t IK_LANES = 4 * IK_BLOCK;  // a row of the scratch: per pose, shoulder or wrist branch
@@ -59,6 +62,8 @@ inline void ur_ik_block(const UrDims& D, const double* T, const double* q6_ref, 
       double* d = R(X0 + 4 * r + c);
       for (int64_t b = 0; b < nb; ++b) d[b] = T[16 * b + 4 * r + c];
     }
+  // The rows of S are disjoint: no iteration of a stage's loop reads what another writes.
+#pragma GCC ivdep
   for (int64_t b = 0; b < nb; ++b) {  // the wrist centre; theta1 = base +- phi + pi/2
     const double w0 = R(X0 + 3)[b] - D.d6 * R(X0 + 2)[b];
     const double w1 = R(X0 + 7)[b] - D.d6 * R(X0 + 6)[b];
@@ -76,6 +81,7 @@ inline void ur_ik_block(const UrDims& D, const double* T, const double* q6_ref, 
     sincos_poly(q6, R(CQ6)[b], R(SQ6)[b]);
   }
   for (int64_t si = 0; si < 2; ++si)  // per shoulder branch: theta5 = +-atan2(h, c5r), theta6 = atan2(num, den)
+#pragma GCC ivdep
     for (int64_t b = 0; b < nb; ++b) {
       const int64_t k = si * IK_BLOCK + b;
       double c1, s1;
@@ -93,6 +99,7 @@ inline void ur_ik_block(const UrDims& D, const double* T, const double* q6_ref, 
   for (int64_t sw = 0; sw < 4; ++sw) {  // per wrist branch: theta234 and the planar problem of joints 2-4
     const int64_t so = (sw >> 1) * IK_BLOCK, wo = sw * IK_BLOCK;
     const double sg = 1.0 - 2.0 * static_cast<double>(sw & 1);
+#pragma GCC ivdep
     for (int64_t b = 0; b < nb; ++b) {
       const int64_t k = so + b;
       const double c1 = R(C1)[k], s1 = R(S1)[k], rr = R(RR)[k], fs = R(SING)[k], t6a = R(T6A)[k];
@@ -128,6 +135,7 @@ inline void ur_ik_block(const UrDims& D, const double* T, const double* q6_ref, 
   for (int64_t br = 0; br < 8; ++br) {  // per elbow branch: the angles, and FK of them against the pose
     const int64_t so = (br >> 2) * IK_BLOCK, wo = (br >> 1) * IK_BLOCK, oq = 6 * br * IK_BLOCK;
     const double el = 1.0 - 2.0 * static_cast<double>(br & 1);
+#pragma GCC ivdep
     for (int64_t b = 0; b < nb; ++b) {
       const int64_t k = so + b, q = wo + b;
       const double c1 = R(C1)[k], s1 = R(S1)[k];
@@ -153,4 +161,5 @@ inline void ur_ik_block(const UrDims& D, const double* T, const double* q6_ref, 
   }
 }
 
+}  // namespace
 }  // namespace fk

@@ -226,6 +226,7 @@ def test_ur_ik_solves_every_reachable_pose_nominal(name, rng):
     _mask_is_honest(r, T, res)
 
 
+@pytest.mark.slow  # 100,000 poses for each of nine arms: about 15 s each
 @pytest.mark.parametrize("name", ur.models())
 def test_ur_ik_solves_every_reachable_pose_calibrated(name, rng):
     r = ur.model(name, calibration=_random_calibration(rng))
