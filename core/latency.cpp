@@ -3,6 +3,7 @@
 #define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
 #include <numpy/arrayobject.h>
 
+#include <cmath>
 #include <vector>
 
 #include "kernels.hpp"
@@ -106,6 +107,37 @@ PyObject* buffer_lookup_one(PyObject*, PyObject* const* args, Py_ssize_t nargs) 
   return T;
 }
 
+// (rows, T, tol) -> (Q (8, 6), V (8,) bool, any valid) for one pose T (4, 4) of a nominal UR arm
+// (rows its DH table (6, 4)), or None when T is not a finite float64 4x4 as the core takes it.
+PyObject* ur_ik_one(PyObject*, PyObject* const* args, Py_ssize_t nargs) {
+  if (nargs != 3) {
+    PyErr_SetString(PyExc_TypeError, "expected (rows, T, tol)");
+    return nullptr;
+  }
+  const double* rows = f64(args[0], 24, false);
+  const double* T = f64(args[1], 16, false);
+  const double tol = PyFloat_AsDouble(args[2]);
+  if (tol == -1.0 && PyErr_Occurred()) return nullptr;
+  if (rows == nullptr || T == nullptr) Py_RETURN_NONE;
+  for (int k = 0; k < 16; ++k)
+    if (!std::isfinite(T[k])) Py_RETURN_NONE;
+  PyObject* Q = new_array(8, 6);
+  npy_intp dims[1] = {8};
+  PyObject* V = PyArray_SimpleNew(1, dims, NPY_BOOL);
+  if (Q == nullptr || V == nullptr) {
+    Py_XDECREF(Q);
+    Py_XDECREF(V);
+    return nullptr;
+  }
+  const double zero = 0.0;
+  bool* v = static_cast<bool*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(V)));
+  fk::base::ur_ik_serial(rows, T, &zero, 1, tol, static_cast<double*>(PyArray_DATA(reinterpret_cast<PyArrayObject*>(Q))),
+                         v);
+  bool any = false;
+  for (int k = 0; k < 8; ++k) any = any || v[k];
+  return Py_BuildValue("(NNO)", Q, V, any ? Py_True : Py_False);
+}
+
 PyObject* fk_one(PyObject*, PyObject* const* args, Py_ssize_t nargs) { return one(args, nargs, false); }
 PyObject* jac_one(PyObject*, PyObject* const* args, Py_ssize_t nargs) { return one(args, nargs, true); }
 
@@ -119,6 +151,8 @@ PyMethodDef methods[] = {
      METH_FASTCALL,
      "buffer_lookup_one(t, src, tgt): T_target_source (4, 4) at time t from the edges up from the source and "
      "from the target (bottom first), or None where an edge has no data at t."},
+    {"ur_ik_one", reinterpret_cast<PyCFunction>(reinterpret_cast<void (*)()>(ur_ik_one)), METH_FASTCALL,
+     "ur_ik_one(rows, T, tol): (Q (8, 6), V (8,), any valid) for one pose of a nominal UR arm, or None."},
     {nullptr, nullptr, 0, nullptr}};
 
 int init_numpy() {

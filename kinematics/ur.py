@@ -246,10 +246,15 @@ def ik(name_or_model, T, q_ref=None, tol: float = 1e-10):
     URIKResult
         ``q (..., 8, 6)`` and ``valid (..., 8)``.
     """
-    from .ur_ik import ik_all
+    if not _IK_ALL:
+        from .ur_ik import ik_all
 
+        _IK_ALL.append(ik_all)  # imported once (an import statement per call costs a microsecond)
     robot = model(name_or_model) if isinstance(name_or_model, str) else name_or_model
-    return ik_all(robot, T, q_ref=q_ref, tol=tol)
+    return _IK_ALL[0](robot, T, q_ref=q_ref, tol=tol)
+
+
+_IK_ALL: list = []
 
 
 def ik_nearest(name_or_model, T, q_ref, tol: float = 1e-10) -> np.ndarray | None:

@@ -13,7 +13,6 @@ a few Newton steps on the calibrated model.
 
 from __future__ import annotations
 
-import math
 from typing import NamedTuple
 
 import numpy as np
@@ -156,9 +155,6 @@ def _residual_nominal(rows: np.ndarray, QT: np.ndarray, T: np.ndarray) -> tuple[
     return np.sqrt(dp2).reshape(-1), 2.0 * np.arcsin(np.minimum(np.sqrt(dr2).reshape(-1) / np.sqrt(8.0), 1.0))
 
 
-_ZERO1 = np.zeros(1)
-
-
 def ik_all(robot: URRobot, T, q_ref=None, tol: float = 1e-10) -> URIKResult:
     """All closed-form solutions for the pose ``T`` of the robot's tool in ``base``.
 
@@ -186,21 +182,11 @@ def ik_all(robot: URRobot, T, q_ref=None, tol: float = 1e-10) -> URIKResult:
             f"robot {getattr(robot, 'name', robot)!r} is not a UR catalog model "
             "(kinematics.ur.model); use robot.ik for numerical IK"
         )
-    if (
-        type(T) is np.ndarray
-        and T.shape == (4, 4)
-        and T.dtype == np.float64
-        and T.flags.carray  # the kernel's layout (others take the path below, which copies them)
-        and q_ref is None
-        and robot.tool == "tool0"
-        and robot.is_nominal
-        and core() is not None
-        and math.isfinite(T.sum())
-    ):
-        q1, v1 = np.empty((1, 8, 6)), np.empty((1, 8), bool)  # the latency path of one pose
-        core().ur_ik(robot.nominal_dh, T.reshape(1, 4, 4), _ZERO1, tol, q1, v1, 1)  # type: ignore[union-attr]
-        if v1.any():  # the kernel has set the invalid branches to 0
-            return URIKResult(q1[0], v1[0])
+    c = core()
+    if c is not None and q_ref is None and robot.tool == "tool0" and robot.is_nominal:
+        got = c.ur_ik_one(robot.nominal_dh, T, tol)  # the latency path of one finite pose as the core takes it
+        if got is not None and got[2]:  # some branch valid: the others have been set to 0
+            return URIKResult(got[0], got[1])
     T = as_array(T, (4, 4), "target pose")
     shape = T.shape[:-2]
     Tf = T.reshape(-1, 4, 4)

@@ -78,12 +78,26 @@ def test_both_instruction_sets_give_the_same_bits(rng):
     r = ur.model("ur5e")
     q = rng.uniform(-3, 3, (1000, 6))
     T, J = r.fk(q), r.jacobian(q)
+    sol = ur.ik(r, T)
     try:
         c.set_isa("base")
         np.testing.assert_array_equal(r.fk(q), T)
         np.testing.assert_array_equal(r.jacobian(q), J)
+        np.testing.assert_array_equal(ur.ik(r, T).q, sol.q)
     finally:
         c.set_isa("avx2")
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+def test_ur_ik_of_one_pose_is_its_row_of_a_batch(backend, rng):
+    r = ur.model("ur10e")
+    with _backend(backend):
+        T = r.fk(rng.uniform(-3, 3, (300, 6)))
+        batch = ur.ik(r, T)
+        for i in (0, 63, 64, 299):
+            one = ur.ik(r, T[i])
+            np.testing.assert_array_equal(one.q, batch.q[i])
+            np.testing.assert_array_equal(one.valid, batch.valid[i])
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
