@@ -110,19 +110,21 @@ inline void chain_block(const double* q, int64_t nb_dyn, int64_t dof, double qma
       if (std::fabs(mult) * qmax + std::fabs(off) >= 0.5 * SINCOS_BIG)
 #pragma GCC ivdep
         for (int64_t b = 0; b < nb; ++b) sincos_any(v[b], cs[b], sn[b]);
-      const double h = g[0] * g[1];
-      if (h != 1.0)
+      const double h = g[0] * g[1];  // +-1: the sine carries the two slots' signs (exact)
+      // T <- T Rz(v) on the two slots of columns 0 and 1, the three rows in one loop (the cosine
+      // and sine read once)
+      double *X0 = slot(cols[0], 0), *X1 = slot(cols[0], 1), *X2 = slot(cols[0], 2);
+      double *Y0 = slot(cols[1], 0), *Y1 = slot(cols[1], 1), *Y2 = slot(cols[1], 2);
 #pragma GCC ivdep
-        for (int64_t b = 0; b < nb; ++b) sn[b] = sn[b] * h;
-      for (int r = 0; r < 3; ++r) {  // T <- T Rz(v) on the two slots of columns 0 and 1
-        double* X = slot(cols[0], r);
-        double* Y = slot(cols[1], r);
-#pragma GCC ivdep
-        for (int64_t b = 0; b < nb; ++b) {
-          const double x = X[b], y = Y[b];
-          X[b] = x * cs[b] + y * sn[b];
-          Y[b] = y * cs[b] - x * sn[b];
-        }
+      for (int64_t b = 0; b < nb; ++b) {
+        const double c = cs[b], sv = sn[b] * h;
+        const double x0 = X0[b], y0 = Y0[b], x1 = X1[b], y1 = Y1[b], x2 = X2[b], y2 = Y2[b];
+        X0[b] = x0 * c + y0 * sv;
+        Y0[b] = y0 * c - x0 * sv;
+        X1[b] = x1 * c + y1 * sv;
+        Y1[b] = y1 * c - x1 * sv;
+        X2[b] = x2 * c + y2 * sv;
+        Y2[b] = y2 * c - x2 * sv;
       }
     } else {
 #pragma GCC ivdep
@@ -141,19 +143,30 @@ inline void chain_block(const double* q, int64_t nb_dyn, int64_t dof, double qma
     double tz[3];
     for (int j = 0; j < 3; ++j)
       if (rec[11 + j] != 0.0) which[nz] = j, tz[nz++] = rec[11 + j] * g[j];
-    for (int r = 0; r < 3 && nz > 0; ++r) {
-      double* O = slot(6, r);
-      const double* A = slot(cols[which[0]], r);
-      if (nz == 1) {
-        const double ta = tz[0];
+    double *O0 = slot(6, 0), *O1 = slot(6, 1), *O2 = slot(6, 2);  // the three rows in one loop
+    if (nz == 1) {
+      const double *A0 = slot(cols[which[0]], 0), *A1 = slot(cols[which[0]], 1), *A2 = slot(cols[which[0]], 2);
+      const double ta = tz[0];
 #pragma GCC ivdep
-        for (int64_t b = 0; b < nb; ++b) O[b] = O[b] + A[b] * ta;
-      } else if (nz == 2) {
-        const double* B = slot(cols[which[1]], r);
-        const double ta = tz[0], tb = tz[1];
+      for (int64_t b = 0; b < nb; ++b) {
+        O0[b] = O0[b] + A0[b] * ta;
+        O1[b] = O1[b] + A1[b] * ta;
+        O2[b] = O2[b] + A2[b] * ta;
+      }
+    } else if (nz == 2) {
+      const double *A0 = slot(cols[which[0]], 0), *A1 = slot(cols[which[0]], 1), *A2 = slot(cols[which[0]], 2);
+      const double *B0 = slot(cols[which[1]], 0), *B1 = slot(cols[which[1]], 1), *B2 = slot(cols[which[1]], 2);
+      const double ta = tz[0], tb = tz[1];
 #pragma GCC ivdep
-        for (int64_t b = 0; b < nb; ++b) O[b] = O[b] + (A[b] * ta + B[b] * tb);
-      } else {
+      for (int64_t b = 0; b < nb; ++b) {
+        O0[b] = O0[b] + (A0[b] * ta + B0[b] * tb);
+        O1[b] = O1[b] + (A1[b] * ta + B1[b] * tb);
+        O2[b] = O2[b] + (A2[b] * ta + B2[b] * tb);
+      }
+    } else if (nz == 3) {
+      for (int r = 0; r < 3; ++r) {
+        double* O = slot(6, r);
+        const double* A = slot(cols[0], r);
         const double* B = slot(cols[1], r);
         const double* C = slot(cols[2], r);
         const double ta = tz[0], tb = tz[1], tc = tz[2];

@@ -24,14 +24,14 @@ namespace {
 // in configuration order, past the cache (non-temporal) when asked. Pure data movement: the
 // AVX2 path (4x4 transposes in registers) and the scalar one write the same bits.
 struct BlockStore {
-  double* out;  // (nb, 4, 4) of this block
+  double* out;  // (nb, 4, 4) of this block, or null (Jacobians only)
   double* J;    // (nb, 6, dof) or null
   int64_t dof;
   int nt;
 
   void operator()(int64_t nb, const double* const* T, const double* Jrows, int64_t rs) const {
     const bool so = nt & 1, sj = (nt & 2) != 0;
-    int64_t b = 0;
+    int64_t b = out == nullptr ? nb : 0;
 #if defined(FK_HAVE_AVX2)
     const __m256d last = _mm256_set_pd(1.0, 0.0, 0.0, 0.0);
     for (; b + 4 <= nb; b += 4) {
@@ -130,7 +130,7 @@ int64_t chain_blocks(const double* q, int64_t n, int64_t dof, const double* P, d
       bad = n0 + f;
       break;
     }
-    BlockStore store{out + 16 * n0, want_j ? J + 6 * dof * n0 : nullptr, dof, nt};
+    BlockStore store{out ? out + 16 * n0 : nullptr, want_j ? J + 6 * dof * n0 : nullptr, dof, nt};
     if (want_j)
       chain_block<0, true>(qb, nb, dof, qmax, P, S, store);
     else

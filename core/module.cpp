@@ -81,15 +81,16 @@ int64_t dim(const A& a, size_t i) { return a.ndim() > i ? static_cast<int64_t>(a
 
 // Poses out (n, 4, 4) and, with J (n, 6, dof), Jacobians of q (n, dof); the first row of q that
 // holds NaN or infinity, or -1 (the outputs then are not to be used).
-int64_t fk_batch(CF q, CF P, F out, std::optional<F> J, int nt, int threads) {
+int64_t fk_batch(CF q, CF P, std::optional<F> out, std::optional<F> J, int nt, int threads) {
   const int64_t n = dim(q, 0), dof = dim(q, 1);
   const double *qd = q.data(), *Pd = P.data();
-  double *od = out.data(), *Jd = J ? J->data() : nullptr;
+  double *od = out ? out->data() : nullptr, *Jd = J ? J->data() : nullptr;
   std::vector<int64_t> found(std::max(threads, 1), -1);
   {
     nb::gil_scoped_release unlocked;
     split_run(n, 128, threads, [&](int64_t i, int64_t s, int64_t e) {
-      const int64_t r = chain_blocks(qd + s * dof, e - s, dof, Pd, od + 16 * s, Jd ? Jd + 6 * dof * s : nullptr, nt);
+      const int64_t r =
+          chain_blocks(qd + s * dof, e - s, dof, Pd, od ? od + 16 * s : nullptr, Jd ? Jd + 6 * dof * s : nullptr, nt);
       found[i] = r >= 0 ? s + r : -1;
     });
   }
@@ -213,7 +214,7 @@ NB_MODULE(_core, m) {
     if (name != "avx2" && name != "base") throw nb::value_error("isa is 'avx2' or 'base'");
     use_avx2 = name == "avx2";
   }, "Pick the batch kernels' instruction set (for tests: both give the same bits).");
-  m.def("fk_batch", &fk_batch, "q"_a.noconvert(), "P"_a.noconvert(), "out"_a.noconvert(), "J"_a.noconvert().none(),
+  m.def("fk_batch", &fk_batch, "q"_a.noconvert(), "P"_a.noconvert(), "out"_a.noconvert().none(), "J"_a.noconvert().none(),
         "nt"_a, "threads"_a);
   m.def("fk_one_into", &fk_one, "q"_a.noconvert(), "P"_a.noconvert(), "T"_a.noconvert(), "J"_a.noconvert().none());
   fk::bind_latency(m);

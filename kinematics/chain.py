@@ -35,7 +35,6 @@ PARALLEL = 10_000  # from this many configurations the compiled core runs on eve
 # Outputs of more than this many bytes are written past the cache (non-temporal stores): about half
 # a last-level cache, so such an output would not be read back from the cache anyway.
 STREAM = 16 << 20
-JCHUNK = 16384  # configurations per Jacobian call without pose_out (2 MiB of scratch poses)
 
 
 def _axis_frame(joint) -> np.ndarray:
@@ -265,14 +264,7 @@ class Chain:
             par = threads() if n >= PARALLEL else 1
             if pose_out is not None:
                 return out, c.fk_batch(q, self.packed, pose_out, out, streaming(pose_out, out), par)
-            T = np.empty((min(n, JCHUNK), 4, 4))  # the poses are scratch here: a chunk's worth, reused
-            nt = streaming(None, out)
-            for s in range(0, n, JCHUNK):
-                e = min(n, s + JCHUNK)
-                bad = c.fk_batch(q[s:e], self.packed, T[: e - s], out[s:e], nt, par)
-                if bad >= 0:
-                    return out, s + bad
-            return out, -1
+            return out, c.fk_batch(q, self.packed, None, out, streaming(None, out), par)  # no poses written
         bad = first_nonfinite_row(q)
         if bad >= 0:
             return out, bad
