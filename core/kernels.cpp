@@ -8,11 +8,9 @@
 #include <emmintrin.h>
 #define FK_HAVE_STREAM 1
 #endif
-#if defined(FK_HAVE_AVX2)
-#include <immintrin.h>
-#endif
 
 #include "chain_kernel.hpp"
+#include "simd.hpp"
 #include "ur_ik_kernel.hpp"
 
 namespace fk {
@@ -79,16 +77,6 @@ struct BlockStore {
   }
 
 #if defined(FK_HAVE_AVX2)
-  // rows a..d (4 values each) -> c[i] = (a[i], b[i], c[i], d[i])
-  static void transpose4(const double* a, const double* b, const double* cc, const double* d, __m256d* c) {
-    const __m256d r0 = _mm256_loadu_pd(a), r1 = _mm256_loadu_pd(b), r2 = _mm256_loadu_pd(cc), r3 = _mm256_loadu_pd(d);
-    const __m256d t0 = _mm256_unpacklo_pd(r0, r1), t1 = _mm256_unpackhi_pd(r0, r1);
-    const __m256d t2 = _mm256_unpacklo_pd(r2, r3), t3 = _mm256_unpackhi_pd(r2, r3);
-    c[0] = _mm256_permute2f128_pd(t0, t2, 0x20);
-    c[1] = _mm256_permute2f128_pd(t1, t3, 0x20);
-    c[2] = _mm256_permute2f128_pd(t0, t2, 0x31);
-    c[3] = _mm256_permute2f128_pd(t1, t3, 0x31);
-  }
   static void put4(double* dst, __m256d v, bool stream) {
     if (stream) {  // dst is 16-byte aligned (checked by the caller)
       _mm_stream_pd(dst, _mm256_castpd256_pd128(v));
@@ -187,20 +175,42 @@ void ur_ik_serial(const double* rows, const double* T, const double* q6_ref, int
   const double tr2 = tol < IK_PI ? 8.0 * std::sin(0.5 * tol) * std::sin(0.5 * tol) : 8.0;  // any rotation is within pi
   // this thread's scratch, allocated once (zeroing 90 KiB per call was most of a one-pose call)
   thread_local std::vector<double> S(IK_ROWS * IK_LANES), QS(48 * IK_BLOCK), VS(8 * IK_BLOCK);
+  thread_local std::vector<uint64_t> keep(8 * IK_BLOCK);
   for (int64_t n0 = 0; n0 < n; n0 += IK_BLOCK) {
     const int64_t nb = std::min(IK_BLOCK, n - n0);
     ur_ik_block(D, T + 16 * n0, q6_ref + n0, nb, tp2, tr2, S.data(), QS.data(), VS.data());
+    // a branch's angles are kept where it is valid, or where no branch of its pose is (the
+    // caller's rescue starts from them); others read 0 (a mask of bits: +0.0, exactly)
+#pragma GCC ivdep
     for (int64_t b = 0; b < nb; ++b) {
-      const int64_t i = n0 + b;
       double some = 0.0;
       for (int br = 0; br < 8; ++br) some = std::max(some, VS[br * IK_BLOCK + b]);
       for (int br = 0; br < 8; ++br) {
-        const bool keep = VS[br * IK_BLOCK + b] > 0.5;
-        V[8 * i + br] = keep;
-        const bool z = keep || some < 0.5;
-        for (int j = 0; j < 6; ++j) Q[48 * i + 6 * br + j] = z ? QS[(6 * br + j) * IK_BLOCK + b] : 0.0;
+        const bool valid = VS[br * IK_BLOCK + b] > 0.5;
+        keep[br * IK_BLOCK + b] = (valid || some < 0.5) ? ~uint64_t{0} : 0;
       }
     }
+    for (int br = 0; br < 8; ++br)
+      for (int j = 0; j < 6; ++j) {
+        double* row = QS.data() + (6 * br + j) * IK_BLOCK;
+        const uint64_t* m = keep.data() + br * IK_BLOCK;
+#pragma GCC ivdep
+        for (int64_t b = 0; b < nb; ++b) row[b] = double_of(bits_of(row[b]) & m[b]);
+      }
+    for (int64_t b = 0; b < nb; ++b)
+      for (int br = 0; br < 8; ++br) V[8 * (n0 + b) + br] = VS[br * IK_BLOCK + b] > 0.5;
+    int64_t b = 0;
+#if defined(FK_HAVE_AVX2)
+    for (; b + 4 <= nb; b += 4)  // rows (6 branch + joint) x poses -> poses x 48, by 4x4 transposes
+      for (int k = 0; k < 48; k += 4) {
+        __m256d c[4];
+        const double* R = QS.data() + k * IK_BLOCK + b;
+        transpose4(R, R + IK_BLOCK, R + 2 * IK_BLOCK, R + 3 * IK_BLOCK, c);
+        for (int i = 0; i < 4; ++i) _mm256_storeu_pd(Q + 48 * (n0 + b + i) + k, c[i]);
+      }
+#endif
+    for (; b < nb; ++b)
+      for (int k = 0; k < 48; ++k) Q[48 * (n0 + b) + k] = QS[k * IK_BLOCK + b];
   }
 }
 

@@ -9,6 +9,7 @@
 #include <cstdint>
 
 #include "fmath.hpp"
+#include "simd.hpp"
 
 namespace fk {
 // Internal linkage: kernels.cpp is compiled once per instruction set, and each copy must keep its
@@ -57,11 +58,20 @@ inline double ur_reaches(const UrDims& D, double c1, double s1, double c2, doubl
 inline void ur_ik_block(const UrDims& D, const double* T, const double* q6_ref, int64_t nb, double tp2, double tr2,
                         double* S, double* QS, double* VS) {
   auto R = [&](int64_t r) { return S + r * IK_LANES; };
-  for (int64_t r = 0; r < 3; ++r)  // the pose's top rows into column form
-    for (int64_t c = 0; c < 4; ++c) {
-      double* d = R(X0 + 4 * r + c);
-      for (int64_t b = 0; b < nb; ++b) d[b] = T[16 * b + 4 * r + c];
+  int64_t b0 = 0;  // the pose's top rows into column form
+#if defined(FK_HAVE_AVX2)
+  for (; b0 + 4 <= nb; b0 += 4)
+    for (int64_t k = 0; k < 12; k += 4) {
+      __m256d c[4];
+      const double* t = T + 16 * b0 + k;
+      transpose4(t, t + 16, t + 32, t + 48, c);
+      for (int i = 0; i < 4; ++i) _mm256_storeu_pd(R(X0 + k + i) + b0, c[i]);
     }
+#endif
+  for (int64_t k = 0; k < 12; ++k) {
+    double* d = R(X0 + k);
+    for (int64_t b = b0; b < nb; ++b) d[b] = T[16 * b + k];
+  }
   // The rows of S are disjoint: no iteration of a stage's loop reads what another writes.
 #pragma GCC ivdep
   for (int64_t b = 0; b < nb; ++b) {  // the wrist centre; theta1 = base +- phi + pi/2
