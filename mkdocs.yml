@@ -17,6 +17,7 @@ nav:
   - Drivers: drivers.md
   - Command line: cli.md
   - Architecture: architecture.md
+  - Benchmarks: benchmarks.md
   - API:
       - frames: api/frames.md
       - kinematics: api/kinematics.md

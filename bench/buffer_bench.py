@@ -92,6 +92,16 @@ def run(quick: bool = False) -> None:
     batch = best_s(lambda: b.lookup(deep_a, deep_b, many), 3) * 1e3
     row("framekin TransformBuffer (one sample a call)", f"{rate_single:,.0f}", f"{lk:.1f}", f"{batch:.1f}")
     row("framekin TransformBuffer (batched insert)", f"{rate_batch:,.0f}", "", "")
+    # the same deepest path at one interpolated time against a cached FrameTree lookup of it
+    tree = b.snapshot(30.0)
+    it_deep = iter(range(10**9))
+    one_deep = median_us(lambda: b.lookup(deep_a, deep_b, float(times[next(it_deep) % 4000])), 2000)
+    tree_deep = median_us(lambda: tree.lookup(deep_a, deep_b), 2000)
+    edges = len(tree.path(deep_a, deep_b)) - 1
+    print(
+        f"  one interpolated lookup {deep_a} <- {deep_b} ({edges} edges): {one_deep:.1f} µs; a cached FrameTree "
+        f"lookup of the same path {tree_deep:.1f} µs: {one_deep / tree_deep:.1f}x (target <= 4)"
+    )
 
     pt = optional("pytransform3d.transform_manager")
     if pt is None:
