@@ -1,7 +1,7 @@
 """FK, Jacobian and IK of a UR5 side by side: framekin, pinocchio, roboticstoolbox, pytransform3d, numpy floor.
 
 All libraries load the same arm: UR5 from UR's DH table, written as URDF in the
-structure of UR's ROS description (``kinematics.ur_urdf.ros_urdf``).
+structure of UR's ROS description (``kinematics.ur.ros_urdf.ros_urdf``).
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ import tempfile
 import numpy as np
 
 from kinematics import Robot, ur
-from kinematics.ur_urdf import ros_urdf
+from kinematics.ur.ros_urdf import ros_urdf
 
 from ._timing import (
     J_ROUNDS,

@@ -54,7 +54,7 @@ def run(quick: bool = False) -> None:
         print("\npanda: not available (pip install example-robot-data)")
         return
     from kinematics import Robot
-    from kinematics.urdf import urdf_description
+    from kinematics.io.urdf import urdf_description
 
     d = urdf_description(path, tool="panda_link8")
     robot = Robot(d.tree, d.base, "panda_link8", ARM, name="panda")  # the 7 arm joints; fingers stay at 0

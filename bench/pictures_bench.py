@@ -17,12 +17,12 @@ from ._timing import median_us, row
 
 def run(quick: bool = False) -> None:
     try:
-        from frames.plot import check_opengl, screenshot
+        from frames.viz.plot import check_opengl, screenshot
 
         check_opengl()
         from kinematics import ur
-        from kinematics.plot import animate
-        from kinematics.viewer import Viewer
+        from kinematics.viz.plot import animate
+        from kinematics.viz.viewer import Viewer
     except Exception as exc:  # no pyvista or no OpenGL: say so, do not fail the other suites
         print(f"\npictures: not available ({exc})")
         return

@@ -41,7 +41,7 @@ def _best(cmd: list[str], runs: int) -> tuple[float, list[float]]:
 def run(quick: bool = False) -> None:
     import tempfile
 
-    from kinematics.ur_urdf import ros_urdf
+    from kinematics.ur.ros_urdf import ros_urdf
 
     runs = 3 if quick else 7
     print(f"\nstartup: fresh processes, best of {runs} (warm OS cache)")

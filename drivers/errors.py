@@ -1,11 +1,11 @@
-"""Errors of the driver layer (all are :class:`frames.FrameError`)."""
+"""Errors of the driver layer (all are :class:`frames.FramekinError`)."""
 
 from __future__ import annotations
 
-from frames.errors import FrameError
+from frames.errors import FramekinError
 
 
-class DriverError(FrameError):
+class DriverError(FramekinError):
     """Base class of driver errors."""
 
 

@@ -10,8 +10,10 @@ import os
 import sys
 import warnings
 
-from . import cmd_drivers, cmd_frames, cmd_kinematics
-from ._common import positive_float, positive_int
+from framekin.commands import drivers as cmd_drivers
+from framekin.commands import frames as cmd_frames
+from framekin.commands import kinematics as cmd_kinematics
+from framekin.commands.common import positive_float, positive_int
 
 ROBOT = "a catalog UR arm (ur5e, ur10e, ... see `framekin models`) or a URDF file"
 
@@ -176,7 +178,7 @@ def parser() -> argparse.ArgumentParser:
 
 
 def _demo(a) -> int:
-    from .demo import run
+    from framekin.commands.demo import run
 
     return run(a.out)
 

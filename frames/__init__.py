@@ -7,20 +7,21 @@ quaternions ``(x, y, z, w)``; UR pose vectors ``[x, y, z, rx, ry, rz]``.
 
 from typing import TYPE_CHECKING, Any
 
-from . import rotations, transforms
-from .errors import (
+from frames import rotations, transforms
+from frames.errors import (
     ConnectivityError,
     CycleError,
     DuplicateFrameError,
     ExtrapolationError,
     FrameError,
     FrameFileError,
+    FramekinError,
     InvalidTransformError,
     LookupTimeoutError,
     UnknownFrameError,
     UnknownJointError,
 )
-from .rotations import (
+from frames.rotations import (
     matrix_to_pose,
     matrix_to_quat,
     matrix_to_rotvec,
@@ -31,7 +32,7 @@ from .rotations import (
     rotvec_to_matrix,
     rpy_to_matrix,
 )
-from .transforms import (
+from frames.transforms import (
     align_z,
     apply,
     axis_angle,
@@ -45,7 +46,7 @@ from .transforms import (
     scaling,
     translation,
 )
-from .tree import FrameTree
+from frames.tree import FrameTree
 
 __all__ = [
     "FrameTree",
@@ -53,6 +54,7 @@ __all__ = [
     "ConnectivityError",
     "ExtrapolationError",
     "LookupTimeoutError",
+    "FramekinError",
     "FrameError",
     "UnknownFrameError",
     "UnknownJointError",
@@ -86,8 +88,8 @@ __all__ = [
     "pose_error",
 ]
 if TYPE_CHECKING:
-    from . import textbook
-    from .buffer import TransformBuffer
+    from frames import textbook
+    from frames.buffer import TransformBuffer
 
 # Loaded on first use, so that a script that only needs a tree does not pay for them at import.
 _LAZY = {"TransformBuffer": ("buffer", "TransformBuffer"), "textbook": ("textbook", None)}

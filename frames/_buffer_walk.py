@@ -12,16 +12,16 @@ from typing import Any
 
 import numpy as np
 
-from ._pose7 import compose7, inverse7
-from .errors import ConnectivityError, CycleError, ExtrapolationError
-from .time_cache import EdgeCache
+from frames._quat_poses import compose7, inverse7
+from frames.errors import ConnectivityError, CycleError, ExtrapolationError
+from frames.time_cache import EdgeCache
 
 MAX_DEPTH = 1000  # tf2's MAX_GRAPH_DEPTH: a walk longer than this means the data hold a loop
 IDENTITY = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0)
 
 
 def _compose(a: Any, b: Any) -> Any:
-    """``a ∘ b`` (:func:`frames._pose7.compose7`): plain tuples, or numpy columns ``(7,)`` / ``(7, n)``
+    """``a ∘ b`` (:func:`frames._quat_poses.compose7`): plain tuples, or numpy columns ``(7,)`` / ``(7, n)``
     (then the result is an array): one formula for one time and for many."""
     out = compose7(a, b)
     if isinstance(a, tuple) and isinstance(b, tuple):
@@ -183,7 +183,7 @@ class BufferWalk:
         """``T_target_source`` at one time through the compiled core along the cached path (the same
         formula as :meth:`_lookup_one`, the same bits); None where the core is off, the path depends
         on the time, an edge keeps changing (see ``EdgeCache.kernel_view``) or has no data at ``t``."""
-        from .backend import core
+        from frames.backend import core
 
         c = core()
         if c is None:
@@ -319,7 +319,7 @@ class BufferWalk:
         plan = self._plan(target, source, float(ts[0]), float(ts[-1]))
         if plan is None:
             return False
-        from .backend import core, kernel_array
+        from frames.backend import core, kernel_array
 
         src_ops, tgt_ops = plan
         kinds: list[int] = []

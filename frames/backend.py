@@ -29,7 +29,7 @@ def _loaded() -> ModuleType | None:
     if os.environ.get("FRAMEKIN_BACKEND", "").lower() == "numpy":
         return None
     try:
-        from . import _core
+        from frames import _core
     except ImportError:
         return None
     return _core

@@ -24,10 +24,10 @@ from typing import Any
 
 import numpy as np
 
-from ._buffer_walk import MAX_DEPTH, BufferWalk, _matrices, _matrix, _Stop
-from .backend import use_compiled
-from .checks import as_finite_array, check_rigid
-from .errors import (
+from frames._buffer_walk import MAX_DEPTH, BufferWalk, _matrices, _matrix, _Stop
+from frames.backend import use_compiled
+from frames.checks import as_finite_array, check_rigid
+from frames.errors import (
     ConnectivityError,
     CycleError,
     ExtrapolationError,
@@ -36,8 +36,8 @@ from .errors import (
     LookupTimeoutError,
     UnknownFrameError,
 )
-from .rotations import _matrix_to_quat, _quat_one
-from .time_cache import EdgeCache
+from frames.rotations import _matrix_to_quat, _quat_one
+from frames.time_cache import EdgeCache
 
 __all__ = ["TransformBuffer"]
 
@@ -407,7 +407,7 @@ class TransformBuffer(BufferWalk):
 
         ``root`` picks the tree when the buffer holds several.
         """
-        from .tree import FrameTree
+        from frames.tree import FrameTree
 
         with self._lock:
             if time is None:
@@ -489,12 +489,12 @@ class TransformBuffer(BufferWalk):
     @classmethod
     def from_bag(cls, path: Any, cache_time: float | None = None) -> TransformBuffer:
         """Read ``/tf`` and ``/tf_static`` of a ROS 2 (MCAP, sqlite3) or ROS 1 bag (extra ``ros``)."""
-        from .rosbag import read_bag
+        from frames.rosbag import read_bag
 
         return read_bag(path, cls(cache_time))
 
     def to_bag(self, path: Any, storage: str = "mcap") -> None:
         """Write the buffer as ``/tf`` and ``/tf_static``; ``storage``: ``mcap``, ``sqlite3`` or ``ros1``."""
-        from .rosbag import write_bag
+        from frames.rosbag import write_bag
 
         write_bag(self, path, storage)

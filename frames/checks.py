@@ -12,7 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .errors import InvalidTransformError
+from frames.errors import InvalidTransformError
 
 if TYPE_CHECKING:  # numpy.typing costs tens of milliseconds of import time
     import numpy.typing as npt
@@ -37,7 +37,7 @@ def orthonormal_columns(a0, a1, a2, b0, b1, b2, c0, c1, c2, tol: float = ORTHONO
     """Whether a 3×3 with columns ``(a0 a1 a2)``, ``(b0 b1 b2)``, ``(c0 c1 c2)`` is orthonormal within ``tol``.
 
     Plain-float arithmetic, about 5x faster than numpy calls on one matrix (the one-pose paths of
-    the tree, the rotations and the buffer; compiled as it is by :mod:`frames._root_cache`). Each
+    the tree, the rotations and the buffer; compiled as it is by :mod:`frames._root_pose_arrays`). Each
     comparison is written so that NaN fails it: a NaN or infinite entry makes its column's squared
     norm NaN or infinite. A reflection (det −1) passes: the callers decide about it.
     """

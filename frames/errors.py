@@ -1,4 +1,7 @@
-"""Errors raised by framekin. Every one is a :class:`FrameError`."""
+"""Errors raised by framekin: one root, :class:`FramekinError`, and a branch per layer
+(:class:`FrameError` here, ``kinematics.KinematicsError``, ``drivers.DriverError``); each error is
+also the built-in it behaves like (``UnknownFrameError`` a KeyError, ``InvalidTransformError`` a
+ValueError, ``LookupTimeoutError`` a TimeoutError, ...)."""
 
 from __future__ import annotations
 
@@ -6,8 +9,12 @@ import difflib
 from collections.abc import Iterable
 
 
-class FrameError(Exception):
-    """Base class of every framekin error."""
+class FramekinError(Exception):
+    """Base class of every framekin error: ``except FramekinError`` catches all of them."""
+
+
+class FrameError(FramekinError):
+    """Base class of the errors of frames (geometry, trees, time)."""
 
 
 class _UnknownName(FrameError, KeyError):

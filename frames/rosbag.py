@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import FrameError, FrameFileError
+from frames.errors import FrameError, FrameFileError
 
 __all__ = ["read_bag", "write_bag", "MissingRosbags"]
 
@@ -154,7 +154,7 @@ def write_bag(buffer, path: Any, storage: str = "mcap") -> None:
 
 def _messages(buffer, store, ros1: bool) -> list[tuple[str, int, Any]]:
     """``(topic, time in ns, TFMessage)``: the statics first, then one message per dynamic sample in time order."""
-    from .rotations import matrix_to_quat
+    from frames.rotations import matrix_to_quat
 
     ty = store.types
     Time, Header, Vec, Quat = (

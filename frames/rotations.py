@@ -12,9 +12,9 @@ import math
 
 import numpy as np
 
-from .checks import ORTHONORMAL_TOL, as_array, orthonormal_columns, orthonormal_error, scaled_norm
-from .errors import InvalidTransformError
-from .transforms import identity, skew
+from frames.checks import ORTHONORMAL_TOL, as_array, orthonormal_columns, orthonormal_error, scaled_norm
+from frames.errors import InvalidTransformError
+from frames.transforms import identity, skew
 
 __all__ = [
     "rotvec_to_matrix",

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import InvalidTransformError
+from frames.errors import InvalidTransformError
 
 
 def _m(rows) -> np.ndarray:

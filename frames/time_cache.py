@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 
-from .errors import ExtrapolationError
+from frames.errors import ExtrapolationError
 
 __all__ = ["EdgeCache", "slerp_columns", "slerp_floats"]
 

@@ -11,8 +11,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .checks import ORTHONORMAL_TOL, as_array, as_finite_array, orthonormal_error, unit
-from .errors import InvalidTransformError
+from frames.checks import ORTHONORMAL_TOL, as_array, as_finite_array, orthonormal_error, unit
+from frames.errors import InvalidTransformError
 
 __all__ = [
     "identity",

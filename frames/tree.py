@@ -19,9 +19,9 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from ._tree_cache import _EYE4, TreeCaches
-from .checks import ORTHONORMAL_TOL, as_array, as_finite_array, check_rigid, orthonormal_columns
-from .errors import (
+from frames._tree_caching import _EYE4, TreeCaches
+from frames.checks import ORTHONORMAL_TOL, as_array, as_finite_array, check_rigid, orthonormal_columns
+from frames.errors import (
     CycleError,
     DuplicateFrameError,
     FrameError,
@@ -29,8 +29,8 @@ from .errors import (
     UnknownFrameError,
     UnknownJointError,
 )
-from .transforms import _apply_unchecked, rigid_inverse
-from .tree_io import TreePersistence
+from frames.transforms import _apply_unchecked, rigid_inverse
+from frames.tree_io import TreePersistence
 
 __all__ = ["FrameTree", "JointLike"]
 
@@ -132,7 +132,7 @@ class FrameTree(TreeCaches, TreePersistence):
         self._cache_inv: dict[str, np.ndarray] = {root: _EYE4}  # T_frame_root
         self._lock = threading.RLock()
         self.version = 0  # bumped by every edit of structure or poses (compiled chains check it)
-        # The compiled root-pose cache (frames._root_cache), built at the tree's first use.
+        # The compiled root-pose cache (frames._root_pose_arrays), built at the tree's first use.
         self._fast: Any = None
         self._pending: set[str] = set()  # joint frames whose edge the compiled cache still needs
         self._uses = 0  # lookups and set_poses on the dict cache so far
@@ -400,6 +400,12 @@ class FrameTree(TreeCaches, TreePersistence):
         with self._lock:
             up, down = self._split_path(source, target)
         return up + down[::-1][1:]
+
+    def split_path(self, source: str, target: str) -> tuple[list[str], list[str]]:
+        """The two halves of :meth:`path`: ``up`` from ``source`` to the common ancestor and
+        ``down`` from ``target`` to it (both end at the common ancestor)."""
+        with self._lock:
+            return self._split_path(source, target)
 
     def _split_path(self, source: str, target: str) -> tuple[list[str], list[str]]:
         # up: source .. lca ; down: target .. lca

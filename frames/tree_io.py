@@ -18,8 +18,8 @@ import tempfile
 from collections.abc import Callable, Mapping
 from typing import Any, TypeVar
 
-from .checks import read_text
-from .errors import FrameError, FrameFileError
+from frames.checks import read_text
+from frames.errors import FrameError, FrameFileError, FramekinError
 
 FORMAT = "framekin.FrameTree"
 VERSION = 1
@@ -80,7 +80,7 @@ def _joint_from_dict(d: Any, frame: str) -> Any:
         raise FrameFileError(f"frame {frame!r}: unknown joint type {t!r}; registered: {sorted(_JOINT_TYPES)}")
     try:
         return _JOINT_TYPES[t](d)
-    except (FrameError, KeyError, TypeError, ValueError) as exc:
+    except (FramekinError, KeyError, TypeError, ValueError) as exc:
         raise FrameFileError(f"frame {frame!r}: bad {t} joint {dict(d)!r}: {exc}") from None
 
 
@@ -151,12 +151,12 @@ def tree_from_dict(cls: Any, d: Any) -> Any:
             tree.add_frame(name, parent, pose, joint=None if joint is None else _joint_from_dict(joint, name))
         except FrameFileError:
             raise
-        except (FrameError, TypeError, ValueError) as exc:
+        except (FramekinError, TypeError, ValueError) as exc:
             raise FrameFileError(f"frames[{i}] ({name!r}): {exc}") from None
     values = d.get("joint_values") or {}
     try:
         tree.set_joints(values)
-    except (FrameError, TypeError, ValueError) as exc:
+    except (FramekinError, TypeError, ValueError) as exc:
         raise FrameFileError(f"joint_values: {exc}") from None
     return tree
 

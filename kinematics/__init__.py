@@ -4,11 +4,11 @@ A :class:`Robot` is built once (a frame tree with joints); evaluate it at joint
 arrays ``q`` of shape ``(..., dof)``.
 """
 
-from . import ur
-from .errors import JointValueError, KinematicsError, ModelError, URDFError
-from .ik import IKResult
-from .joints import Fixed, Joint, Prismatic, Revolute
-from .robot import Robot
+from kinematics import ur
+from kinematics.errors import JointValueError, KinematicsError, ModelError, URDFError
+from kinematics.ik import IKResult
+from kinematics.joints import Fixed, Joint, Prismatic, Revolute
+from kinematics.robot import Robot
 
 __all__ = [
     "Robot",

@@ -25,10 +25,9 @@ import numpy as np
 from frames.backend import core, kernel_array, threads
 from frames.checks import first_nonfinite_row
 from frames.transforms import align_z, rigid_inverse
-
-from ._packed import pack
-from .errors import JointValueError
-from .joints import Prismatic, Revolute
+from kinematics._packed import pack
+from kinematics.errors import JointValueError
+from kinematics.joints import Prismatic, Revolute
 
 CHUNK = 2048  # configurations per numpy chunk: ~12·2048 doubles per temporary, well inside L2
 PARALLEL = 10_000  # from this many configurations the compiled core runs on every core
@@ -353,16 +352,16 @@ def chain_items(tree, source: str, target: str, index_of) -> list:
     -------
     list of items
     """
-    up, down = tree._split_path(source, target)
+    up, down = tree.split_path(source, target)
     items: list = []
     for name in up[:-1]:  # going up: inverse edges, source first
-        P, j = tree._pose[name], tree._joint[name]
+        P, j = tree.pose(name), tree.joint(name)
         if j is not None and j.dof > 0:
             i, m, o = index_of(j)
             items.append(("joint", j, i, -m, -o))
         items.append(("const", rigid_inverse(P)))
     for name in reversed(down[:-1]):  # going down from the common ancestor
-        P, j = tree._pose[name], tree._joint[name]
+        P, j = tree.pose(name), tree.joint(name)
         items.append(("const", P))
         if j is not None and j.dof > 0:
             i, m, o = index_of(j)

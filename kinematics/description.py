@@ -1,6 +1,6 @@
 """What a robot builder returns: a frame tree with joints, the base and tool frames, the joint order.
 
-Builders (:mod:`kinematics.dh`, :mod:`kinematics.urdf`) produce this plain data;
+Builders (:mod:`kinematics.io.dh`, :mod:`kinematics.io.urdf`) produce this plain data;
 :class:`kinematics.Robot` wraps it. So no builder imports the robot class.
 """
 
@@ -30,7 +30,7 @@ class RobotDescription:
         A label for messages.
     notes : list of str
         How the builder chose what the source did not say (e.g. which leaf is the tool).
-    visuals : list of kinematics.visuals.Visual
+    visuals : list of kinematics.viz.visuals.Visual
         What the links look like (a URDF's ``<visual>`` elements); empty for DH models.
     source_dir : str or None
         The folder of the source file, against which mesh file names are resolved.

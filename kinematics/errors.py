@@ -1,11 +1,11 @@
-"""Errors of the kinematics layer (all are :class:`frames.FrameError`)."""
+"""Errors of the kinematics layer (all are :class:`frames.FramekinError`)."""
 
 from __future__ import annotations
 
-from frames.errors import FrameError
+from frames.errors import FramekinError
 
 
-class KinematicsError(FrameError):
+class KinematicsError(FramekinError):
     """Base class of kinematics errors."""
 
 

@@ -17,7 +17,7 @@ import numpy as np
 
 from frames.backend import core, kernel_array, threads
 from frames.checks import as_array
-from frames.rotations import _matrix_to_quat, _quat_to_rotvec
+from frames.rotations import matrix_to_quat, quat_to_rotvec
 
 __all__ = ["IKResult", "solve", "newton_refine"]
 
@@ -47,7 +47,7 @@ def _error(T: np.ndarray, target: np.ndarray) -> np.ndarray:
     if c.min(initial=1.0) < -0.99:
         far = (c < -0.99) & (s < 0.1)  # near π the axis from sinθ is inaccurate: use the quaternion
         if far.any():
-            e[far, 3:] = _quat_to_rotvec(_matrix_to_quat(dR[far]))
+            e[far, 3:] = quat_to_rotvec(matrix_to_quat(dR[far]))
     return e
 
 

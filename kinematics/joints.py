@@ -20,8 +20,7 @@ from frames.checks import as_array, as_float_array
 from frames.errors import InvalidTransformError
 from frames.transforms import skew
 from frames.tree_io import register_joint_type
-
-from .errors import KinematicsError
+from kinematics.errors import KinematicsError
 
 __all__ = ["Joint", "Revolute", "Prismatic", "Fixed", "joint_from_dict", "JOINT_TYPES", "register"]
 

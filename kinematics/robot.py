@@ -16,10 +16,9 @@ from frames import FrameTree
 from frames.backend import core, kernel_array, threads
 from frames.checks import as_float_array, first_nonfinite_row
 from frames.errors import UnknownFrameError
-
-from .chain import Chain, chain_items, check_out
-from .description import RobotDescription
-from .errors import JointValueError, KinematicsError
+from kinematics.chain import Chain, chain_items, check_out
+from kinematics.description import RobotDescription
+from kinematics.errors import JointValueError, KinematicsError
 
 __all__ = ["Robot"]
 
@@ -95,7 +94,7 @@ class Robot:
         self._q_shape = (self.dof,)
         self._packed_tool: np.ndarray | None = None  # the default chain for the compiled latency path
         self.notes: list[str] = []  # how a builder chose what its source did not say
-        self.visuals: list = []  # a URDF's <visual> elements (kinematics.visuals.Visual)
+        self.visuals: list = []  # a URDF's <visual> elements (kinematics.viz.visuals.Visual)
         self.source_dir: str | None = None  # where mesh file names are resolved from
 
     @classmethod
@@ -322,40 +321,40 @@ class Robot:
 
     def ik(self, T_target, q0=None, **options):
         """Numerical inverse kinematics; see :func:`kinematics.ik.solve`."""
-        from .ik import solve
+        from kinematics.ik import solve
 
         return solve(self, T_target, q0=q0, **options)
 
     # ------------------------------------------------------------- builders
     @classmethod
     def from_dh(cls, rows, modified: bool = False, **kw) -> Robot:
-        """Build from DH rows; see :func:`kinematics.dh.dh_description` for the options."""
-        from .dh import dh_description
+        """Build from DH rows; see :func:`kinematics.io.dh.dh_description` for the options."""
+        from kinematics.io.dh import dh_description
 
         return cls.from_description(dh_description(rows, modified=modified, **kw))
 
     @classmethod
     def from_urdf(cls, path_or_text, base: str | None = None, tool: str | None = None) -> Robot:
-        """Build from a URDF file or string; see :func:`kinematics.urdf.urdf_description`."""
-        from .urdf import urdf_description
+        """Build from a URDF file or string; see :func:`kinematics.io.urdf.urdf_description`."""
+        from kinematics.io.urdf import urdf_description
 
         return cls.from_description(urdf_description(path_or_text, base=base, tool=tool))
 
     def to_urdf(self) -> str:
         """URDF text of this robot (frames become links, edges joints; joint order, base and tool kept)."""
-        from .urdf import urdf_text
+        from kinematics.io.urdf import urdf_text
 
         return urdf_text(self.description)
 
     def plot(self, q=None, **kw):
-        """Draw the arm with pyvista; see :func:`kinematics.plot.plot_robot`."""
-        from .plot import plot_robot
+        """Draw the arm with pyvista; see :func:`kinematics.viz.plot.plot_robot`."""
+        from kinematics.viz.plot import plot_robot
 
         return plot_robot(self, q, **kw)
 
     def show(self, q=None, **kw):
-        """Look at the arm with joint sliders; see :func:`kinematics.viewer.show`."""
-        from .viewer import show
+        """Look at the arm with joint sliders; see :func:`kinematics.viz.viewer.show`."""
+        from kinematics.viz.viewer import show
 
         return show(self, q, **kw)
 

@@ -19,8 +19,7 @@ import numpy as np
 
 from frames.checks import as_array, as_finite_array
 from frames.rotations import matrix_to_quat, quat_to_matrix
-
-from .errors import KinematicsError
+from kinematics.errors import KinematicsError
 
 __all__ = [
     "Trajectory",
@@ -228,10 +227,10 @@ def move_l(
 def _ik_solver(robot):
     """``solve(T, q_prev) -> q or None``, the IK solution next to ``q_prev``: UR's closed form for a
     catalog arm, else the numerical solver (chosen once per trajectory, not per sample)."""
-    from .ur_robot import URRobot
+    from kinematics.ur.robot import URRobot
 
     if isinstance(robot, URRobot):
-        from .ur import ik_nearest
+        from kinematics.ur import ik_nearest
 
         return lambda T, q_prev: ik_nearest(robot, T, q_prev)
 

@@ -18,8 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from frames.rotations import matrix_to_pose
-
-from .errors import KinematicsError
+from kinematics.errors import KinematicsError
 
 __all__ = [
     "SparseCounts",
@@ -223,8 +222,8 @@ class ReachabilityMap:
 
     def plot(self, path=None, **kw):
         """Occupied voxels as points coloured by best manipulability (pyvista); see
-        :func:`kinematics.plot.plot_reachability`."""
-        from .plot import plot_reachability
+        :func:`kinematics.viz.plot.plot_reachability`."""
+        from kinematics.viz.plot import plot_reachability
 
         return plot_reachability(self, path, **kw)
 

@@ -101,7 +101,7 @@ def test_packages_import_without_optional_dependencies():
         "import frames, kinematics, drivers, framekin.cli\n"
         "from kinematics import ur\n"
         "ur.model('ur5e').fk([0] * 6)\n"
-        "from frames.plot import plot_tree, RenderingUnavailable\n"
+        "from frames.viz.plot import plot_tree, RenderingUnavailable\n"
         "try:\n"
         "    plot_tree(frames.FrameTree())\n"
         "except RenderingUnavailable as e:\n"
@@ -160,7 +160,7 @@ def test_version(capsys):
 
 
 def test_fk_of_a_urdf_path_and_degrees(tmp_path, capsys):
-    from kinematics.ur_urdf import ros_urdf
+    from kinematics.ur.ros_urdf import ros_urdf
 
     p = tmp_path / "ur5e.urdf"
     p.write_text(ros_urdf("ur5e"))

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from drivers.errors import DriverConnectionError, DriverDataError, MissingDependencyError
-from drivers.monitor import read_monitor
 from drivers.ur import URDriver, probe
+from drivers.ur.monitor import read_monitor
 from frames.rotations import matrix_to_pose, pose_error, pose_to_matrix
 from kinematics import ur
 

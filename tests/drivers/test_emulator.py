@@ -15,7 +15,7 @@ from published import reference_fk  # noqa: E402
 from drivers import rtde_protocol as rp  # noqa: E402
 from drivers.errors import DriverConnectionError  # noqa: E402
 from drivers.rtde_protocol import MessageType as MT  # noqa: E402
-from drivers.rtde_sim import RTDESimulator, SimulatorProcess, free_loopback_host  # noqa: E402
+from drivers.sim.simulator import RTDESimulator, SimulatorProcess, free_loopback_host  # noqa: E402
 from drivers.ur import RECEIVE_VARIABLES, URDriver  # noqa: E402
 from frames.rotations import pose_error, pose_to_matrix  # noqa: E402
 

@@ -16,7 +16,7 @@ import contextlib
 from drivers.errors import DriverConnectionError  # noqa: E402
 from drivers.rtde_protocol import MessageType as MT  # noqa: E402
 from drivers.rtde_protocol import pack  # noqa: E402
-from drivers.rtde_sim import RTDESimulator, SimulatorProcess, free_loopback_host  # noqa: E402
+from drivers.sim.simulator import RTDESimulator, SimulatorProcess, free_loopback_host  # noqa: E402
 from drivers.ur import URDriver  # noqa: E402
 
 TIMEOUT = 1.0
@@ -172,7 +172,7 @@ def test_monitor_against_a_stalling_emulator_neither_crashes_nor_hangs(tmp_path)
         )
         assert time.monotonic() - t0 < 2.0 + 2 * (TIMEOUT + 2.0) + 3.0
     assert s.gaps >= 1 and s.reconnects >= 1
-    from drivers.monitor import read_monitor
+    from drivers.ur.monitor import read_monitor
 
     data = read_monitor(tmp_path / "s.npz")  # written from the complete CSV although the run failed
     assert (data["status"] == "ok").sum() >= 1 and any(s.startswith("gap") for s in data["status"])
@@ -203,7 +203,7 @@ def test_monitor_rows_match_what_the_emulator_sent_across_a_restart(tmp_path):
     sim2.stop()
     assert not th.is_alive()
     s = result["s"]
-    from drivers.monitor import read_monitor
+    from drivers.ur.monitor import read_monitor
 
     d = read_monitor(tmp_path / "m.csv")
     status, ts, t = d["status"], d["timestamp"], d["time"]

@@ -1,4 +1,4 @@
-"""The monitor picture (drivers.plot), checked by its pixels."""
+"""The monitor picture (drivers.ur.plot), checked by its pixels."""
 
 import numpy as np
 import pytest
@@ -7,8 +7,8 @@ pytest.importorskip("pyvista", reason="the viz extra is installed by .ci/run; th
 
 
 def test_monitor_plot(tmp_path):
-    from drivers.monitor import COLUMNS, read_monitor
-    from drivers.plot import plot_monitor
+    from drivers.ur.monitor import COLUMNS, read_monitor
+    from drivers.ur.plot import plot_monitor
 
     rows = [
         [i * 0.1, "ok" if i != 5 else "gap (disconnected)", i * 0.1] + [0.0] * 18 + [1e-3 * i, 2e-3] for i in range(10)

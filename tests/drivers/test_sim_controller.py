@@ -13,7 +13,7 @@ import rtde_io  # noqa: E402
 import rtde_receive  # noqa: E402
 from published import reference_fk  # noqa: E402
 
-from drivers.rtde_sim import HOME, SimulatorProcess, free_loopback_host  # noqa: E402
+from drivers.sim.simulator import HOME, SimulatorProcess, free_loopback_host  # noqa: E402
 from drivers.ur import URDriver  # noqa: E402
 from frames.rotations import pose_error, pose_to_matrix  # noqa: E402
 from kinematics import trajectory as tr  # noqa: E402

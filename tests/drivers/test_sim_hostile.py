@@ -13,7 +13,7 @@ import pytest
 
 from drivers.rtde_protocol import MessageType as MT
 from drivers.rtde_protocol import pack, read_message
-from drivers.rtde_sim import HOME, RTDESimulator, SimulatorProcess, free_loopback_host
+from drivers.sim.simulator import HOME, RTDESimulator, SimulatorProcess, free_loopback_host
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -137,7 +137,7 @@ def test_a_simulator_process_ends_when_its_parent_is_killed():
     host = free_loopback_host()
     code = (
         "import os, sys\n"
-        "from drivers.rtde_sim import SimulatorProcess\n"
+        "from drivers.sim.simulator import SimulatorProcess\n"
         f"p = SimulatorProcess(model='ur5e', host={host!r}).start()\n"
         "print(p._proc.pid, flush=True)\n"
         "os._exit(0)\n"

@@ -6,10 +6,10 @@ import math
 import numpy as np
 import pytest
 
-from drivers.sim_controller import IDLE, NORMAL, POWER_OFF, PROTECTIVE_STOP, RUNNING, Controller
-from drivers.sim_dashboard import dashboard_reply
-from drivers.sim_motion import MAX_JOINT_SPEED, Decelerate, JointSpeed, Servo
-from drivers.sim_script import ControlScript, _fit_blend, parse_path
+from drivers.sim.controller import IDLE, NORMAL, POWER_OFF, PROTECTIVE_STOP, RUNNING, Controller
+from drivers.sim.dashboard import dashboard_reply
+from drivers.sim.motion import MAX_JOINT_SPEED, Decelerate, JointSpeed, Servo
+from drivers.sim.urscript import ControlScript, _fit_blend, parse_path
 from kinematics import trajectory as tr
 from kinematics import ur
 
@@ -61,7 +61,7 @@ def test_servo_is_a_first_order_lag_capped_at_the_joint_speed():
 
 
 def test_playback_at_the_slider_fraction_takes_longer():
-    from drivers.sim_motion import Playback
+    from drivers.sim.motion import Playback
 
     traj = tr.move_j(HOME, HOME + [0.5, 0, 0, 0, 0, 0], rate=500)
     full = run(Playback(traj), HOME, np.zeros(6), 2000)
@@ -185,9 +185,9 @@ def test_the_simulated_moves_compile_nothing_at_run_time():
     code = """
 import sys
 import numpy as np
-from drivers.sim_controller import Controller
-from drivers.sim_motion import Playback
-from drivers.sim_support import warm_up_kernels
+from drivers.sim.controller import Controller
+from drivers.sim.motion import Playback
+from drivers.sim.startup import warm_up_kernels
 from kinematics import ur
 from kinematics import trajectory as tr
 
@@ -205,3 +205,17 @@ print(sorted(m for m in ("numba", "llvmlite") if m in sys.modules), took)
     jits, took = out.stdout.rsplit(maxsplit=1)
     assert jits == "[]", out.stdout + out.stderr
     assert float(took) < 5.0, took  # imports and first calls only (numba's cold compile took 9-20 s)
+
+
+def test_loopback_addresses_are_reserved_across_processes():
+    """Two processes (two test runs on one machine) asking at once never get the same address: each
+    holds a lock on its address until it ends."""
+    import subprocess
+    import sys
+
+    from drivers.sim.startup import free_loopback_host
+
+    mine = free_loopback_host()
+    code = "from drivers.sim.startup import free_loopback_host as f; print(f(), f())"
+    other = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60).stdout.split()
+    assert len(other) == 2 and mine not in other and other[0] != other[1]

@@ -6,7 +6,7 @@ import pytest
 pv = pytest.importorskip("pyvista", reason="the viz extra is installed by .ci/run; this guards bare installs")
 
 from frames import FrameError, FrameTree, translation  # noqa: E402
-from frames.plot import AXIS_COLORS, plot_tree, screenshot, world_to_pixel  # noqa: E402
+from frames.viz.plot import AXIS_COLORS, plot_tree, screenshot, world_to_pixel  # noqa: E402
 
 
 def _colour_near(img, rc, rgb, radius=3, margin=40):
@@ -50,7 +50,7 @@ def test_left_handed_frame_looks_different(tmp_path):
 def test_no_opengl_is_a_clear_error(monkeypatch):
     import ctypes.util
 
-    from frames.plot import RenderingUnavailable
+    from frames.viz.plot import RenderingUnavailable
 
     monkeypatch.setattr(ctypes.util, "find_library", lambda name: None)
     with pytest.raises(RenderingUnavailable, match="apt-get install libegl1 libgl1-mesa-dri"):
@@ -58,7 +58,7 @@ def test_no_opengl_is_a_clear_error(monkeypatch):
 
 
 def test_screenshot_of_the_last_plotter(tmp_path):
-    from frames.plot import screenshot as shot
+    from frames.viz.plot import screenshot as shot
 
     t = FrameTree()
     t.add_frame("a", "world", translation([1, 0, 0]))
@@ -79,7 +79,7 @@ def test_own_plotter_and_map_picture(tmp_path):
 
 def test_plot_trajectory_of_a_buffer(tmp_path):
     from frames import TransformBuffer
-    from frames.plot import plot_trajectory
+    from frames.viz.plot import plot_trajectory
 
     b = TransformBuffer(cache_time=None)
     t = np.linspace(0, 2, 21)

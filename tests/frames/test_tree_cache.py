@@ -1,4 +1,4 @@
-"""The compiled root-pose cache (change stamps, frames._root_cache) against the dict cache and an
+"""The compiled root-pose cache (change stamps, frames._root_pose_arrays) against the dict cache and an
 independent product of stored edges, through random edits: add, remove, reparent (keeping the
 pose or the world pose), set_pose and joint values."""
 

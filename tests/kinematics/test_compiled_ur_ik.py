@@ -83,7 +83,7 @@ def test_compiled_ur_ik_equals_the_numpy_path(name, rng):
 
 def test_angles_are_wrapped_into_the_half_open_interval():
     """``URIKResult.q`` is in (−π, π] on both paths: a pose whose θ1 is exactly ±π gives π."""
-    import kinematics.ur_ik as ur_ik
+    import kinematics.ur.analytic_ik as ur_ik
 
     r = ur.model("ur5e")
     T = r.fk([np.pi, -1.0, 1.2, -0.4, 0.9, -np.pi])

@@ -169,7 +169,7 @@ def fd_jacobian_between(robot, q, frame, base, eps=1e-6):
 
 def test_hand_expanded_ur_fk_matches_the_chain(rng):
     # The IK check uses a second FK, multiplied out by hand: it must equal the catalog model.
-    from kinematics.ur_ik import fk_nominal
+    from kinematics.ur.analytic_ik import fk_nominal
 
     for name in ur.models():
         r = ur.model(name)

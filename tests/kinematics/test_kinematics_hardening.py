@@ -9,8 +9,8 @@ import pytest
 from bench.urdf_bench import chain_urdf  # the benchmark's chain, one generator for both
 from frames.rotations import pose_error
 from kinematics import KinematicsError, Revolute, Robot, URDFError, ur
-from kinematics.ur_robot import Calibration, URRobot
-from kinematics.ur_urdf import ros_urdf
+from kinematics.ur.robot import Calibration, URRobot
+from kinematics.ur.ros_urdf import ros_urdf
 
 
 def test_joint_order_survives_a_round_trip_when_the_file_lists_children_first(rng):
@@ -263,7 +263,7 @@ def test_ur_ik_skips_the_search_for_poses_beyond_reach(calibrated, rng, monkeypa
     """A pose farther from the base than the chain's link lengths add up to is out of reach for
     every configuration (triangle inequality): ``ur.ik`` flags it without the numerical search
     (which costs 10-50 ms a pose); poses inside that bound but unreachable are still searched."""
-    import kinematics.ur_ik as ur_ik
+    import kinematics.ur.analytic_ik as ur_ik
 
     r = ur.model("ur5e", calibration=_random_calibration(rng) if calibrated else None)
     ch = r.chain("tool0")
@@ -291,7 +291,7 @@ def test_ur_ik_skips_the_search_for_poses_beyond_reach(calibrated, rng, monkeypa
 
 
 def test_ur_ik_refuses_a_non_catalog_robot():
-    from kinematics.ur_ik import ik_all
+    from kinematics.ur.analytic_ik import ik_all
 
     with pytest.raises(KinematicsError, match="not a UR catalog model"):
         ik_all(Robot.from_urdf(ros_urdf("ur5e")), np.eye(4))

@@ -11,11 +11,11 @@ import pytest
 pv = pytest.importorskip("pyvista", reason="the viz extra is installed by .ci/run; this guards bare installs")
 
 from frames import FrameTree, rot_x, translation  # noqa: E402
-from frames.plot import plot_tree, screenshot, world_to_pixel  # noqa: E402
-from frames.plot_labels import label_boxes  # noqa: E402
-from frames.plot_scene import length_text, nice_step  # noqa: E402
+from frames.viz.labels import label_boxes  # noqa: E402
+from frames.viz.plot import plot_tree, screenshot, world_to_pixel  # noqa: E402
+from frames.viz.scene import length_text, nice_step  # noqa: E402
 from kinematics import ur  # noqa: E402
-from kinematics.plot import plot_robot  # noqa: E402
+from kinematics.viz.plot import plot_robot  # noqa: E402
 from tests.support.published import PUBLISHED  # noqa: E402
 
 HOME = np.array([0.0, -np.pi / 2, np.pi / 2, -np.pi / 2, -np.pi / 2, 0.0])
@@ -38,7 +38,7 @@ def test_round_lengths_by_hand():
 
 
 def test_skeleton_is_sized_from_the_published_dh_table():
-    from kinematics.shapes import link_radius, skeleton_parts
+    from kinematics.viz.shapes import link_radius, skeleton_parts
 
     d1, a2, a3, d4, d5, d6 = PUBLISHED["ur5e"]
     r = ur.model("ur5e")
@@ -122,7 +122,7 @@ def test_ghosts_are_pale_and_see_through(tmp_path):
 
 def test_mp4_animation(tmp_path):
     ffmpeg = pytest.importorskip("imageio_ffmpeg", reason="MP4 needs the video extra (imageio-ffmpeg)")
-    from kinematics.plot import animate
+    from kinematics.viz.plot import animate
 
     r = ur.model("ur3e")
     traj = np.linspace(np.zeros(6), [1.0, -1.0, 1.0, 0.0, 0.5, 0.0], 12)
@@ -156,7 +156,7 @@ def test_map_is_cut_open_through_the_base_axis(tmp_path):
 
 
 def test_viewer_sliders_move_the_arm_to_fk(tmp_path):
-    from kinematics.viewer import Viewer
+    from kinematics.viz.viewer import Viewer
 
     r = ur.model("ur5e")
     v = Viewer(r, HOME, off_screen=True, window_size=(800, 600))
@@ -202,9 +202,9 @@ def test_view_command_and_show_without_a_display(tmp_path, monkeypatch, capsys):
 def test_viewer_and_animation_without_opengl_are_clear_errors(monkeypatch, tmp_path):
     import ctypes.util
 
-    from frames.plot import RenderingUnavailable
-    from kinematics.plot import animate
-    from kinematics.viewer import Viewer
+    from frames.viz.plot import RenderingUnavailable
+    from kinematics.viz.plot import animate
+    from kinematics.viz.viewer import Viewer
 
     monkeypatch.setattr(ctypes.util, "find_library", lambda name: None)  # a machine without libEGL/libGL
     r = ur.model("ur5e")

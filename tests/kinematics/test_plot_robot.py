@@ -1,13 +1,13 @@
-"""Pictures of robots, checked by their pixels at FK-projected points (kinematics.plot)."""
+"""Pictures of robots, checked by their pixels at FK-projected points (kinematics.viz.plot)."""
 
 import numpy as np
 import pytest
 
 pv = pytest.importorskip("pyvista", reason="the viz extra is installed by .ci/run; this guards bare installs")
 
-from frames.plot import screenshot, world_to_pixel  # noqa: E402
+from frames.viz.plot import screenshot, world_to_pixel  # noqa: E402
 from kinematics import ur  # noqa: E402
-from kinematics.plot import plot_robot  # noqa: E402
+from kinematics.viz.plot import plot_robot  # noqa: E402
 
 
 def _orange_near(img, rc, radius=4):
@@ -33,7 +33,7 @@ def test_robot_picture_links_at_fk_points(tmp_path):
 def test_animation_frame_count(tmp_path):
     from PIL import Image
 
-    from kinematics.plot import animate
+    from kinematics.viz.plot import animate
 
     r = ur.model("ur3e")
     traj = np.linspace(np.zeros(6), [0.5, -1.0, 1.0, 0.0, 0.5, 0.0], 5)

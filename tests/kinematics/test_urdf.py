@@ -5,7 +5,7 @@ import pytest
 
 from kinematics import Robot, ur
 from kinematics.errors import URDFError
-from kinematics.ur_urdf import ros_urdf
+from kinematics.ur.ros_urdf import ros_urdf
 
 PI = np.pi
 UR5E_URDF = ros_urdf("ur5e")

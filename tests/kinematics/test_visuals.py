@@ -13,7 +13,7 @@ from scipy.spatial.transform import Rotation
 
 from kinematics import Robot
 from kinematics.errors import URDFError
-from kinematics.visuals import MeshNotFoundError, resolve_mesh
+from kinematics.viz.visuals import MeshNotFoundError, resolve_mesh
 
 URDF = """<robot name="toy">
   <material name="green"><color rgba="0.1 0.8 0.1 1"/></material>
@@ -96,7 +96,7 @@ def test_published_panda_meshes_load_and_match_their_collision_meshes():
     pytest.importorskip("trimesh", reason="meshes need the viz extra (trimesh)")
     pytest.importorskip("collada", reason="DAE meshes need pycollada (viz extra)")
     pytest.importorskip("pyvista")
-    from kinematics.shapes import load_mesh
+    from kinematics.viz.shapes import load_mesh
 
     root = _example_robot_data()
     r = Robot.from_urdf(root / "panda_description/urdf/panda.urdf")
@@ -116,7 +116,7 @@ def test_published_panda_is_drawn_with_its_meshes(tmp_path):
     pytest.importorskip("trimesh", reason="meshes need the viz extra (trimesh)")
     pytest.importorskip("collada", reason="DAE meshes need pycollada (viz extra)")
     pytest.importorskip("pyvista")
-    from frames.plot import screenshot, world_to_pixel
+    from frames.viz.plot import screenshot, world_to_pixel
 
     root = _example_robot_data()
     r = Robot.from_urdf(root / "panda_description/urdf/panda.urdf", tool="panda_hand")
@@ -125,7 +125,7 @@ def test_published_panda_is_drawn_with_its_meshes(tmp_path):
     img = screenshot(pl, tmp_path / "panda.png").astype(int)
     background = img[2, 2]
     rng = np.random.default_rng(1)
-    from kinematics.shapes import load_mesh
+    from kinematics.viz.shapes import load_mesh
 
     for link in ("panda_link3", "panda_link5"):  # mesh vertices, placed by FK, land on drawn pixels
         v = next(v for v in r.visuals if v.link == link)

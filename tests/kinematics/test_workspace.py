@@ -60,7 +60,7 @@ def test_label_and_ik_batch(rng):
     qs, ok = ws.ik_batch(r, r.fk(q))
     assert ok.mean() >= 0.98
     # the returned q reach their targets: checked by the independent hand-multiplied UR FK
-    from kinematics.ur_ik import fk_nominal
+    from kinematics.ur.analytic_ik import fk_nominal
 
     R, p = fk_nominal(r.dh, np.ascontiguousarray(qs[ok].T))
     np.testing.assert_allclose(np.stack(p, -1), r.fk(q[ok])[:, :3, 3], atol=1e-9)

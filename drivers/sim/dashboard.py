@@ -1,0 +1,93 @@
+"""The dashboard server (port 29999) of the simulated controller: one command per line, one reply line.
+
+The replies are the ones UR's dashboard server gives (and ur_rtde's ``DashboardClient`` parses):
+``"Robotmode: RUNNING"``, ``"Safetystatus: PROTECTIVE_STOP"``, ``"Program running: true"``,
+``"Protective stop releasing"`` ...; a command it does not know is answered
+``could not understand: '<command>'``, as the real server does.
+"""
+
+from __future__ import annotations
+
+from drivers.sim.controller import IDLE, NORMAL, POWER_OFF, PROTECTIVE_STOP, RUNNING
+
+__all__ = ["WELCOME", "dashboard_reply", "POLYSCOPE_VERSION"]
+
+WELCOME = "Connected: Universal Robots Dashboard Server"
+POLYSCOPE_VERSION = "URSoftware 5.15.0.0 (framekin sim)"
+_MODES = {POWER_OFF: "POWER_OFF", 4: "POWER_ON", IDLE: "IDLE", RUNNING: "RUNNING"}
+_SAFETY = {NORMAL: "NORMAL", PROTECTIVE_STOP: "PROTECTIVE_STOP"}
+
+
+def dashboard_reply(ctrl, line: str, version: str = POLYSCOPE_VERSION) -> tuple[str, bool]:
+    """The server's answer to one command line, and whether it closes the connection.
+
+    Parameters
+    ----------
+    ctrl : drivers.sim.controller.Controller
+    line : str
+        The command without its newline.
+    version : str
+        What ``PolyscopeVersion`` answers.
+
+    Returns
+    -------
+    (str, bool)
+    """
+    cmd = line.strip()
+    low = cmd.lower()
+    with ctrl.lock:
+        fixed = {
+            "polyscopeversion": version,
+            "robotmode": f"Robotmode: {_MODES.get(ctrl.robot_mode, ctrl.robot_mode)}",
+            "safetymode": f"Safetymode: {_SAFETY.get(ctrl.safety_mode, ctrl.safety_mode)}",
+            "safetystatus": f"Safetystatus: {_SAFETY.get(ctrl.safety_mode, ctrl.safety_mode)}",
+            "running": f"Program running: {'true' if ctrl.program_running else 'false'}",
+            "programstate": f"{'PLAYING' if ctrl.program_running else 'STOPPED'} {ctrl.program_name}",
+            "is in remote control": "true",
+            "get serial number": f"20235500{sum(map(ord, ctrl.robot.model_name)):04d}",
+            "get robot model": ctrl.robot.model_name.upper().rstrip("E"),
+            "get loaded program": f"Loaded program: {ctrl.program_name}",
+            "isprogramsaved": f"true {ctrl.program_name}",
+            "close popup": "closing popup",
+            "close safety popup": "closing safety popup",
+            "restart safety": "Restarting safety",
+            "get operational mode": "NONE",
+            "clear operational mode": "No longer controlling the operational mode. "
+            "Current operational mode: 'AUTOMATIC'.",
+            "version": version,
+        }
+        if low in fixed:
+            return fixed[low], False
+        if low == "power on":
+            ctrl.power_on()
+            return "Powering on", False
+        if low == "power off":
+            ctrl.power_off()
+            return "Powering off", False
+        if low == "brake release":
+            ctrl.brake_release()
+            return "Brake releasing", False
+        if low == "unlock protective stop":
+            return ctrl.unlock_protective_stop(), False
+        if low == "stop":
+            ctrl.stop_program("dashboard stop")
+            return "Stopped", False
+        if low == "pause":
+            return ("Pausing program", False) if ctrl.program_running else ("Failed to execute: pause", False)
+        if low == "play":
+            return ("Starting program", False) if ctrl.program_running else ("Failed to execute: play", False)
+        if low == "quit":
+            return "Disconnected", True
+        if low == "shutdown":
+            return "Shutting down", True
+        if low.startswith("popup "):
+            return "showing popup", False
+        if low.startswith("addtolog "):
+            return "Added log message", False
+        if low.startswith("load "):
+            return f"File not found: {cmd[5:]}", False
+        if low.startswith("setuserrole "):
+            return "Setting user role: " + cmd.split(None, 1)[1], False
+        if low == "generate flight report":
+            return "Flight Report generated with id: 0", False
+    return f"could not understand: '{cmd}'", False

@@ -1,0 +1,472 @@
+"""A simulated UR controller on a loopback address, driven by ur_rtde's clients unchanged.
+
+``RTDESimulator("ur5e", host="127.0.0.2").start()`` serves, on that address, what a UR controller
+serves: the dashboard server (29999), the script ports (30001–30003) that ur_rtde's
+``RTDEControlInterface`` uploads its control script to, and RTDE (30004) with output recipes (the
+arm's state at the client's frequency) and input recipes (registers, speed slider, standard and
+tool outputs). The arm is a :class:`~drivers.sim.controller.Controller` stepping at the
+controller's rate (500 Hz e-Series, 125 Hz CB3) with framekin's kinematics; the commands of the
+control script are carried out by :class:`~drivers.sim.urscript.ControlScript`. ur_rtde dials fixed
+ports, so several simulators run side by side on 127.0.0.2, 127.0.0.3, ...
+
+The arm can instead play back joint values (a CSV/NPZ file, or ``trajectory="demo"``: a smooth
+built-in motion), carry a calibration (its FK then differs from the nominal model as a real arm's
+does), measurement noise, and faults for tests (drop the connection, stall, send a malformed
+package, or never answer).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import logging
+import os
+import select
+import socket
+import struct
+import sys
+import threading
+import time
+from collections.abc import Sequence
+
+import numpy as np
+
+from drivers import rtde_protocol as rp
+from drivers.rtde_protocol import MessageType as MT
+from drivers.sim.controller import Controller
+from drivers.sim.ports import serve_dashboard, serve_script
+from drivers.sim.startup import CONTROLLER_PORTS, free_loopback_host, load_trajectory, warm_up_kernels
+from frames.rotations import matrix_to_pose
+
+__all__ = ["RTDESimulator", "SimulatorProcess", "load_trajectory", "free_loopback_host", "HOME", "CONTROLLER_PORTS"]
+
+_LOG = logging.getLogger("framekin.sim")
+
+HOME = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
+
+
+class RTDESimulator:
+    """A simulated UR controller.
+
+    Parameters
+    ----------
+    model : str or URRobot
+        The arm (``calibration`` and ``tcp_offset`` are applied to a catalog name).
+    host : str
+        The loopback address to serve on.
+    port : int
+        The RTDE port (30004; 0 picks a free one and serves RTDE only, for protocol tests).
+    trajectory : array (n, 6), path, "demo" or None
+        Play back joint values at ``trajectory_rate`` Hz (looping) instead of obeying commands;
+        ``"demo"``: a smooth built-in motion; None: the arm obeys ur_rtde's commands.
+    time_scale : float
+        The controller clock runs this many times faster than real time (timestamps too).
+    floor : float or None
+        A TCP below ``z = floor`` (m, in the base) is a protective stop; None switches it off.
+    powered : bool
+        Start RUNNING (default); False: POWER_OFF (the dashboard's power on and brake release start it).
+    q0 : array (6,)
+        Joint values at start (UR's home pose by default).
+    noise : float
+        Standard deviation (rad) of the noise added to the published ``actual_q``.
+    drop_after, stall_after, malformed_after : int, optional
+        Faults: close the connection, stop sending (socket left open), or send one
+        malformed package, after that many data packages.
+    silent : bool
+        Accept connections and never answer (a host that hangs).
+    log_path : path, optional
+        Append the controller timestamp of every data package sent to this file (written just
+        before the package is sent: a package that was sent is always in it).
+    """
+
+    def __init__(
+        self,
+        model="ur5e",
+        host: str = "127.0.0.1",
+        port: int = 30004,
+        trajectory=None,
+        trajectory_rate: float = 125.0,
+        calibration=None,
+        tcp_offset=None,
+        noise: float = 0.0,
+        drop_after: int | None = None,
+        stall_after: int | None = None,
+        malformed_after: int | None = None,
+        silent: bool = False,
+        controller_version: Sequence[int] = (5, 15, 0, 0),
+        seed: int = 0,
+        log_path: str | os.PathLike | None = None,
+        max_frequency: float | None = None,
+        time_scale: float = 1.0,
+        floor: float | None = 0.0,
+        powered: bool = True,
+        q0=None,
+    ) -> None:
+        from kinematics import ur
+
+        self.robot = (
+            ur.model(model, tcp_offset=tcp_offset, calibration=calibration) if isinstance(model, str) else model
+        )
+        self.host, self.port = host, port
+        self.demo = isinstance(trajectory, str) and trajectory == "demo"
+        if isinstance(trajectory, (str, os.PathLike)) and not self.demo:
+            trajectory = load_trajectory(trajectory)
+        self.trajectory = None if trajectory is None or self.demo else np.asarray(trajectory, float)
+        self.trajectory_rate = trajectory_rate
+        self.noise = noise
+        self.drop_after, self.stall_after, self.malformed_after = drop_after, stall_after, malformed_after
+        if not (isinstance(time_scale, (int, float)) and time_scale > 0):
+            raise ValueError(f"time_scale must be a positive number, got {time_scale!r}")
+        self.time_scale = float(time_scale)
+        name = getattr(self.robot, "model_name", "ur5e")
+        e_series = name.endswith("e") or name in ("ur20", "ur30")
+        # e-Series controllers run and stream at 500 Hz, CB3 at 125 Hz (UR's RTDE guide)
+        self.max_frequency = max_frequency or (500.0 if e_series else 125.0)
+        start_q = HOME if q0 is None else np.asarray(q0, float)
+        self.controller = Controller(self.robot, 1.0 / (500.0 if e_series else 125.0), start_q, floor, powered)
+        self._log = None if log_path is None else open(log_path, "a", encoding="utf-8")  # noqa: SIM115
+        self.silent = silent
+        self.controller_version = tuple(int(x) for x in controller_version)
+        self._rng = np.random.default_rng(seed)
+        self._socks: list[socket.socket] = []
+        self._sock: socket.socket | None = None  # the RTDE listener
+        self._threads: list[threading.Thread] = []
+        self._conns: list[socket.socket] = []
+        self._owners: dict[str, socket.socket] = {}  # input field -> the connection whose recipe holds it
+        self._warned: set = set()
+        self._stop = threading.Event()
+        self._t0 = time.monotonic()
+        self.packages_sent = 0
+        self.connections = 0
+
+    # ------------------------------------------------------------ the arm
+    def joints_at(self, t: float) -> np.ndarray:
+        """The arm's true joint values at controller time ``t`` (s since start)."""
+        if self.trajectory is not None:
+            i = int(t * self.trajectory_rate) % len(self.trajectory)
+            return self.trajectory[i].copy()
+        if self.demo:
+            w = 2 * np.pi * np.array([0.05, 0.07, 0.09, 0.11, 0.13, 0.17])
+            return HOME + 0.4 * np.sin(w * t + np.arange(6))
+        return self.controller.q.copy()
+
+    def _values(self, names: list[str], t: float) -> dict:
+        vals = self.controller.values()
+        if self.trajectory is not None or self.demo:  # played back: the recording decides
+            q = self.joints_at(t)
+            pose = matrix_to_pose(self.robot.fk(q))
+            vals.update(timestamp=t, actual_q=q, target_q=q, actual_TCP_pose=pose, target_TCP_pose=pose)
+        if self.noise:
+            vals["actual_q"] = vals["actual_q"] + self._rng.normal(0, self.noise, 6)
+        return vals
+
+    # ---------------------------------------------------------- the server
+    def start(self) -> RTDESimulator:
+        """Listen and serve in background threads; returns self."""
+        took = warm_up_kernels(self.robot)  # compile or load every kernel now, before any client waits
+        if took > 1.0:
+            _LOG.info("kernels ready in %.1f s (compiled on a first run, loaded from the cache after)", took)
+        servers = [(self.port, self._serve_rtde)]
+        if self.port != 0:  # a full controller; port 0 is the bare RTDE server of protocol tests
+            servers += [(29999, self._serve_dashboard)] + [(p, self._serve_script) for p in (30001, 30002, 30003)]
+        try:
+            for port, handler in servers:
+                s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+                s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+                s.bind((self.host, port))
+                s.listen(socket.SOMAXCONN)  # many idle clients must not queue behind each other
+                s.settimeout(0.1)
+                self._socks.append(s)
+                th = threading.Thread(target=self._accept_loop, args=(s, handler), name=f"sim-{port}", daemon=True)
+                self._threads.append(th)
+        except OSError as exc:
+            for s in self._socks:
+                s.close()
+            raise OSError(f"simulated controller: cannot listen on {self.host}:{port} ({exc})") from exc
+        self._sock = self._socks[0]
+        self._t0 = time.monotonic()
+        clock = threading.Thread(target=self._clock, name="sim-clock", daemon=True)
+        self._threads.append(clock)
+        for th in self._threads:
+            th.start()
+        return self
+
+    def stop(self) -> None:
+        """Close every connection and join every thread."""
+        self._stop.set()
+        for c in list(self._conns):
+            with contextlib.suppress(OSError):
+                c.shutdown(socket.SHUT_RDWR)
+            c.close()
+        for th in self._threads:
+            th.join(timeout=5)
+        for s in self._socks:
+            s.close()
+        self._socks, self._sock = [], None
+
+    def __enter__(self) -> RTDESimulator:
+        return self.start() if self._sock is None else self
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
+
+    def serve_forever(self, parent_pid: int | None = None) -> None:
+        """Block until interrupted (for ``framekin sim``), or until process ``parent_pid`` has ended."""
+        if self._sock is None:
+            self.start()
+        try:
+            while not self._stop.wait(0.5):
+                if parent_pid is not None and os.getppid() != parent_pid:
+                    break  # orphaned (the parent was killed): a simulator nobody can stop would eat a core
+        finally:
+            self.stop()
+
+    def _clock(self) -> None:
+        """Step the controller so that its time keeps up with ``time_scale`` × the wall clock."""
+        ctrl, period = self.controller, self.controller.period
+        t_wall0, t_ctrl0 = time.monotonic(), ctrl.t
+        while not self._stop.is_set():
+            goal = t_ctrl0 + (time.monotonic() - t_wall0) * self.time_scale
+            n = 0
+            while ctrl.t + 0.5 * period < goal and n < 2000:
+                ctrl.step()
+                n += 1
+            if n == 2000:  # the machine cannot keep up: the controller clock slows instead of jumping
+                t_wall0, t_ctrl0 = time.monotonic(), ctrl.t
+            time.sleep(min(period / self.time_scale, 0.002))
+
+    def _accept_loop(self, sock: socket.socket, handler) -> None:
+        while not self._stop.is_set():
+            try:
+                conn, _ = sock.accept()
+            except (TimeoutError, OSError):
+                continue
+            self.connections += 1
+            # Reads wait for select, so this bounds only a half-sent message or a client that stops
+            # reading what it asked for: either ends that connection, never a thread for good.
+            conn.settimeout(10.0)
+            conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            self._conns.append(conn)
+            th = threading.Thread(target=self._guard, args=(conn, handler), name="sim-conn", daemon=True)
+            th.start()
+            self._threads.append(th)
+
+    def _guard(self, conn: socket.socket, handler) -> None:
+        """Run one connection's handler; whatever the client does, only this connection ends."""
+        try:
+            peer = "{}:{}".format(*conn.getpeername()[:2])
+        except OSError:
+            peer = "?"
+        try:
+            handler(conn, peer)
+        except OSError as exc:
+            _LOG.debug("%s: connection ended (%s)", peer, exc)
+        except Exception as exc:  # a malformed client message: one line, this client only
+            _LOG.warning("%s: closed, bad client message (%s: %s)", peer, type(exc).__name__, exc)
+        finally:
+            owned = [n for n, c in self._owners.items() if c is conn]
+            for name in owned:
+                del self._owners[name]
+            ctrl = self.controller
+            if "input_int_register_0" in owned or "input_int_register_24" in owned:
+                with ctrl.lock:  # the client commanding the control script is gone: as the RTDE watchdog does
+                    if ctrl.program_running:
+                        _LOG.info("%s: the control client disconnected: the program stops, the arm too", peer)
+                        ctrl.stop_motion(10.0)
+                        ctrl.stop_program("its control client disconnected")
+            with contextlib.suppress(OSError):
+                conn.close()
+            if conn in self._conns:
+                self._conns.remove(conn)
+
+    def _serve_dashboard(self, conn: socket.socket, peer: str) -> None:
+        serve_dashboard(conn, self.controller, self._stop)
+
+    def _serve_script(self, conn: socket.socket, peer: str) -> None:
+        serve_script(conn, peer, self.controller, self._stop)
+
+    # ----------------------------------------------------------------- RTDE
+    def _serve_rtde(self, conn: socket.socket, peer: str) -> None:
+        recipe: list[str] = []
+        inputs: dict[int, tuple[list[str], list[str]]] = {}
+        period = 1 / 125.0
+        streaming = False
+        sent = 0
+        next_t = time.monotonic()
+        while not self._stop.is_set():
+            timeout = max(0.0, next_t - time.monotonic()) if streaming else 0.25
+            ready, _, _ = select.select([conn], [], [], timeout)
+            if ready:
+                msg = rp.read_message(conn)
+                if msg is None:
+                    return
+                if self.silent:
+                    continue
+                kind, body = msg
+                if kind == MT.DATA_PACKAGE:
+                    self._apply_input(inputs, body, peer)
+                elif kind == MT.REQUEST_PROTOCOL_VERSION:
+                    conn.sendall(rp.pack(MT.REQUEST_PROTOCOL_VERSION, b"\x01"))
+                elif kind == MT.GET_URCONTROL_VERSION:
+                    conn.sendall(rp.pack(MT.GET_URCONTROL_VERSION, struct.pack(">IIII", *self.controller_version)))
+                elif kind == MT.CONTROL_PACKAGE_SETUP_OUTPUTS:
+                    if len(body) < 8:
+                        raise ValueError(f"output setup of {len(body)} bytes, expected a frequency and names")
+                    freq = struct.unpack(">d", body[:8])[0]
+                    recipe = [n for n in body[8:].decode().split(",") if n]
+                    if not (0 < freq <= self.max_frequency):  # the controller refuses such a recipe
+                        _LOG.info("%s: refused output frequency %g Hz (1..%g)", peer, freq, self.max_frequency)
+                        recipe = []
+                        conn.sendall(rp.pack(MT.CONTROL_PACKAGE_SETUP_OUTPUTS, b"\x00"))
+                        continue
+                    period = 1.0 / freq
+                    types = [rp.OUTPUTS.get(n, "NOT_FOUND") for n in recipe]
+                    conn.sendall(rp.pack(MT.CONTROL_PACKAGE_SETUP_OUTPUTS, b"\x01" + ",".join(types).encode()))
+                elif kind == MT.CONTROL_PACKAGE_SETUP_INPUTS:
+                    conn.sendall(rp.pack(MT.CONTROL_PACKAGE_SETUP_INPUTS, self._input_setup(conn, inputs, body)))
+                elif kind == MT.CONTROL_PACKAGE_START:
+                    streaming = bool(recipe) and all(n in rp.OUTPUTS for n in recipe)
+                    conn.sendall(rp.pack(MT.CONTROL_PACKAGE_START, b"\x01" if streaming or inputs else b"\x00"))
+                    next_t = time.monotonic()
+                elif kind == MT.CONTROL_PACKAGE_PAUSE:
+                    streaming = False
+                    conn.sendall(rp.pack(MT.CONTROL_PACKAGE_PAUSE, b"\x01"))
+                continue
+            if not streaming:
+                continue
+            if self.drop_after is not None and sent >= self.drop_after:
+                return
+            if self.stall_after is not None and sent >= self.stall_after:
+                streaming = False  # keep the socket open, send nothing more
+                continue
+            if self.malformed_after is not None and sent == self.malformed_after:
+                conn.sendall(struct.pack(">HB", 3 + 5, MT.DATA_PACKAGE) + b"\x01\xff\xff\xff\xff")
+                sent += 1
+                continue
+            t_pkg = self.controller.t
+            if self.trajectory is not None or self.demo:
+                t_pkg = (time.monotonic() - self._t0) * self.time_scale
+            vals = self._values(recipe, t_pkg)
+            t_pkg = vals["timestamp"]  # one snapshot: the controller may have stepped since
+            if self._log is not None:  # before sending: a kill between the two then never hides a sent one
+                self._log.write(f"{t_pkg!r}\n")
+                self._log.flush()
+            conn.sendall(self._package(recipe, vals))
+            sent += 1
+            self.packages_sent += 1
+            next_t += period
+            if next_t < time.monotonic() - 0.5:  # fell far behind (a paused debugger): resync
+                next_t = time.monotonic()
+
+    def _input_setup(self, conn: socket.socket, inputs: dict, body: bytes) -> bytes:
+        """An input recipe: its id and types, ``IN_USE`` where another client's recipe holds a field."""
+        names = [n for n in body.decode().split(",") if n]
+        types = [rp.INPUTS.get(n, "NOT_FOUND") for n in names]
+        for i, n in enumerate(names):
+            owner = self._owners.get(n)
+            if owner is not None and owner is not conn:
+                types[i] = "IN_USE"
+        rid = len(inputs) + 1
+        if all(t not in ("IN_USE", "NOT_FOUND") for t in types):
+            inputs[rid] = (names, types)
+            for n in names:
+                self._owners[n] = conn
+        else:
+            inputs[rid] = ([], [])  # refused: its packages are ignored, as the controller does
+            bad = [f"{n} ({t})" for n, t in zip(names, types, strict=True) if t in ("IN_USE", "NOT_FOUND")]
+            _LOG.info("input recipe %d refused: %s", rid, ", ".join(bad))
+        return bytes([rid]) + ",".join(types).encode()
+
+    def _apply_input(self, inputs: dict, body: bytes, peer: str) -> None:
+        if not body:
+            raise ValueError("an empty data package")
+        names, types = inputs.get(body[0], (None, None))
+        if names is None:
+            raise ValueError(f"a data package for recipe {body[0]}, which was never set up")
+        if not names:
+            return
+        size = rp.fields_size(types)
+        if len(body) - 1 != size:
+            key = (peer, body[0])
+            if key not in self._warned:
+                self._warned.add(key)
+                _LOG.info(
+                    "%s: a package of %d bytes for input recipe %d of %d bytes: %s",
+                    peer,
+                    len(body) - 1,
+                    body[0],
+                    size,
+                    "its recipe's fields are read, the rest ignored" if len(body) - 1 > size else "ignored",
+                )
+            if len(body) - 1 < size:
+                return
+        fields = rp.unpack_fields(types, body[1 : 1 + size])
+        self.controller.apply_inputs(dict(zip(names, fields, strict=True)))
+
+    def _package(self, recipe: list[str], vals: dict) -> bytes:
+        out = [b"\x01"]
+        for name in recipe:
+            typ = rp.OUTPUTS[name]
+            value = vals.get(name)
+            if value is None:
+                value = self.controller.register(name)
+            if value is None:  # a variable the simulation does not model: zero
+                f = rp.TYPE_FORMATS[typ]
+                value = [0] * int(f[0]) if f[0].isdigit() else (False if typ == "BOOL" else 0)
+            out.append(rp.field_bytes(typ, value))
+        return rp.pack(MT.DATA_PACKAGE, b"".join(out))
+
+
+def _serve_in_child(kwargs: dict, ready, parent_pid: int) -> None:
+    import logging
+
+    logging.basicConfig(
+        level=logging.DEBUG if os.environ.get("FRAMEKIN_SIM_DEBUG") else logging.INFO,
+        format="framekin sim: %(message)s",
+    )
+    sys.setswitchinterval(0.0005)  # the controller clock thread must not delay the servers' replies
+    sim = RTDESimulator(**kwargs)
+    sim.start()
+    ready.set()
+    sim.serve_forever(parent_pid)
+
+
+class SimulatorProcess:
+    """Run an :class:`RTDESimulator` in a child process (keyword arguments as its).
+
+    ur_rtde's C++ client holds Python's lock while it waits for the controller, so a simulator
+    thread in the same process could never answer it; a child process can. Use as a context
+    manager; ``stop()`` terminates and joins it.
+    """
+
+    def __init__(self, **kwargs) -> None:
+        import multiprocessing as mp
+
+        self.kwargs = kwargs
+        self.host = kwargs.get("host", "127.0.0.1")
+        self.port = kwargs.get("port", 30004)
+        ctx = mp.get_context("spawn")
+        self._ready = ctx.Event()
+        self._proc = ctx.Process(target=_serve_in_child, args=(kwargs, self._ready, os.getpid()), daemon=True)
+
+    def start(self, timeout: float = 120.0) -> SimulatorProcess:
+        self._proc.start()
+        end = time.monotonic() + timeout  # a cold start compiles the kernels first: ~25 s here
+        while not self._ready.wait(0.1):
+            if not self._proc.is_alive():  # it said why on stderr (a port in use, a bad argument)
+                code = self._proc.exitcode
+                raise RuntimeError(f"simulated controller on {self.host}:{self.port} exited on start (code {code})")
+            if time.monotonic() > end:
+                self.stop()
+                raise RuntimeError(f"simulated controller did not start on {self.host}:{self.port} within {timeout} s")
+        return self
+
+    def stop(self) -> None:
+        if self._proc.is_alive():
+            self._proc.terminate()
+        self._proc.join(timeout=10)
+
+    def __enter__(self) -> SimulatorProcess:
+        return self.start()
+
+    def __exit__(self, *exc) -> None:
+        self.stop()
