@@ -34,19 +34,29 @@ inline void sincos_poly(double x, double& c, double& s) {
   const double kr = x * 0.63661977236758134308 + round;
   const double j = kr - round;
   const uint64_t n = bits_of(kr);  // the integer j in the low bits of the mantissa
-  const double r = ((x - j * 1.57079632673412561417e+00) - j * 6.07710050630396597660e-11) -
-                   j * 2.02226624879595063154e-21;
-  const double z = r * r;
+  // x - j pi/2 as y0 + y1 (fdlibm's medium-range reduction): j pi/2's first two parts have 33
+  // bits, so their products with |j| < 2^20 and the first difference are exact; the rounding of
+  // the second difference is recovered (Knuth's two-sum) and carried in the tail y1 with the
+  // third part, which keeps the result within an ulp where the reduced argument alone lost two.
+  const double t = x - j * 1.57079632673412561417e+00;
+  const double u = j * 6.07710050630396597660e-11;
+  const double a = t - u;
+  const double bb = a - t;
+  const double lo = ((t - (a - bb)) + (-u - bb)) - j * 2.02226624879595063154e-21;
+  const double y0 = a + lo;
+  const double y1 = (a - y0) + lo;
+  const double z = y0 * y0;
   const double w = z * z;
-  // musl's __sin(r, 0) and __cos(r, 0)
+  // musl's __sin(y0, y1, 1) and __cos(y0, y1)
   const double rs = 8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04 + z * 2.75573137070700676789e-06) +
                     z * w * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10);
-  const double sn = r + (z * r) * (-1.66666666666666324348e-01 + z * rs);
+  const double v = z * y0;
+  const double sn = y0 - ((z * (0.5 * y1 - v * rs) - y1) - v * -1.66666666666666324348e-01);
   const double rc = z * (4.16666666666666019037e-02 + z * (-1.38888888888741095749e-03 + z * 2.48015872894767294178e-05)) +
                     w * w * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11));
   const double hz = 0.5 * z;
   const double one_hz = 1.0 - hz;
-  const double cs = one_hz + (((1.0 - one_hz) - hz) + z * rc);
+  const double cs = one_hz + (((1.0 - one_hz) - hz) + (z * rc - y0 * y1));
   const uint64_t odd = 0 - (n & 1);  // all ones in odd quadrants: sine and cosine swap
   const uint64_t sb = bits_of(sn), cb = bits_of(cs);
   const uint64_t s_bits = ((cb & odd) | (sb & ~odd)) ^ ((n & 2) << 62);        // sine < 0 in quadrants 2, 3

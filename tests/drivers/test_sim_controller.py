@@ -19,6 +19,10 @@ from frames.rotations import pose_error, pose_to_matrix  # noqa: E402
 from kinematics import trajectory as tr  # noqa: E402
 from kinematics import ur  # noqa: E402
 
+# The simulated controller's 500 Hz clock needs each step's kinematics well inside 2 ms, which the
+# numpy path does not promise: the numpy pass of CI leaves these to the compiled pass.
+pytestmark = pytest.mark.realtime
+
 PERIOD = 1 / 500  # a UR5e controller step
 
 

@@ -465,3 +465,37 @@ def test_lm_pose_error_and_solve_against_scipy_and_numpy(rng):
         assert solve(A.copy(), b, x)
         np.testing.assert_allclose(x, np.linalg.solve(A, b), rtol=1e-12)
     assert not solve(np.array([[1.0, 2.0], [2.0, 1.0]]), np.ones(2), np.empty(2))
+
+
+def test_sincos_is_within_one_ulp_of_the_c_library_and_exact_where_it_is(rng):
+    """Against the C library (math.cos/sin, one value at a time: numpy may use its own SIMD sine),
+    in units in the last place, over the polynomial's whole range; exact at 0 and at the multiples
+    of π/2 where the C library is (cos 0 = 1, sin 0 = 0, cos π = −1, sin(π/2) = 1)."""
+    import math
+
+    v = np.concatenate([rng.uniform(-BIG, BIG, 20_000), rng.uniform(-4, 4, 20_000), np.arange(-64, 65) * (np.pi / 2)])
+    c, s = np.empty_like(v), np.empty_like(v)
+    sincos_array(v, c, s)
+    lc = np.array([math.cos(x) for x in v])
+    ls = np.array([math.sin(x) for x in v])
+    tiny = np.finfo(float).tiny
+    assert (np.abs(c - lc) / np.spacing(np.maximum(np.abs(lc), tiny))).max() <= 1.0
+    assert (np.abs(s - ls) / np.spacing(np.maximum(np.abs(ls), tiny))).max() <= 1.0
+    x = np.array([0.0, np.pi / 2, np.pi, -np.pi / 2])
+    c, s = np.empty(4), np.empty(4)
+    sincos_array(x, c, s)
+    assert c[0] == 1.0 and s[0] == 0.0 and c[2] == -1.0 and s[1] == 1.0 and s[3] == -1.0
+
+
+def test_a_chain_refuses_an_out_of_another_layout(rng):
+    """Chain.fk(q, out=<Fortran-ordered>) had returned an unwritten array: now refused, like every
+    out= that is not a writeable C-contiguous float64 array of the right shape."""
+    from kinematics import JointValueError
+
+    ch = ur.model("ur5e").chain()
+    q = rng.uniform(-3, 3, (5, 6))
+    for bad in (np.empty((5, 4, 4), order="F"), np.empty((5, 4, 4), np.float32), np.empty((4, 4, 4))):
+        with pytest.raises(JointValueError, match="out must be"):
+            ch.fk(q, out=bad)
+        with pytest.raises(JointValueError, match="out must be"):
+            ch.jacobian(q, pose_out=bad)
