@@ -16,7 +16,7 @@ HEAVY = ("pyvista", "vtk", "scipy", "trimesh", "rosbags", "rtde_receive", "rtde_
         "import kinematics",
         "import drivers",
         "import framekin.cli",
-        "import numpy as np; from kinematics import ur; r = ur.model('ur5e'); r.fk(np.zeros(6)); ur.ik(r, r.fk(np.zeros(6)))",
+        "import numpy as np; from kinematics import ur; r = ur.model('ur5e'); ur.ik(r, r.fk(np.zeros(6)))",
     ],
 )
 def test_imports_load_nothing_heavy(code):

@@ -67,6 +67,7 @@ c.moveJ([1.5, -1.5708, 1.5708, -1.5708, -1.5708, 0.0], 0.3, 0.3)  # 5 s: killed 
 """
 
 
+@pytest.mark.realtime  # moves at the controller's clock rate (see test_sim_controller)
 def test_a_client_killed_mid_move_and_a_second_client():
     pytest.importorskip("rtde_control", reason="ur_rtde is installed by .ci/run (extra 'ur')")
     import rtde_control
@@ -97,6 +98,7 @@ def test_a_client_killed_mid_move_and_a_second_client():
         assert _serving(host) == "Robotmode: RUNNING"
 
 
+@pytest.mark.realtime  # moves at the controller's clock rate (see test_sim_controller)
 def test_the_readme_user_script_runs_against_framekin_sim():
     pytest.importorskip("rtde_control", reason="ur_rtde is installed by .ci/run (extra 'ur')")
     script = (ROOT / "examples" / "sim_move.py").read_text()
