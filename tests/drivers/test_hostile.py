@@ -182,6 +182,7 @@ def test_monitor_against_a_stalling_emulator_neither_crashes_nor_hangs(tmp_path)
     assert summary["gaps"] >= 1 and summary["rows"] == (data["status"] == "ok").sum()
 
 
+@pytest.mark.realtime  # the outage's bound includes the simulator's restart, slower on the numpy path
 def test_monitor_rows_match_what_the_emulator_sent_across_a_restart(tmp_path):
     host = free_loopback_host()
     log1, log2 = tmp_path / "sent1.txt", tmp_path / "sent2.txt"
