@@ -79,6 +79,14 @@ int64_t split_run(int64_t n, int64_t align, int threads, Fn fn) {
 template <class A>
 int64_t dim(const A& a, size_t i) { return a.ndim() > i ? static_cast<int64_t>(a.shape(i)) : 0; }
 
+// The first bad row over the slices' findings (-1 each where none), or -1.
+int64_t first_bad(const std::vector<int64_t>& found) {
+  int64_t bad = -1;
+  for (int64_t r : found)
+    if (r >= 0 && (bad < 0 || r < bad)) bad = r;
+  return bad;
+}
+
 // Poses out (n, 4, 4) and, with J (n, 6, dof), Jacobians of q (n, dof); the first row of q that
 // holds NaN or infinity, or -1 (the outputs then are not to be used).
 int64_t fk_batch(CF q, CF P, std::optional<F> out, std::optional<F> J, int nt, int threads) {
@@ -94,16 +102,7 @@ int64_t fk_batch(CF q, CF P, std::optional<F> out, std::optional<F> J, int nt, i
       found[i] = r >= 0 ? s + r : -1;
     });
   }
-  int64_t bad = -1;
-  for (int64_t r : found)
-    if (r >= 0 && (bad < 0 || r < bad)) bad = r;
-  return bad;
-}
-
-// One configuration: its pose into T (4, 4) and, with J (6, dof), its Jacobian; False when q
-// holds NaN or infinity (nothing written).
-bool fk_one(CF q, CF P, F T, std::optional<F> J) {
-  return fk::base::chain_one(q.data(), dim(q, 0), P.data(), T.data(), J ? J->data() : nullptr);
+  return first_bad(found);
 }
 
 // Several chains (packed one after another in P, chain f at P[offsets[f]:offsets[f + 1]]) for
@@ -129,8 +128,7 @@ int64_t fk_chains(CF q, CF P, CI64 offsets, F out, int threads) {
           found[i] = r >= 0 ? s + r : -1;
         }
       });
-      for (int64_t r : found)
-        if (r >= 0 && (bad < 0 || r < bad)) bad = r;
+      bad = first_bad(found);
     }
   }
   return bad;
@@ -216,7 +214,6 @@ NB_MODULE(_core, m) {
   }, "Pick the batch kernels' instruction set (for tests: both give the same bits).");
   m.def("fk_batch", &fk_batch, "q"_a.noconvert(), "P"_a.noconvert(), "out"_a.noconvert().none(), "J"_a.noconvert().none(),
         "nt"_a, "threads"_a);
-  m.def("fk_one_into", &fk_one, "q"_a.noconvert(), "P"_a.noconvert(), "T"_a.noconvert(), "J"_a.noconvert().none());
   fk::bind_latency(m);
   m.def("fk_chains", &fk_chains, "q"_a.noconvert(), "P"_a.noconvert(), "offsets"_a.noconvert(), "out"_a.noconvert(),
         "threads"_a);

@@ -149,9 +149,8 @@ class Chain:
         """One configuration ``(dof,)`` → ``(4, 4)`` (the same bits as any row of :meth:`fk`)."""
         c = core()
         if c is not None:
-            out = np.empty((4, 4))
-            c.fk_one_into(kernel_array(q), self.packed, out, None)
-            return out
+            T = c.fk_one(kernel_array(q), self.packed)  # None for NaN in q: NaN out, as fk gives
+            return np.full((4, 4), np.nan) if T is None else T
         return self._fk_floats(q)
 
     def _fk_floats(self, q: np.ndarray) -> np.ndarray:
