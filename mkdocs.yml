@@ -13,6 +13,8 @@ nav:
   - Frames: frames.md
   - Frames in time: time.md
   - Kinematics: kinematics.md
+  - Workspace maps: workspace.md
+  - The simulated controller: sim.md
   - Pictures: pictures.md
   - Drivers: drivers.md
   - Command line: cli.md

@@ -243,6 +243,12 @@ class FrameTree(TreeCaches, TreePersistence):
                 self._pending.update(n for n, j in zip(names, joints) if j is not None)
             self.version += 1
 
+    def attach(self, other, parent: str, pose=None, prefix: str = "") -> list[str]:
+        """Mount ``other`` (a FrameTree or a Robot) under ``parent``; see :func:`frames.tree_attach.attach_tree`."""
+        from frames.tree_attach import attach_tree
+
+        return attach_tree(self, other, parent, pose, prefix)
+
     def set_pose(self, name: str, pose) -> None:
         """Replace the fixed pose of ``name`` in its parent; only its subtree is recomputed."""
         if type(pose) is np.ndarray and self._fast is not None:

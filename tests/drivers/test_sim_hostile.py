@@ -102,7 +102,7 @@ def test_a_client_killed_mid_move_and_a_second_client():
 def test_the_readme_user_script_runs_against_framekin_sim():
     pytest.importorskip("rtde_control", reason="ur_rtde is installed by .ci/run (extra 'ur')")
     script = (ROOT / "examples" / "sim_move.py").read_text()
-    assert script.split('"""', 2)[2].strip() in (ROOT / "README.md").read_text()  # the README shows this file
+    assert script.split('"""', 2)[2].strip() in (ROOT / "docs" / "sim.md").read_text()  # the manual shows this file
     host = free_loopback_host()
     sim = subprocess.Popen([sys.executable, "-m", "framekin", "sim", "ur5e", "--host", host], stdout=subprocess.PIPE)
     try:
