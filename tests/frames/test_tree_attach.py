@@ -15,7 +15,10 @@ def test_two_arms_side_by_side_each_on_its_own_joints():
     cell.attach(robot, parent="world", pose=right, prefix="b/")
     rng = np.random.default_rng(0)
     qa, qb = rng.uniform(-3, 3, (2, 6))
-    joints = {**{"a/" + k: v for k, v in robot.joint_dict(qa).items()}, **{"b/" + k: v for k, v in robot.joint_dict(qb).items()}}
+    joints = {
+        **{"a/" + k: v for k, v in robot.joint_dict(qa).items()},
+        **{"b/" + k: v for k, v in robot.joint_dict(qb).items()},
+    }
     # composed by hand: mount @ the arm's own FK, then one tool in the other's frame
     Ta, Tb = left @ robot.fk(qa), right @ robot.fk(qb)
     np.testing.assert_allclose(cell.lookup("world", "a/tool0", joints=joints), Ta, atol=1e-14)
