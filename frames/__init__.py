@@ -109,8 +109,20 @@ def __getattr__(name: str) -> Any:
 
         try:
             v = version("framekin")  # written once, in pyproject.toml
-        except PackageNotFoundError:  # a source tree that is not installed
-            v = "unknown"
+        except PackageNotFoundError:  # a source checkout that is not installed: read pyproject.toml
+            v = _version_from_checkout()
         globals()["__version__"] = v
         return v
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def _version_from_checkout() -> str:
+    import pathlib
+    import re
+
+    try:
+        text = (pathlib.Path(__file__).resolve().parents[1] / "pyproject.toml").read_text(encoding="utf-8")
+    except OSError:
+        return "unknown"
+    m = re.search(r'(?m)^version\s*=\s*"([^"]+)"', text)
+    return f"{m.group(1)} (source checkout, not installed)" if m else "unknown"
