@@ -37,7 +37,7 @@ foreach(t fk_kernels_base fk_kernels_avx2)
 endforeach()
 
 nanobind_add_module(_core NB_STATIC
-  core/module.cpp core/latency.cpp core/lm.cpp core/tree.cpp
+  core/module.cpp core/latency.cpp core/lm.cpp core/tree.cpp core/collision.cpp
   $<TARGET_OBJECTS:fk_kernels_base> $<TARGET_OBJECTS:fk_kernels_avx2>)
 target_compile_options(_core PRIVATE ${FK_FLAGS})
 # numpy's C API for the latency paths: an array's pointer in a few nanoseconds (nanobind's

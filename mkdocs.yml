@@ -14,6 +14,7 @@ nav:
   - Frames in time: time.md
   - Kinematics: kinematics.md
   - Workspace maps: workspace.md
+  - Cells and collision: cells.md
   - The simulated controller: sim.md
   - Pictures: pictures.md
   - Drivers: drivers.md

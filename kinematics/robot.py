@@ -260,6 +260,18 @@ class Robot:
             q = self.check_q(q, finite=False)  # (one configuration as it should be needs no check)
         lead = q.shape[:-1]
         flat = q.reshape(math.prod(lead), self.dof)  # not -1: a 0-dof robot has size 0
+        names, poses = self.frame_poses(flat, frames, q)
+        return dict(zip(names, poses.reshape((len(names),) + lead + (4, 4))))
+
+    def frame_poses(
+        self, flat: np.ndarray, frames: Sequence[str] | None = None, q=None
+    ) -> tuple[list[str], np.ndarray]:
+        """:meth:`fk_all` for checked ``flat (n, dof)`` values: the names and one ``(f, n, 4, 4)`` array.
+
+        Frame-major, as the collision queries read them. ``q`` (the caller's shape) only words
+        an error about a non-finite value.
+        """
+        q = flat if q is None else q
         c = core()
         if c is not None:
             names, P, offsets = self._frames_plan(frames)
@@ -267,10 +279,13 @@ class Robot:
             par = threads() if len(flat) >= 10_000 else 1
             bad = c.fk_chains(kernel_array(flat), P, offsets, poses, par) if len(names) else -1
             self._raise_nonfinite(q, bad)
-            return dict(zip(names, poses.reshape((len(names),) + lead + (4, 4))))
+            return names, poses
         self._raise_nonfinite(q, first_nonfinite_row(q))
         names = self.tree.names if frames is None else list(frames)
-        return {f: self.chain(f).fk(flat).reshape(lead + (4, 4)) for f in names}
+        out = np.empty((len(names), len(flat), 4, 4))
+        for i, f in enumerate(names):
+            out[i] = self.chain(f).fk(flat)
+        return names, out
 
     def _frames_plan(self, frames: Sequence[str] | None) -> tuple:
         """For the compiled :meth:`fk_all`: the names asked for (every frame when ``frames`` is None,

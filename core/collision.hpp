@@ -1,0 +1,46 @@
+// Signed distances between primitive shapes (sphere, capsule, box, half-space), the formulas of
+// kinematics/collision/primitives.py (its docstring derives them) for one pair at a time.
+// A pose is a row-major 4x4 (world coordinates of the shape's centre); params as in Python.
+#pragma once
+
+#include <cstdint>
+
+namespace fk {
+namespace collision {
+
+enum Kind : int64_t { SPHERE = 0, CAPSULE = 1, BOX = 2, HALFSPACE = 3 };
+
+// Signed distance (negative: minus the penetration depth); witness points into wa, wb (3 each).
+double pair_distance(int64_t ka, const double* Ta, const double* pa, int64_t kb, const double* Tb,
+                     const double* pb, double* wa, double* wb);
+
+// A scene's shapes for a batch of configurations. Shape i's world pose in configuration c is
+// left_i @ frames[frame_of_i, c] @ right_i, or right_i alone where frame_of_i is -1 (a static
+// shape); frames is (f, n, 16), the link poses the robots' FK wrote, frame-major.
+// distances: d (n, p) for every pair and, when W is not null, witnesses W (n, p, 6);
+// any_within: one flag per configuration (a pair with d <= margin; bounding spheres first, early
+// exit); least: the least distance per configuration with its pair and witnesses (pairs whose
+// bounding spheres are farther apart than the best so far are skipped).
+struct Scene {
+  const double* frames;
+  int64_t n;
+  int64_t g;
+  const int64_t* frame_of;
+  const double* left;
+  const double* right;
+  const int64_t* kinds;
+  const double* params;
+  const double* bound;  // bounding-sphere radius per shape (infinite for a half-space)
+  const int64_t* pairs;
+  int64_t p;
+};
+
+// The g world poses of configuration c into P (g, 16).
+void world_poses(const Scene& s, int64_t c, double* P);
+
+void distances(const Scene& s, int64_t begin, int64_t end, double* d, double* W);
+void any_within(const Scene& s, int64_t begin, int64_t end, double margin, bool* hit);
+void least(const Scene& s, int64_t begin, int64_t end, double* d, int64_t* pair, double* W);
+
+}  // namespace collision
+}  // namespace fk

@@ -1,0 +1,75 @@
+"""Pairs with a cylinder or a mesh, answered by coal (pinocchio's collision library).
+
+coal has no batched call, so this runs one configuration and one pair at a time; the primitives
+(the compiled core) are the fast path. ``pip install "framekin[collision]"`` brings coal.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from kinematics.collision.shapes import CollisionError, Mesh
+
+__all__ = ["coal_geometry", "external_distances"]
+
+_cache: dict[int, object] = {}
+
+
+def _coal():
+    try:
+        import coal
+    except ImportError:
+        raise CollisionError('cylinders and meshes need coal: pip install "framekin[collision]"') from None
+    return coal
+
+
+def coal_geometry(shape):
+    """The coal object for one of framekin's shapes (kept per shape object)."""
+    key = id(shape)
+    if key in _cache:
+        return _cache[key]
+    coal = _coal()
+    kind = type(shape).__name__
+    if kind == "Sphere":
+        g = coal.Sphere(shape.radius)
+    elif kind == "Capsule":
+        g = coal.Capsule(shape.radius, shape.length)
+    elif kind == "Box":
+        g = coal.Box(*shape.size)
+    elif kind == "Cylinder":
+        g = coal.Cylinder(shape.radius, shape.length)
+    elif kind == "HalfSpace":
+        g = coal.Halfspace(np.array([0.0, 0.0, 1.0]), 0.0)
+    elif isinstance(shape, Mesh):
+        g = coal.BVHModelOBBRSS()
+        g.beginModel(len(shape.faces), len(shape.vertices))
+        g.addSubModel(np.asarray(shape.vertices, dtype=float), np.asarray(shape.faces, dtype=np.int64))
+        g.endModel()
+        if shape.convex:
+            g.buildConvexHull(True, "Qt")
+            g = g.convex
+    else:
+        raise CollisionError(f"no coal geometry for {shape!r}")
+    _cache[key] = (shape, g)  # the shape is kept alive with its id
+    return _cache[key]
+
+
+def external_distances(pk, Tw: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Signed distances ``(n, len(rows))`` and witnesses ``(n, len(rows), 6)`` through coal."""
+    coal = _coal()
+    n = len(Tw)
+    d = np.empty((n, len(rows)))
+    W = np.empty((n, len(rows), 6))
+    req = coal.DistanceRequest()
+    req.enable_signed_distance = True
+    for j, row in enumerate(rows):
+        a, b = pk.pairs_list[row]
+        ga, gb = coal_geometry(pk.shapes[a])[1], coal_geometry(pk.shapes[b])[1]
+        for c in range(n):
+            res = coal.DistanceResult()
+            Ta, Tb = Tw[c, a], Tw[c, b]
+            d[c, j] = coal.distance(
+                ga, coal.Transform3s(Ta[:3, :3], Ta[:3, 3]), gb, coal.Transform3s(Tb[:3, :3], Tb[:3, 3]), req, res
+            )
+            W[c, j, :3], W[c, j, 3:] = res.getNearestPoint1(), res.getNearestPoint2()
+    return d, W

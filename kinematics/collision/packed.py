@@ -1,0 +1,169 @@
+"""A scene packed for the queries: shape codes, poses relative to link frames, checked pairs.
+
+Shape ``i``'s world pose in a configuration is ``left[i] @ F[frame_of[i]] @ right[i]``, where ``F``
+is the link pose its robot's FK gives in the robot's base, ``left`` the robot's mount in the world
+and ``right`` the shape's pose in that link frame; a static shape (``frame_of = -1``) has its
+world pose in ``right``. ``rate[i, j]`` bounds how far any point of shape ``i`` moves per radian
+of the scene's joint ``j`` (the path checker's conservative advancement).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from kinematics.collision.shapes import EXTERNAL, CollisionError
+from kinematics.joints import Prismatic
+
+__all__ = ["PackedScene", "pack_scene"]
+
+
+@dataclass
+class PackedScene:
+    version: int
+    dof: int
+    robots: list[tuple[Any, list[str], int]]  # (mounted robot, its link frames used, first row in F)
+    n_frames: int
+    kinds: np.ndarray
+    params: np.ndarray
+    bound: np.ndarray
+    frame_of: np.ndarray
+    left: np.ndarray
+    right: np.ndarray
+    pairs_list: list[tuple[int, int]]
+    names: list[tuple[str, str]]  # per checked pair
+    pairs: np.ndarray  # (p, 2) int64, the pairs the core answers (both shapes primitive)
+    core_rows: np.ndarray  # their rows in pairs_list
+    external_rows: np.ndarray  # rows answered through coal
+    rate: np.ndarray | None  # (g, dof), None where a prismatic joint makes the bound unknown
+    shapes: list[Any] = field(default_factory=list)
+
+
+def _static_below(tree, anchor: str, frame: str) -> bool:
+    """No joint on the edges from ``anchor`` down to ``frame`` (an ancestor-or-self of it)."""
+    f = frame
+    while f != anchor:
+        if tree.joint(f) is not None:
+            return False
+        f = tree.parent(f)
+    return True
+
+
+def pack_scene(scene) -> PackedScene:
+    tree = scene.tree
+    robots: list[tuple[Any, list[str], int]] = []
+    frame_rows: dict[tuple[int, str], int] = {}
+    G = len(scene.geometry)
+    kinds = np.empty(G, dtype=np.int64)
+    params = np.zeros((G, 3))
+    bound = np.empty(G)
+    frame_of = np.full(G, -1, dtype=np.int64)
+    left = np.tile(np.eye(4), (G, 1, 1))
+    right = np.tile(np.eye(4), (G, 1, 1))
+    anchors: list[tuple[int, str] | None] = []
+    mounts = {}
+    for ri, r in enumerate(scene.robots):
+        base = r.prefix + r.robot.base
+        mounts[ri] = tree.lookup(scene.root, base)
+        robots.append((r, [], 0))
+    for i, g in enumerate(scene.geometry):
+        kinds[i], params[i], bound[i] = g.shape.kind, g.shape.params, g.shape.bound
+        r = scene._robot_of(g.frame)
+        if r is None:
+            right[i] = tree.lookup(scene.root, g.frame) @ g.pose
+            anchors.append(None)
+            continue
+        ri = scene.robots.index(r)
+        anchor = next(
+            a
+            for a in [g.frame, *tree.ancestors(g.frame)]
+            if a.startswith(r.prefix) and a[len(r.prefix) :] in r.robot.tree
+        )
+        if not _static_below(tree, anchor, g.frame):
+            raise CollisionError(
+                f"shape on {g.frame!r}: a joint between it and the robot's link {anchor!r} is not supported"
+            )
+        local = anchor[len(r.prefix) :]
+        key = (ri, local)
+        if key not in frame_rows:
+            frame_rows[key] = len(frame_rows)
+            robots[ri][1].append(local)
+        left[i] = mounts[ri]
+        right[i] = tree.lookup(anchor, g.frame) @ g.pose
+        anchors.append(key)
+    # frame rows grouped per robot, robots one after another
+    offset = 0
+    packed_robots = []
+    for ri, (r, used, _) in enumerate(robots):
+        packed_robots.append((r, used, offset))
+        for k, name in enumerate(used):
+            frame_rows[(ri, name)] = offset + k
+        offset += len(used)
+    for i, anchor_key in enumerate(anchors):
+        if anchor_key is not None:
+            frame_of[i] = frame_rows[anchor_key]
+    pairs_list = [
+        (a, b) for a in range(G) for b in range(a + 1, G) if scene.is_checked(scene.geometry[a], scene.geometry[b])
+    ]
+    names = [(scene.geometry[a].name, scene.geometry[b].name) for a, b in pairs_list]
+    prim = np.array([kinds[a] != EXTERNAL and kinds[b] != EXTERNAL for a, b in pairs_list], dtype=bool)
+    rows = np.arange(len(pairs_list))
+    pairs = np.array([pairs_list[k] for k in rows[prim]], dtype=np.int64).reshape(-1, 2)
+    return PackedScene(
+        scene._version,
+        scene.dof,
+        packed_robots,
+        offset,
+        kinds,
+        params,
+        bound,
+        frame_of,
+        np.ascontiguousarray(left),
+        np.ascontiguousarray(right),
+        pairs_list,
+        names,
+        pairs,
+        rows[prim],
+        rows[~prim],
+        _rates(scene, anchors, right, bound),
+        [g.shape for g in scene.geometry],
+    )
+
+
+def _rates(scene, anchors, right, bound) -> np.ndarray | None:
+    """``rate[i, j]``: a bound on the speed of any point of shape i per unit speed of joint j.
+
+    A revolute joint moves a point at |ω|·(its distance from the axis); that distance is at most
+    the chain of distances between consecutive axis points down to the link (each fixed within
+    one body) plus the shape's centre from the last axis point plus the shape's bounding radius.
+    """
+    rate = np.zeros((len(scene.geometry), scene.dof))
+    for ri, r in enumerate(scene.robots):
+        robot = r.robot
+        T0 = robot.fk_all(np.zeros(robot.dof))
+        index = {n: k for k, n in enumerate(robot.joint_names)}
+        for i, key in enumerate(anchors):
+            if key is None or key[0] != ri:
+                continue
+            chain = [a for a in [key[1], *robot.tree.ancestors(key[1])][::-1] if robot.tree.joint(a) is not None]
+            points, cols = [], []
+            for f in chain:
+                j = robot.tree.joint(f)
+                if j.dof == 0:
+                    continue
+                if isinstance(j, Prismatic):
+                    return None
+                src, mult = (j.mimic[0], abs(j.mimic[1])) if j.mimic else (j.name, 1.0)
+                points.append((T0[f] @ np.append(getattr(j, "point", np.zeros(3)), 1.0))[:3])
+                cols.append((r.start + index[src], mult))
+            if not points:
+                continue
+            centre = (T0[key[1]] @ right[i] @ [0, 0, 0, 1.0])[:3]
+            links = [np.linalg.norm(points[k + 1] - points[k]) for k in range(len(points) - 1)]
+            tail = np.linalg.norm(centre - points[-1]) + (bound[i] if np.isfinite(bound[i]) else 0.0)
+            reach = np.cumsum([tail, *links[::-1]])[::-1]  # from joint k to the shape's far side
+            for (col, mult), R in zip(cols, reach):
+                rate[i, col] += mult * R
+    return rate

@@ -1,0 +1,210 @@
+"""Collision queries of a scene, batched over configurations ``q (..., dof)``.
+
+The compiled core answers every pair of primitives (one call for the whole batch, threads over
+configurations, bounding spheres first); without it numpy runs the same formulas
+(:mod:`kinematics.collision.primitives`), vectorized over the batch. Pairs with a cylinder or a
+mesh go through coal, one configuration at a time.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from frames.backend import core, kernel_array, threads
+from kinematics.collision.primitives import pair_distance
+from kinematics.collision.shapes import CollisionError
+
+__all__ = ["DistanceResult", "colliding_pairs", "distance", "in_collision", "pair_distances", "world_poses"]
+
+
+@dataclass
+class DistanceResult:
+    """The least signed distance over the checked pairs, per configuration.
+
+    Attributes
+    ----------
+    distance : ndarray (...)
+        Positive apart, minus the deepest penetration when something overlaps; ``inf`` when the
+        scene checks no pair.
+    index : ndarray (...) of int
+        The pair's row in ``pairs`` (-1 with no pair).
+    pairs : list of (str, str)
+        The names of every checked pair.
+    points : ndarray (..., 2, 3)
+        Witness points in the world, on the first and the second shape of the pair.
+    """
+
+    distance: np.ndarray
+    index: np.ndarray
+    pairs: list
+    points: np.ndarray
+
+    @property
+    def pair(self):
+        """The closest pair's names: a tuple for one configuration, an object array for a batch."""
+        if self.index.ndim == 0:
+            return self.pairs[int(self.index)] if self.index >= 0 else None
+        out = np.empty(self.index.shape, dtype=object)
+        for k, i in np.ndenumerate(self.index):
+            out[k] = self.pairs[i] if i >= 0 else None
+        return out
+
+
+def _flat(scene, q) -> tuple[np.ndarray, tuple[int, ...]]:
+    dof = scene.dof
+    try:
+        a = np.asarray(q, dtype=float)
+    except (TypeError, ValueError):
+        raise CollisionError(f"q must be numbers (..., {dof}) in the order {scene.joint_names}, got {q!r}") from None
+    if a.ndim == 0 or a.shape[-1] != dof:
+        raise CollisionError(f"q must be shaped (..., {dof}) (joints {scene.joint_names}), got shape {a.shape}")
+    bad = ~np.isfinite(a)
+    if bad.any():
+        where = np.argwhere(bad)[0]
+        raise CollisionError(
+            f"q{list(where[:-1]) if a.ndim > 1 else ''}: joint {scene.joint_names[where[-1]]!r} is {a[tuple(where)]!r};"
+            " joint values must be finite"
+        )
+    lead = a.shape[:-1]
+    return np.ascontiguousarray(a.reshape(math.prod(lead), dof)), lead
+
+
+def _frames(pk, flat: np.ndarray) -> np.ndarray:
+    F = np.empty((pk.n_frames, len(flat), 4, 4))
+    for r, names, start in pk.robots:
+        if names:
+            F[start : start + len(names)] = r.robot.frame_poses(flat[:, r.start : r.stop], names)[1]
+    return F
+
+
+def world_poses(scene, q) -> np.ndarray:
+    """Every shape's world pose, ``(..., g, 4, 4)``."""
+    pk = scene.compiled()
+    flat, lead = _flat(scene, q)
+    return _world(pk, _frames(pk, flat), len(flat)).reshape(lead + (len(pk.kinds), 4, 4))
+
+
+def _world(pk, F: np.ndarray, n: int) -> np.ndarray:
+    W = np.broadcast_to(pk.right, (n,) + pk.right.shape).copy()
+    moving = pk.frame_of >= 0
+    if moving.any():
+        Fg = F[pk.frame_of[moving]]  # (gm, n, 4, 4)
+        W[:, moving] = np.swapaxes((pk.left[moving, None] @ Fg) @ pk.right[moving, None], 0, 1)
+    return W
+
+
+def _args(pk, F, n):
+    return (
+        kernel_array(F.reshape(pk.n_frames, n, 16)),
+        pk.frame_of,
+        pk.left,
+        pk.right,
+        pk.kinds,
+        pk.params,
+        pk.bound,
+        pk.pairs,
+        n,
+    )
+
+
+def pair_distances(scene, q, witnesses: bool = False):
+    """Every checked pair's signed distance, ``(..., p)`` (and witness points ``(..., p, 2, 3)``)."""
+    pk = scene.compiled()
+    flat, lead = _flat(scene, q)
+    d, W = _pair_distances(pk, flat, witnesses)
+    P = len(pk.pairs_list)
+    return (d.reshape(lead + (P,)), W.reshape(lead + (P, 2, 3))) if witnesses else d.reshape(lead + (P,))
+
+
+def _pair_distances(pk, flat: np.ndarray, witnesses: bool):
+    n, P = len(flat), len(pk.pairs_list)
+    F = _frames(pk, flat)
+    d = np.empty((n, P))
+    W = np.empty((n, P, 6)) if witnesses else None
+    c = core()
+    if c is not None and len(pk.pairs):
+        dc = np.empty((n, len(pk.pairs)))
+        Wc = np.empty((n, len(pk.pairs), 6)) if witnesses else None
+        c.collision_distances(*_args(pk, F, n), dc, Wc, threads() if n >= 256 else 1)
+        d[:, pk.core_rows] = dc
+        if W is not None:
+            W[:, pk.core_rows] = Wc
+    elif len(pk.pairs):
+        Tw = _world(pk, F, n)
+        for k, (a, b) in zip(pk.core_rows, pk.pairs):
+            dk, wa, wb = pair_distance(pk.kinds[a], Tw[:, a], pk.params[a], pk.kinds[b], Tw[:, b], pk.params[b])
+            d[:, k] = dk
+            if W is not None:
+                W[:, k, :3], W[:, k, 3:] = wa, wb
+    if len(pk.external_rows):
+        from kinematics.collision.coal_pairs import external_distances
+
+        Tw = _world(pk, F, n)
+        de, We = external_distances(pk, Tw, pk.external_rows)
+        d[:, pk.external_rows] = de
+        if W is not None:
+            W[:, pk.external_rows] = We
+    return d, W
+
+
+def in_collision(scene, q, margin: float = 0.0) -> np.ndarray:
+    """Whether any checked pair is within ``margin`` of contact, bool ``(...)``.
+
+    Parameters
+    ----------
+    scene : Scene
+    q : (..., dof) array_like
+        The scene's joint values (robots in the order added).
+    margin : float
+        A clearance that counts as contact (0: touching or overlapping).
+    """
+    pk = scene.compiled()
+    flat, lead = _flat(scene, q)
+    n = len(flat)
+    c = core()
+    if c is not None and len(pk.external_rows) == 0:
+        hit = np.zeros(n, dtype=bool)
+        if len(pk.pairs):
+            c.collision_any(*_args(pk, _frames(pk, flat), n), float(margin), hit, threads() if n >= 256 else 1)
+        return hit.reshape(lead)
+    d, _ = _pair_distances(pk, flat, False)
+    return (d <= margin).any(-1).reshape(lead) if d.shape[1] else np.zeros(lead, dtype=bool)
+
+
+def colliding_pairs(scene, q, margin: float = 0.0) -> set[tuple[str, str]]:
+    """The names of the pairs within ``margin`` of contact at one configuration ``q (dof,)``."""
+    pk = scene.compiled()
+    flat, lead = _flat(scene, q)
+    if lead != ():
+        raise CollisionError(
+            f"colliding_pairs takes one configuration ({scene.dof} values), got shape {lead + (scene.dof,)}"
+        )
+    d, _ = _pair_distances(pk, flat, False)
+    return {pk.names[k] for k in np.flatnonzero(d[0] <= margin)}
+
+
+def distance(scene, q) -> DistanceResult:
+    """The least signed distance over the checked pairs, its pair and witness points (batched)."""
+    pk = scene.compiled()
+    flat, lead = _flat(scene, q)
+    n = len(flat)
+    c = core()
+    if c is not None and len(pk.external_rows) == 0:
+        d = np.full(n, np.inf)
+        idx = np.full(n, -1, dtype=np.int64)
+        W = np.full((n, 6), np.nan)
+        if len(pk.pairs):
+            c.collision_least(*_args(pk, _frames(pk, flat), n), d, idx, W, threads() if n >= 256 else 1)
+            idx = np.where(idx >= 0, pk.core_rows[np.maximum(idx, 0)], -1)
+    else:
+        D, Wall = _pair_distances(pk, flat, True)
+        if D.shape[1]:
+            idx = D.argmin(1)
+            d = D[np.arange(n), idx]
+            W = Wall[np.arange(n), idx]
+        else:
+            d, idx, W = np.full(n, np.inf), np.full(n, -1), np.full((n, 6), np.nan)
+    return DistanceResult(d.reshape(lead), idx.reshape(lead), list(pk.names), W.reshape(lead + (2, 3)))
