@@ -311,51 +311,54 @@ inline double lower_bound(const Scene& s, const double* P, int64_t ia, int64_t i
 
 }  // namespace
 
-void distances(const Scene& s, int64_t begin, int64_t end, double* d, double* W) {
-  double wa[3], wb[3];
+namespace {
+
+// Pair k's signed distance in the configuration whose world poses are P; witnesses into wa, wb.
+inline double pair_at(const Scene& s, const double* P, int64_t k, double* wa, double* wb) {
+  const int64_t ia = s.pairs[2 * k], ib = s.pairs[2 * k + 1];
+  return pair_distance(s.kinds[ia], P + 16 * ia, s.params + 3 * ia, s.kinds[ib], P + 16 * ib, s.params + 3 * ib, wa,
+                       wb);
+}
+
+// fn(c, P) for each configuration c in [begin, end), P its shapes' world poses.
+template <class Fn>
+void each_configuration(const Scene& s, int64_t begin, int64_t end, Fn fn) {
   std::vector<double> buf(16 * s.g);
-  double* P = buf.data();
   for (int64_t c = begin; c < end; ++c) {
-    world_poses(s, c, P);
+    world_poses(s, c, buf.data());
+    fn(c, buf.data());
+  }
+}
+
+}  // namespace
+
+void distances(const Scene& s, int64_t begin, int64_t end, double* d, double* W) {
+  each_configuration(s, begin, end, [&](int64_t c, const double* P) {
+    double wa[3], wb[3];
     for (int64_t k = 0; k < s.p; ++k) {
-      const int64_t ia = s.pairs[2 * k], ib = s.pairs[2 * k + 1];
-      d[c * s.p + k] = pair_distance(s.kinds[ia], P + 16 * ia, s.params + 3 * ia, s.kinds[ib], P + 16 * ib,
-                                     s.params + 3 * ib, wa, wb);
+      d[c * s.p + k] = pair_at(s, P, k, wa, wb);
       if (W) std::copy(wa, wa + 3, W + (c * s.p + k) * 6), std::copy(wb, wb + 3, W + (c * s.p + k) * 6 + 3);
     }
-  }
+  });
 }
 
 void any_within(const Scene& s, int64_t begin, int64_t end, double margin, bool* hit) {
-  double wa[3], wb[3];
-  std::vector<double> buf(16 * s.g);
-  double* P = buf.data();
-  for (int64_t c = begin; c < end; ++c) {
-    world_poses(s, c, P);
+  each_configuration(s, begin, end, [&](int64_t c, const double* P) {
+    double wa[3], wb[3];
     bool h = false;
-    for (int64_t k = 0; k < s.p && !h; ++k) {
-      const int64_t ia = s.pairs[2 * k], ib = s.pairs[2 * k + 1];
-      if (lower_bound(s, P, ia, ib) > margin) continue;
-      h = pair_distance(s.kinds[ia], P + 16 * ia, s.params + 3 * ia, s.kinds[ib], P + 16 * ib, s.params + 3 * ib,
-                        wa, wb) <= margin;
-    }
+    for (int64_t k = 0; k < s.p && !h; ++k)
+      h = lower_bound(s, P, s.pairs[2 * k], s.pairs[2 * k + 1]) <= margin && pair_at(s, P, k, wa, wb) <= margin;
     hit[c] = h;
-  }
+  });
 }
 
 void least(const Scene& s, int64_t begin, int64_t end, double* d, int64_t* pair, double* W) {
-  double wa[3], wb[3];
-  std::vector<double> buf(16 * s.g);
-  double* P = buf.data();
-  for (int64_t c = begin; c < end; ++c) {
-    world_poses(s, c, P);
-    double best = INF;
+  each_configuration(s, begin, end, [&](int64_t c, const double* P) {
+    double wa[3], wb[3], best = INF;
     int64_t bk = -1;
     for (int64_t k = 0; k < s.p; ++k) {
-      const int64_t ia = s.pairs[2 * k], ib = s.pairs[2 * k + 1];
-      if (lower_bound(s, P, ia, ib) >= best) continue;
-      const double v = pair_distance(s.kinds[ia], P + 16 * ia, s.params + 3 * ia, s.kinds[ib], P + 16 * ib,
-                                     s.params + 3 * ib, wa, wb);
+      if (lower_bound(s, P, s.pairs[2 * k], s.pairs[2 * k + 1]) >= best) continue;
+      const double v = pair_at(s, P, k, wa, wb);
       if (v < best) {
         best = v, bk = k;
         std::copy(wa, wa + 3, W + c * 6), std::copy(wb, wb + 3, W + c * 6 + 3);
@@ -363,7 +366,7 @@ void least(const Scene& s, int64_t begin, int64_t end, double* d, int64_t* pair,
     }
     d[c] = best;
     pair[c] = bk;
-  }
+  });
 }
 
 }  // namespace collision
