@@ -38,7 +38,8 @@ def attach_tree(tree, other, parent: str, pose=None, prefix: str = "") -> list[s
     tree : FrameTree
         The tree that receives the frames.
     other : FrameTree or Robot
-        The tree to copy; its root frame becomes ``prefix + root`` under ``parent``.
+        The tree to copy; its root frame becomes ``prefix + root`` under ``parent`` (or is
+        ``parent`` itself when the names are equal: a URDF rooted at ``world``).
     parent : str
         An existing frame of ``tree``.
     pose : (4, 4) array_like, optional
@@ -55,6 +56,10 @@ def attach_tree(tree, other, parent: str, pose=None, prefix: str = "") -> list[s
     if not isinstance(prefix, str):
         raise FrameError(f"attach: prefix must be a string, got {prefix!r}")
     order = [src.root, *src.parent_first()]
+    if prefix + src.root == parent:  # a URDF whose root link is "world", mounted in "world": one frame
+        if pose is not None:
+            raise FrameError(f"attach: the tree's root {parent!r} is the frame it is mounted on; it cannot have a pose")
+        order = order[1:]
     names = [prefix + n for n in order]
     clash = [n for n in names if n in tree]
     if clash:
@@ -63,7 +68,7 @@ def attach_tree(tree, other, parent: str, pose=None, prefix: str = "") -> list[s
             f" ({len(clash)} of {len(names)} names clash; give another prefix=)"
         )
     root = src.root
-    parents = [parent if n == root else prefix + str(src.parent(n)) for n in order]
+    parents = [parent if n == root else prefix + str(src.parent(n)) for n in order]  # (root's children: parent)
     mount = np.eye(4) if pose is None else np.asarray(pose, dtype=float)
     poses = np.stack([mount if n == root else src.pose(n) for n in order])
     joints = [None if n == root else prefixed_joint(src.joint(n), prefix) for n in order]

@@ -10,7 +10,7 @@ import numpy as np
 
 from kinematics.collision.shapes import CollisionError, Mesh
 
-__all__ = ["coal_geometry", "external_distances"]
+__all__ = ["coal_geometry", "external_contacts", "external_distances"]
 
 _cache: dict[int, object] = {}
 
@@ -41,12 +41,10 @@ def coal_geometry(shape):
     elif kind == "HalfSpace":
         g = coal.Halfspace(np.array([0.0, 0.0, 1.0]), 0.0)
     elif isinstance(shape, Mesh):
-        g = coal.BVHModelOBBRSS()
-        g.beginModel(len(shape.faces), len(shape.vertices))
-        g.addSubModel(np.asarray(shape.vertices, dtype=float), np.asarray(shape.faces, dtype=np.int64))
-        g.endModel()
+        # coal reads the file itself, as pinocchio does: the same triangles, the same answers
+        g = coal.MeshLoader().load(str(shape.path), np.broadcast_to(np.asarray(shape.scale, dtype=float), (3,)).copy())
         if shape.convex:
-            g.buildConvexHull(True, "Qt")
+            g.buildConvexRepresentation(False)
             g = g.convex
     else:
         raise CollisionError(f"no coal geometry for {shape!r}")
@@ -73,3 +71,29 @@ def external_distances(pk, Tw: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray
             )
             W[c, j, :3], W[c, j, 3:] = res.getNearestPoint1(), res.getNearestPoint2()
     return d, W
+
+
+def external_contacts(pk, Tw: np.ndarray, rows: np.ndarray, margin: float) -> np.ndarray:
+    """Whether each pair of ``rows`` is within ``margin`` of contact, bool ``(n, len(rows))``.
+
+    Bounding spheres first (vectorized), then coal's ``collide`` (cheaper than a distance) only
+    for the pairs whose spheres meet.
+    """
+    coal = _coal()
+    n = len(Tw)
+    hit = np.zeros((n, len(rows)), dtype=bool)
+    req = coal.CollisionRequest()
+    req.security_margin = float(margin)
+    for j, row in enumerate(rows):
+        a, b = pk.pairs_list[row]
+        gap = np.linalg.norm(Tw[:, a, :3, 3] - Tw[:, b, :3, 3], axis=-1) - pk.bound[a] - pk.bound[b]
+        near = np.flatnonzero(~(gap > margin))  # (a half-space's infinite bound: always near)
+        if len(near) == 0:
+            continue
+        ga, gb = coal_geometry(pk.shapes[a])[1], coal_geometry(pk.shapes[b])[1]
+        for c in near:
+            res = coal.CollisionResult()
+            Ta, Tb = Tw[c, a], Tw[c, b]
+            A, B = coal.Transform3s(Ta[:3, :3], Ta[:3, 3]), coal.Transform3s(Tb[:3, :3], Tb[:3, 3])
+            hit[c, j] = coal.collide(ga, A, gb, B, req, res) > 0
+    return hit

@@ -119,9 +119,9 @@ def pair_distances(scene, q, witnesses: bool = False):
     return (d.reshape(lead + (P,)), W.reshape(lead + (P, 2, 3))) if witnesses else d.reshape(lead + (P,))
 
 
-def _pair_distances(pk, flat: np.ndarray, witnesses: bool):
+def _pair_distances(pk, flat: np.ndarray, witnesses: bool, external: bool = True, F=None):
     n, P = len(flat), len(pk.pairs_list)
-    F = _frames(pk, flat)
+    F = _frames(pk, flat) if F is None else F
     d = np.empty((n, P))
     W = np.empty((n, P, 6)) if witnesses else None
     c = core()
@@ -139,7 +139,7 @@ def _pair_distances(pk, flat: np.ndarray, witnesses: bool):
             d[:, k] = dk
             if W is not None:
                 W[:, k, :3], W[:, k, 3:] = wa, wb
-    if len(pk.external_rows):
+    if external and len(pk.external_rows):
         from kinematics.collision.coal_pairs import external_distances
 
         Tw = _world(pk, F, n)
@@ -163,15 +163,32 @@ def in_collision(scene, q, margin: float = 0.0) -> np.ndarray:
     """
     pk = scene.compiled()
     flat, lead = _flat(scene, q)
+    return _contacts(pk, flat, float(margin)).any(-1).reshape(lead)
+
+
+def _contacts(pk, flat: np.ndarray, margin: float) -> np.ndarray:
+    """Per configuration and checked pair: within ``margin`` of contact, bool ``(n, p)``.
+
+    When every pair is primitive, the compiled core's early exit answers and only column 0 holds
+    (whether any pair is in contact): enough for :func:`in_collision`, its one caller.
+    """
     n = len(flat)
-    c = core()
-    if c is not None and len(pk.external_rows) == 0:
-        hit = np.zeros(n, dtype=bool)
-        if len(pk.pairs):
-            c.collision_any(*_args(pk, _frames(pk, flat), n), float(margin), hit, threads() if n >= 256 else 1)
-        return hit.reshape(lead)
-    d, _ = _pair_distances(pk, flat, False)
-    return (d <= margin).any(-1).reshape(lead) if d.shape[1] else np.zeros(lead, dtype=bool)
+    F = _frames(pk, flat)
+    hit = np.zeros((n, len(pk.pairs_list)), dtype=bool)
+    if len(pk.pairs):
+        c = core()
+        if c is not None and len(pk.external_rows) == 0:
+            any_hit = np.zeros(n, dtype=bool)
+            c.collision_any(*_args(pk, F, n), margin, any_hit, threads() if n >= 256 else 1)
+            hit[:, 0] = any_hit  # (one column is enough for any())
+            return hit
+        d, _ = _pair_distances(pk, flat, False, external=False, F=F)
+        hit[:, pk.core_rows] = d[:, pk.core_rows] <= margin
+    if len(pk.external_rows):
+        from kinematics.collision.coal_pairs import external_contacts
+
+        hit[:, pk.external_rows] = external_contacts(pk, _world(pk, F, n), pk.external_rows, margin)
+    return hit
 
 
 def colliding_pairs(scene, q, margin: float = 0.0) -> set[tuple[str, str]]:
@@ -182,8 +199,17 @@ def colliding_pairs(scene, q, margin: float = 0.0) -> set[tuple[str, str]]:
         raise CollisionError(
             f"colliding_pairs takes one configuration ({scene.dof} values), got shape {lead + (scene.dof,)}"
         )
-    d, _ = _pair_distances(pk, flat, False)
-    return {pk.names[k] for k in np.flatnonzero(d[0] <= margin)}
+    if len(pk.external_rows):
+        hit = np.zeros(len(pk.pairs_list), dtype=bool)
+        d, _ = _pair_distances(pk, flat, False, external=False)
+        hit[pk.core_rows] = d[0, pk.core_rows] <= margin
+        from kinematics.collision.coal_pairs import external_contacts
+
+        F = _frames(pk, flat)
+        hit[pk.external_rows] = external_contacts(pk, _world(pk, F, 1), pk.external_rows, margin)[0]
+    else:
+        hit = _pair_distances(pk, flat, False)[0][0] <= margin
+    return {pk.names[k] for k in np.flatnonzero(hit)}
 
 
 def distance(scene, q) -> DistanceResult:

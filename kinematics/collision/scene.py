@@ -159,6 +159,8 @@ class Scene:
     def _robot_of(self, frame: str) -> MountedRobot | None:
         """The robot whose frames hold ``frame`` (itself or an ancestor), if any."""
         for a in [frame, *self.tree.ancestors(frame)]:
+            if a == self.root:  # (a URDF rooted at "world" shares the scene's root: the world is no robot's)
+                return None
             for r in self.robots:
                 if a.startswith(r.prefix) and a[len(r.prefix) :] in r.robot.tree:
                     return r
@@ -247,6 +249,18 @@ class Scene:
         s = cls(root)
         s.add_robot(robot, prefix=prefix)
         return s
+
+    @classmethod
+    def from_urdf(cls, path, srdf=None, mesh_path=None, root: str = "world") -> Scene:
+        """A scene of the URDF's robot with its ``<collision>`` shapes and the SRDF's disabled pairs.
+
+        ``mesh_path`` lists folders to find ``package://`` meshes in (as for the visuals). Without
+        an SRDF, links joined by a joint may touch; with one, exactly its ``disable_collisions``
+        pairs may (whatever their ``reason``: adjacent, never, default).
+        """
+        from kinematics.collision.urdf_geometry import scene_from_urdf
+
+        return scene_from_urdf(cls(root), path, srdf, mesh_path)
 
     def __repr__(self) -> str:
         return (

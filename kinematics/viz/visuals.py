@@ -84,13 +84,15 @@ def _rgba(material: ET.Element | None, what: str) -> tuple[float, float, float, 
     return v  # type: ignore[return-value]
 
 
-def parse_visuals(root: ET.Element) -> list[Visual]:
-    """Every link's ``<visual>`` elements, in file order.
+def parse_visuals(root: ET.Element, element: str = "visual") -> list[Visual]:
+    """Every link's ``<visual>`` elements (or ``<collision>`` ones), in file order.
 
     Parameters
     ----------
     root : xml.etree.ElementTree.Element
         The ``<robot>`` element (see :func:`kinematics.io.urdf.parse_xml`).
+    element : str
+        ``"visual"``, or ``"collision"`` for the collision geometry (same form, no material).
 
     Returns
     -------
@@ -108,8 +110,8 @@ def parse_visuals(root: ET.Element) -> list[Visual]:
     out: list[Visual] = []
     for link in root.findall("link"):
         name = link.get("name", "")
-        for v in link.findall("visual"):
-            what = f"link {name!r} <visual>"
+        for v in link.findall(element):
+            what = f"link {name!r} <{element}>"
             o = v.find("origin")
             T = np.eye(4)
             if o is not None:

@@ -199,7 +199,11 @@ def test_check_path_reports_the_first_contact_in_waypoint_units():
     assert s.check_path(np.stack([home, home])).ok
 
 
-def test_bad_input_names_the_item():
+def test_bad_input_names_the_item(tmp_path):
+    junk = tmp_path / "part.stl"
+    junk.write_bytes(b"\x00\x01 not a mesh")
+    with pytest.raises(CollisionError, match="part.stl"):
+        Mesh(str(junk))
     with pytest.raises(CollisionError, match="Box size"):
         Box((0.1, -1, 0.1))
     with pytest.raises(CollisionError, match="Sphere radius"):
