@@ -23,7 +23,7 @@ def collision_shapes(path, mesh_path: Sequence = ()) -> list[tuple[str, object, 
         what = f"link {c.link!r} <collision>"
         try:
             if c.kind == "box":
-                shape: Shape = Box(c.size)
+                shape: Shape = Box((c.size[0], c.size[1], c.size[2]))
             elif c.kind == "cylinder":
                 shape = Cylinder(*c.size)
             elif c.kind == "sphere":
