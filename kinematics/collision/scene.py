@@ -93,8 +93,8 @@ class Scene:
         """Mount ``robot`` under ``parent`` (the world by default) at ``pose``, names prefixed.
 
         ``geometry="auto"`` gives a catalog UR arm its capsule model
-        (:func:`kinematics.collision.ur_capsules.ur_capsules`) and a URDF robot its
-        ``<collision>`` shapes when it was read with them; ``"none"`` adds no shapes.
+        (:func:`kinematics.collision.ur_capsules.ur_capsules`); other robots get their shapes
+        from :meth:`add_geometry` or :meth:`from_urdf`. ``"none"`` adds no shapes.
         Returns the :class:`MountedRobot`.
         """
         parent = self.root if parent is None else parent
@@ -106,8 +106,11 @@ class Scene:
         mounted = MountedRobot(robot, prefix, parent, self.dof)
         self.robots.append(mounted)
         if geometry == "auto":
-            for frame, local, shape in _robot_geometry(robot):
+            shapes, allowed = _robot_geometry(robot)
+            for frame, local, shape in shapes:
                 self.add_geometry(prefix + frame, shape, local)
+            for a, b in allowed:
+                self.allow(prefix + a, prefix + b)
         self._changed()
         return mounted
 
@@ -262,6 +265,19 @@ class Scene:
 
         return scene_from_urdf(cls(root), path, srdf, mesh_path)
 
+    def save(self, path) -> None:
+        """Write the scene as JSON (its own frames, the robots, shapes and pair rules; meshes by path)."""
+        from kinematics.collision.scene_io import save_scene
+
+        save_scene(self, path)
+
+    @classmethod
+    def load(cls, path) -> Scene:
+        """Read a scene written by :meth:`save`; a bad file is a :class:`CollisionError`."""
+        from kinematics.collision.scene_io import load_scene
+
+        return load_scene(cls, path)
+
     def __repr__(self) -> str:
         return (
             f"Scene(root={self.root!r}, robots={[r.prefix or r.robot.name for r in self.robots]}, "
@@ -269,13 +285,10 @@ class Scene:
         )
 
 
-def _robot_geometry(robot) -> list[tuple[str, np.ndarray, Shape]]:
-    """A robot's own collision shapes: a catalog UR arm's capsules, a URDF's <collision> elements."""
-    shapes = getattr(robot, "collision_shapes", None)
-    if shapes:
-        return list(shapes)
+def _robot_geometry(robot) -> tuple[list[tuple[str, np.ndarray, Shape]], list[tuple[str, str]]]:
+    """A robot's own collision shapes and the pairs of them allowed to touch (catalog UR arms)."""
     if getattr(robot, "dh", None) is not None and getattr(robot, "model_name", None):
-        from kinematics.collision.ur_capsules import ur_capsules
+        from kinematics.collision.ur_capsules import UR_ALLOWED, ur_capsules
 
-        return ur_capsules(robot)
-    return []
+        return ur_capsules(robot), UR_ALLOWED
+    return [], []

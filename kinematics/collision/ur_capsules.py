@@ -1,8 +1,8 @@
 """Capsule models of the catalog UR arms, sized from the DH table.
 
 Each DH link ``i`` (frames ``link1`` … ``link6``) gets the capsule around the segment from the
-previous frame's origin to its own: the base column (``link1``, length d1 less a radius, so the
-capsule ends at the mounting plane), the upper arm
+previous frame's origin to its own: the base column (on ``base``, since the housing does not turn;
+length d1 less a radius, so the capsule ends at the mounting plane), the upper arm
 (``link2``, |a2|), the forearm (``link3``, |a3|) and the three wrist offsets (d4, d5, d6). Both
 ends of each segment lie on the link's joint axes, so the segment is fixed in its link whatever q
 is. ``link1`` also gets the shoulder housing, a capsule along joint 2's axis. Radii follow the
@@ -19,7 +19,11 @@ import numpy as np
 from frames.transforms import align_z, translation
 from kinematics.collision.shapes import Capsule, Shape
 
-__all__ = ["ur_capsules", "ur_radii"]
+__all__ = ["UR_ALLOWED", "ur_capsules", "ur_radii"]
+
+# The base column and the upper arm meet at the shoulder by construction (UR's SRDF disables
+# base_link against upper_arm_link for the same reason); joint-adjacent links are allowed anyway.
+UR_ALLOWED = [("base", "link2")]
 
 
 def ur_radii(robot) -> tuple[float, float]:
@@ -45,6 +49,9 @@ def ur_capsules(robot) -> list[tuple[str, np.ndarray, Shape]]:
         if k == 1:  # the base column ends a radius above the mounting plane (at a), so it never dips below it
             length -= big
         pose = translation(0.5 * length * u) @ align_z(u).T  # align_z turns u onto z; its transpose back
+        if k == 1:  # the base housing does not turn: it is the base's (its pose in base == in link1 at q = 0)
+            out.append(("base", np.linalg.inv(T0["base"]) @ this @ pose, Capsule(big, length)))
+            continue
         out.append((names[k], pose, Capsule(big if k <= 3 else wrist, length)))
     # the shoulder housing: along joint 2's axis (link1's z), centred on it
     out.append(("link1", np.eye(4), Capsule(big, 2.0 * big)))

@@ -6,7 +6,7 @@ from scipy.spatial.transform import Rotation
 
 from frames import UnknownFrameError, backend, translation
 from kinematics import ur
-from kinematics.collision import Box, CollisionError, Cylinder, HalfSpace, Mesh, Scene, Sphere
+from kinematics.collision import Box, Capsule, CollisionError, Cylinder, HalfSpace, Mesh, Scene, Sphere
 from kinematics.collision.primitives import BOX, CAPSULE, HALFSPACE, SPHERE, pair_distance
 from kinematics.collision.queries import pair_distances
 
@@ -234,3 +234,29 @@ def test_the_cells_page_runs_as_written():
     cell = ns["cell"]
     assert cell.dof == 12 and cell.in_collision(ns["q"]).shape == (1000,)
     assert cell.in_collision(ns["q"][0]) == bool(cell.colliding_pairs(ns["q"][0]))
+
+
+def test_save_and_load_give_the_same_answers(tmp_path):
+    robot = ur.model("ur5e", tcp_offset=[0, 0, 0.1, 0, 0, 0])
+    s = Scene()
+    s.tree.add_frame("table", "world", translation([0, 0, 0.75]))
+    s.add_obstacle("top", Box((1.2, 0.8, 0.04)), parent="table", pose=translation([0, 0, -0.02]))
+    s.add_robot(robot, parent="table", prefix="arm/")
+    s.tree.add_frame("gripper", "arm/tool0", translation([0, 0, 0.05]))
+    s.add_geometry("gripper", Sphere(0.04))
+    s.add_obstacle("post", Capsule(0.05, 0.8), pose=translation([0.5, 0.3, 1.2]))
+    s.allow("arm/link6", "gripper")
+    s.save(tmp_path / "cell.json")
+    t = Scene.load(tmp_path / "cell.json")
+    assert t.compiled().names == s.compiled().names and t.joint_names == s.joint_names
+    q = np.random.default_rng(2).uniform(-np.pi, np.pi, (300, 6))
+    np.testing.assert_array_equal(pair_distances(t, q), pair_distances(s, q))
+    assert s.in_collision(q).any() and (~s.in_collision(q)).any()
+    (tmp_path / "bad.json").write_text(
+        '{"format": "framekin-scene", "root": "world", "frames": [], "robots": [{"parent": "tabel"}]}'
+    )
+    with pytest.raises(CollisionError, match="scene file"):
+        Scene.load(tmp_path / "bad.json")
+    (tmp_path / "cut.json").write_text((tmp_path / "cell.json").read_text()[:100])
+    with pytest.raises(CollisionError, match="cut.json"):
+        Scene.load(tmp_path / "cut.json")
