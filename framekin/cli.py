@@ -19,12 +19,9 @@ ROBOT = "a catalog UR arm (ur5e, ur10e, ... see `framekin models`) or a URDF fil
 
 
 def _version() -> str:
-    from importlib.metadata import PackageNotFoundError, version
+    import frames
 
-    try:
-        return version("framekin")
-    except PackageNotFoundError:  # running from a source tree that is not installed
-        return "unknown (not installed)"
+    return str(frames.__version__)  # installed metadata, or pyproject.toml in a source checkout
 
 
 def _tcp_option(p: argparse.ArgumentParser, flag: str) -> None:
@@ -171,6 +168,17 @@ def parser() -> argparse.ArgumentParser:
     w.add_argument("-o", "--output", default="workspace.npz", help="the map (.npz)")
     w.set_defaults(fn=cmd_kinematics.cmd_workspace)
 
+    cp = sub.add_parser(
+        "check-path",
+        help="check the joint-space path through waypoints against a cell: framekin check-path cell.json q.csv",
+    )
+    cp.add_argument("scene", help="a scene file (Scene.save)")
+    cp.add_argument("waypoints", help="CSV (one row of the scene's joint values each, optional header), .npy or .npz")
+    cp.add_argument("--tol", type=positive_float, default=1e-4, help="a clearance below this counts as contact (m)")
+    cp.add_argument("--deg", action="store_true", help="joint values are in degrees")
+    cp.add_argument("--json", action="store_true", help="print one JSON object")
+    cp.set_defaults(fn=cmd_kinematics.cmd_check_path)
+
     d = sub.add_parser("demo", help="the README's main job: UR5e FK, lookups, IK, pictures")
     d.add_argument("--out", default="out", help="folder for the pictures")
     d.set_defaults(fn=_demo)
@@ -191,6 +199,10 @@ def main(argv: list[str] | None = None) -> int:
         warnings.simplefilter("ignore")
         try:
             return int(args.fn(args) or 0)
+        except BrokenPipeError:  # `framekin fk ... | head -1`: the reader left; quiet, as Unix tools are
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())  # so the interpreter's final flush does not complain
+            return 0
         except (Exception, KeyboardInterrupt) as exc:  # one clear line, never a traceback
             msg = str(exc) or type(exc).__name__
             print(f"framekin {args.cmd}: error: {msg}", file=sys.stderr)

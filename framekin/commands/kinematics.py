@@ -108,3 +108,55 @@ def cmd_workspace(a) -> int:
         m.plot(a.png).close()
         print(f"wrote {a.png}")
     return 0
+
+
+def _waypoints(path: str, dof: int) -> np.ndarray:
+    from frames.checks import check_input_file
+
+    path = check_input_file(path, ValueError, "waypoints")
+    if path.endswith((".npz", ".npy")):
+        with np.load(path) as z:
+            q = (
+                np.asarray(z["q"] if "q" in z else z[z.files[0]], float)
+                if path.endswith(".npz")
+                else np.asarray(z, float)
+            )
+    else:
+        with open(path, encoding="utf-8") as fh:
+            first = fh.readline()
+        numeric = all(_is_number(w) for w in first.replace(",", " ").split())
+        q = np.loadtxt(path, delimiter=",", ndmin=2, comments="#", skiprows=0 if numeric else 1)
+    if q.ndim != 2 or q.shape[1] != dof:
+        raise ValueError(f"{path}: expected rows of {dof} joint values (the scene's joints), got shape {q.shape}")
+    return q
+
+
+def _is_number(w: str) -> bool:
+    try:
+        float(w)
+    except ValueError:
+        return False
+    return True
+
+
+def cmd_check_path(a) -> int:
+    from kinematics.collision import Scene
+
+    scene = Scene.load(a.scene)
+    q = _waypoints(a.waypoints, scene.dof)
+    if a.deg:
+        q = np.deg2rad(q)
+    res = scene.check_path(q, tol=a.tol)
+    if a.json:
+        print(
+            json.dumps(
+                {"ok": res.ok, "first": res.first, "pair": res.pair, "waypoints": len(q), "queries": res.queries}
+            )
+        )
+    elif res.ok:
+        print(f"free: {len(q)} waypoints, {len(q) - 1} segments checked ({res.queries} distance queries)")
+    else:
+        seg = int(res.first)
+        where = f"{100 * (res.first - seg):.1f}% along segment {seg + 1}"
+        print(f"collision at {res.first:.4f} ({where}): {res.pair[0]} vs {res.pair[1]}")
+    return 0 if res.ok else 1

@@ -294,3 +294,37 @@ def test_cli_lookup_after_reparent(tmp_path, capsys):
     assert main(["lookup", str(p), "world", "camera", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert np.allclose(np.array(out["matrix"])[:3, 3], [1, 0, 1])  # camera 1 m up in robot, 1 m along x
+
+
+def test_check_path_names_the_pair_and_the_place(tmp_path, capsys):
+    import numpy as np
+
+    from frames import translation
+    from kinematics import ur
+    from kinematics.collision import Scene, Sphere
+
+    s = Scene.from_robot(ur.model("ur5e"))
+    s.add_obstacle("ball", Sphere(0.05), pose=translation([0.0, 0.3, 0.1625]))
+    s.save(tmp_path / "cell.json")
+    q = np.zeros((3, 6))
+    q[2, 0] = -np.pi / 2  # the stretched arm swings into the ball in the second segment
+    np.savetxt(tmp_path / "q.csv", q, delimiter=",", header="q1,q2,q3,q4,q5,q6", comments="")
+    assert main(["check-path", str(tmp_path / "cell.json"), str(tmp_path / "q.csv")]) == 1
+    out = capsys.readouterr().out
+    assert "link2 vs ball" in out and "segment 2" in out
+    np.savetxt(tmp_path / "free.csv", q[:2], delimiter=",")
+    assert main(["check-path", str(tmp_path / "cell.json"), str(tmp_path / "free.csv")]) == 0
+    assert "free" in capsys.readouterr().out
+    np.savetxt(tmp_path / "short.csv", q[:, :5], delimiter=",")
+    assert main(["check-path", str(tmp_path / "cell.json"), str(tmp_path / "short.csv")]) == 2
+    assert "6 joint values" in capsys.readouterr().err
+
+
+def test_a_closed_pipe_is_quiet():
+    import subprocess
+    import sys
+
+    p = subprocess.Popen([sys.executable, "-m", "framekin", "models"], stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    p.stdout.close()  # the reader is gone before the first line (`| head -0`)
+    err = p.stderr.read().decode()
+    assert p.wait(timeout=60) == 0 and err == ""
