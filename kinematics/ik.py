@@ -28,6 +28,7 @@ class IKResult(NamedTuple):
     position_error: np.ndarray  #: (...) metres
     rotation_error: np.ndarray  #: (...) radians
     iterations: np.ndarray  #: (...) steps taken (over all restarts)
+    free: np.ndarray | None = None  #: (...) bool: successful and collision-free (only with ``scene=``)
 
 
 _I = ([2, 0, 1], [1, 2, 0])

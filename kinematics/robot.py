@@ -334,11 +334,20 @@ class Robot:
         q = self.check_q(q)
         return {n: q[..., i] for i, n in enumerate(self.joint_names)}
 
-    def ik(self, T_target, q0=None, **options):
-        """Numerical inverse kinematics; see :func:`kinematics.ik.solve`."""
+    def ik(self, T_target, q0=None, scene=None, **options):
+        """Numerical inverse kinematics; see :func:`kinematics.ik.solve`.
+
+        With a ``scene`` (a :class:`kinematics.collision.Scene` holding this robot alone), the
+        result's ``free`` flags the solutions that are successful and collision-free.
+        """
         from kinematics.ik import solve
 
-        return solve(self, T_target, q0=q0, **options)
+        res = solve(self, T_target, q0=q0, **options)
+        if scene is None:
+            return res
+        from kinematics.collision.queries import collision_free
+
+        return res._replace(free=res.success & collision_free(scene, res.q, self))
 
     # ------------------------------------------------------------- builders
     @classmethod

@@ -17,7 +17,15 @@ from frames.backend import core, kernel_array, threads
 from kinematics.collision.primitives import pair_distance
 from kinematics.collision.shapes import CollisionError
 
-__all__ = ["DistanceResult", "colliding_pairs", "distance", "in_collision", "pair_distances", "world_poses"]
+__all__ = [
+    "DistanceResult",
+    "collision_free",
+    "colliding_pairs",
+    "distance",
+    "in_collision",
+    "pair_distances",
+    "world_poses",
+]
 
 
 @dataclass
@@ -234,3 +242,13 @@ def distance(scene, q) -> DistanceResult:
         else:
             d, idx, W = np.full(n, np.inf), np.full(n, -1), np.full((n, 6), np.nan)
     return DistanceResult(d.reshape(lead), idx.reshape(lead), list(pk.names), W.reshape(lead + (2, 3)))
+
+
+def collision_free(scene, q, robot=None) -> np.ndarray:
+    """``~in_collision(q)`` for the IK helpers: ``q (..., dof)`` of a scene holding ``robot`` alone."""
+    if robot is not None and (len(scene.robots) != 1 or scene.robots[0].robot.dof != robot.dof):
+        raise CollisionError(
+            f"scene= for IK must hold this robot alone ({robot.dof} joints); it holds "
+            f"{len(scene.robots)} robot(s) with {scene.dof} joints"
+        )
+    return ~in_collision(scene, q)

@@ -30,6 +30,7 @@ __all__ = ["URIKResult", "ik_all"]
 class URIKResult(NamedTuple):
     q: np.ndarray  #: (..., 8, 6) joint solutions in (−π, π]; 0 where not valid
     valid: np.ndarray  #: (..., 8) bool
+    free: np.ndarray | None = None  #: (..., 8) bool: valid and collision-free (only with ``scene=``)
 
 
 _CHUNK = 1024  # poses per chunk (8 branches each): measured best on this machine

@@ -229,7 +229,7 @@ def model(name: str, tcp_offset=None, calibration=None):
     )
 
 
-def ik(name_or_model, T, q_ref=None, tol: float = 1e-10):
+def ik(name_or_model, T, q_ref=None, tol: float = 1e-10, scene=None):
     """All analytic inverse-kinematics solutions; see :func:`kinematics.ur.analytic_ik.ik_all`.
 
     ``name_or_model`` is a catalog name (``"ur5e"``) or a :class:`URRobot` from :func:`model`.
@@ -241,24 +241,32 @@ def ik(name_or_model, T, q_ref=None, tol: float = 1e-10):
         Tool poses in ``base``.
     q_ref : array_like, shape (..., 6), optional
     tol : float
+    scene : kinematics.collision.Scene, optional
+        A cell holding this arm alone: ``free`` then flags the valid branches that collide with
+        nothing (all branches of all poses in one batched query).
 
     Returns
     -------
     URIKResult
-        ``q (..., 8, 6)`` and ``valid (..., 8)``.
+        ``q (..., 8, 6)``, ``valid (..., 8)`` and, with a scene, ``free (..., 8)``.
     """
     if not _IK_ALL:
         from kinematics.ur.analytic_ik import ik_all
 
         _IK_ALL.append(ik_all)  # imported once (an import statement per call costs a microsecond)
     robot = model(name_or_model) if isinstance(name_or_model, str) else name_or_model
-    return _IK_ALL[0](robot, T, q_ref=q_ref, tol=tol)
+    res = _IK_ALL[0](robot, T, q_ref=q_ref, tol=tol)
+    if scene is None:
+        return res
+    from kinematics.collision.queries import collision_free
+
+    return res._replace(free=res.valid & collision_free(scene, res.q, robot))
 
 
 _IK_ALL: list = []
 
 
-def ik_nearest(name_or_model, T, q_ref, tol: float = 1e-10) -> np.ndarray | None:
+def ik_nearest(name_or_model, T, q_ref, tol: float = 1e-10, scene=None) -> np.ndarray | None:
     """The IK solution closest to ``q_ref``, as UR's ``get_inverse_kin(x, qnear)`` picks it.
 
     Every valid branch of :func:`ik` is shifted by whole turns, joint by joint, to lie nearest
@@ -272,18 +280,21 @@ def ik_nearest(name_or_model, T, q_ref, tol: float = 1e-10) -> np.ndarray | None
     q_ref : array_like (6,)
         The joint values to stay near (the arm's present ones).
     tol : float
+    scene : kinematics.collision.Scene, optional
+        Only branches that collide with nothing in this cell (holding the arm alone) count.
 
     Returns
     -------
     ndarray (6,) or None
-        None when no branch reaches the pose.
+        None when no branch reaches the pose (collision-free, with a scene).
     """
     robot = model(name_or_model) if isinstance(name_or_model, str) else name_or_model
     ref = np.asarray(q_ref, dtype=float)
-    res = ik(robot, T, q_ref=ref, tol=tol)
-    if not res.valid.any():
+    res = ik(robot, T, q_ref=ref, tol=tol, scene=scene)
+    ok = res.valid if res.free is None else res.free
+    if not ok.any():
         return None
-    Q = res.q[res.valid]
+    Q = res.q[ok]
     Q = Q + 2 * np.pi * np.round((ref - Q) / (2 * np.pi))  # the nearest turn of each joint
     Q = np.where(Q > LIMIT, Q - 2 * np.pi, np.where(Q < -LIMIT, Q + 2 * np.pi, Q))
     return Q[np.argmin(np.abs(Q - ref).max(axis=1))].copy()

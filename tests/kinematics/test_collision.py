@@ -260,3 +260,24 @@ def test_save_and_load_give_the_same_answers(tmp_path):
     (tmp_path / "cut.json").write_text((tmp_path / "cell.json").read_text()[:100])
     with pytest.raises(CollisionError, match="cut.json"):
         Scene.load(tmp_path / "cut.json")
+
+
+def test_ik_flags_the_branches_that_collide():
+    robot = ur.model("ur5e")
+    s = Scene.from_robot(robot)
+    s.add_obstacle("floor", HalfSpace(), pose=translation([0, 0, -0.01]))
+    T = robot.fk(np.array([0.86, -1.45, -2.88, -3.04, 1.97, 2.59]))  # a free configuration; 3 of its 8 branches are
+    res = ur.ik(robot, T, scene=s)
+    assert res.valid.sum() == 8
+    expected = ~s.in_collision(res.q)  # each branch on its own
+    np.testing.assert_array_equal(res.free, res.valid & expected)
+    assert 0 < res.free.sum() < 8  # some branches reach below the floor, some do not
+    near = ur.ik_nearest(robot, T, res.q[~res.free][0], scene=s)
+    assert near is not None and not s.in_collision(near)
+    num = robot.ik(T, q0=res.q[res.free][0], scene=s)
+    assert num.success and num.free
+    with pytest.raises(CollisionError, match="alone"):
+        two = Scene()
+        two.add_robot(robot, prefix="a/")
+        two.add_robot(robot, prefix="b/")
+        ur.ik(robot, T, scene=two)
