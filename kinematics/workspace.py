@@ -232,14 +232,18 @@ def _grid_shape(lower, upper, voxel: float) -> tuple[int, ...]:
     return tuple(int(math.ceil(x)) for x in (upper - lower) / voxel)
 
 
-def _chunk_map(robot, q: np.ndarray, lower, upper, voxel: float) -> SparseCounts:
+def _chunk_map(robot, q: np.ndarray, lower, upper, voxel: float, scene=None) -> SparseCounts:
+    if scene is not None:  # only configurations that collide with nothing in the cell count
+        from kinematics.collision.queries import collision_free
+
+        q = q[collision_free(scene, q, robot)]
     T = np.empty((len(q), 4, 4))
     J = robot.chain().jacobian(q, pose_out=T)
     return SparseCounts.of(T[:, :3, 3], manipulability(J), lower, voxel, _grid_shape(lower, upper, voxel))
 
 
-def _sampled_chunk_map(robot, i: int, n: int, seed: int, lower, upper, voxel: float) -> SparseCounts:
-    return _chunk_map(robot, sample_joints(robot, n, seed, i), lower, upper, voxel)
+def _sampled_chunk_map(robot, i: int, n: int, seed: int, lower, upper, voxel: float, scene=None) -> SparseCounts:
+    return _chunk_map(robot, sample_joints(robot, n, seed, i), lower, upper, voxel, scene)
 
 
 def _dense(part: SparseCounts, lower, upper, voxel: float) -> ReachabilityMap:
@@ -272,6 +276,7 @@ def reachability(
     q=None,
     use_dask: bool = False,
     progress: bool | None = None,
+    scene=None,
 ):
     """A voxel reachability map of the tool: counts and best manipulability per voxel.
 
@@ -292,6 +297,9 @@ def reachability(
     q : array_like or dask array, shape (n, dof), optional
     use_dask : bool
     progress : bool, optional
+    scene : kinematics.collision.Scene, optional
+        A cell holding this robot alone: samples that collide (with the cell or the arm itself)
+        are left out of the map entirely (neither counted nor ``outside``).
 
     Returns
     -------
@@ -308,13 +316,14 @@ def reachability(
             import dask
 
             parts = [
-                dask.delayed(_sampled_chunk_map)(robot, i, n, seed, lower, upper, voxel) for i, n in enumerate(sizes)
+                dask.delayed(_sampled_chunk_map)(robot, i, n, seed, lower, upper, voxel, scene)
+                for i, n in enumerate(sizes)
             ]
             return dask.delayed(_dense)(_tree_merge(parts), lower, upper, voxel)
         out = ReachabilityMap.empty(lower, upper, voxel)
         bar = _progress(int(samples), progress)
         for i, n in enumerate(sizes):
-            out.add_sparse(_sampled_chunk_map(robot, i, n, seed, lower, upper, voxel))
+            out.add_sparse(_sampled_chunk_map(robot, i, n, seed, lower, upper, voxel, scene))
             if bar is not None:
                 bar.update(n)
         if bar is not None:
@@ -324,12 +333,12 @@ def reachability(
         import dask
 
         blocks = q.rechunk({1: q.shape[1]}).to_delayed().ravel()
-        parts = [dask.delayed(_chunk_map)(robot, b, lower, upper, voxel) for b in blocks]
+        parts = [dask.delayed(_chunk_map)(robot, b, lower, upper, voxel, scene) for b in blocks]
         return dask.delayed(_dense)(_tree_merge(parts), lower, upper, voxel)
     q = robot.check_q(q).reshape(-1, robot.dof)
     out = ReachabilityMap.empty(lower, upper, voxel)
     for s in range(0, len(q), chunk):
-        out.add_sparse(_chunk_map(robot, q[s : s + chunk], lower, upper, voxel))
+        out.add_sparse(_chunk_map(robot, q[s : s + chunk], lower, upper, voxel, scene))
     return out
 
 

@@ -281,3 +281,20 @@ def test_ik_flags_the_branches_that_collide():
         two.add_robot(robot, prefix="a/")
         two.add_robot(robot, prefix="b/")
         ur.ik(robot, T, scene=two)
+
+
+def test_reachability_counts_only_collision_free_samples():
+    from kinematics import workspace as ws
+
+    robot = ur.model("ur5e")
+    s = Scene.from_robot(robot)
+    s.add_obstacle("floor", HalfSpace(), pose=translation([0, 0, -0.01]))
+    m = ws.reachability(robot, samples=20_000, voxel=0.1, seed=3, chunk=5_000, scene=s)
+    q = np.concatenate([ws.sample_joints(robot, 5_000, 3, i) for i in range(4)])  # the same samples
+    free = q[~s.in_collision(q)]
+    ref = ws.reachability(robot, q=free, voxel=0.1)
+    np.testing.assert_array_equal(m.counts, ref.counts)
+    assert m.counts.sum() + m.outside == len(free) < len(q)
+    pytest.importorskip("dask", reason="the dask extra is installed by .ci/run")
+    lazy = ws.reachability(robot, samples=20_000, voxel=0.1, seed=3, chunk=5_000, scene=s, use_dask=True)
+    np.testing.assert_array_equal(lazy.compute().counts, m.counts)  # the scene travels to the workers
