@@ -136,6 +136,10 @@ def parser() -> argparse.ArgumentParser:
     )
     sm.add_argument("--floor", type=float, default=0.0, help="protective stop below this z of the TCP (m, base)")
     sm.add_argument("--no-floor", action="store_true", help="no floor plane")
+    sm.add_argument(
+        "--scene", help="a cell (Scene.save) holding this arm: a move that would collide stops before contact"
+    )
+    sm.add_argument("--scene-margin", type=float, default=0.0, help="clearance that counts as contact (m)")
     sm.add_argument("--power-off", action="store_true", help="start powered off (dashboard: power on, brake release)")
     sm.add_argument("--q0", nargs=6, type=float, metavar="Q", help="joint values at start (rad; default UR's home)")
     sm.add_argument("--calibration", help="a calibration.conf for the virtual arm")

@@ -45,17 +45,28 @@ class Controller:
         Joint values at power-up.
     floor : float or None
         A TCP below ``z = floor`` (m, in the base) is a protective stop; None switches it off.
+    scene : kinematics.collision.Scene, optional
+        A cell holding this arm (base at the scene's mount): a step that would bring a checked pair
+        within ``margin`` of contact is a protective stop naming the pair, and
+        ``isJointsWithinSafetyLimits`` says False for a colliding configuration.
     powered : bool
         Start RUNNING (power on, brakes released); False: POWER_OFF.
     """
 
-    def __init__(self, robot, period: float, q0, floor: float | None = 0.0, powered: bool = True) -> None:
+    def __init__(
+        self, robot, period: float, q0, floor: float | None = 0.0, powered: bool = True, scene=None, margin: float = 0.0
+    ) -> None:
         from kinematics import ur
 
         self._ur = ur
         self.robot = robot
         self.period = float(period)
         self.floor = floor
+        # a cell (kinematics.collision.Scene) holding this arm: a step that would bring a checked pair
+        # within margin of contact is not taken (a protective stop naming the pair)
+        self.scene, self.margin = scene, float(margin)
+        if scene is not None:
+            scene.in_collision(np.asarray(q0, float), self.margin)  # packs the cell now, not in a client's move
         self.lock = threading.RLock()
         self.t = 0.0
         self.q = np.array(q0, dtype=float)
@@ -97,6 +108,9 @@ class Controller:
                     self.protective_stop(f"joint limit: q = {np.round(q, 4).tolist()} outside the robot's limits")
                 elif self.floor is not None and T[2, 3] < self.floor:
                     self.protective_stop(f"the TCP would go below the floor (z = {T[2, 3]:.4f} m < {self.floor} m)")
+                elif self.scene is not None and self.scene.in_collision(q, self.margin):
+                    pairs = sorted(" vs ".join(p) for p in self.scene.colliding_pairs(q, self.margin))
+                    self.protective_stop(f"collision ahead: {', '.join(pairs)} (the arm stops before contact)")
                 elif isinstance(m, ToolSpeed) and m.singular:
                     self.protective_stop("speedl needs unbounded joint speed: a singularity")
                 else:
@@ -147,6 +161,8 @@ class Controller:
         """``q`` within the joints' range and its TCP above the floor (UR's ``is_within_safety_limits``)."""
         q = np.asarray(q, float)
         if q.shape != (6,) or not np.all(np.isfinite(q)) or not self._in_range(q):
+            return False
+        if self.scene is not None and self.scene.in_collision(q, self.margin):
             return False
         return self.floor is None or self.robot.fk(q)[2, 3] >= self.floor - 1e-9
 

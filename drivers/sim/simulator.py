@@ -62,6 +62,9 @@ class RTDESimulator:
         The controller clock runs this many times faster than real time (timestamps too).
     floor : float or None
         A TCP below ``z = floor`` (m, in the base) is a protective stop; None switches it off.
+    scene, scene_margin : Scene or path, float
+        A cell holding the arm (a :class:`kinematics.collision.Scene` or its file): a move that
+        would bring a checked pair within ``scene_margin`` of contact stops before it.
     powered : bool
         Start RUNNING (default); False: POWER_OFF (the dashboard's power on and brake release start it).
     q0 : array (6,)
@@ -100,6 +103,8 @@ class RTDESimulator:
         floor: float | None = 0.0,
         powered: bool = True,
         q0=None,
+        scene=None,
+        scene_margin: float = 0.0,
     ) -> None:
         from kinematics import ur
 
@@ -122,7 +127,15 @@ class RTDESimulator:
         # e-Series controllers run and stream at 500 Hz, CB3 at 125 Hz (UR's RTDE guide)
         self.max_frequency = max_frequency or (500.0 if e_series else 125.0)
         start_q = HOME if q0 is None else np.asarray(q0, float)
-        self.controller = Controller(self.robot, 1.0 / (500.0 if e_series else 125.0), start_q, floor, powered)
+        if isinstance(scene, (str, os.PathLike)):
+            from kinematics.collision import Scene
+
+            scene = Scene.load(scene)
+        if scene is not None and (len(scene.robots) != 1 or scene.dof != 6):
+            raise ValueError(f"the simulator's scene must hold its one arm (6 joints); this one has {scene.dof} joints")
+        self.controller = Controller(
+            self.robot, 1.0 / (500.0 if e_series else 125.0), start_q, floor, powered, scene, scene_margin
+        )
         self._log = None if log_path is None else open(log_path, "a", encoding="utf-8")  # noqa: SIM115
         self.silent = silent
         self.controller_version = tuple(int(x) for x in controller_version)

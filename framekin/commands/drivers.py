@@ -29,6 +29,8 @@ def cmd_sim(a) -> int:
         floor=None if a.no_floor else a.floor,
         powered=not a.power_off,
         q0=a.q0,
+        scene=a.scene,
+        scene_margin=a.scene_margin,
     )
     logging.getLogger("framekin.sim").info(
         "loading the kinematics kernels (a machine's first start compiles them, about half a minute)"
