@@ -16,6 +16,7 @@ SUITES = {
     "workspace": "bench.workspace_bench",
     "panda": "bench.panda_bench",
     "pictures": "bench.pictures_bench",
+    "collision": "bench.collision_bench",
 }
 
 

@@ -170,8 +170,8 @@ double capsule_box(const double* Ta, const double* pa, const double* Tb, const d
   return dist - ra;
 }
 
-double box_box(const double* Ta, const double* ha, const double* Tb, const double* hb, double* wa, double* wb) {
-  // overlapping: the separating axis test's least overlap over 15 axes
+// The separating axis test's least overlap over the 15 axes of two boxes (negative: apart).
+double box_box_overlap(const double* Ta, const double* ha, const double* Tb, const double* hb) {
   V axes[15];
   for (int i = 0; i < 3; ++i) axes[i] = col(Ta, i), axes[3 + i] = col(Tb, i);
   for (int i = 0; i < 3; ++i)
@@ -187,6 +187,11 @@ double box_box(const double* Ta, const double* ha, const double* Tb, const doubl
     for (int i = 0; i < 3; ++i) ra += std::abs(dot(ax, col(Ta, i))) * ha[i], rb += std::abs(dot(ax, col(Tb, i))) * hb[i];
     depth = std::min(depth, ra + rb - std::abs(dot(ax, gap)));
   }
+  return depth;
+}
+
+double box_box(const double* Ta, const double* ha, const double* Tb, const double* hb, double* wa, double* wb) {
+  const double depth = box_box_overlap(Ta, ha, Tb, hb);  // overlapping: the least overlap
   // apart: the least edge-against-box distance, both ways (also the witnesses when overlapping)
   double best = INF;
   for (int flip = 0; flip < 2; ++flip) {
@@ -279,20 +284,28 @@ inline bool is_identity(const double* A) {
 
 }  // namespace
 
-void world_poses(const Scene& s, int64_t c, double* P) {
+void world_poses(const Scene& s, int64_t c, double* P, double* L) {
   double tmp[16];
+  for (int64_t r = 0; r < s.f; ++r) {
+    const double* E = s.frames + (r * s.n + c) * 16;
+    const int64_t up = s.frame_parent[r];
+    if (up < 0)
+      std::copy(E, E + 16, L + 16 * r);
+    else
+      mul_rigid(L + 16 * up, E, L + 16 * r);
+  }
   for (int64_t i = 0; i < s.g; ++i) {
     const int64_t f = s.frame_of[i];
     if (f < 0) {
       std::copy(s.right + 16 * i, s.right + 16 * i + 16, P + 16 * i);
       continue;
     }
-    const double* L = s.left + 16 * i;
-    const double* Fc = s.frames + (f * s.n + c) * 16;
-    if (is_identity(L)) {
-      mul_rigid(Fc, s.right + 16 * i, P + 16 * i);
+    const double* mount = s.left + 16 * i;
+    const double* link = L + 16 * f;
+    if (is_identity(mount)) {
+      mul_rigid(link, s.right + 16 * i, P + 16 * i);
     } else {
-      mul_rigid(L, Fc, tmp);
+      mul_rigid(mount, link, tmp);
       mul_rigid(tmp, s.right + 16 * i, P + 16 * i);
     }
   }
@@ -323,9 +336,9 @@ inline double pair_at(const Scene& s, const double* P, int64_t k, double* wa, do
 // fn(c, P) for each configuration c in [begin, end), P its shapes' world poses.
 template <class Fn>
 void each_configuration(const Scene& s, int64_t begin, int64_t end, Fn fn) {
-  std::vector<double> buf(16 * s.g);
+  std::vector<double> buf(16 * (s.g + s.f));
   for (int64_t c = begin; c < end; ++c) {
-    world_poses(s, c, buf.data());
+    world_poses(s, c, buf.data(), buf.data() + 16 * s.g);
     fn(c, buf.data());
   }
 }
@@ -342,12 +355,61 @@ void distances(const Scene& s, int64_t begin, int64_t end, double* d, double* W)
   });
 }
 
+// Whether two boxes meet (touching counts): the separating axis test in A's frame, R = AᵀB and
+// |R| computed once (Gottschalk's OBB test; the axes need no normalizing for a yes/no answer).
+bool boxes_meet(const double* Ta, const double* a, const double* Tb, const double* b) {
+  double R[3][3], AR[3][3], t[3];
+  const V g = origin(Tb) - origin(Ta);
+  for (int i = 0; i < 3; ++i) {
+    t[i] = dot(col(Ta, i), g);
+    for (int j = 0; j < 3; ++j) {
+      R[i][j] = dot(col(Ta, i), col(Tb, j));
+      AR[i][j] = std::abs(R[i][j]) + 1e-12;  // parallel edges: their cross product is ~0, not noise
+    }
+  }
+  for (int i = 0; i < 3; ++i)
+    if (std::abs(t[i]) > a[i] + b[0] * AR[i][0] + b[1] * AR[i][1] + b[2] * AR[i][2]) return false;
+  for (int j = 0; j < 3; ++j)
+    if (std::abs(t[0] * R[0][j] + t[1] * R[1][j] + t[2] * R[2][j]) >
+        a[0] * AR[0][j] + a[1] * AR[1][j] + a[2] * AR[2][j] + b[j])
+      return false;
+  for (int i = 0; i < 3; ++i) {
+    const int i1 = (i + 1) % 3, i2 = (i + 2) % 3;
+    for (int j = 0; j < 3; ++j) {
+      const int j1 = (j + 1) % 3, j2 = (j + 2) % 3;
+      const double ra = a[i1] * AR[i2][j] + a[i2] * AR[i1][j];
+      const double rb = b[j1] * AR[i][j2] + b[j2] * AR[i][j1];
+      if (std::abs(t[i2] * R[i1][j] - t[i1] * R[i2][j]) > ra + rb) return false;
+    }
+  }
+  return true;
+}
+
+// Whether pair k is within margin: two boxes at margin 0 by the separating axis test alone (touching
+// counts, as d <= 0 does), everything else by its distance.
+inline bool pair_within(const Scene& s, const double* P, int64_t k, double margin) {
+  const int64_t ia = s.pairs[2 * k], ib = s.pairs[2 * k + 1];
+  if (margin == 0.0 && s.kinds[ia] == BOX && s.kinds[ib] == BOX)
+    return boxes_meet(P + 16 * ia, s.params + 3 * ia, P + 16 * ib, s.params + 3 * ib);
+  if (rank(s.kinds[ia]) == 0 && rank(s.kinds[ib]) == 0) {  // two capsules: squared distances, no root
+    V a0, da, b0, db;
+    double ra, rb, u, v;
+    capsule_parts(P + 16 * ia, s.params + 3 * ia, a0, da, ra);
+    capsule_parts(P + 16 * ib, s.params + 3 * ib, b0, db, rb);
+    segment_segment(a0, da, b0, db, u, v);
+    const V gap = (b0 + v * db) - (a0 + u * da);
+    const double reach = ra + rb + margin;
+    return reach >= 0.0 && dot(gap, gap) <= reach * reach;
+  }
+  double wa[3], wb[3];
+  return pair_at(s, P, k, wa, wb) <= margin;
+}
+
 void any_within(const Scene& s, int64_t begin, int64_t end, double margin, bool* hit) {
   each_configuration(s, begin, end, [&](int64_t c, const double* P) {
-    double wa[3], wb[3];
     bool h = false;
     for (int64_t k = 0; k < s.p && !h; ++k)
-      h = lower_bound(s, P, s.pairs[2 * k], s.pairs[2 * k + 1]) <= margin && pair_at(s, P, k, wa, wb) <= margin;
+      h = lower_bound(s, P, s.pairs[2 * k], s.pairs[2 * k + 1]) <= margin && pair_within(s, P, k, margin);
     hit[c] = h;
   });
 }

@@ -14,15 +14,18 @@ enum Kind : int64_t { SPHERE = 0, CAPSULE = 1, BOX = 2, HALFSPACE = 3 };
 double pair_distance(int64_t ka, const double* Ta, const double* pa, int64_t kb, const double* Tb,
                      const double* pb, double* wa, double* wb);
 
-// A scene's shapes for a batch of configurations. Shape i's world pose in configuration c is
-// left_i @ frames[frame_of_i, c] @ right_i, or right_i alone where frame_of_i is -1 (a static
-// shape); frames is (f, n, 16), the link poses the robots' FK wrote, frame-major.
+// A scene's shapes for a batch of configurations. frames (f, n, 16) holds edges, frame-major: a
+// link's pose in its robot's base is its parent row's pose times its edge (rows parents first).
+// Shape i's world pose in configuration c is left_i @ link[frame_of_i] @ right_i, or right_i alone
+// where frame_of_i is -1 (a static shape).
 // distances: d (n, p) for every pair and, when W is not null, witnesses W (n, p, 6);
 // any_within: one flag per configuration (a pair with d <= margin; bounding spheres first, early
 // exit); least: the least distance per configuration with its pair and witnesses (pairs whose
 // bounding spheres are farther apart than the best so far are skipped).
 struct Scene {
   const double* frames;
+  const int64_t* frame_parent;  // (f): row i's pose is frames[frame_parent[i]]'s pose @ its edge (-1: the edge alone)
+  int64_t f;
   int64_t n;
   int64_t g;
   const int64_t* frame_of;
@@ -35,8 +38,8 @@ struct Scene {
   int64_t p;
 };
 
-// The g world poses of configuration c into P (g, 16).
-void world_poses(const Scene& s, int64_t c, double* P);
+// The g world poses of configuration c into P (g, 16); L (f, 16) is scratch for the link poses.
+void world_poses(const Scene& s, int64_t c, double* P, double* L);
 
 void distances(const Scene& s, int64_t begin, int64_t end, double* d, double* W);
 void any_within(const Scene& s, int64_t begin, int64_t end, double margin, bool* hit);

@@ -203,37 +203,39 @@ std::tuple<double, bool, int64_t, double, double> lm_solve_one(CF P, CF target, 
 // frame indices are checked by the Python side (kinematics/collision/queries.py).
 struct CollisionArgs {
   CF frames;
-  CI64 frame_of;
+  CI64 frame_parent, frame_of;
   CF left, right;
   CI64 kinds;
   CF params, bound;
   CI64 pairs;
   fk::collision::Scene scene(int64_t n) const {
-    return fk::collision::Scene{frames.data(), n,           dim(kinds, 0), frame_of.data(), left.data(), right.data(),
-                                kinds.data(),  params.data(), bound.data(), pairs.data(),   dim(pairs, 0)};
+    return fk::collision::Scene{frames.data(), frame_parent.data(), dim(frame_parent, 0), n,
+                                dim(kinds, 0), frame_of.data(),     left.data(),          right.data(),
+                                kinds.data(),  params.data(),       bound.data(),         pairs.data(),
+                                dim(pairs, 0)};
   }
 };
 
-void collision_distances(CF frames, CI64 frame_of, CF left, CF right, CI64 kinds, CF params, CF bound, CI64 pairs,
+void collision_distances(CF frames, CI64 frame_parent, CI64 frame_of, CF left, CF right, CI64 kinds, CF params, CF bound, CI64 pairs,
                          int64_t n, F d, std::optional<F> W, int threads) {
-  const auto s = CollisionArgs{frames, frame_of, left, right, kinds, params, bound, pairs}.scene(n);
+  const auto s = CollisionArgs{frames, frame_parent, frame_of, left, right, kinds, params, bound, pairs}.scene(n);
   double* dd = d.data();
   double* w = W ? W->data() : nullptr;
   nb::gil_scoped_release unlocked;
   split_run(n, 16, threads, [&](int64_t, int64_t b, int64_t e) { fk::collision::distances(s, b, e, dd, w); });
 }
 
-void collision_any(CF frames, CI64 frame_of, CF left, CF right, CI64 kinds, CF params, CF bound, CI64 pairs, int64_t n,
+void collision_any(CF frames, CI64 frame_parent, CI64 frame_of, CF left, CF right, CI64 kinds, CF params, CF bound, CI64 pairs, int64_t n,
                    double margin, B hit, int threads) {
-  const auto s = CollisionArgs{frames, frame_of, left, right, kinds, params, bound, pairs}.scene(n);
+  const auto s = CollisionArgs{frames, frame_parent, frame_of, left, right, kinds, params, bound, pairs}.scene(n);
   bool* h = hit.data();
   nb::gil_scoped_release unlocked;
   split_run(n, 16, threads, [&](int64_t, int64_t b, int64_t e) { fk::collision::any_within(s, b, e, margin, h); });
 }
 
-void collision_least(CF frames, CI64 frame_of, CF left, CF right, CI64 kinds, CF params, CF bound, CI64 pairs, int64_t n,
+void collision_least(CF frames, CI64 frame_parent, CI64 frame_of, CF left, CF right, CI64 kinds, CF params, CF bound, CI64 pairs, int64_t n,
                      F d, I64 pair, F W, int threads) {
-  const auto s = CollisionArgs{frames, frame_of, left, right, kinds, params, bound, pairs}.scene(n);
+  const auto s = CollisionArgs{frames, frame_parent, frame_of, left, right, kinds, params, bound, pairs}.scene(n);
   double* dd = d.data();
   int64_t* pp = pair.data();
   double* w = W.data();
@@ -262,13 +264,13 @@ NB_MODULE(_core, m) {
         "threads"_a);
   m.def("ur_ik", &ur_ik, "rows"_a.noconvert(), "T"_a.noconvert(), "q6"_a.noconvert(), "tol"_a, "Q"_a.noconvert(),
         "V"_a.noconvert(), "threads"_a);
-  m.def("collision_distances", &collision_distances, "frames"_a.noconvert(), "frame_of"_a.noconvert(),
+  m.def("collision_distances", &collision_distances, "frames"_a.noconvert(), "frame_parent"_a.noconvert(), "frame_of"_a.noconvert(),
         "left"_a.noconvert(), "right"_a.noconvert(), "kinds"_a.noconvert(), "params"_a.noconvert(),
         "bound"_a.noconvert(), "pairs"_a.noconvert(), "n"_a, "d"_a.noconvert(), "W"_a.noconvert().none(), "threads"_a);
-  m.def("collision_any", &collision_any, "frames"_a.noconvert(), "frame_of"_a.noconvert(), "left"_a.noconvert(),
+  m.def("collision_any", &collision_any, "frames"_a.noconvert(), "frame_parent"_a.noconvert(), "frame_of"_a.noconvert(), "left"_a.noconvert(),
         "right"_a.noconvert(), "kinds"_a.noconvert(), "params"_a.noconvert(), "bound"_a.noconvert(),
         "pairs"_a.noconvert(), "n"_a, "margin"_a, "hit"_a.noconvert(), "threads"_a);
-  m.def("collision_least", &collision_least, "frames"_a.noconvert(), "frame_of"_a.noconvert(), "left"_a.noconvert(),
+  m.def("collision_least", &collision_least, "frames"_a.noconvert(), "frame_parent"_a.noconvert(), "frame_of"_a.noconvert(), "left"_a.noconvert(),
         "right"_a.noconvert(), "kinds"_a.noconvert(), "params"_a.noconvert(), "bound"_a.noconvert(),
         "pairs"_a.noconvert(), "n"_a, "d"_a.noconvert(), "pair"_a.noconvert(), "W"_a.noconvert(), "threads"_a);
   m.def("lm_runs", &lm_runs);

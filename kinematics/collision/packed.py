@@ -24,8 +24,9 @@ __all__ = ["PackedScene", "pack_scene"]
 class PackedScene:
     version: int
     dof: int
-    robots: list[tuple[Any, list[str], int]]  # (mounted robot, its link frames used, first row in F)
+    robots: list[tuple]  # (mounted robot, its edges [(frame, from)], first row in F, packed chains, their starts)
     n_frames: int
+    frame_parent: np.ndarray  # (rows,) the row each row's edge starts from, -1: the robot's base
     kinds: np.ndarray
     params: np.ndarray
     bound: np.ndarray
@@ -77,9 +78,7 @@ def pack_scene(scene) -> PackedScene:
             continue
         ri = scene.robots.index(r)
         anchor = next(
-            a
-            for a in [g.frame, *tree.ancestors(g.frame)]
-            if a.startswith(r.prefix) and a[len(r.prefix) :] in r.robot.tree
+            a for a in tree.ancestors(g.frame) if a.startswith(r.prefix) and a[len(r.prefix) :] in r.robot.tree
         )
         if not _static_below(tree, anchor, g.frame):
             raise CollisionError(
@@ -93,14 +92,27 @@ def pack_scene(scene) -> PackedScene:
         left[i] = mounts[ri]
         right[i] = tree.lookup(anchor, g.frame) @ g.pose
         anchors.append(key)
-    # frame rows grouped per robot, robots one after another
+    # frame rows grouped per robot, robots one after another, each robot's parents first: row k is
+    # the edge from its nearest used ancestor (or the robot's base) to its frame, so a link's pose
+    # is its parent row's pose times its own edge (one joint of FK per row, not a chain per frame)
     offset = 0
     packed_robots = []
+    frame_parent: list[int] = []
     for ri, (r, used, _) in enumerate(robots):
-        packed_robots.append((r, used, offset))
-        for k, name in enumerate(used):
-            frame_rows[(ri, name)] = offset + k
-        offset += len(used)
+        rt = r.robot.tree
+        depth = {f: len(rt.ancestors(f)) for f in used}
+        order = sorted(used, key=lambda f: depth[f])
+        edges = []
+        for k, f in enumerate(order):
+            frame_rows[(ri, f)] = offset + k
+            up = next((a for a in rt.ancestors(f)[1:] if a in depth), None)
+            edges.append((f, r.robot.base if up is None else up))
+            frame_parent.append(-1 if up is None else frame_rows[(ri, up)])
+        packs = [r.robot.chain(f, b).packed for f, b in edges]
+        starts = np.concatenate([[0], np.cumsum([len(p) for p in packs])]).astype(np.int64)
+        P = np.concatenate(packs) if packs else np.zeros(0)
+        packed_robots.append((r, edges, offset, P, starts))
+        offset += len(order)
     for i, anchor_key in enumerate(anchors):
         if anchor_key is not None:
             frame_of[i] = frame_rows[anchor_key]
@@ -116,6 +128,7 @@ def pack_scene(scene) -> PackedScene:
         scene.dof,
         packed_robots,
         offset,
+        np.array(frame_parent, dtype=np.int64),
         kinds,
         params,
         bound,
@@ -147,7 +160,7 @@ def _rates(scene, anchors, right, bound) -> np.ndarray | None:
         for i, key in enumerate(anchors):
             if key is None or key[0] != ri:
                 continue
-            chain = [a for a in [key[1], *robot.tree.ancestors(key[1])][::-1] if robot.tree.joint(a) is not None]
+            chain = [a for a in robot.tree.ancestors(key[1])[::-1] if robot.tree.joint(a) is not None]
             points, cols = [], []
             for f in chain:
                 j = robot.tree.joint(f)

@@ -17,6 +17,8 @@ from frames.backend import core, kernel_array, threads
 from kinematics.collision.primitives import pair_distance
 from kinematics.collision.shapes import CollisionError
 
+CHUNK = 8192  # configurations per pass: their link poses (a few MB) stay in the last-level cache
+
 __all__ = [
     "DistanceResult",
     "collision_free",
@@ -81,11 +83,28 @@ def _flat(scene, q) -> tuple[np.ndarray, tuple[int, ...]]:
 
 
 def _frames(pk, flat: np.ndarray) -> np.ndarray:
+    """Each row's edge (a link from its parent row, or from the robot's base): ``(rows, n, 4, 4)``."""
     F = np.empty((pk.n_frames, len(flat), 4, 4))
-    for r, names, start in pk.robots:
-        if names:
-            F[start : start + len(names)] = r.robot.frame_poses(flat[:, r.start : r.stop], names)[1]
+    c = core()
+    for r, edges, start, P, starts in pk.robots:
+        if not edges:
+            continue
+        q = flat[:, r.start : r.stop]
+        if c is not None:
+            c.fk_chains(kernel_array(q), P, starts, F[start : start + len(edges)], threads() if len(q) >= 2048 else 1)
+        else:
+            for k, (f, b) in enumerate(edges):
+                F[start + k] = r.robot.chain(f, b).fk(q)
     return F
+
+
+def _compose(pk, F: np.ndarray) -> np.ndarray:
+    """Link poses in their robots' bases from the edges (numpy; the core does this per configuration)."""
+    L = F.copy()
+    for row, parent in enumerate(pk.frame_parent):
+        if parent >= 0:
+            L[row] = L[parent] @ F[row]
+    return L
 
 
 def world_poses(scene, q) -> np.ndarray:
@@ -99,7 +118,7 @@ def _world(pk, F: np.ndarray, n: int) -> np.ndarray:
     W = np.broadcast_to(pk.right, (n,) + pk.right.shape).copy()
     moving = pk.frame_of >= 0
     if moving.any():
-        Fg = F[pk.frame_of[moving]]  # (gm, n, 4, 4)
+        Fg = _compose(pk, F)[pk.frame_of[moving]]  # (gm, n, 4, 4)
         W[:, moving] = np.swapaxes((pk.left[moving, None] @ Fg) @ pk.right[moving, None], 0, 1)
     return W
 
@@ -107,6 +126,7 @@ def _world(pk, F: np.ndarray, n: int) -> np.ndarray:
 def _args(pk, F, n):
     return (
         kernel_array(F.reshape(pk.n_frames, n, 16)),
+        pk.frame_parent,
         pk.frame_of,
         pk.left,
         pk.right,
@@ -171,7 +191,10 @@ def in_collision(scene, q, margin: float = 0.0) -> np.ndarray:
     """
     pk = scene.compiled()
     flat, lead = _flat(scene, q)
-    return _contacts(pk, flat, float(margin)).any(-1).reshape(lead)
+    out = np.empty(len(flat), dtype=bool)
+    for s in range(0, len(flat), CHUNK):  # the link poses of a chunk stay in cache
+        out[s : s + CHUNK] = _contacts(pk, flat[s : s + CHUNK], float(margin)).any(-1)
+    return out.reshape(lead)
 
 
 def _contacts(pk, flat: np.ndarray, margin: float) -> np.ndarray:

@@ -161,7 +161,7 @@ class Scene:
     # ------------------------------------------------------------ structure
     def _robot_of(self, frame: str) -> MountedRobot | None:
         """The robot whose frames hold ``frame`` (itself or an ancestor), if any."""
-        for a in [frame, *self.tree.ancestors(frame)]:
+        for a in self.tree.ancestors(frame):
             if a == self.root:  # (a URDF rooted at "world" shares the scene's root: the world is no robot's)
                 return None
             for r in self.robots:
@@ -171,7 +171,7 @@ class Scene:
 
     def body(self, frame: str) -> str:
         """The body ``frame`` moves with: itself or the nearest ancestor reached through a joint."""
-        for a in [frame, *self.tree.ancestors(frame)]:
+        for a in self.tree.ancestors(frame):
             if self.tree.joint(a) is not None or a == self.root:
                 return a
             r = self._robot_of(a)

@@ -298,3 +298,23 @@ def test_reachability_counts_only_collision_free_samples():
     pytest.importorskip("dask", reason="the dask extra is installed by .ci/run")
     lazy = ws.reachability(robot, samples=20_000, voxel=0.1, seed=3, chunk=5_000, scene=s, use_dask=True)
     np.testing.assert_array_equal(lazy.compute().counts, m.counts)  # the scene travels to the workers
+
+
+@pytest.mark.parametrize("margin", [0.0, 0.01])
+def test_yes_no_answers_agree_with_the_distances(margin):
+    # in_collision's early exit takes shortcuts (boxes by the separating axis test alone, capsules by
+    # squared distances); each answer must still be "some checked pair is within margin"
+    robot = ur.model("ur5e")
+    s = Scene()
+    s.add_robot(robot, geometry="none")
+    for k, size in enumerate([(0.1, 0.1, 0.2), (0.45, 0.1, 0.1), (0.4, 0.09, 0.09), (0.08, 0.08, 0.12)]):
+        s.add_geometry(f"link{k + 2}", Box(size), translation([0.2 if k in (1, 2) else 0, 0, 0]))
+    for k in (5, 6):
+        s.add_geometry(f"link{k}", Capsule(0.04, 0.1))
+    s.add_obstacle("post", Box((0.1, 0.1, 1.0)), pose=translation([0.3, 0.3, 0.5]) @ np.diag([1.0, 1, 1, 1]))
+    s.add_obstacle("ball", Sphere(0.1), pose=translation([-0.4, 0.0, 0.4]))
+    q = np.random.default_rng(7).uniform(-np.pi, np.pi, (3000, 6))
+    hit = s.in_collision(q, margin)
+    ref = (pair_distances(s, q) <= margin).any(-1)
+    assert 0.05 < hit.mean() < 0.95
+    np.testing.assert_array_equal(hit, ref)
