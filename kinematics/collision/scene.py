@@ -278,6 +278,12 @@ class Scene:
 
         return load_scene(cls, path)
 
+    def plot(self, q=None, **kw):
+        """Draw the cell at ``q``: see :func:`kinematics.collision.plot.plot_scene` (needs pyvista)."""
+        from kinematics.collision.plot import plot_scene
+
+        return plot_scene(self, q, **kw)
+
     def __repr__(self) -> str:
         return (
             f"Scene(root={self.root!r}, robots={[r.prefix or r.robot.name for r in self.robots]}, "
