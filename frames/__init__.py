@@ -21,6 +21,7 @@ from frames.errors import (
     UnknownFrameError,
     UnknownJointError,
 )
+from frames.poses import interpolate, transform
 from frames.rotations import (
     matrix_to_pose,
     matrix_to_quat,
@@ -86,6 +87,8 @@ __all__ = [
     "pose_to_matrix",
     "matrix_to_pose",
     "pose_error",
+    "transform",
+    "interpolate",
 ]
 if TYPE_CHECKING:
     from frames import textbook

@@ -29,6 +29,14 @@ __all__ = [
     "quat_to_rotvec",
     "rotvec_to_quat",
     "rotation_angle",
+    "euler_to_matrix",
+    "matrix_to_euler",
+    "exp_so3",
+    "log_so3",
+    "exp_se3",
+    "log_se3",
+    "pq_to_matrix",
+    "matrix_to_pq",
 ]
 
 _SMALL = 1e-4  # below this angle the Taylor series are exact to double precision
@@ -420,3 +428,9 @@ def pose_error(T_a, T_b) -> tuple[np.ndarray, np.ndarray]:
     dp = np.linalg.norm(T_a[..., :3, 3] - T_b[..., :3, 3], axis=-1)
     rel = np.swapaxes(T_a[..., :3, :3], -1, -2) @ T_b[..., :3, :3]
     return dp, rotation_angle(rel)
+
+
+# The everyday conversions live in modules of their own (one idea each) and are found here too.
+from frames.euler import euler_to_matrix, matrix_to_euler  # noqa: E402
+from frames.lie import exp_se3, exp_so3, log_se3, log_so3  # noqa: E402
+from frames.poses import matrix_to_pq, pq_to_matrix  # noqa: E402
