@@ -120,6 +120,22 @@ def orthonormal_error(R: npt.NDArray[np.float64]) -> np.ndarray:
     return np.abs(g - np.eye(3)).max(axis=(-2, -1))
 
 
+def check_rotation(R: Any, what: str) -> np.ndarray:
+    """Validate ``(..., 3, 3)`` proper rotations: orthonormal and not a reflection (det +1)."""
+    R = as_array(R, (3, 3), what)
+    err = orthonormal_error(R)
+    if err.size and np.any(err > ORTHONORMAL_TOL):
+        raise InvalidTransformError(
+            f"{what}: not a rotation matrix (max |RᵀR − I| = {float(np.max(err)):.3g}, tolerance {ORTHONORMAL_TOL:g})"
+        )
+    if R.size and np.any(np.linalg.det(R) < 0):
+        raise InvalidTransformError(
+            f"{what}: is a reflection (det = −1, a left-handed frame); no rotation vector, "
+            "quaternion, RPY or Euler angles describe it"
+        )
+    return R
+
+
 def check_rigid(T: Any, what: str = "pose", allow_reflection: bool = True) -> np.ndarray:
     """Validate ``(..., 4, 4)`` rigid transforms: orthonormal 3×3, last row 0 0 0 1."""
     T = as_array(T, (4, 4), what)

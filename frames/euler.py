@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from frames.checks import check_rotation
 from frames.errors import InvalidTransformError
 
 __all__ = ["euler_to_matrix", "matrix_to_euler"]
@@ -66,10 +67,9 @@ def matrix_to_euler(R, seq: str) -> np.ndarray:  # noqa: C901 - two families, tw
     A reflection (a left-handed frame) has no Euler angles: :class:`InvalidTransformError`.
     See the module docstring for the ranges and gimbal lock.
     """
-    from frames.rotations import _rotation_block
-
     axes, intrinsic = _parse(seq)
-    R = _rotation_block(R, f"matrix_to_euler({seq!r})")
+    R = np.asarray(R, dtype=float)
+    R = check_rotation(R[..., :3, :3] if R.shape[-2:] == (4, 4) else R, f"matrix_to_euler({seq!r})")
     if not intrinsic:  # extrinsic abc = intrinsic in reverse order with the angles reversed
         return _intrinsic(R, axes[::-1], lock_first=True)[..., ::-1]
     return _intrinsic(R, axes, lock_first=False)

@@ -8,6 +8,8 @@ import numpy as np
 
 from frames.checks import ORTHONORMAL_TOL, as_array, orthonormal_error
 from frames.errors import InvalidTransformError
+from frames.rotations import matrix_to_pq, matrix_to_quat, pq_to_matrix, quat_to_matrix
+from frames.time_cache import slerp_columns
 
 __all__ = ["interpolate", "matrix_to_pq", "pq_to_matrix", "transform"]
 
@@ -32,25 +34,6 @@ def transform(R=None, p=None) -> np.ndarray:
     return T
 
 
-def pq_to_matrix(pq) -> np.ndarray:
-    """Poses ``(..., 4, 4)`` from ``pq (..., 7)`` = ``(x, y, z, qx, qy, qz, qw)`` (ROS's, scalar last)."""
-    from frames.rotations import quat_to_matrix
-
-    a = as_array(pq, (7,), "pq (x, y, z, qx, qy, qz, qw)")
-    return transform(quat_to_matrix(a[..., 3:]), a[..., :3])
-
-
-def matrix_to_pq(T) -> np.ndarray:
-    """``(x, y, z, qx, qy, qz, qw)`` of poses ``(..., 4, 4)`` (the quaternion with ``qw ≥ 0``)."""
-    from frames.rotations import matrix_to_quat
-
-    T = as_array(T, (4, 4), "matrix_to_pq")
-    out = np.empty(T.shape[:-2] + (7,))
-    out[..., :3] = T[..., :3, 3]
-    out[..., 3:] = matrix_to_quat(T[..., :3, :3])
-    return out
-
-
 def interpolate(T0, T1, s) -> np.ndarray:
     """Poses between ``T0`` and ``T1`` at fractions ``s``: translation linear, rotation by slerp.
 
@@ -63,9 +46,6 @@ def interpolate(T0, T1, s) -> np.ndarray:
     -------
     ndarray (..., 4, 4)
     """
-    from frames.rotations import matrix_to_quat, quat_to_matrix
-    from frames.time_cache import slerp_columns
-
     A = as_array(T0, (4, 4), "interpolate: T0")
     B = as_array(T1, (4, 4), "interpolate: T1")
     u = np.asarray(s, dtype=float)

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from frames.checks import ORTHONORMAL_TOL, as_array, orthonormal_columns, orthonormal_error, scaled_norm
+from frames.checks import as_array, check_rigid, check_rotation, orthonormal_columns, scaled_norm
 from frames.errors import InvalidTransformError
 from frames.transforms import identity, skew
 
@@ -44,20 +44,7 @@ _SMALL = 1e-4  # below this angle the Taylor series are exact to double precisio
 
 def _rotation_block(R, what: str) -> np.ndarray:
     R = np.asarray(R, dtype=np.float64)
-    if R.shape[-2:] == (4, 4):
-        R = R[..., :3, :3]
-    R = as_array(R, (3, 3), what)
-    err = orthonormal_error(R)
-    if np.any(err > ORTHONORMAL_TOL):
-        raise InvalidTransformError(
-            f"{what}: not a rotation matrix (max |RᵀR − I| = {float(np.max(err)):.3g}, tolerance {ORTHONORMAL_TOL:g})"
-        )
-    if np.any(np.linalg.det(R) < 0):
-        raise InvalidTransformError(
-            f"{what}: is a reflection (det = −1, a left-handed frame); no rotation vector, "
-            "quaternion or RPY describes it"
-        )
-    return R
+    return check_rotation(R[..., :3, :3] if R.shape[-2:] == (4, 4) else R, what)
 
 
 def _sinc_terms(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -430,7 +417,90 @@ def pose_error(T_a, T_b) -> tuple[np.ndarray, np.ndarray]:
     return dp, rotation_angle(rel)
 
 
-# The everyday conversions live in modules of their own (one idea each) and are found here too.
-from frames.euler import euler_to_matrix, matrix_to_euler  # noqa: E402
-from frames.lie import exp_se3, exp_so3, log_se3, log_so3  # noqa: E402
-from frames.poses import matrix_to_pq, pq_to_matrix  # noqa: E402
+# ---------------------------------------------------------------- SO(3) and SE(3): exp and log
+# A twist is (v, ω), linear part first, as pinocchio's Motion (exp6 / log6): exp_se3 moves along
+# the screw for unit time, T = [exp(ω̂), V·v; 0, 1], V = I + (1 − cosθ)/θ²·ω̂ + (θ − sinθ)/θ³·ω̂²;
+# log_se3 inverts it with V⁻¹ = I − ½ω̂ + (1/θ²)(1 − θ·sinθ / (2(1 − cosθ)))·ω̂² (series near 0).
+
+
+def exp_so3(omega) -> np.ndarray:
+    """``exp(ω̂)``: rotation matrices ``(..., 3, 3)`` of rotation vectors ``(..., 3)`` (Rodrigues)."""
+    return rotvec_to_matrix(omega)
+
+
+def log_so3(R) -> np.ndarray:
+    """The rotation vectors ``(..., 3)`` (angle in [0, π]) of rotation matrices ``(..., 3, 3)``."""
+    return matrix_to_rotvec(R)
+
+
+def _v_terms(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(1 − cosθ)/θ²`` and ``(θ − sinθ)/θ³``, with series near 0."""
+    small = theta < _SMALL
+    t = np.where(small, 1.0, theta)
+    t2 = theta * theta
+    b = np.where(small, 0.5 - t2 / 24.0, (1.0 - np.cos(t)) / (t * t))
+    c = np.where(small, 1.0 / 6.0 - t2 / 120.0, (t - np.sin(t)) / (t * t * t))
+    return b, c
+
+
+def exp_se3(twist) -> np.ndarray:
+    """Rigid motions ``(..., 4, 4)`` of twists ``(..., 6)`` = ``(v, ω)`` (linear first, as pinocchio's exp6)."""
+    x = as_array(twist, (6,), "twist (v, ω)")
+    v, w = x[..., :3], x[..., 3:]
+    theta = np.linalg.norm(w, axis=-1)
+    b, c = _v_terms(theta)
+    W = skew(w)
+    W2 = W @ W
+    V = np.eye(3) + b[..., None, None] * W + c[..., None, None] * W2
+    T = np.zeros(x.shape[:-1] + (4, 4))
+    T[..., :3, :3] = exp_so3(w)
+    T[..., :3, 3] = np.einsum("...ij,...j->...i", V, v)
+    T[..., 3, 3] = 1.0
+    return T
+
+
+def log_se3(T) -> np.ndarray:
+    """Twists ``(..., 6)`` = ``(v, ω)`` of rigid motions ``(..., 4, 4)``: the inverse of :func:`exp_se3`.
+
+    The rotation angle is taken in [0, π]; a reflection (a left-handed frame) has no logarithm.
+    """
+    T = check_rigid(T, "log_se3", allow_reflection=False)
+    w = log_so3(T[..., :3, :3])
+    theta = np.linalg.norm(w, axis=-1)
+    small = theta < _SMALL
+    t = np.where(small, 1.0, theta)
+    # (1/θ²)(1 − θ sinθ / (2(1 − cosθ))) → 1/12 + θ²/720 at 0
+    d = np.where(small, 1.0 / 12.0 + theta * theta / 720.0, (1.0 - t * np.sin(t) / (2.0 * (1.0 - np.cos(t)))) / (t * t))
+    W = skew(w)
+    Vinv = np.eye(3) - 0.5 * W + d[..., None, None] * (W @ W)
+    out = np.empty(T.shape[:-2] + (6,))
+    out[..., :3] = np.einsum("...ij,...j->...i", Vinv, T[..., :3, 3])
+    out[..., 3:] = w
+    if not np.all(np.isfinite(out)):
+        raise InvalidTransformError("log_se3: a pose gave a non-finite twist")
+    return out
+
+
+# ---------------------------------------------------------------- position + quaternion
+
+
+def pq_to_matrix(pq) -> np.ndarray:
+    """Poses ``(..., 4, 4)`` from ``pq (..., 7)`` = ``(x, y, z, qx, qy, qz, qw)`` (ROS's, scalar last)."""
+    a = as_array(pq, (7,), "pq (x, y, z, qx, qy, qz, qw)")
+    T = np.zeros(a.shape[:-1] + (4, 4))
+    T[..., :3, :3] = quat_to_matrix(a[..., 3:])
+    T[..., :3, 3] = a[..., :3]
+    T[..., 3, 3] = 1.0
+    return T
+
+
+def matrix_to_pq(T) -> np.ndarray:
+    """``(x, y, z, qx, qy, qz, qw)`` of poses ``(..., 4, 4)`` (the quaternion with ``qw ≥ 0``)."""
+    T = as_array(T, (4, 4), "matrix_to_pq")
+    out = np.empty(T.shape[:-2] + (7,))
+    out[..., :3] = T[..., :3, 3]
+    out[..., 3:] = matrix_to_quat(T[..., :3, :3])
+    return out
+
+
+from frames.euler import euler_to_matrix, matrix_to_euler  # noqa: E402  (its own module; no import back)

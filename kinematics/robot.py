@@ -345,9 +345,7 @@ class Robot:
         res = solve(self, T_target, q0=q0, **options)
         if scene is None:
             return res
-        from kinematics.collision.queries import collision_free
-
-        return res._replace(free=res.success & collision_free(scene, res.q, self))
+        return res._replace(free=res.success & scene.collision_free(res.q, self))
 
     # ------------------------------------------------------------- builders
     @classmethod

@@ -234,9 +234,7 @@ def _grid_shape(lower, upper, voxel: float) -> tuple[int, ...]:
 
 def _chunk_map(robot, q: np.ndarray, lower, upper, voxel: float, scene=None) -> SparseCounts:
     if scene is not None:  # only configurations that collide with nothing in the cell count
-        from kinematics.collision.queries import collision_free
-
-        q = q[collision_free(scene, q, robot)]
+        q = q[scene.collision_free(q, robot)]
     T = np.empty((len(q), 4, 4))
     J = robot.chain().jacobian(q, pose_out=T)
     return SparseCounts.of(T[:, :3, 3], manipulability(J), lower, voxel, _grid_shape(lower, upper, voxel))

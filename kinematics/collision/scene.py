@@ -227,6 +227,12 @@ class Scene:
 
         return in_collision(self, q, margin)
 
+    def collision_free(self, q, robot=None) -> np.ndarray:
+        """``~in_collision(q)``, for IK and workspace maps: with ``robot``, the scene must hold it alone."""
+        from kinematics.collision.queries import collision_free
+
+        return collision_free(self, q, robot)
+
     def colliding_pairs(self, q, margin: float = 0.0) -> set[tuple[str, str]]:
         """The pairs of names (links, obstacles) in contact at one configuration ``q (dof,)``."""
         from kinematics.collision.queries import colliding_pairs

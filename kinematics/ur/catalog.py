@@ -258,9 +258,7 @@ def ik(name_or_model, T, q_ref=None, tol: float = 1e-10, scene=None):
     res = _IK_ALL[0](robot, T, q_ref=q_ref, tol=tol)
     if scene is None:
         return res
-    from kinematics.collision.queries import collision_free
-
-    return res._replace(free=res.valid & collision_free(scene, res.q, robot))
+    return res._replace(free=res.valid & scene.collision_free(res.q, robot))
 
 
 _IK_ALL: list = []
