@@ -334,6 +334,15 @@ class Robot:
         q = self.check_q(q)
         return {n: q[..., i] for i, n in enumerate(self.joint_names)}
 
+    def lock(self, values) -> Robot:
+        """This robot with the joints in ``values`` (name → value) held fixed: same FK, fewer joints.
+
+        See :func:`kinematics.lock.lock_joints`.
+        """
+        from kinematics.lock import lock_joints
+
+        return lock_joints(self, values)
+
     def ik(self, T_target, q0=None, scene=None, **options):
         """Numerical inverse kinematics; see :func:`kinematics.ik.solve`.
 

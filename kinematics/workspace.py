@@ -173,6 +173,31 @@ class ReachabilityMap:
         """Voxels along x, y, z."""
         return self.counts.shape
 
+    def reachable(self, points) -> np.ndarray:
+        """Whether each point ``(..., 3)`` (m, base) lies in a voxel some sample reached: bool ``(...)``.
+
+        Points outside the map's box are False (nothing was counted there).
+        """
+        p = np.asarray(points, dtype=float)
+        if p.shape[-1:] != (3,) or not np.all(np.isfinite(p)):
+            raise KinematicsError(f"reachable: points must be finite (..., 3) positions in metres, got shape {p.shape}")
+        idx = np.floor((p - self.lower) / self.voxel).astype(np.int64)
+        inside = np.all((idx >= 0) & (idx < np.array(self.shape)), axis=-1)
+        out = np.zeros(p.shape[:-1], dtype=bool)
+        k = idx[inside]
+        out[inside] = self.counts[k[:, 0], k[:, 1], k[:, 2]] > 0
+        return out
+
+    def fraction_reachable(self, lower, upper) -> float:
+        """The share of the map's voxels inside the box ``[lower, upper]`` (m) that were reached."""
+        lo = np.floor((np.asarray(lower, float) - self.lower) / self.voxel).astype(int)
+        hi = np.ceil((np.asarray(upper, float) - self.lower) / self.voxel).astype(int)
+        lo, hi = np.clip(lo, 0, self.shape), np.clip(hi, 0, self.shape)
+        block = self.counts[lo[0] : hi[0], lo[1] : hi[1], lo[2] : hi[2]]
+        if block.size == 0:
+            raise KinematicsError(f"fraction_reachable: the box {lower}..{upper} holds no voxel of the map")
+        return float((block > 0).mean())
+
     def add(self, points: np.ndarray, w: np.ndarray) -> ReachabilityMap:
         """Accumulate tool positions ``(n, 3)`` with manipulability ``w (n,)`` (in place)."""
         return self.add_sparse(SparseCounts.of(points, w, self.lower, self.voxel, self.shape))
