@@ -98,27 +98,20 @@ class Controller:
         """One controller period: the control script, the motion, then the safety checks."""
         with self.lock:
             if self.script is not None and self.program_running:
-                self.script.tick()
+                try:
+                    self.script.tick()
+                except Exception as e:  # a value the script cannot use (NaN, inf, ...): a runtime error
+                    # stops the program, as URScript's does; the clock itself never stops
+                    self.stop_program(f"runtime error in the control script: {type(e).__name__}: {e}")
             m = self.motion
             if m is not None and self.safety_mode == NORMAL and self.robot_mode == RUNNING:
-                q, qd, done = m.step(self.q, self.qd, self.period, self.slider)
-                T = self.robot.fk(q)
-                # a step that would break a limit is not taken: the arm stops where it still was safe
-                if not self._in_range(q):
-                    self.protective_stop(f"joint limit: q = {np.round(q, 4).tolist()} outside the robot's limits")
-                elif self.floor is not None and T[2, 3] < self.floor:
-                    self.protective_stop(f"the TCP would go below the floor (z = {T[2, 3]:.4f} m < {self.floor} m)")
-                elif self.scene is not None and self.scene.in_collision(q, self.margin):
-                    pairs = sorted(" vs ".join(p) for p in self.scene.colliding_pairs(q, self.margin))
-                    self.protective_stop(f"collision ahead: {', '.join(pairs)} (the arm stops before contact)")
-                elif isinstance(m, ToolSpeed) and m.singular:
-                    self.protective_stop("speedl needs unbounded joint speed: a singularity")
+                try:
+                    q, qd, done = m.step(self.q, self.qd, self.period, self.slider)
+                    T = self.robot.fk(q)
+                except Exception as e:  # noqa: BLE001 - a motion that cannot go on stops the arm
+                    self.protective_stop(f"the motion cannot continue: {type(e).__name__}: {e}")
                 else:
-                    self.q, self.qd, self.tcp = q, qd, T
-                    if m.target is not None:
-                        self.target_q = m.target
-                    if done:
-                        self.motion = None
+                    self._take_step(m, q, qd, T, done)
             elif m is not None and self.safety_mode != NORMAL:
                 self.motion = None
             if self.watchdog and self.t - self.last_input > 1.0 / self.watchdog and self.motion is not None:
@@ -129,6 +122,26 @@ class Controller:
             self.tcp_speed = self.robot.jacobian(self.q) @ self.qd if self.qd.any() else np.zeros(6)
             self.history.append(self.q.copy())
             self.t += self.period
+
+    def _take_step(self, m, q, qd, T, done: bool) -> None:
+        """Take the motion's step to ``q`` unless it breaks a limit: then the arm stops where it was."""
+        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
+            self.protective_stop(f"the motion gave non-finite joint values {np.round(q, 4).tolist()}")
+        elif not self._in_range(q):
+            self.protective_stop(f"joint limit: q = {np.round(q, 4).tolist()} outside the robot's limits")
+        elif self.floor is not None and T[2, 3] < self.floor:
+            self.protective_stop(f"the TCP would go below the floor (z = {T[2, 3]:.4f} m < {self.floor} m)")
+        elif self.scene is not None and self.scene.in_collision(q, self.margin):
+            pairs = sorted(" vs ".join(p) for p in self.scene.colliding_pairs(q, self.margin))
+            self.protective_stop(f"collision ahead: {', '.join(pairs)} (the arm stops before contact)")
+        elif isinstance(m, ToolSpeed) and m.singular:
+            self.protective_stop("speedl needs unbounded joint speed: a singularity")
+        else:
+            self.q, self.qd, self.tcp = q, qd, T
+            if m.target is not None:
+                self.target_q = m.target
+            if done:
+                self.motion = None
 
     # --------------------------------------------------------------- safety
     def protective_stop(self, reason: str) -> None:

@@ -241,7 +241,11 @@ class RTDESimulator:
             goal = t_ctrl0 + (time.monotonic() - t_wall0) * self.time_scale
             n = 0
             while ctrl.t + 0.5 * period < goal and n < 2000:
-                ctrl.step()
+                try:
+                    ctrl.step()
+                except Exception:  # noqa: BLE001 - nothing a client sends may stop the controller's time
+                    _LOG.exception("controller step failed (the clock goes on)")
+                    ctrl.t += period
                 n += 1
             if n == 2000:  # the machine cannot keep up: the controller clock slows instead of jumping
                 t_wall0, t_ctrl0 = time.monotonic(), ctrl.t
