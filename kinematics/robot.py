@@ -334,14 +334,41 @@ class Robot:
         q = self.check_q(q)
         return {n: q[..., i] for i, n in enumerate(self.joint_names)}
 
-    def lock(self, values) -> Robot:
+    def lock(self, values: Mapping[str, float]) -> Robot:
         """This robot with the joints in ``values`` (name → value) held fixed: same FK, fewer joints.
 
-        See :func:`kinematics.lock.lock_joints`.
+        Each locked edge becomes the fixed pose ``pose @ joint.transform(value)`` (a mimic of a
+        locked joint too); the result is a plain :class:`Robot` (a catalog arm's DH facts no
+        longer describe it) with the original joint order less the locked joints, the same base,
+        tool and visuals. An unknown name or a non-finite value is a :class:`KinematicsError`.
         """
-        from kinematics.lock import lock_joints
-
-        return lock_joints(self, values)
+        if not isinstance(values, Mapping):
+            raise KinematicsError(f"robot {self.name!r}: lock takes a mapping joint name -> value, got {values!r}")
+        held: dict[str, float] = {}
+        for name, v in values.items():
+            if name not in self.joint_names:
+                raise KinematicsError(f"robot {self.name!r}: no joint {name!r} to lock; joints: {self.joint_names}")
+            try:
+                x = float(v)
+            except (TypeError, ValueError):
+                x = math.nan
+            if not math.isfinite(x) or isinstance(v, bool):
+                raise KinematicsError(f"robot {self.name!r}: lock value of {name!r} must be a finite number, got {v!r}")
+            held[name] = x
+        src = self.tree
+        tree = FrameTree(src.root)
+        for f in src.parent_first():
+            j = src.joint(f)
+            pose = src.pose(f)
+            if j is not None and j.dof > 0:
+                source, mult, off = (j.mimic[0], j.mimic[1], j.mimic[2]) if j.mimic else (j.name, 1.0, 0.0)
+                if source in held:
+                    tree.add_frame(f, str(src.parent(f)), pose @ j.transform(mult * held[source] + off))
+                    continue
+            tree.add_frame(f, str(src.parent(f)), pose, joint=j)
+        out = Robot(tree, self.base, self.tool, [n for n in self.joint_names if n not in held], self.name)
+        out.visuals, out.source_dir = list(self.visuals), self.source_dir
+        return out
 
     def ik(self, T_target, q0=None, scene=None, **options):
         """Numerical inverse kinematics; see :func:`kinematics.ik.solve`.
