@@ -65,6 +65,9 @@ def serve_script(conn: socket.socket, peer: str, ctrl, stop: threading.Event) ->
             m = _PROGRAM.search(buf)
 
 
+_INT32_MIN, _INT32_MAX = -(2**31), 2**31 - 1
+
+
 def run_program(ctrl, name: str, text: str, peer: str) -> None:
     """Start a program on the controller, replacing the one running.
 
@@ -81,5 +84,17 @@ def run_program(ctrl, name: str, text: str, peer: str) -> None:
             _LOG.info("%s: program %s (ur_rtde's control script) running", peer, name)
             return
         for reg, value in re.findall(r"write_output_integer_register\(\s*(\d+)[^,]*,\s*(-?\d+)\s*\)", text):
-            ctrl.out_int[int(reg)] = int(value)
+            k, v = int(reg), int(value)
+            if not (0 <= k < len(ctrl.out_int)) or not (_INT32_MIN <= v <= _INT32_MAX):
+                # the controller's registers are 32-bit (RTDE packs them as int32): refused, not wrapped
+                _LOG.info(
+                    "%s: program %s: write_output_integer_register(%s, %s) refused: register 0..%d, 32-bit value",
+                    peer,
+                    name,
+                    reg,
+                    value,
+                    len(ctrl.out_int) - 1,
+                )
+                continue
+            ctrl.out_int[k] = v
     _LOG.info("%s: program %s received; framekin runs ur_rtde's control script only, not URScript", peer, name)

@@ -219,3 +219,26 @@ def test_loopback_addresses_are_reserved_across_processes():
     code = "from drivers.sim.startup import free_loopback_host as f; print(f(), f())"
     other = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60).stdout.split()
     assert len(other) == 2 and mine not in other and other[0] != other[1]
+
+
+def test_integer_register_writes_out_of_range_are_refused(caplog):
+    import logging
+    import struct
+
+    from drivers.sim.controller import Controller
+    from drivers.sim.ports import run_program
+    from kinematics import ur
+
+    caplog.set_level(logging.INFO, logger="framekin.sim")
+    c = Controller(ur.model("ur5e"), 0.002, [0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
+    text = "\n".join(
+        [
+            "write_output_integer_register(0, 2147483648)",
+            "write_output_integer_register(99, 1)",
+            "write_output_integer_register(1, -7)",
+        ]
+    )
+    run_program(c, "p", text, "peer")
+    assert c.out_int[0] == 0 and c.out_int[1] == -7  # the 32-bit one is done, the others refused
+    assert "2147483648) refused" in caplog.text and "(99, 1) refused" in caplog.text
+    struct.pack("<" + "i" * len(c.out_int), *c.out_int)  # every register still packs as RTDE's int32
