@@ -22,7 +22,7 @@ __all__ = ["PackedScene", "pack_scene"]
 
 @dataclass
 class PackedScene:
-    version: int
+    version: int  # the scene tree's version it was packed from
     dof: int
     robots: list[tuple]  # (mounted robot, its edges [(frame, from)], first row in F, packed chains, their starts)
     n_frames: int
@@ -124,7 +124,7 @@ def pack_scene(scene) -> PackedScene:
     rows = np.arange(len(pairs_list))
     pairs = np.array([pairs_list[k] for k in rows[prim]], dtype=np.int64).reshape(-1, 2)
     return PackedScene(
-        scene._version,
+        tree.version,
         scene.dof,
         packed_robots,
         offset,

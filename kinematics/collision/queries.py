@@ -160,7 +160,8 @@ def _pair_distances(pk, flat: np.ndarray, witnesses: bool, external: bool = True
         d[:, pk.core_rows] = dc
         if W is not None:
             W[:, pk.core_rows] = Wc
-    elif len(pk.pairs):
+    Tw = None  # world poses, computed once for whichever path needs them
+    if c is None and len(pk.pairs):
         Tw = _world(pk, F, n)
         for k, (a, b) in zip(pk.core_rows, pk.pairs):
             dk, wa, wb = pair_distance(pk.kinds[a], Tw[:, a], pk.params[a], pk.kinds[b], Tw[:, b], pk.params[b])
@@ -170,7 +171,7 @@ def _pair_distances(pk, flat: np.ndarray, witnesses: bool, external: bool = True
     if external and len(pk.external_rows):
         from kinematics.collision.coal_pairs import external_distances
 
-        Tw = _world(pk, F, n)
+        Tw = _world(pk, F, n) if Tw is None else Tw
         de, We = external_distances(pk, Tw, pk.external_rows)
         d[:, pk.external_rows] = de
         if W is not None:
@@ -193,26 +194,30 @@ def in_collision(scene, q, margin: float = 0.0) -> np.ndarray:
     flat, lead = _flat(scene, q)
     out = np.empty(len(flat), dtype=bool)
     for s in range(0, len(flat), CHUNK):  # the link poses of a chunk stay in cache
-        out[s : s + CHUNK] = _contacts(pk, flat[s : s + CHUNK], float(margin)).any(-1)
+        out[s : s + CHUNK] = _any_contact(pk, flat[s : s + CHUNK], float(margin))
     return out.reshape(lead)
 
 
-def _contacts(pk, flat: np.ndarray, margin: float) -> np.ndarray:
-    """Per configuration and checked pair: within ``margin`` of contact, bool ``(n, p)``.
+def _any_contact(pk, flat: np.ndarray, margin: float) -> np.ndarray:
+    """Whether any checked pair is within ``margin``, bool ``(n,)``: the core's early exit where
+    every pair is primitive, the table of :func:`_pair_contacts` otherwise."""
+    c = core()
+    if c is None or len(pk.external_rows):
+        return np.asarray(_pair_contacts(pk, flat, margin).any(-1))
+    n = len(flat)
+    hit = np.zeros(n, dtype=bool)
+    if len(pk.pairs):
+        c.collision_any(*_args(pk, _frames(pk, flat), n), margin, hit, threads() if n >= 256 else 1)
+    return hit
 
-    When every pair is primitive, the compiled core's early exit answers and only column 0 holds
-    (whether any pair is in contact): enough for :func:`in_collision`, its one caller.
-    """
+
+def _pair_contacts(pk, flat: np.ndarray, margin: float) -> np.ndarray:
+    """Per configuration and checked pair: within ``margin`` of contact, bool ``(n, p)`` (primitives
+    by their distances, cylinders and meshes by coal's ``collide`` after bounding spheres)."""
     n = len(flat)
     F = _frames(pk, flat)
     hit = np.zeros((n, len(pk.pairs_list)), dtype=bool)
     if len(pk.pairs):
-        c = core()
-        if c is not None and len(pk.external_rows) == 0:
-            any_hit = np.zeros(n, dtype=bool)
-            c.collision_any(*_args(pk, F, n), margin, any_hit, threads() if n >= 256 else 1)
-            hit[:, 0] = any_hit  # (one column is enough for any())
-            return hit
         d, _ = _pair_distances(pk, flat, False, external=False, F=F)
         hit[:, pk.core_rows] = d[:, pk.core_rows] <= margin
     if len(pk.external_rows):
@@ -230,16 +235,7 @@ def colliding_pairs(scene, q, margin: float = 0.0) -> set[tuple[str, str]]:
         raise CollisionError(
             f"colliding_pairs takes one configuration ({scene.dof} values), got shape {lead + (scene.dof,)}"
         )
-    if len(pk.external_rows):
-        hit = np.zeros(len(pk.pairs_list), dtype=bool)
-        d, _ = _pair_distances(pk, flat, False, external=False)
-        hit[pk.core_rows] = d[0, pk.core_rows] <= margin
-        from kinematics.collision.coal_pairs import external_contacts
-
-        F = _frames(pk, flat)
-        hit[pk.external_rows] = external_contacts(pk, _world(pk, F, 1), pk.external_rows, margin)[0]
-    else:
-        hit = _pair_distances(pk, flat, False)[0][0] <= margin
+    hit = _pair_contacts(pk, flat, float(margin))[0]
     return {pk.names[k] for k in np.flatnonzero(hit)}
 
 

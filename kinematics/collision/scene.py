@@ -66,7 +66,6 @@ class Scene:
         self._allowed: set[frozenset[str]] = set()
         self._forbidden: set[frozenset[str]] = set()
         self._srdf: set[frozenset[str]] | None = None
-        self._version = 0
         self._compiled: Any = None
 
     @property
@@ -85,7 +84,6 @@ class Scene:
         return [r.prefix + n for r in self.robots for n in r.robot.joint_names]
 
     def _changed(self) -> None:
-        self._version += 1
         self._compiled = None
 
     # ------------------------------------------------------------ building
@@ -184,8 +182,8 @@ class Scene:
         return list(self.compiled().pairs_list)
 
     def compiled(self):
-        """The scene packed for the queries (rebuilt after an edit)."""
-        if self._compiled is None or self._compiled.version != self._version:
+        """The scene packed for the queries (rebuilt after an edit of the scene or of ``scene.tree``)."""
+        if self._compiled is None or self._compiled.version != self.tree.version:
             from kinematics.collision.packed import pack_scene
 
             self._compiled = pack_scene(self)

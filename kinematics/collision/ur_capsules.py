@@ -28,7 +28,7 @@ UR_ALLOWED = [("base", "link2")]
 
 def ur_radii(robot) -> tuple[float, float]:
     """The (shoulder and elbow, wrist) capsule radii of a catalog arm."""
-    a2 = abs(float(robot.dh[1][1])) if np.ndim(robot.dh) else 0.425
+    a2 = abs(float(robot.dh[1][1]))  # the upper arm (row 2: d, a, alpha, offset)
     big = max(0.045, 0.11 * a2)
     return big, 0.75 * big
 

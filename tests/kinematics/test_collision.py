@@ -318,3 +318,11 @@ def test_yes_no_answers_agree_with_the_distances(margin):
     ref = (pair_distances(s, q) <= margin).any(-1)
     assert 0.05 < hit.mean() < 0.95
     np.testing.assert_array_equal(hit, ref)
+
+
+def test_moving_an_obstacle_through_the_tree_is_seen():
+    s = Scene.from_robot(ur.model("ur5e"))
+    s.add_obstacle("ball", Sphere(0.05), pose=translation([-0.2, 0.0, 0.1625]))  # inside the upper arm
+    assert s.in_collision(np.zeros(6))
+    s.tree.set_pose("ball", translation([-0.2, 0.0, 1.5]))  # an edit of the tree, not of the scene
+    assert not s.in_collision(np.zeros(6))
