@@ -89,7 +89,7 @@ class Robot:
         lim.flags.writeable = False
         self.limits: np.ndarray = lim
         self._chains: dict[tuple[str, str], Chain] = {}
-        self._plans: dict[tuple[str, ...] | None, tuple] = {}  # fk_all's, by the frames asked for
+        self._plans: dict[tuple, tuple] = {}  # fk_all's names and packed chains, by what was asked for
         self._tree_version = tree.version
         self._q_shape = (self.dof,)
         self._packed_tool: np.ndarray | None = None  # the default chain for the compiled latency path
@@ -260,47 +260,57 @@ class Robot:
             q = self.check_q(q, finite=False)  # (one configuration as it should be needs no check)
         lead = q.shape[:-1]
         flat = q.reshape(math.prod(lead), self.dof)  # not -1: a 0-dof robot has size 0
-        names, poses = self.frame_poses(flat, frames, q)
+        names, pairs = self._frames_plan(frames)
+        poses, bad = self.chain_poses(flat, pairs)
+        self._raise_nonfinite(q, bad)
         return dict(zip(names, poses.reshape((len(names),) + lead + (4, 4))))
 
-    def frame_poses(
-        self, flat: np.ndarray, frames: Sequence[str] | None = None, q=None
-    ) -> tuple[list[str], np.ndarray]:
-        """:meth:`fk_all` for checked ``flat (n, dof)`` values: the names and one ``(f, n, 4, 4)`` array.
+    def chain_poses(
+        self,
+        flat: np.ndarray,
+        chains: Sequence[tuple[str, str]],
+        out: np.ndarray | None = None,
+        parallel_from: int = 10_000,
+    ) -> tuple[np.ndarray, int]:
+        """``T_base_frame`` for each ``(frame, base)`` of ``chains`` at ``flat (n, dof)``, frame-major.
 
-        Frame-major, as the collision queries read them. ``q`` (the caller's shape) only words
-        an error about a non-finite value.
+        Returns the ``(k, n, 4, 4)`` poses (written into ``out`` when given) and the first row of
+        ``flat`` with a non-finite value (-1: none). All chains in one call of the compiled core,
+        on threads from ``parallel_from`` rows; :meth:`fk_all` and the collision queries use it.
         """
-        q = flat if q is None else q
+        key = tuple(chains)
+        out = np.empty((len(key), len(flat), 4, 4)) if out is None else out
         c = core()
-        if c is not None:
-            names, P, offsets = self._frames_plan(frames)
-            poses = np.empty((len(names), len(flat), 4, 4))
-            par = threads() if len(flat) >= 10_000 else 1
-            bad = c.fk_chains(kernel_array(flat), P, offsets, poses, par) if len(names) else -1
-            self._raise_nonfinite(q, bad)
-            return names, poses
-        self._raise_nonfinite(q, first_nonfinite_row(q))
-        names = self.tree.names if frames is None else list(frames)
-        out = np.empty((len(names), len(flat), 4, 4))
-        for i, f in enumerate(names):
-            out[i] = self.chain(f).fk(flat)
-        return names, out
+        if c is None:
+            for i, (f, b) in enumerate(key):
+                out[i] = self.chain(f, b).fk(flat)
+            return out, first_nonfinite_row(flat)
+        P, offsets = self._chains_plan(key)
+        par = threads() if len(flat) >= parallel_from else 1
+        return out, (c.fk_chains(kernel_array(flat), P, offsets, out, par) if key else -1)
 
-    def _frames_plan(self, frames: Sequence[str] | None) -> tuple:
-        """For the compiled :meth:`fk_all`: the names asked for (every frame when ``frames`` is None,
-        once each), their chains from the base packed one after another, and where each starts.
-        Cached until the tree is edited."""
+    def _frames_plan(self, frames: Sequence[str] | None) -> tuple[list[str], tuple[tuple[str, str], ...]]:
+        """For :meth:`fk_all`: the names asked for (every frame when ``frames`` is None, once each)
+        and their chains from the base. Cached until the tree is edited."""
         if self._tree_version != self.tree.version:
             self.chain()  # drops the chains and plans of the old tree
-        key = None if frames is None else tuple(frames)
+        key = ("frames", None if frames is None else tuple(frames))
         plan = self._plans.get(key)
         if plan is None:
             names = list(dict.fromkeys(self.tree.names if frames is None else frames))
-            packs = [self.chain(f).packed for f in names]  # raises UnknownFrameError for a bad name
+            plan = self._plans[key] = (names, tuple((f, self.base) for f in names))
+        return plan
+
+    def _chains_plan(self, chains: tuple[tuple[str, str], ...]) -> tuple[np.ndarray, np.ndarray]:
+        """The packed chains one after another and where each starts (cached until the tree is edited)."""
+        if self._tree_version != self.tree.version:
+            self.chain()
+        key = ("chains", chains)
+        plan = self._plans.get(key)
+        if plan is None:
+            packs = [self.chain(f, b).packed for f, b in chains]  # raises UnknownFrameError for a bad name
             offsets = np.concatenate([[0], np.cumsum([len(p) for p in packs])]).astype(np.int64)
-            P = np.concatenate(packs) if packs else np.zeros(0)
-            plan = self._plans[key] = (names, P, offsets)
+            plan = self._plans[key] = (np.concatenate(packs) if packs else np.zeros(0), offsets)
         return plan
 
     def jacobian(

@@ -24,7 +24,7 @@ __all__ = ["PackedScene", "pack_scene"]
 class PackedScene:
     version: int  # the scene tree's version it was packed from
     dof: int
-    robots: list[tuple]  # (mounted robot, its edges [(frame, from)], first row in F, packed chains, their starts)
+    robots: list[tuple]  # (mounted robot, its edges ((frame, from), ...), its first row in F)
     n_frames: int
     frame_parent: np.ndarray  # (rows,) the row each row's edge starts from, -1: the robot's base
     kinds: np.ndarray
@@ -108,10 +108,7 @@ def pack_scene(scene) -> PackedScene:
             up = next((a for a in rt.ancestors(f)[1:] if a in depth), None)
             edges.append((f, r.robot.base if up is None else up))
             frame_parent.append(-1 if up is None else frame_rows[(ri, up)])
-        packs = [r.robot.chain(f, b).packed for f, b in edges]
-        starts = np.concatenate([[0], np.cumsum([len(p) for p in packs])]).astype(np.int64)
-        P = np.concatenate(packs) if packs else np.zeros(0)
-        packed_robots.append((r, edges, offset, P, starts))
+        packed_robots.append((r, tuple(edges), offset))
         offset += len(order)
     for i, anchor_key in enumerate(anchors):
         if anchor_key is not None:

@@ -85,16 +85,14 @@ def _flat(scene, q) -> tuple[np.ndarray, tuple[int, ...]]:
 def _frames(pk, flat: np.ndarray) -> np.ndarray:
     """Each row's edge (a link from its parent row, or from the robot's base): ``(rows, n, 4, 4)``."""
     F = np.empty((pk.n_frames, len(flat), 4, 4))
-    c = core()
-    for r, edges, start, P, starts in pk.robots:
-        if not edges:
-            continue
-        q = flat[:, r.start : r.stop]
-        if c is not None:
-            c.fk_chains(kernel_array(q), P, starts, F[start : start + len(edges)], threads() if len(q) >= 2048 else 1)
-        else:
-            for k, (f, b) in enumerate(edges):
-                F[start + k] = r.robot.chain(f, b).fk(q)
+    for r, edges, start in pk.robots:
+        if edges:  # q was checked by _flat: the robot's own report of a bad row is not needed
+            r.robot.chain_poses(
+                np.ascontiguousarray(flat[:, r.start : r.stop]),
+                edges,
+                F[start : start + len(edges)],
+                parallel_from=2048,
+            )
     return F
 
 
