@@ -69,9 +69,10 @@ def pack_scene(scene) -> PackedScene:
         base = r.prefix + r.robot.base
         mounts[ri] = tree.lookup(scene.root, base)
         robots.append((r, [], 0))
+    owner = [(scene._robot_of(g.frame), scene.body(g.frame)) for g in scene.geometry]  # once a shape, not a pair
     for i, g in enumerate(scene.geometry):
         kinds[i], params[i], bound[i] = g.shape.kind, g.shape.params, g.shape.bound
-        r = scene._robot_of(g.frame)
+        r = owner[i][0]
         if r is None:
             right[i] = tree.lookup(scene.root, g.frame) @ g.pose
             anchors.append(None)
@@ -113,8 +114,9 @@ def pack_scene(scene) -> PackedScene:
     for i, anchor_key in enumerate(anchors):
         if anchor_key is not None:
             frame_of[i] = frame_rows[anchor_key]
+    geo = scene.geometry
     pairs_list = [
-        (a, b) for a in range(G) for b in range(a + 1, G) if scene.is_checked(scene.geometry[a], scene.geometry[b])
+        (a, b) for a in range(G) for b in range(a + 1, G) if scene._pair_checked(geo[a], *owner[a], geo[b], *owner[b])
     ]
     names = [(scene.geometry[a].name, scene.geometry[b].name) for a, b in pairs_list]
     prim = np.array([kinds[a] != EXTERNAL and kinds[b] != EXTERNAL for a, b in pairs_list], dtype=bool)

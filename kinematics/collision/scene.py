@@ -169,11 +169,10 @@ class Scene:
 
     def body(self, frame: str) -> str:
         """The body ``frame`` moves with: itself or the nearest ancestor reached through a joint."""
+        r = self._robot_of(frame)
+        robot_root = None if r is None else r.prefix + r.robot.tree.root
         for a in self.tree.ancestors(frame):
-            if self.tree.joint(a) is not None or a == self.root:
-                return a
-            r = self._robot_of(a)
-            if r is not None and a == r.prefix + r.robot.tree.root:
+            if self.tree.joint(a) is not None or a == self.root or a == robot_root:
                 return a
         return self.root
 
@@ -191,14 +190,14 @@ class Scene:
 
     def is_checked(self, ga: Geometry, gb: Geometry) -> bool:
         """Whether the pair of shapes ``ga``, ``gb`` is checked (the rules in the module docstring)."""
+        return self._pair_checked(
+            ga, self._robot_of(ga.frame), self.body(ga.frame), gb, self._robot_of(gb.frame), self.body(gb.frame)
+        )
+
+    def _pair_checked(self, ga, ra, ba, gb, rb, bb) -> bool:
+        """:meth:`is_checked` with each shape's robot and body given (the packer finds them once a shape)."""
         key = frozenset((ga.name, gb.name))
-        if ga.name == gb.name:
-            return False
-        ra, rb = self._robot_of(ga.frame), self._robot_of(gb.frame)
-        if ra is None and rb is None:
-            return False
-        ba, bb = self.body(ga.frame), self.body(gb.frame)
-        if ba == bb:
+        if ga.name == gb.name or (ra is None and rb is None) or ba == bb:
             return False
         if key in self._forbidden:
             return True
@@ -209,8 +208,8 @@ class Scene:
                 return frozenset((ga.name[len(ra.prefix) :], gb.name[len(ra.prefix) :])) not in self._srdf
             return not (self._joined(ba, bb) or self._joined(bb, ba))
         # a robot's root body and the shapes on the frame it stands on touch by design
-        for r, own, other in ((ra, ba, gb), (rb, bb, ga)):
-            if r is not None and own == r.prefix + r.robot.tree.root and self.body(other.frame) == self.body(r.parent):
+        for r, own, other in ((ra, ba, bb), (rb, bb, ba)):
+            if r is not None and own == r.prefix + r.robot.tree.root and other == self.body(r.parent):
                 return False
         return True
 
