@@ -12,7 +12,7 @@ from kinematics.collision.shapes import CollisionError, Mesh
 
 __all__ = ["coal_geometry", "external_contacts", "external_distances"]
 
-_cache: dict[int, object] = {}
+_cache: dict[int, tuple] = {}  # id(shape) -> (shape, coal geometry)
 
 
 def _coal():
@@ -27,7 +27,7 @@ def coal_geometry(shape):
     """The coal object for one of framekin's shapes (kept per shape object)."""
     key = id(shape)
     if key in _cache:
-        return _cache[key]
+        return _cache[key][1]
     coal = _coal()
     kind = type(shape).__name__
     if kind == "Sphere":
@@ -48,8 +48,13 @@ def coal_geometry(shape):
             g = g.convex
     else:
         raise CollisionError(f"no coal geometry for {shape!r}")
-    _cache[key] = (shape, g)  # the shape is kept alive with its id
-    return _cache[key]
+    _cache[key] = (shape, g)  # the shape is kept alive with its id, so the id is never reused
+    return g
+
+
+def _placed(coal, T: np.ndarray):
+    """coal's placement of a 4x4 pose."""
+    return coal.Transform3s(T[:3, :3], T[:3, 3])
 
 
 def external_distances(pk, Tw: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -62,13 +67,10 @@ def external_distances(pk, Tw: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray
     req.enable_signed_distance = True
     for j, row in enumerate(rows):
         a, b = pk.pairs_list[row]
-        ga, gb = coal_geometry(pk.shapes[a])[1], coal_geometry(pk.shapes[b])[1]
+        ga, gb = coal_geometry(pk.shapes[a]), coal_geometry(pk.shapes[b])
         for c in range(n):
             res = coal.DistanceResult()
-            Ta, Tb = Tw[c, a], Tw[c, b]
-            d[c, j] = coal.distance(
-                ga, coal.Transform3s(Ta[:3, :3], Ta[:3, 3]), gb, coal.Transform3s(Tb[:3, :3], Tb[:3, 3]), req, res
-            )
+            d[c, j] = coal.distance(ga, _placed(coal, Tw[c, a]), gb, _placed(coal, Tw[c, b]), req, res)
             W[c, j, :3], W[c, j, 3:] = res.getNearestPoint1(), res.getNearestPoint2()
     return d, W
 
@@ -90,10 +92,8 @@ def external_contacts(pk, Tw: np.ndarray, rows: np.ndarray, margin: float) -> np
         near = np.flatnonzero(~(gap > margin))  # (a half-space's infinite bound: always near)
         if len(near) == 0:
             continue
-        ga, gb = coal_geometry(pk.shapes[a])[1], coal_geometry(pk.shapes[b])[1]
+        ga, gb = coal_geometry(pk.shapes[a]), coal_geometry(pk.shapes[b])
         for c in near:
             res = coal.CollisionResult()
-            Ta, Tb = Tw[c, a], Tw[c, b]
-            A, B = coal.Transform3s(Ta[:3, :3], Ta[:3, 3]), coal.Transform3s(Tb[:3, :3], Tb[:3, 3])
-            hit[c, j] = coal.collide(ga, A, gb, B, req, res) > 0
+            hit[c, j] = coal.collide(ga, _placed(coal, Tw[c, a]), gb, _placed(coal, Tw[c, b]), req, res) > 0
     return hit
