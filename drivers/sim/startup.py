@@ -11,8 +11,27 @@ __all__ = ["load_trajectory", "free_loopback_host", "warm_up_kernels", "CONTROLL
 CONTROLLER_PORTS = (29999, 30001, 30002, 30003, 30004)  # dashboard, primary/secondary/real-time, RTDE
 
 
+def load_joint_rows(path, what: str = "trajectory") -> np.ndarray:
+    """Rows of joint values ``(n, k)`` from a CSV (one row each, optional header), an NPZ (array
+    ``q``, else its first) or an NPY file; ``what`` names the file in errors.
+    """
+    from frames.checks import check_input_file
+
+    path = check_input_file(path, ValueError, what)
+    if path.endswith(".npz"):
+        with np.load(path) as z:
+            q = np.asarray(z["q"] if "q" in z else z[z.files[0]], float)
+    elif path.endswith(".npy"):
+        q = np.asarray(np.load(path), float)
+    else:
+        q = np.loadtxt(path, delimiter=",", ndmin=2, comments="#", skiprows=1 if not _first_is_numeric(path) else 0)
+    if q.ndim != 2:
+        raise ValueError(f"{what} {path!r}: expected rows of joint values, got shape {q.shape}")
+    return q
+
+
 def load_trajectory(path) -> np.ndarray:
-    """Joint values ``(n, 6)`` from a CSV (one row each, optional header) or an NPZ (array ``q``).
+    """Joint values ``(n, 6)``: the last six columns of :func:`load_joint_rows` (a time column may come first).
 
     Parameters
     ----------
@@ -22,16 +41,9 @@ def load_trajectory(path) -> np.ndarray:
     -------
     ndarray, shape (n, 6)
     """
-    from frames.checks import check_input_file
-
-    path = check_input_file(path, ValueError, "trajectory")
-    if path.endswith(".npz"):
-        with np.load(path) as z:
-            q = np.asarray(z["q"] if "q" in z else z[z.files[0]], float)
-    else:
-        q = np.loadtxt(path, delimiter=",", ndmin=2, comments="#", skiprows=1 if not _first_is_numeric(path) else 0)
-    if q.ndim != 2 or q.shape[1] < 6:
-        raise ValueError(f"trajectory {path!r}: expected rows of 6 joint values, got shape {q.shape}")
+    q = load_joint_rows(path, "trajectory")
+    if q.shape[1] < 6:
+        raise ValueError(f"trajectory {str(path)!r}: expected rows of 6 joint values, got shape {q.shape}")
     return q[:, -6:]
 
 

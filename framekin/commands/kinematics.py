@@ -111,32 +111,12 @@ def cmd_workspace(a) -> int:
 
 
 def _waypoints(path: str, dof: int) -> np.ndarray:
-    from frames.checks import check_input_file
+    from drivers.sim.startup import load_joint_rows
 
-    path = check_input_file(path, ValueError, "waypoints")
-    if path.endswith((".npz", ".npy")):
-        with np.load(path) as z:
-            q = (
-                np.asarray(z["q"] if "q" in z else z[z.files[0]], float)
-                if path.endswith(".npz")
-                else np.asarray(z, float)
-            )
-    else:
-        with open(path, encoding="utf-8") as fh:
-            first = fh.readline()
-        numeric = all(_is_number(w) for w in first.replace(",", " ").split())
-        q = np.loadtxt(path, delimiter=",", ndmin=2, comments="#", skiprows=0 if numeric else 1)
-    if q.ndim != 2 or q.shape[1] != dof:
+    q = load_joint_rows(path, "waypoints")
+    if q.shape[1] != dof:
         raise ValueError(f"{path}: expected rows of {dof} joint values (the scene's joints), got shape {q.shape}")
     return q
-
-
-def _is_number(w: str) -> bool:
-    try:
-        float(w)
-    except ValueError:
-        return False
-    return True
 
 
 def cmd_check_path(a) -> int:

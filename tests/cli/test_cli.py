@@ -328,3 +328,15 @@ def test_a_closed_pipe_is_quiet():
     p.stdout.close()  # the reader is gone before the first line (`| head -0`)
     err = p.stderr.read().decode()
     assert p.wait(timeout=60) == 0 and err == ""
+
+
+def test_check_path_reads_npy_waypoints_too(tmp_path, capsys):
+    import numpy as np
+
+    from kinematics import ur
+    from kinematics.collision import Scene
+
+    Scene.from_robot(ur.model("ur5e")).save(tmp_path / "cell.json")
+    np.save(tmp_path / "q.npy", np.zeros((2, 6)))
+    assert main(["check-path", str(tmp_path / "cell.json"), str(tmp_path / "q.npy")]) == 0
+    assert "free" in capsys.readouterr().out
