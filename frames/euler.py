@@ -15,10 +15,12 @@ import numpy as np
 
 from frames.checks import check_rotation
 from frames.errors import InvalidTransformError
+from frames.transforms import rot_x, rot_y, rot_z
 
 __all__ = ["euler_to_matrix", "matrix_to_euler"]
 
 _AXIS = {"x": 0, "y": 1, "z": 2}
+_TURN = (rot_x, rot_y, rot_z)
 _LOCK = 1e-12  # cos of the middle angle (Tait–Bryan), sin (proper Euler) below this: gimbal lock
 
 
@@ -34,16 +36,6 @@ def _parse(seq: str) -> tuple[list[int], bool]:
     return [int(a) for a in axes if a is not None], seq.isupper()
 
 
-def _axis_rotation(axis: int, angle: np.ndarray) -> np.ndarray:
-    c, s = np.cos(angle), np.sin(angle)
-    R = np.zeros(angle.shape + (3, 3))
-    i, j = (axis + 1) % 3, (axis + 2) % 3
-    R[..., axis, axis] = 1.0
-    R[..., i, i], R[..., j, j] = c, c
-    R[..., i, j], R[..., j, i] = -s, s
-    return R
-
-
 def euler_to_matrix(angles, seq: str) -> np.ndarray:
     """Rotation matrices ``(..., 3, 3)`` from Euler ``angles (..., 3)`` (rad) in sequence ``seq``.
 
@@ -57,7 +49,7 @@ def euler_to_matrix(angles, seq: str) -> np.ndarray:
     a = np.asarray(angles, dtype=float)
     if a.shape[-1:] != (3,) or not np.all(np.isfinite(a)):
         raise InvalidTransformError(f"Euler angles for {seq!r}: expected finite (..., 3), got shape {a.shape}")
-    Rs = [_axis_rotation(ax, a[..., k]) for k, ax in enumerate(axes)]
+    Rs = [_TURN[ax](a[..., k])[..., :3, :3] for k, ax in enumerate(axes)]  # seed 7.2.1's rotations
     return Rs[0] @ Rs[1] @ Rs[2] if intrinsic else Rs[2] @ Rs[1] @ Rs[0]
 
 
