@@ -433,14 +433,11 @@ def log_so3(R) -> np.ndarray:
     return matrix_to_rotvec(R)
 
 
-def _v_terms(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``(1 − cosθ)/θ²`` and ``(θ − sinθ)/θ³``, with series near 0."""
+def _cubic_term(theta: np.ndarray) -> np.ndarray:
+    """``(θ − sinθ)/θ³``, with its series near 0 (V's third term; the second is :func:`_sinc_terms`')."""
     small = theta < _SMALL
     t = np.where(small, 1.0, theta)
-    t2 = theta * theta
-    b = np.where(small, 0.5 - t2 / 24.0, (1.0 - np.cos(t)) / (t * t))
-    c = np.where(small, 1.0 / 6.0 - t2 / 120.0, (t - np.sin(t)) / (t * t * t))
-    return b, c
+    return np.where(small, 1.0 / 6.0 - theta * theta / 120.0, (t - np.sin(t)) / (t * t * t))
 
 
 def exp_se3(twist) -> np.ndarray:
@@ -448,7 +445,7 @@ def exp_se3(twist) -> np.ndarray:
     x = as_array(twist, (6,), "twist (v, ω)")
     v, w = x[..., :3], x[..., 3:]
     theta = np.linalg.norm(w, axis=-1)
-    b, c = _v_terms(theta)
+    b, c = _sinc_terms(theta)[1], _cubic_term(theta)
     W = skew(w)
     W2 = W @ W
     V = np.eye(3) + b[..., None, None] * W + c[..., None, None] * W2
