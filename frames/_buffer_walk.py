@@ -312,14 +312,15 @@ class BufferWalk:
     def _put(out: np.ndarray, idx: np.ndarray, pose: Any) -> None:
         out[:, idx] = np.asarray(pose)[:, None] if isinstance(pose, tuple) else pose
 
-    def _compiled(self, target: int, source: int, ts: np.ndarray, out: np.ndarray, order: np.ndarray) -> bool:
-        """The compiled core (``core/tree.cpp``), where one walk serves every time (each dynamic edge of
-        the path has one parent and data over the whole span); False leaves the call to the numpy
-        path (and its error messages)."""
+    def _compiled_call(self, target: int, source: int, ts: np.ndarray) -> tuple | None:
+        """The arguments of the compiled core's sorted lookup (``core/tree.cpp``) after the times and
+        their order, where one walk serves every time (each dynamic edge of the path has one parent
+        and data over the whole span); copies of the samples, so the call needs no lock. None leaves
+        the call to the numpy path (and its error messages)."""
         plan = self._plan(target, source, float(ts[0]), float(ts[-1]))
         if plan is None:
-            return False
-        from frames.backend import core, kernel_array
+            return None
+        from frames.backend import kernel_array
 
         src_ops, tgt_ops = plan
         kinds: list[int] = []
@@ -339,9 +340,7 @@ class BufferWalk:
         offsets = np.cumsum([0] + [len(r) for r in rows])
         stamps = np.concatenate([c.arrays()[0] for c in caches]) if caches else np.zeros(1)
         values = np.concatenate(rows) if caches else np.zeros((1, 7))
-        core().buffer_lookup_sorted(  # type: ignore[union-attr]
-            kernel_array(ts),
-            np.ascontiguousarray(order, np.int64),
+        return (
             np.array(kinds, np.int64),
             np.array(args, np.int64),
             np.array(statics).reshape(-1, 7) if statics else np.zeros((1, 7)),
@@ -349,9 +348,7 @@ class BufferWalk:
             kernel_array(values),
             offsets.astype(np.int64),
             len(src_ops),
-            out,
         )
-        return True
 
     def _plan(self, target: int, source: int, t0: float, t1: float) -> tuple[list, list] | None:
         """The cached path (:meth:`_path`) when every dynamic edge on it has data over ``[t0, t1]``; None

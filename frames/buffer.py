@@ -9,8 +9,14 @@ limit it). An array of times gives ``(..., 4, 4)`` in one call: the path is walk
 once for all of them (split only where an edge changes parent or runs out of data
 inside the requested times).
 
+Stamps are float seconds kept beside integer nanoseconds (:mod:`frames.stamps`: the conversion
+rule, the range), so a bag's stamps come back from :meth:`TransformBuffer.to_bag` exactly.
+Every insert is checked for loops over the whole time line (:mod:`frames._buffer_cycles`).
+
 One lock guards the buffer; a condition variable wakes :meth:`wait_for` when data
-arrives. Any number of reader and writer threads may share a buffer.
+arrives. Any number of reader and writer threads may share a buffer. A batched lookup holds the
+lock only to copy what it needs (the compiled core then works on the copy) or, on the numpy
+path, for one chunk of times at a time, so writers and :meth:`wait_for` never wait long.
 """
 
 from __future__ import annotations
@@ -19,24 +25,34 @@ import difflib
 import math
 import threading
 import time as _time
-from collections.abc import Iterable
 from typing import Any
 
 import numpy as np
 
-from frames._buffer_walk import MAX_DEPTH, BufferWalk, _matrices, _matrix, _Stop
+from frames._buffer_cycles import loop_time, new_intervals
+from frames._buffer_walk import BufferWalk, _matrices, _matrix, _Stop
 from frames.backend import use_compiled
-from frames.checks import as_finite_array, check_rigid
+from frames.checks import check_rigid
 from frames.errors import (
     ConnectivityError,
     CycleError,
     ExtrapolationError,
     FrameError,
+    InvalidTimeError,
     InvalidTransformError,
     LookupTimeoutError,
     UnknownFrameError,
 )
 from frames.rotations import _matrix_to_quat, _quat_one
+from frames.stamps import (
+    MAX_SECONDS,
+    check_ns,
+    check_time,
+    check_times,
+    ns_to_seconds_array,
+    seconds_to_ns,
+    seconds_to_ns_array,
+)
 from frames.time_cache import EdgeCache
 
 __all__ = ["TransformBuffer"]
@@ -55,9 +71,12 @@ def _one_sample(T: Any, stamp: Any) -> tuple[float, tuple] | None:
         or T.dtype != np.float64
     ):
         return None
-    t = float(stamp)
+    try:
+        t = float(stamp)
+    except OverflowError:  # 10**400: the general path names it
+        return None
     (a, b, c, x), (d, e, f, y), (g, h, i, z), last = T.tolist()
-    if last != [0.0, 0.0, 0.0, 1.0] or not math.isfinite(t + x + y + z):
+    if last != [0.0, 0.0, 0.0, 1.0] or not math.isfinite(t + x + y + z) or abs(t) > MAX_SECONDS:
         return None
     q = _quat_one(a, b, c, d, e, f, g, h, i)  # None: not a rotation (the general path says why)
     if q is None:
@@ -76,12 +95,17 @@ class TransformBuffer(BufferWalk):
     """
 
     def __init__(self, cache_time: float | None = 10.0) -> None:
-        if cache_time is not None and not (isinstance(cache_time, (int, float)) and cache_time > 0):
+        if cache_time is not None and not (
+            isinstance(cache_time, (int, float))
+            and not isinstance(cache_time, bool)
+            and 0 < cache_time <= 2 * MAX_SECONDS  # the span of every stamp there can be
+        ):
             raise FrameError(f"cache_time must be a positive number of seconds or None, got {cache_time!r}")
         self.cache_time = None if cache_time is None else float(cache_time)
         self._ids: dict[str, int] = {}
         self._names: list[str] = []
         self._static: dict[int, tuple[int, tuple]] = {}  # child -> (parent, pose)
+        self._static_ns: dict[int, int] = {}  # child -> the static edge's stamp (a bag's /tf_static)
         self._dynamic: dict[int, EdgeCache] = {}
         self._ever_parents: dict[int, set[int]] = {}
         self._lock = threading.RLock()
@@ -91,6 +115,7 @@ class TransformBuffer(BufferWalk):
         self._paths: dict[tuple[int, int], tuple[int, list, list] | None] = {}
         self._kernel_paths: dict[tuple[int, int], list] = {}
         self._data = 0  # bumped by every insert
+        self._reach: tuple[int, dict[tuple[int, int], bool]] = (-1, {})  # (structure, (parent, child) -> may loop)
 
     # ------------------------------------------------------------------ frames
     def _id(self, name: str) -> int:
@@ -140,7 +165,7 @@ class TransformBuffer(BufferWalk):
         flat = T.reshape(-1, 4, 4)
         return np.concatenate([flat[:, :3, 3], _matrix_to_quat(flat[:, :3, :3])], axis=1)
 
-    def set_transform(self, parent: str, child: str, T: Any, stamp: Any) -> int:
+    def set_transform(self, parent: str, child: str, T: Any, stamp: Any = None, *, stamp_ns: Any = None) -> int:
         """Store ``T_parent_child`` at ``stamp`` (tf2's ``setTransform``).
 
         Parameters
@@ -149,7 +174,9 @@ class TransformBuffer(BufferWalk):
         T : array_like, shape (4, 4) or (n, 4, 4)
             Rigid, right-handed poses of ``child`` in ``parent``.
         stamp : float or array_like, shape (n,)
-            Seconds; finite.
+            Seconds; finite, within ±9.2e9 s (:mod:`frames.stamps`).
+        stamp_ns : int or array_like of int, shape (n,), optional
+            The stamps in integer nanoseconds instead (exact: a bag's ``sec·10⁹ + nanosec``).
 
         Returns
         -------
@@ -158,19 +185,28 @@ class TransformBuffer(BufferWalk):
 
         Raises
         ------
-        InvalidTransformError, CycleError, FrameError
+        InvalidTransformError, InvalidTimeError, CycleError, FrameError
             Nothing is stored when any sample is bad.
         """
         self._check_names(parent, child)
-        one = _one_sample(T, stamp)
-        if one is not None:
-            return self._insert_one(parent, child, one[0], one[1])
+        if (stamp is None) == (stamp_ns is None):
+            raise InvalidTimeError(f"transform {parent!r} -> {child!r}: give stamp (seconds) or stamp_ns, not both")
+        if stamp_ns is None:
+            one = _one_sample(T, stamp)
+            if one is not None:
+                return self._insert_one(parent, child, one[0], one[1])
         v = self._poses(T, f"transform {parent!r} -> {child!r}")
-        stamps = as_finite_array(stamp, f"stamp of {parent!r} -> {child!r}").reshape(-1)
+        what = f"stamp of {parent!r} -> {child!r}"
+        if stamp_ns is None:
+            stamps = check_times(stamp, what).reshape(-1)
+            ns = seconds_to_ns_array(stamps)
+        else:
+            ns = check_ns(stamp_ns, what).reshape(-1)
+            stamps = ns_to_seconds_array(ns)
         if len(stamps) != len(v):
             raise InvalidTransformError(f"transform {parent!r} -> {child!r}: {len(v)} poses but {len(stamps)} stamps")
-        order = np.argsort(stamps, kind="stable")
-        stamps, v = stamps[order], v[order]
+        order = np.argsort(ns, kind="stable")
+        stamps, ns, v = stamps[order], ns[order], v[order]
         with self._changed:
             c, p = self._id(child), self._id(parent)
             if c in self._static:
@@ -178,14 +214,14 @@ class TransformBuffer(BufferWalk):
                     f"frame {child!r} has a static parent {self._names[self._static[c][0]]!r}; "
                     "it cannot also have time-stamped samples"
                 )
-            self._check_no_cycle(p, c, stamps)
+            self._check_no_cycle(p, c, stamps.tolist())
             cache = self._dynamic.get(c)
             if cache is None:
                 cache = self._dynamic[c] = EdgeCache(child, self.cache_time)
             if self.cache_time is not None and cache.stamps:  # tf2 drops data older than the cache window
                 keep = stamps >= cache.latest - self.cache_time
-                stamps, v = stamps[keep], v[keep]
-            kept = cache.insert(stamps, p, v) if len(stamps) else 0
+                stamps, ns, v = stamps[keep], ns[keep], v[keep]
+            kept = cache.insert(stamps, ns, p, v) if len(stamps) else 0
             if p not in self._ever_parents.setdefault(c, set()):
                 self._ever_parents[c].add(p)
                 self._structure += 1
@@ -204,21 +240,28 @@ class TransformBuffer(BufferWalk):
                         f"frame {child!r} has a static parent {self._names[self._static[c][0]]!r}; "
                         "it cannot also have time-stamped samples"
                     )
-                self._check_no_cycle(p, c, np.array([t]))
+                self._check_no_cycle(p, c, [t])
                 if cache is None:
                     cache = self._dynamic[c] = EdgeCache(child, self.cache_time)
                 self._ever_parents.setdefault(c, set()).add(p)
                 self._structure += 1
+            elif self._may_loop(p, c):  # a known parent, but it can still close a loop at another time
+                self._check_no_cycle(p, c, [t])
             if self.cache_time is not None and cache.stamps and t < cache.stamps[-1] - self.cache_time:
                 return 0
-            kept = cache.insert_one(t, p, value)
+            kept = cache.insert_one(t, seconds_to_ns(t), p, value)
             self._data += 1  # any sample or edge: the compiled one-time paths read their views again
             self._changed.notify_all()
             return kept
 
-    def set_static(self, parent: str, child: str, T: Any) -> None:
-        """Store ``T_parent_child`` for every time (tf2's static transforms)."""
+    def set_static(self, parent: str, child: str, T: Any, *, stamp_ns: int = 0) -> None:
+        """Store ``T_parent_child`` for every time (tf2's static transforms).
+
+        ``stamp_ns`` is only kept (a bag's ``/tf_static`` header stamp, written back by :meth:`to_bag`);
+        the edge holds at every time whatever it is.
+        """
         self._check_names(parent, child)
+        ns = int(check_ns(stamp_ns, f"stamp of static {parent!r} -> {child!r}").reshape(-1)[0])
         v = self._poses(T, f"static transform {parent!r} -> {child!r}")
         if len(v) != 1:
             raise InvalidTransformError(f"static transform {parent!r} -> {child!r}: expected one 4×4")
@@ -228,36 +271,50 @@ class TransformBuffer(BufferWalk):
                 raise FrameError(f"frame {child!r} has time-stamped samples; it cannot also be static")
             self._check_no_cycle(p, c, None)
             self._static[c] = (p, tuple(v[0].tolist()))
+            self._static_ns[c] = ns
             self._ever_parents[c] = {p}
             self._structure += 1
             self._data += 1  # any sample or edge: the compiled one-time paths read their views again
             self._changed.notify_all()
 
-    def _check_no_cycle(self, parent: int, child: int, stamps: np.ndarray | None) -> None:
-        # Cheap first: can child be reached upwards from parent through any parent ever recorded?
-        seen, todo = set(), [parent]
-        while todo:
-            x = todo.pop()
-            if x == child:
-                break
-            if x not in seen:
-                seen.add(x)
-                todo.extend(self._ever_parents.get(x, ()))
-        else:
+    def _may_loop(self, parent: int, child: int) -> bool:
+        """Whether ``child`` can be reached upwards from ``parent`` through any parent ever recorded
+        (only then can an edge between them close a loop at some time); cached per structure."""
+        if self._reach[0] != self._structure:
+            self._reach = (self._structure, {})
+        memo = self._reach[1]
+        got = memo.get((parent, child))
+        if got is None:
+            seen, todo = set(), [parent]
+            got = False
+            while todo:
+                x = todo.pop()
+                if x == child:
+                    got = True
+                    break
+                if x not in seen:
+                    seen.add(x)
+                    todo.extend(self._ever_parents.get(x, ()))
+            memo[(parent, child)] = got
+        return got
+
+    def _check_no_cycle(self, parent: int, child: int, stamps: list[float] | None) -> None:
+        """Refuse ``child`` under ``parent`` at ``stamps`` (None: static) when it closes a loop at any
+        time: that of the new samples, or later or earlier, when it changes which parent holds."""
+        if not self._may_loop(parent, child):
             return
-        # Then exactly: at which of the new stamps (or ever, for a static edge) would it be its own ancestor?
-        times = [None] if stamps is None else stamps.tolist()
-        for t in times:
-            f: int | None = parent
-            depth = 0
-            while f is not None and depth < MAX_DEPTH:
-                if f == child:
-                    when = "" if t is None else f" at time {t:.6f}"
-                    raise CycleError(
-                        f"{self._names[child]!r} would be its own ancestor{when} (through {self._names[parent]!r})"
-                    )
-                f = self._parent_at(f, t)
-                depth += 1
+        if stamps is None:
+            spans = [(-math.inf, math.inf)]
+        else:
+            cache = self._dynamic.get(child)
+            spans = new_intervals(cache.stamps if cache is not None else [], sorted(stamps))
+        t = loop_time(self._static, self._dynamic, child, parent, spans)
+        if t is not None:
+            when = "at every time" if t == -math.inf else f"at time {t:.9f}"
+            raise CycleError(
+                f"{self._names[child]!r} would be its own ancestor {when} "
+                f"(under {self._names[parent]!r}): sample refused"
+            )
 
     # ----------------------------------------------------------------- lookups
     def lookup(
@@ -287,36 +344,43 @@ class TransformBuffer(BufferWalk):
         """
         if (source_time is None) != (fixed is None):
             raise FrameError("time travel needs both source_time and fixed")
+        if fixed is not None:
+            with self._lock:  # both halves from one state of the buffer
+                return self.lookup(target, fixed, time) @ self.lookup(fixed, source, source_time)
+        scalar = time is None or (isinstance(time, (int, float)) and not isinstance(time, bool))
+        t = None if scalar else check_times(time, "lookup time")
+        if t is not None and t.ndim:  # sorted times: one pass through each edge's samples (sorted unlocked)
+            flat = t.reshape(-1)
+            order = np.argsort(flat, kind="stable")
+            ts = flat[order]
         with self._lock:
-            if fixed is not None:
-                A = self.lookup(target, fixed, time)
-                B = self.lookup(fixed, source, source_time)
-                return A @ B
             tid, sid = self._known(target), self._known(source)
             if time is None:
                 time = self._latest_common(tid, sid)
-            if isinstance(time, (int, float)) and not isinstance(time, bool):
-                if not math.isfinite(time):
-                    raise FrameError(f"lookup time must be finite, got {time!r}")
-                T = self._lookup_compiled(tid, sid, float(time))
+            if scalar or t.ndim == 0:  # type: ignore[union-attr]
+                tt = check_time(time, "lookup time") if scalar else float(t)  # type: ignore[arg-type]
+                T = self._lookup_compiled(tid, sid, tt) if scalar else None
                 if T is not None:
                     return T
-                return _matrix(self._lookup_one(tid, sid, float(time)))
-            t = as_finite_array(time, "lookup time")
-            if t.ndim == 0:
-                return _matrix(self._lookup_one(tid, sid, float(t)))
-            flat = t.reshape(-1)
-            order = np.argsort(flat, kind="stable")  # sorted times: one pass through each edge's samples
-            ts = flat[order]
-            out = np.empty((len(flat), 4, 4))
-            if len(flat) and use_compiled() and self._compiled(tid, sid, ts, out, order):
-                return out.reshape(t.shape + (4, 4))
-            cols = np.empty((7, min(len(flat), _CHUNK)))
-            for s in range(0, len(flat), _CHUNK):  # chunks keep the temporaries in cache
-                e = min(len(flat), s + _CHUNK)
+                return _matrix(self._lookup_one(tid, sid, tt))
+            call = self._compiled_call(tid, sid, ts) if len(flat) and use_compiled() else None
+        out = np.empty((len(flat), 4, 4))
+        if call is not None:  # outside the lock: the call works on copies of the samples
+            from frames.backend import core, kernel_array
+
+            core().buffer_lookup_sorted(  # type: ignore[union-attr]
+                kernel_array(ts), np.ascontiguousarray(order, np.int64), *call, out
+            )
+            return out.reshape(t.shape + (4, 4))  # type: ignore[union-attr]
+        cols = np.empty((7, min(len(flat), _CHUNK)))
+        for s in range(0, len(flat), _CHUNK):  # chunks keep the temporaries in cache and the lock short
+            e = min(len(flat), s + _CHUNK)
+            with self._lock:
                 self._lookup_times(tid, sid, ts[s:e], cols, np.arange(e - s))
-                out[order[s:e]] = _matrices(cols[:, : e - s].T)
-            return out.reshape(t.shape + (4, 4))
+            out[order[s:e]] = _matrices(cols[:, : e - s].T)
+            if e < len(flat):
+                _time.sleep(0)  # let a waiting writer or wait_for take the lock before the next chunk
+        return out.reshape(t.shape + (4, 4))  # type: ignore[union-attr]
 
     def can_transform(
         self, target: str, source: str, time: Any = None, *, source_time: Any = None, fixed: str | None = None
@@ -339,25 +403,37 @@ class TransformBuffer(BufferWalk):
     def wait_for(self, target: str, source: str, time: Any = None, timeout: float = 1.0) -> np.ndarray:
         """Block until ``lookup(target, source, time)`` can be answered, then return it.
 
-        Wakes on every new sample (a condition variable, no polling).
+        Wakes on every new sample (a condition variable, no polling). Returns or raises within
+        ``timeout`` plus a few milliseconds whatever other threads do (long lookups hold the lock
+        only briefly).
 
         Raises
         ------
         LookupTimeoutError
             After ``timeout`` seconds without an answer; says why the last try failed.
+        ValueError
+            A timeout that is not a finite number of seconds ≥ 0 (:class:`InvalidTimeError`).
         """
+        if isinstance(timeout, bool) or not isinstance(timeout, (int, float)) or not 0 <= timeout < 1e9:
+            raise InvalidTimeError(f"wait_for timeout must be finite seconds ≥ 0, got {timeout!r}")
         deadline = _time.monotonic() + timeout
-        with self._changed:
+        last: Exception | None = None
+        if not self._lock.acquire(timeout=timeout):
+            raise LookupTimeoutError(f"no transform {target!r} <- {source!r} at time {time} within {timeout} s")
+        try:
             while True:
                 try:
                     return self.lookup(target, source, time)
                 except (UnknownFrameError, ConnectivityError, ExtrapolationError) as exc:
-                    left = deadline - _time.monotonic()
-                    if left <= 0:
-                        raise LookupTimeoutError(
-                            f"no transform {target!r} <- {source!r} at time {time} within {timeout} s (last: {exc})"
-                        ) from None
-                    self._changed.wait(left)
+                    last = exc
+                left = deadline - _time.monotonic()
+                if left <= 0:
+                    raise LookupTimeoutError(
+                        f"no transform {target!r} <- {source!r} at time {time} within {timeout} s (last: {last})"
+                    ) from None
+                self._changed.wait(left)
+        finally:
+            self._lock.release()
 
     # --------------------------------------------------------- trees and robots
     def add_tree(self, tree: Any, parent: str | None = None) -> None:
@@ -395,7 +471,7 @@ class TransformBuffer(BufferWalk):
         if moving is None:
             raise FrameError(f"robot {getattr(robot, 'name', robot)!r} was not added: call add_robot first")
         qq = robot.check_q(q).reshape(-1, robot.dof)
-        stamps = as_finite_array(stamp, "stamp").reshape(-1)
+        stamps = check_times(stamp, "stamp").reshape(-1)
         if len(stamps) != len(qq):
             raise InvalidTransformError(f"{len(qq)} joint vectors but {len(stamps)} stamps")
         with self._lock:
@@ -444,45 +520,61 @@ class TransformBuffer(BufferWalk):
             return tree
 
     # ------------------------------------------------------------- inspection
-    def edges(self) -> Iterable[dict]:
-        """One record per edge: child, parent(s), static or not, sample count, time span and rate (Hz)."""
+    def edges(self) -> list[dict]:
+        """One record per edge: child, parent(s), static or not, sample count, time span and rate (Hz).
+
+        A list made under the lock (a snapshot: the buffer may change while you read it)."""
+        out: list[dict] = []
         with self._lock:
             for c, (p, _) in self._static.items():
-                yield {
-                    "child": self._names[c],
-                    "parent": self._names[p],
-                    "static": True,
-                    "samples": 1,
-                    "first": None,
-                    "last": None,
-                    "rate": None,
-                }
+                out.append(
+                    {
+                        "child": self._names[c],
+                        "parent": self._names[p],
+                        "static": True,
+                        "samples": 1,
+                        "first": None,
+                        "last": None,
+                        "rate": None,
+                    }
+                )
             for c, cache in self._dynamic.items():
                 n = len(cache.stamps)
                 span = cache.latest - cache.earliest if n else 0.0
-                yield {
-                    "child": self._names[c],
-                    "parent": self._names[cache.parents[-1]] if n else None,
-                    "parents": sorted(self._names[p] for p in cache.parent_ids),
-                    "static": False,
-                    "samples": n,
-                    "first": cache.earliest if n else None,
-                    "last": cache.latest if n else None,
-                    "rate": (n - 1) / span if span > 0 else None,
-                }
+                out.append(
+                    {
+                        "child": self._names[c],
+                        "parent": self._names[cache.parents[-1]] if n else None,
+                        "parents": sorted(self._names[p] for p in cache.parent_ids),
+                        "static": False,
+                        "samples": n,
+                        "first": cache.earliest if n else None,
+                        "last": cache.latest if n else None,
+                        "rate": (n - 1) / span if span > 0 else None,
+                    }
+                )
+        return out
 
-    def samples(self, child: str) -> tuple[np.ndarray, list[str], np.ndarray]:
-        """The stored samples of a dynamic edge: stamps ``(n,)``, parent names, poses ``(n, 4, 4)``."""
+    def samples(self, child: str, *, ns: bool = False) -> tuple[np.ndarray, list[str], np.ndarray]:
+        """The stored samples of a dynamic edge: stamps ``(n,)`` (float seconds, or int64 nanoseconds
+        with ``ns=True``), parent names, poses ``(n, 4, 4)``."""
         with self._lock:
             c = self._dynamic.get(self._known(child))
             if c is None:
                 raise FrameError(f"frame {child!r} has no time-stamped samples")
             stamps, parents, values = c.arrays()
-            return stamps.copy(), [self._names[p] for p in parents.tolist()], _matrices(values.T)
+            st = np.array(c.ns, dtype=np.int64) if ns else stamps.copy()
+            return st, [self._names[p] for p in parents.tolist()], _matrices(values.T)
 
-    def statics(self) -> list[tuple[str, str, np.ndarray]]:
-        """``(parent, child, T_parent_child)`` of every static edge."""
+    def statics(self, *, ns: bool = False) -> list[tuple]:
+        """``(parent, child, T_parent_child)`` of every static edge; with ``ns=True`` each also has its
+        stamp in nanoseconds (``set_static``'s ``stamp_ns``, a bag's ``/tf_static`` header)."""
         with self._lock:
+            if ns:
+                return [
+                    (self._names[p], self._names[c], _matrix(v), self._static_ns.get(c, 0))
+                    for c, (p, v) in self._static.items()
+                ]
             return [(self._names[p], self._names[c], _matrix(v)) for c, (p, v) in self._static.items()]
 
     # ------------------------------------------------------------------ bags

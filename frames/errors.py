@@ -78,3 +78,8 @@ class ExtrapolationError(FrameError, ValueError):
 
 class LookupTimeoutError(FrameError, TimeoutError):
     """``wait_for`` ran out of time before the transform became available."""
+
+
+class InvalidTimeError(InvalidTransformError):
+    """A stamp, lookup time or timeout that is not a finite number of seconds in range (a bool, NaN,
+    an infinity, beyond what int64 nanoseconds hold); also a ValueError."""

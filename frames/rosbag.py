@@ -2,13 +2,19 @@
 
 Reads ``/tf`` and ``/tf_static`` (``tf2_msgs/msg/TFMessage``) from ROS 2 bags
 (MCAP or sqlite3 storage) and ROS 1 ``.bag`` files, pure Python, no ROS install;
-writes a buffer back the same way. A sample's time is its header stamp
-(``sec + nanosec·1e-9``), not the time the bag recorded it.
+writes a buffer back the same way. A sample's time is its header stamp, not the time the bag
+recorded it, kept in integer nanoseconds (``sec·10⁹ + nanosec``): what a bag holds comes back
+from :func:`write_bag` to the nanosecond, ``/tf_static`` stamps included.
+
+A bag is written under a temporary name beside ``path`` and renamed when complete; every stamp is
+checked against what the format holds first, so a failure leaves nothing behind.
 """
 
 from __future__ import annotations
 
 import os
+import shutil
+import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -50,9 +56,9 @@ def _pose(tr) -> np.ndarray:
     return T
 
 
-def _stamp(header) -> float:
+def _stamp_ns(header) -> int:
     s = header.stamp
-    return float(s.sec) + float(getattr(s, "nanosec", getattr(s, "nsec", 0))) * 1e-9
+    return int(s.sec) * 1_000_000_000 + int(getattr(s, "nanosec", getattr(s, "nsec", 0)))
 
 
 def read_bag(path: Any, buffer):
@@ -81,7 +87,7 @@ def read_bag(path: Any, buffer):
     p = Path(os.fspath(path))
     if not p.exists():
         raise FrameFileError(f"no bag at {str(p)!r}")
-    dynamic: dict[tuple[str, str], tuple[list[float], list[np.ndarray]]] = {}
+    dynamic: dict[tuple[str, str], tuple[list[int], list[np.ndarray]]] = {}
     try:
         with AnyReader([p], default_typestore=get_typestore(Stores.ROS2_HUMBLE)) as reader:
             conns = [c for c in reader.connections if c.topic in TOPICS]
@@ -95,17 +101,17 @@ def read_bag(path: Any, buffer):
                 for ts in msg.transforms:
                     parent, child = ts.header.frame_id.lstrip("/"), ts.child_frame_id.lstrip("/")
                     if conn.topic == "/tf_static":
-                        buffer.set_static(parent, child, _pose(ts.transform))
+                        buffer.set_static(parent, child, _pose(ts.transform), stamp_ns=_stamp_ns(ts.header))
                     else:
                         st, Ts = dynamic.setdefault((parent, child), ([], []))
-                        st.append(_stamp(ts.header))
+                        st.append(_stamp_ns(ts.header))
                         Ts.append(_pose(ts.transform))
     except FrameError:
         raise
     except Exception as exc:  # rosbags raises its own error types for every kind of damage
         raise FrameFileError(f"cannot read bag {str(p)!r}: {type(exc).__name__}: {exc}") from None
     for (parent, child), (st, Ts) in dynamic.items():
-        buffer.set_transform(parent, child, np.array(Ts), np.array(st))
+        buffer.set_transform(parent, child, np.array(Ts), stamp_ns=np.array(st, dtype=np.int64))
     return buffer
 
 
@@ -132,8 +138,26 @@ def write_bag(buffer, path: Any, storage: str = "mcap") -> None:
         from rosbags.typesys import get_types_from_msg
 
         store.register(get_types_from_msg("geometry_msgs/TransformStamped[] transforms", MSGTYPE))
-    msgs = _messages(buffer, store, ros1)
-    if ros1:
+    if p.exists():
+        raise FrameFileError(f"bag {str(p)!r} exists already: write_bag makes a new one")
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.is_dir():
+        raise FrameFileError(f"cannot write bag {str(p)!r}: folder {str(parent)!r} does not exist")
+    msgs = _messages(buffer, store, ros1, storage)
+    work = Path(tempfile.mkdtemp(prefix=f".{p.name}.", suffix=".partial", dir=parent))
+    try:
+        _write(work / p.name, msgs, store, storage)
+        os.replace(work / p.name, p)  # a ROS 2 bag is a folder: the same rename, its files keep their names
+    except FrameError:
+        raise
+    except Exception as exc:
+        raise FrameFileError(f"cannot write bag {str(p)!r}: {type(exc).__name__}: {exc}") from None
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
+def _write(p: Path, msgs: list, store, storage: str) -> None:
+    if storage == "ros1":
         from rosbags.rosbag1 import Writer as Writer1
 
         w1 = Writer1(p)
@@ -152,8 +176,24 @@ def write_bag(buffer, path: Any, storage: str = "mcap") -> None:
             w2.write(conns[topic], ns, store.serialize_cdr(msg, MSGTYPE))
 
 
-def _messages(buffer, store, ros1: bool) -> list[tuple[str, int, Any]]:
-    """``(topic, time in ns, TFMessage)``: the statics first, then one message per dynamic sample in time order."""
+_SEC_LIMIT = {"ros1": 2**31, "mcap": 2**31, "sqlite3": 2**31}  # int32 seconds (rosbags' ROS 1 Time too)
+
+
+def _check_stamp(ns: int, storage: str, what: str) -> tuple[int, int]:
+    """``(sec, nanosec)`` of a stamp the bag format can hold; FrameFileError naming the edge otherwise
+    (bags keep no time before 1970: their record times are unsigned)."""
+    sec, nsec = divmod(ns, 1_000_000_000)
+    if not 0 <= sec < _SEC_LIMIT[storage]:
+        raise FrameFileError(
+            f"{what}: stamp {ns} ns ({ns / 1e9:.9g} s) is outside what a {storage} bag holds "
+            f"(0 to {_SEC_LIMIT[storage]} s); nothing was written"
+        )
+    return sec, nsec
+
+
+def _messages(buffer, store, ros1: bool, storage: str) -> list[tuple[str, int, Any]]:
+    """``(topic, time in ns, TFMessage)``: the statics first, then one message per dynamic sample in
+    time order; every stamp checked (:func:`_check_stamp`) before any message is made."""
     from frames.rotations import matrix_to_quat
 
     ty = store.types
@@ -165,15 +205,12 @@ def _messages(buffer, store, ros1: bool) -> list[tuple[str, int, Any]]:
     )
     Tr, TS, TF = ty["geometry_msgs/msg/Transform"], ty["geometry_msgs/msg/TransformStamped"], ty[MSGTYPE]
 
-    def stamped(parent: str, child: str, T: np.ndarray, t: float):
-        sec = int(np.floor(t))
-        ns = int(round((t - sec) * 1e9))
-        if ns >= 1_000_000_000:
-            sec, ns = sec + 1, ns - 1_000_000_000
+    def stamped(parent: str, child: str, T: np.ndarray, sec_nsec: tuple[int, int]):
+        sec, nsec = sec_nsec
         h = (
-            Header(seq=0, stamp=Time(sec=sec, nanosec=ns), frame_id=parent)
+            Header(seq=0, stamp=Time(sec=sec, nanosec=nsec), frame_id=parent)
             if ros1
-            else Header(stamp=Time(sec=sec, nanosec=ns), frame_id=parent)
+            else Header(stamp=Time(sec=sec, nanosec=nsec), frame_id=parent)
         )
         q = matrix_to_quat(T)
         return TS(
@@ -185,17 +222,23 @@ def _messages(buffer, store, ros1: bool) -> list[tuple[str, int, Any]]:
             ),
         )
 
-    out: list[tuple[str, float, Any]] = []
-    starts = [e["first"] for e in buffer.edges() if not e["static"] and e["first"] is not None]
-    t0 = min(starts) if starts else 0.0
-    statics = [stamped(p, c, T, t0) for p, c, T in buffer.statics()]
-    if statics:
-        out.append(("/tf_static", t0, TF(transforms=statics)))
+    statics = [
+        (p, c, T, _check_stamp(ns, storage, f"static {p!r} -> {c!r}")) for p, c, T, ns in buffer.statics(ns=True)
+    ]
+    dynamic = []
     for e in buffer.edges():
-        if e["static"]:
-            continue
-        stamps, parents, Ts = buffer.samples(e["child"])
-        for t, parent, T in zip(stamps.tolist(), parents, Ts):
-            out.append(("/tf", t, TF(transforms=[stamped(parent, e["child"], T, t)])))
+        if not e["static"]:
+            stamps, parents, Ts = buffer.samples(e["child"], ns=True)
+            checked = [
+                _check_stamp(n, storage, f"{par!r} -> {e['child']!r}") for n, par in zip(stamps.tolist(), parents)
+            ]
+            dynamic.append((e["child"], stamps.tolist(), parents, Ts, checked))
+    out: list[tuple[str, int, Any]] = []
+    if statics:
+        t0 = min(ns for *_, ns in buffer.statics(ns=True))
+        out.append(("/tf_static", t0, TF(transforms=[stamped(p, c, T, sn) for p, c, T, sn in statics])))
+    for child, stamps, parents, Ts, checked in dynamic:
+        for n, parent, T, sn in zip(stamps, parents, Ts, checked):
+            out.append(("/tf", n, TF(transforms=[stamped(parent, child, T, sn)])))
     out.sort(key=lambda m: m[1])
-    return [(topic, max(0, int(round(t * 1e9))), msg) for topic, t, msg in out]
+    return out

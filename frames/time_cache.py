@@ -1,8 +1,8 @@
 """The samples of one edge of a :class:`~frames.buffer.TransformBuffer` over time (tf2's TimeCache).
 
 Each sample is ``(stamp, parent, translation, quaternion)`` of ``T_parent_child``.
-Samples arrive in any order; they are kept sorted by stamp, a repeated stamp is
-ignored (tf2's TF_REPEATED_DATA), and samples older than the newest minus
+Samples arrive in any order; they are kept sorted by stamp, a repeated stamp (the same
+nanosecond, :mod:`frames.stamps`) is ignored (tf2's TF_REPEATED_DATA), and samples older than the newest minus
 ``cache_time`` are dropped. Between two samples with the same parent the
 translation is interpolated linearly and the rotation by slerp; a lookup uses the
 parent of the sample at or before the requested time.
@@ -102,7 +102,8 @@ class EdgeCache:
     def __init__(self, child: str, cache_time: float | None) -> None:
         self.child = child
         self.cache_time = cache_time
-        self.stamps: list[float] = []
+        self.stamps: list[float] = []  # float seconds: what lookups interpolate with
+        self.ns: list[int] = []  # the same stamps in integer nanoseconds: order, repeats, bags
         self.parents: list[int] = []
         self.values: list[tuple] = []  # (x, y, z, qx, qy, qz, qw) per sample, plain floats
         self._arrays: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # stamps, parents, values
@@ -112,19 +113,21 @@ class EdgeCache:
         self._quiet = 0  # single lookups since the last change
 
     # ---------------------------------------------------------------- writing
-    def insert(self, stamps: np.ndarray, parent: int, values: np.ndarray) -> int:
-        """Add samples (``values (n, 7)``: translation, quaternion); returns how many were kept."""
+    def insert(self, stamps: np.ndarray, ns: np.ndarray, parent: int, values: np.ndarray) -> int:
+        """Add samples at float ``stamps (n,)`` and nanoseconds ``ns (n,)`` (sorted by ``ns``; ``values
+        (n, 7)``: translation, quaternion); returns how many were kept."""
         st = self.stamps
         kept = 0
-        in_order = not st or stamps[0] > st[-1]
-        if in_order and len(stamps) > 1 and np.all(np.diff(stamps) > 0):
+        in_order = not st or ns[0] > self.ns[-1]
+        if in_order and len(stamps) > 1 and np.all(np.diff(ns) > 0):
             st.extend(stamps.tolist())  # the common case: a batch newer than everything stored
+            self.ns.extend(ns.tolist())
             self.parents.extend([parent] * len(stamps))
             self.values.extend(map(tuple, values.tolist()))
             kept = len(stamps)
         else:  # out of order or overlapping: one sample at a time, each where it belongs
-            for t, v in zip(stamps.tolist(), values.tolist()):
-                kept += self.insert_one(t, parent, tuple(v))
+            for t, n, v in zip(stamps.tolist(), ns.tolist(), values.tolist()):
+                kept += self.insert_one(t, n, parent, tuple(v))
         if kept:
             self.parent_ids.add(parent)
             self._prune()
@@ -132,18 +135,21 @@ class EdgeCache:
             self._view, self._quiet = None, 0
         return kept
 
-    def insert_one(self, t: float, parent: int, value: tuple) -> int:
-        """Add one sample (plain floats); returns 1, or 0 for a repeated stamp."""
-        st = self.stamps
-        if not st or t > st[-1]:
+    def insert_one(self, t: float, n: int, parent: int, value: tuple) -> int:
+        """Add one sample at float seconds ``t`` and nanoseconds ``n`` (plain floats); returns 1, or 0 for
+        a repeated stamp."""
+        st, sn = self.stamps, self.ns
+        if not sn or n > sn[-1]:
             st.append(t)
+            sn.append(n)
             self.parents.append(parent)
             self.values.append(value)
         else:
-            i = bisect.bisect_left(st, t)
-            if i < len(st) and st[i] == t:
+            i = bisect.bisect_left(sn, n)
+            if i < len(sn) and sn[i] == n:
                 return 0  # a repeated stamp is ignored, as tf2 does
             st.insert(i, t)
+            sn.insert(i, n)
             self.parents.insert(i, parent)
             self.values.insert(i, value)
         self.parent_ids.add(parent)
@@ -159,7 +165,7 @@ class EdgeCache:
         oldest = self.stamps[-1] - self.cache_time
         k = bisect.bisect_left(self.stamps, oldest)
         if k:
-            del self.stamps[:k], self.parents[:k], self.values[:k]
+            del self.stamps[:k], self.ns[:k], self.parents[:k], self.values[:k]
 
     def arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Stamps ``(n,)``, parent ids ``(n,)`` and values as columns ``(7, n)`` (made once per change)."""

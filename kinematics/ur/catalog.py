@@ -98,8 +98,13 @@ def read_calibration(path_or_text) -> Calibration:
     ``delta_a``, ``delta_d``, ``delta_alpha``, each exactly ``[n1, n2, n3, n4, n5, n6]``.
 
     Anything else (a decimal comma, a sign apart from its number, five or seven
-    values) is a :class:`KinematicsError` naming the line: a calibration read wrong
+    values, a repeated key or section, a value that is not finite or beyond physical
+    sense) is a :class:`KinematicsError` naming the line: a calibration read wrong
     would move the model by millimetres without a word.
+
+    Physical sense: every delta is at most 0.1 (metres or radians), except ``delta_d`` of
+    joints 2–4, whose axes are parallel: only their sum moves the arm, so each may be large
+    (up to 1000 m, the controller's calibration trades them off) while the sum is at most 0.1 m.
 
     Parameters
     ----------
@@ -113,9 +118,15 @@ def read_calibration(path_or_text) -> Calibration:
     text = str(path_or_text)
     if "\n" not in text and "[" not in text:
         text = read_text(text, KinematicsError, "calibration")
-    cp = configparser.ConfigParser(strict=False, interpolation=None)
+    cp = configparser.ConfigParser(strict=True, interpolation=None)
     try:
         cp.read_string(text)
+    except configparser.DuplicateSectionError as exc:
+        raise KinematicsError(f"calibration line {exc.lineno}: section [{exc.section}] appears twice") from None
+    except configparser.DuplicateOptionError as exc:
+        raise KinematicsError(
+            f"calibration line {exc.lineno}: {exc.option} appears twice in [{exc.section}] (which one is meant?)"
+        ) from None
     except configparser.Error as exc:
         raise KinematicsError(f"calibration: not an INI file ({exc})") from None
     if "mounting" not in cp:
@@ -134,8 +145,30 @@ def read_calibration(path_or_text) -> Calibration:
         vals = np.array([float(x) for x in raw.strip()[1:-1].split(",")])
         if not np.all(np.isfinite(vals)):
             raise KinematicsError(f"calibration line {line}: {key} holds a value out of range ({raw.strip()!r})")
+        _check_sense(key, vals, line)
         out[key] = vals
     return Calibration(**out)
+
+
+_MAX_DELTA = 0.1  # m or rad: a factory calibration corrects millimetres and milliradians
+_MAX_PARALLEL_D = 1000.0  # m: each of d2..d4 (their sum is what moves the arm)
+
+
+def _check_sense(key: str, vals: np.ndarray, line: int) -> None:
+    big = [i for i, v in enumerate(vals) if abs(v) > _MAX_DELTA and not (key == "delta_d" and 1 <= i <= 3)]
+    if big:
+        i = big[0]
+        raise KinematicsError(
+            f"calibration line {line}: {key}[{i}] = {float(vals[i])!r} is beyond physical sense "
+            f"(|delta| ≤ {_MAX_DELTA} m or rad)"
+        )
+    if key == "delta_d":
+        par = vals[1:4]
+        if np.any(np.abs(par) > _MAX_PARALLEL_D) or abs(float(par.sum())) > _MAX_DELTA:
+            raise KinematicsError(
+                f"calibration line {line}: delta_d[1:4] = {par.tolist()} is beyond physical sense "
+                f"(each ≤ {_MAX_PARALLEL_D:g} m, their sum ≤ {_MAX_DELTA} m: the axes are parallel)"
+            )
 
 
 def _line_of(text: str, key: str) -> int:

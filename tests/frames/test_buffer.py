@@ -219,7 +219,39 @@ def test_a_frame_that_would_be_its_own_ancestor():
         b.set_static("c", "a", np.eye(4))
     with pytest.raises(CycleError):
         b.set_transform("x", "x", np.eye(4), 1.0)
-    b.set_transform("c", "a", np.eye(4), 5.0)  # at a time when b has no data, no loop forms: allowed
+    # b's newest parent holds on until another sample says otherwise: a loop at 5 is one too
+    with pytest.raises(CycleError, match="at time 5.000000"):
+        b.set_transform("c", "a", np.eye(4), 5.0)
+    with pytest.raises(CycleError, match="at time 1.000000"):  # a under c from 0.5 on meets b under a at 1
+        b.set_transform("c", "a", np.eye(4), 0.5)
+    assert b.edges()[-1]["samples"] == 1 and "a" not in [e["child"] for e in b.edges()]
+
+
+def test_loops_are_checked_over_the_whole_time_line():
+    # The review's case: b under a from 10, c under b from 0, then a under b at 20 (worked by hand:
+    # at t = 20, a -> b -> a). Stored, lookups at 20 disagreed on the error; now it is refused.
+    b = TransformBuffer()
+    b.set_transform("a", "b", np.eye(4), 10.0)
+    b.set_transform("b", "c", np.eye(4), 0.0)
+    with pytest.raises(CycleError, match="'a' would be its own ancestor at time 20.0"):
+        b.set_transform("b", "a", np.eye(4), 20.0)
+    # A parent that changes: x under y from 0, under root from 10. y under x is a loop before 10, not after.
+    b2 = TransformBuffer(cache_time=None)
+    b2.set_transform("y", "x", np.eye(4), 0.0)
+    b2.set_transform("root", "x", translation([1, 0, 0]), 10.0)
+    with pytest.raises(CycleError, match="at time 5.0"):
+        b2.set_transform("x", "y", np.eye(4), 5.0)
+    assert b2.set_transform("x", "y", translation([0, 2, 0]), 20.0) == 1
+    b2.set_transform("root", "x", translation([1, 0, 0]), 25.0)
+    np.testing.assert_allclose(b2.lookup("root", "y", 20.0)[:3, 3], [1, 2, 0])
+    # ...but a sample of x under y at 30 would now close it (y is under x from 20 on)
+    with pytest.raises(CycleError, match="at time 30.0"):
+        b2.set_transform("y", "x", np.eye(4), 30.0)
+    with pytest.raises(CycleError, match="at time 20.0"):
+        b2.set_static("y", "root", np.eye(4))  # root under y: a loop once y hangs under x under root
+    with pytest.raises(CycleError, match="at every time"):
+        b2.set_static("s1", "s2", np.eye(4)) or b2.set_static("s2", "s1", np.eye(4))
+    assert b2.snapshot(20.0, root="root").lookup("root", "y")[1, 3] == 2.0
 
 
 # ------------------------------------------------------------------------------- threads

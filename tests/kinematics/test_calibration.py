@@ -67,3 +67,32 @@ def test_ik_on_calibrated_arm(rng):
 def test_bad_files(text, msg):
     with pytest.raises(KinematicsError, match=msg):
         ur.read_calibration(text)
+
+
+def _with(key: str, line: str) -> str:
+    return "\n".join(line if ln.startswith(key + " =") else ln for ln in CAL.splitlines()) + "\n"
+
+
+@pytest.mark.parametrize(
+    "text, msg",
+    [
+        # a repeated key: configparser would keep the last (the tool moves 10 mm without a word)
+        (
+            CAL.replace("delta_alpha", "delta_a = [ 0.01, 0, 0, 0, 0, 0 ]\ndelta_alpha", 1),
+            "line 6: delta_a appears twice",
+        ),
+        (CAL + "[mounting]\ndelta_a = [0, 0, 0, 0, 0, 0]\n", "line 8: section \\[mounting\\] appears twice"),
+        (
+            _with("delta_d", "delta_d = [1e308, 0, 0, 0, 0, 0]"),
+            "line 5: delta_d\\[0\\] = 1e\\+308 is beyond physical sense",
+        ),
+        (_with("delta_theta", "delta_theta = [0, 0, 0.2, 0, 0, 0]"), "line 3: delta_theta\\[2\\] = 0.2"),
+        (_with("delta_a", "delta_a = [0, -0.15, 0, 0, 0, 0]"), "line 4: delta_a\\[1\\]"),
+        (_with("delta_d", "delta_d = [0, 23.4, -23.2, 0, 0, 0]"), "line 5: delta_d\\[1:4\\].*sum"),
+        (_with("delta_d", "delta_d = [0, 2e3, -2e3, 0, 0, 0]"), "line 5: delta_d\\[1:4\\].*each"),
+        (_with("delta_alpha", "delta_alpha = [0, 0, 0, 0, 0, inf]"), "line 6"),
+    ],
+)
+def test_calibration_values_beyond_sense_or_repeated_are_refused_with_their_line(text, msg):
+    with pytest.raises(KinematicsError, match=msg):
+        ur.read_calibration(text)
