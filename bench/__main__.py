@@ -17,6 +17,7 @@ SUITES = {
     "panda": "bench.panda_bench",
     "pictures": "bench.pictures_bench",
     "collision": "bench.collision_bench",
+    "bags": "bench.bag_bench",
 }
 
 

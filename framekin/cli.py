@@ -208,7 +208,9 @@ def main(argv: list[str] | None = None) -> int:
             os.dup2(devnull, sys.stdout.fileno())  # so the interpreter's final flush does not complain
             return 0
         except (Exception, KeyboardInterrupt) as exc:  # one clear line, never a traceback
-            msg = str(exc) or type(exc).__name__
+            msg = " ".join(str(exc).split()) or type(exc).__name__  # one line, whatever the message held
+            if len(msg) > 600:
+                msg = msg[:599] + "…"
             print(f"framekin {args.cmd}: error: {msg}", file=sys.stderr)
             return 2
 

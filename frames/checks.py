@@ -19,6 +19,22 @@ if TYPE_CHECKING:  # numpy.typing costs tens of milliseconds of import time
 
 ORTHONORMAL_TOL = 1e-9
 MAX_INPUT_BYTES = 256 * 2**20  # input files larger than this are refused before they are read
+MAX_MESH_BYTES = 64 * 2**20  # meshes take ~10× their size in memory once read: 64 MiB is ~0.7 GiB
+
+
+def mesh_limit() -> int:
+    """The largest mesh file read, in bytes: :data:`MAX_MESH_BYTES`, or ``FRAMEKIN_MAX_MESH_MB``
+    (mebibytes) from the environment to lift it."""
+    raw = os.environ.get("FRAMEKIN_MAX_MESH_MB")
+    if not raw:
+        return MAX_MESH_BYTES
+    try:
+        mb = float(raw)
+    except ValueError:
+        raise ValueError(f"FRAMEKIN_MAX_MESH_MB must be a number of mebibytes, got {raw!r}") from None
+    if not mb > 0:
+        raise ValueError(f"FRAMEKIN_MAX_MESH_MB must be positive, got {raw!r}")
+    return int(min(mb, 2.0**40) * 2**20)
 
 
 def first_nonfinite_row(a: np.ndarray, chunk: int = 1 << 16) -> int:
@@ -170,7 +186,8 @@ def check_input_file(path: Any, error: type[Exception], what: str, limit: int = 
     if not stat.S_ISREG(st.st_mode):
         raise error(f"{what} file {p!r} is not a regular file (a folder, device or pipe)")
     if st.st_size > limit:
-        raise error(f"{what} file {p!r} is {st.st_size:,} bytes; the limit is {limit:,}")
+        lift = " (FRAMEKIN_MAX_MESH_MB lifts it)" if what == "mesh" else ""
+        raise error(f"{what} file {p!r} is {st.st_size:,} bytes; the limit is {limit:,}{lift}")
     return p
 
 
@@ -191,3 +208,17 @@ def read_text(path: Any, error: type[Exception], what: str) -> str:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:
         raise error(f"{what} file {os.fspath(path)!r} is not UTF-8 text (byte {exc.start}: {exc.reason})") from None
+
+
+def mesh_read_error(path: str, exc: BaseException) -> str:
+    """What went wrong reading mesh ``path``, in one line: the reader's own first line (and its
+    kind), with the pycollada hint only where a DAE met a missing pycollada."""
+    import importlib.util
+
+    first = (str(exc).strip().splitlines() or [""])[0].strip()[:200]
+    why = f"{type(exc).__name__}: {first}" if first else type(exc).__name__
+    if path.lower().endswith(".dae") and importlib.util.find_spec("collada") is None:
+        return f"{why} (DAE needs pycollada: pip install pycollada)"
+    if path.lower().endswith(".dae"):
+        return f"not a readable COLLADA file ({why})"
+    return f"not a readable mesh file ({why})"

@@ -15,6 +15,7 @@ from __future__ import annotations
 import os
 import shutil
 import tempfile
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -22,7 +23,7 @@ import numpy as np
 
 from frames.errors import FrameError, FrameFileError
 
-__all__ = ["read_bag", "write_bag", "MissingRosbags"]
+__all__ = ["read_bag", "write_bag", "iter_transforms", "pose_of", "MissingRosbags"]
 
 TOPICS = ("/tf", "/tf_static")
 MSGTYPE = "tf2_msgs/msg/TFMessage"
@@ -39,7 +40,8 @@ def _rosbags():
         raise MissingRosbags('ROS bags need the rosbags package: pip install "framekin[ros]"') from None
 
 
-def _pose(tr) -> np.ndarray:
+def pose_of(tr) -> np.ndarray:
+    """The 4×4 of a ``geometry_msgs/Transform`` (its quaternion normalized)."""
     t, r = tr.translation, tr.rotation
     x, y, z, w = r.x, r.y, r.z, r.w
     n = (x * x + y * y + z * z + w * w) ** 0.5
@@ -61,6 +63,13 @@ def _stamp_ns(header) -> int:
     return int(s.sec) * 1_000_000_000 + int(getattr(s, "nanosec", getattr(s, "nsec", 0)))
 
 
+def _first_line(exc: Exception, limit: int = 200) -> str:
+    """The first line of a library's message, cut to ``limit`` characters: rosbags quotes whole
+    message definitions and YAML context, dozens of lines, when a file is damaged."""
+    line = (str(exc).strip().splitlines() or [""])[0].strip()
+    return line if len(line) <= limit else line[: limit - 1] + "…"
+
+
 def read_bag(path: Any, buffer):
     """Fill ``buffer`` with the transforms of the bag at ``path``; returns the buffer.
 
@@ -80,6 +89,28 @@ def read_bag(path: Any, buffer):
     -------
     TransformBuffer
     """
+    dynamic: dict[tuple[str, str], tuple[list[int], list[np.ndarray]]] = {}
+    for static, parent, child, ns, tr in iter_transforms(path):
+        if static:
+            buffer.set_static(parent, child, pose_of(tr), stamp_ns=ns)
+        else:
+            st, Ts = dynamic.setdefault((parent, child), ([], []))
+            st.append(ns)
+            Ts.append(pose_of(tr))
+    for (parent, child), (st, Ts) in dynamic.items():
+        buffer.set_transform(parent, child, np.array(Ts), stamp_ns=np.array(st, dtype=np.int64))
+    return buffer
+
+
+def iter_transforms(path: Any) -> Iterator[tuple[bool, str, str, int, Any]]:
+    """Every transform of the bag at ``path`` in the bag's order, one at a time (memory independent
+    of the bag's length): ``(static, parent, child, stamp in ns, geometry_msgs/Transform)``.
+
+    Raises
+    ------
+    FrameFileError
+        A missing, corrupt or unreadable bag, or one without ``/tf`` / ``/tf_static``.
+    """
     _rosbags()
     from rosbags.highlevel import AnyReader
     from rosbags.typesys import Stores, get_typestore
@@ -87,7 +118,6 @@ def read_bag(path: Any, buffer):
     p = Path(os.fspath(path))
     if not p.exists():
         raise FrameFileError(f"no bag at {str(p)!r}")
-    dynamic: dict[tuple[str, str], tuple[list[int], list[np.ndarray]]] = {}
     try:
         with AnyReader([p], default_typestore=get_typestore(Stores.ROS2_HUMBLE)) as reader:
             conns = [c for c in reader.connections if c.topic in TOPICS]
@@ -98,21 +128,14 @@ def read_bag(path: Any, buffer):
                 )
             for conn, _, raw in reader.messages(connections=conns):
                 msg: Any = reader.deserialize(raw, conn.msgtype)
+                static = conn.topic == "/tf_static"
                 for ts in msg.transforms:
                     parent, child = ts.header.frame_id.lstrip("/"), ts.child_frame_id.lstrip("/")
-                    if conn.topic == "/tf_static":
-                        buffer.set_static(parent, child, _pose(ts.transform), stamp_ns=_stamp_ns(ts.header))
-                    else:
-                        st, Ts = dynamic.setdefault((parent, child), ([], []))
-                        st.append(_stamp_ns(ts.header))
-                        Ts.append(_pose(ts.transform))
+                    yield static, parent, child, _stamp_ns(ts.header), ts.transform
     except FrameError:
         raise
     except Exception as exc:  # rosbags raises its own error types for every kind of damage
-        raise FrameFileError(f"cannot read bag {str(p)!r}: {type(exc).__name__}: {exc}") from None
-    for (parent, child), (st, Ts) in dynamic.items():
-        buffer.set_transform(parent, child, np.array(Ts), stamp_ns=np.array(st, dtype=np.int64))
-    return buffer
+        raise FrameFileError(f"cannot read bag {str(p)!r}: {type(exc).__name__}: {_first_line(exc)}") from None
 
 
 def write_bag(buffer, path: Any, storage: str = "mcap") -> None:

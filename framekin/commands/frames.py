@@ -56,31 +56,39 @@ def cmd_view(a) -> int:
     return 0
 
 
+def _is_tree(path: str) -> bool:
+    return path.endswith(".json")
+
+
 def load_buffer(path: str):
-    """A TransformBuffer from a ROS bag, or from a tree file (its edges static)."""
+    """A TransformBuffer from a tree file (its edges static)."""
     from frames import FrameTree, TransformBuffer
 
-    if path.endswith(".json"):
-        b = TransformBuffer(cache_time=None)
-        b.add_tree(FrameTree.load(path))
-        return b
-    return TransformBuffer.from_bag(path)
+    b = TransformBuffer(cache_time=None)
+    b.add_tree(FrameTree.load(path))
+    return b
 
 
 def cmd_echo(a) -> int:
-    b = load_buffer(a.source_file)
-    t = a.time if a.time is not None else b.latest_common_time(a.target, a.source)
+    if _is_tree(a.source_file):
+        b = load_buffer(a.source_file)
+        t = a.time if a.time is not None else b.latest_common_time(a.target, a.source)
+    else:  # a bag, streamed: only the samples around the time are kept (memory independent of its length)
+        from frames.rosbag_stream import buffer_near
+
+        b, t = buffer_near(a.source_file, a.time, a.target, a.source)
     T = b.lookup(a.target, a.source, t)
     print_pose(T, a.json, target=a.target, source=a.source, time=t)
     return 0
 
 
-def frames_dot(b) -> str:
-    """Graphviz text of a buffer: one edge per child, labelled static or with its rate and time span."""
+def frames_dot(edges: list[dict]) -> str:
+    """Graphviz text of a buffer's edges (:meth:`TransformBuffer.edges`): one edge per child,
+    labelled static or with its rate and time span."""
     import json
 
     lines = ["digraph frames {", "  rankdir=TB;", "  node [shape=box];"]
-    for e in b.edges():
+    for e in edges:
         if e["static"]:
             label = "static"
         else:
@@ -95,8 +103,13 @@ def cmd_view_frames(a) -> int:
     import shutil
     import subprocess
 
-    b = load_buffer(a.source_file)
-    text = frames_dot(b)
+    if _is_tree(a.source_file):
+        edges = load_buffer(a.source_file).edges()
+    else:
+        from frames.rosbag_stream import bag_edges
+
+        edges = bag_edges(a.source_file)  # streamed
+    text = frames_dot(edges)
     out = a.output
     stem, ext = os.path.splitext(out)
     dot_path = out if ext == ".dot" else stem + ".dot"

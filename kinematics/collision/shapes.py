@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from frames.checks import check_input_file, mesh_limit, mesh_read_error
 from kinematics.collision.primitives import BOX, CAPSULE, HALFSPACE, SPHERE
 from kinematics.errors import KinematicsError
 
@@ -198,6 +199,7 @@ def _read_mesh(path: str) -> tuple[np.ndarray, np.ndarray]:
     p = pathlib.Path(path)
     if not p.is_file():
         raise CollisionError(f"mesh {str(path)!r}: no such file")
+    check_input_file(p, CollisionError, "mesh", mesh_limit())
     try:
         import trimesh
     except ImportError:
@@ -206,7 +208,7 @@ def _read_mesh(path: str) -> tuple[np.ndarray, np.ndarray]:
         m: Any = trimesh.load(str(p), force="mesh")
         v, f = np.asarray(m.vertices, dtype=float), np.asarray(m.faces, dtype=np.int64)
     except Exception as e:  # noqa: BLE001 - trimesh raises many kinds for a bad file
-        raise CollisionError(f"mesh {str(path)!r} cannot be read: {e}") from None
+        raise CollisionError(f"mesh {str(path)!r} cannot be read: {mesh_read_error(str(p), e)}") from None
     if len(v) == 0 or len(f) == 0 or not np.all(np.isfinite(v)):
         raise CollisionError(f"mesh {str(path)!r} has no triangles (or non-finite vertices)")
     return v, f

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from frames.checks import check_input_file, mesh_limit, mesh_read_error
 from frames.viz.plot import RenderingUnavailable, pyvista_module
 from kinematics.joints import Prismatic, Revolute
 from kinematics.viz.visuals import MeshNotFoundError, Visual, resolve_mesh
@@ -56,12 +57,12 @@ def _read(path: str) -> tuple:
     """``((mesh, colour or None), ...)``: one entry per material of the file (a DAE has several)."""
     pv = pyvista_module()
     trimesh = _trimesh()
+    check_input_file(path, RenderingUnavailable, "mesh", mesh_limit())
     if trimesh is not None:
         try:
             loaded: Any = trimesh.load(path)
         except Exception as exc:  # trimesh raises many kinds; all mean "cannot read this file"
-            hint = " (DAE needs pycollada: pip install pycollada)" if path.lower().endswith(".dae") else ""
-            raise RenderingUnavailable(f"cannot read mesh {path!r}: {exc}{hint}") from None
+            raise RenderingUnavailable(f"cannot read mesh {path!r}: {mesh_read_error(path, exc)}") from None
         # a scene: its meshes with the scene graph's transforms applied, each keeping its material
         meshes = loaded.dump() if hasattr(loaded, "dump") else [loaded]
         out = tuple(_polydata(pv, m) for m in meshes if len(getattr(m, "faces", ())))
