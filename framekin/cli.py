@@ -144,6 +144,11 @@ def parser() -> argparse.ArgumentParser:
     sm.add_argument("--q0", nargs=6, type=float, metavar="Q", help="joint values at start (rad; default UR's home)")
     sm.add_argument("--calibration", help="a calibration.conf for the virtual arm")
     sm.add_argument("--noise", type=float, default=0.0, help="std of joint measurement noise (rad)")
+    sm.add_argument(
+        "--log-level",
+        choices=["debug", "info", "warning", "error"],
+        help="how much the simulator logs (default info; FRAMEKIN_SIM_DEBUG=1 makes it debug)",
+    )
     sm.add_argument("--drop-after", type=positive_int, help="close the connection after N packages")
     sm.add_argument("--stall-after", type=positive_int, help="stop sending after N packages")
     sm.add_argument(

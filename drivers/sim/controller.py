@@ -81,6 +81,10 @@ class Controller:
         self.program_name = "<unnamed>"
         self.motion: Motion | None = None
         self.in_int, self.in_double = [0] * 48, [0.0] * 48
+        # For stale-register notes: the input package that last wrote each double register, and
+        # the one that last changed each int register (a new command in the command register).
+        self.packages_in = 0
+        self.double_written, self.int_changed = [0] * 48, [0] * 48
         self.out_int, self.out_double = [0] * 48, [0.0] * 48
         self.in_bits = self.out_bits = 0  # bit registers 0..127
         self.digital_out = self.configurable_out = self.tool_out = 0
@@ -318,11 +322,17 @@ class Controller:
         """One RTDE input package: registers, the speed slider, standard and tool outputs."""
         with self.lock:
             self.last_input = self.t
+            self.packages_in += 1
             for name, val in fields.items():
                 if name.startswith("input_int_register_"):
-                    self.in_int[int(name.rsplit("_", 1)[1])] = int(val)
+                    i = int(name.rsplit("_", 1)[1])
+                    if self.in_int[i] != int(val):
+                        self.int_changed[i] = self.packages_in
+                    self.in_int[i] = int(val)
                 elif name.startswith("input_double_register_"):
-                    self.in_double[int(name.rsplit("_", 1)[1])] = float(val)
+                    i = int(name.rsplit("_", 1)[1])
+                    self.in_double[i] = float(val)
+                    self.double_written[i] = self.packages_in
                 elif name.startswith("input_bit_register_"):
                     i = int(name.rsplit("_", 1)[1])
                     self.in_bits = (self.in_bits | (1 << i)) if val else (self.in_bits & ~(1 << i))

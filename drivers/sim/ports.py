@@ -2,6 +2,8 @@
 
 Each function serves one accepted connection until the client closes it or ``stop`` is set; what
 a client sends wrong raises (and ends only that connection, see ``RTDESimulator._guard``).
+Connections wait on ``poll`` (``select()`` cannot take descriptors of 1024 and more), keep their
+own bounded buffers and parse what arrives once: a line at a time, never the whole buffer again.
 """
 
 from __future__ import annotations
@@ -18,16 +20,24 @@ from drivers.sim.urscript import ControlScript
 __all__ = ["serve_dashboard", "serve_script", "run_program"]
 
 _LOG = logging.getLogger("framekin.sim")
-_PROGRAM = re.compile(r"^def\s+(\w+)\s*\(\s*\)\s*:\s*$(.*?)^end\s*$", re.M | re.S)
+_HEADER = re.compile(r"def\s+(\w+)\s*\(\s*\)\s*:\s*")  # a program's first line (at column 0)
+_END = re.compile(r"end\s*")  # its last: ``end`` at column 0 (nested blocks' ends are indented)
 _MAX_LINE = 65536
 _MAX_SCRIPT = 4_000_000
 
 
+def readable(conn: socket.socket):
+    """A function ``wait(seconds) -> bool``: whether ``conn`` has data (or was closed) within the time."""
+    p = select.poll()
+    p.register(conn, select.POLLIN | select.POLLPRI)
+    return lambda seconds: bool(p.poll(max(0.0, seconds * 1000.0)))  # ms; Python rounds up
+
+
 def _chunks(conn: socket.socket, stop: threading.Event):
     """What the client sends, as it comes; ends when it closes the connection or ``stop`` is set."""
+    wait = readable(conn)
     while not stop.is_set():
-        ready, _, _ = select.select([conn], [], [], 0.25)
-        if not ready:
+        if not wait(0.25):
             continue
         chunk = conn.recv(65536)
         if not chunk:
@@ -35,34 +45,51 @@ def _chunks(conn: socket.socket, stop: threading.Event):
         yield chunk
 
 
-def serve_dashboard(conn: socket.socket, ctrl, stop: threading.Event) -> None:
+def serve_dashboard(conn: socket.socket, ctrl, stop: threading.Event, peer: str = "?") -> None:
     """One dashboard client: the welcome line, then a reply line to every command line."""
     conn.sendall((WELCOME + "\n").encode())
     buf = b""
     for chunk in _chunks(conn, stop):
-        buf += chunk
-        if len(buf) > _MAX_LINE:
-            raise ValueError(f"a dashboard line longer than {_MAX_LINE} bytes")
-        while b"\n" in buf:
-            line, buf = buf.split(b"\n", 1)
-            reply, close = dashboard_reply(ctrl, line.decode("utf-8", "replace"))
+        *lines, buf = (buf + chunk).split(b"\n")  # pipelined commands: each complete line answered
+        for line in lines:
+            text = line.decode("utf-8", "replace")
+            reply, close = dashboard_reply(ctrl, text)
+            _LOG.debug("%s: dashboard %r -> %r", peer, text.strip(), reply)
             conn.sendall((reply + "\n").encode())
             if close:
                 return
+        if len(buf) > _MAX_LINE:  # only the unfinished line counts
+            raise ValueError(f"a dashboard line longer than {_MAX_LINE} bytes")
 
 
 def serve_script(conn: socket.socket, peer: str, ctrl, stop: threading.Event) -> None:
-    """One script client: every complete ``def name(): ... end`` program it sends is run."""
-    buf = ""
+    """One script client: every complete ``def name(): ... end`` program it sends is run.
+
+    Lines are looked at once each as they complete: outside a program only a ``def`` line counts,
+    inside one the lines are kept until ``end`` at column 0 (the program's size bounded).
+    """
+    partial = b""
+    name: str | None = None
+    body: list[str] = []
+    size = 0
     for chunk in _chunks(conn, stop):
-        buf += chunk.decode("utf-8", "replace")
-        if len(buf) > _MAX_SCRIPT:
-            raise ValueError(f"a script larger than {_MAX_SCRIPT} bytes")
-        m = _PROGRAM.search(buf)
-        while m is not None:
-            run_program(ctrl, m.group(1), m.group(0), peer)
-            buf = buf[m.end() :]
-            m = _PROGRAM.search(buf)
+        *lines, partial = (partial + chunk).split(b"\n")
+        if len(partial) > _MAX_LINE:
+            raise ValueError(f"a script line longer than {_MAX_LINE} bytes")
+        for raw in lines:
+            line = raw.decode("utf-8", "replace").rstrip("\r")
+            if name is None:
+                m = _HEADER.fullmatch(line)
+                if m is not None:
+                    name, body, size = m.group(1), [line], len(line)
+                continue
+            body.append(line)
+            size += len(line) + 1
+            if size > _MAX_SCRIPT:
+                raise ValueError(f"a script larger than {_MAX_SCRIPT} bytes")
+            if _END.fullmatch(line):
+                run_program(ctrl, name, "\n".join(body), peer)
+                name = None
 
 
 _INT32_MIN, _INT32_MAX = -(2**31), 2**31 - 1

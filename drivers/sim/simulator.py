@@ -20,7 +20,6 @@ from __future__ import annotations
 import contextlib
 import logging
 import os
-import select
 import socket
 import struct
 import sys
@@ -33,7 +32,7 @@ import numpy as np
 from drivers import rtde_protocol as rp
 from drivers.rtde_protocol import MessageType as MT
 from drivers.sim.controller import Controller
-from drivers.sim.ports import serve_dashboard, serve_script
+from drivers.sim.ports import readable, serve_dashboard, serve_script
 from drivers.sim.startup import CONTROLLER_PORTS, free_loopback_host, load_trajectory, warm_up_kernels
 from frames.rotations import matrix_to_pose
 
@@ -142,8 +141,9 @@ class RTDESimulator:
         self._rng = np.random.default_rng(seed)
         self._socks: list[socket.socket] = []
         self._sock: socket.socket | None = None  # the RTDE listener
-        self._threads: list[threading.Thread] = []
-        self._conns: list[socket.socket] = []
+        self._threads: list[threading.Thread] = []  # the listeners and the clock
+        self._live: set[threading.Thread] = set()  # one per open connection, gone when it closes
+        self._conns: set[socket.socket] = set()
         self._owners: dict[str, socket.socket] = {}  # input field -> the connection whose recipe holds it
         self._warned: set = set()
         self._stop = threading.Event()
@@ -210,7 +210,7 @@ class RTDESimulator:
             with contextlib.suppress(OSError):
                 c.shutdown(socket.SHUT_RDWR)
             c.close()
-        for th in self._threads:
+        for th in self._threads + list(self._live):
             th.join(timeout=5)
         for s in self._socks:
             s.close()
@@ -258,14 +258,15 @@ class RTDESimulator:
             except (TimeoutError, OSError):
                 continue
             self.connections += 1
+            _LOG.debug("port %d: connection %d accepted", sock.getsockname()[1], self.connections)
             # Reads wait for select, so this bounds only a half-sent message or a client that stops
             # reading what it asked for: either ends that connection, never a thread for good.
             conn.settimeout(10.0)
             conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-            self._conns.append(conn)
+            self._conns.add(conn)
             th = threading.Thread(target=self._guard, args=(conn, handler), name="sim-conn", daemon=True)
+            self._live.add(th)
             th.start()
-            self._threads.append(th)
 
     def _guard(self, conn: socket.socket, handler) -> None:
         """Run one connection's handler; whatever the client does, only this connection ends."""
@@ -292,11 +293,11 @@ class RTDESimulator:
                         ctrl.stop_program("its control client disconnected")
             with contextlib.suppress(OSError):
                 conn.close()
-            if conn in self._conns:
-                self._conns.remove(conn)
+            self._conns.discard(conn)
+            self._live.discard(threading.current_thread())  # a finished connection keeps nothing
 
     def _serve_dashboard(self, conn: socket.socket, peer: str) -> None:
-        serve_dashboard(conn, self.controller, self._stop)
+        serve_dashboard(conn, self.controller, self._stop, peer)
 
     def _serve_script(self, conn: socket.socket, peer: str) -> None:
         serve_script(conn, peer, self.controller, self._stop)
@@ -309,10 +310,9 @@ class RTDESimulator:
         streaming = False
         sent = 0
         next_t = time.monotonic()
+        wait = readable(conn)
         while not self._stop.is_set():
-            timeout = max(0.0, next_t - time.monotonic()) if streaming else 0.25
-            ready, _, _ = select.select([conn], [], [], timeout)
-            if ready:
+            if wait(max(0.0, next_t - time.monotonic()) if streaming else 0.25):
                 msg = rp.read_message(conn)
                 if msg is None:
                     return
@@ -337,6 +337,7 @@ class RTDESimulator:
                         continue
                     period = 1.0 / freq
                     types = [rp.OUTPUTS.get(n, "NOT_FOUND") for n in recipe]
+                    _LOG.debug("%s: RTDE outputs at %g Hz: %s", peer, freq, ", ".join(recipe))
                     conn.sendall(rp.pack(MT.CONTROL_PACKAGE_SETUP_OUTPUTS, b"\x01" + ",".join(types).encode()))
                 elif kind == MT.CONTROL_PACKAGE_SETUP_INPUTS:
                     conn.sendall(rp.pack(MT.CONTROL_PACKAGE_SETUP_INPUTS, self._input_setup(conn, inputs, body)))
@@ -437,7 +438,7 @@ def _serve_in_child(kwargs: dict, ready, parent_pid: int) -> None:
     import logging
 
     logging.basicConfig(
-        level=logging.DEBUG if os.environ.get("FRAMEKIN_SIM_DEBUG") else logging.INFO,
+        level=logging.DEBUG if os.environ.get("FRAMEKIN_SIM_DEBUG", "0") not in ("", "0") else logging.INFO,
         format="framekin sim: %(message)s",
     )
     sys.setswitchinterval(0.0005)  # the controller clock thread must not delay the servers' replies

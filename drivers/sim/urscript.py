@@ -65,7 +65,7 @@ class ControlScript:
         self.async_motion: Motion | None = None
         self.progress = 0  # the last waypoint index written to the progress register
         self.wr_count = self.op_id = 0
-        self.warned: set[int] = set()
+        self.warned: set = set()  # commands (and notes) logged once
         self._async_progress(-1)
         self._out_int(0, READY)
 
@@ -363,9 +363,28 @@ class ControlScript:
         from kinematics import ur
 
         q, tcp = self._f(0, 6), self._f(6, 6)
+        self._note_stale(6, 6, "getForwardKinematics(q, tcp_offset): the TCP", tcp)
         r = self.c.robot
         m = ur.model(r.model_name, tcp_offset=tcp, calibration=r.calibration)
         self._out_six(matrix_to_pose(m.fk(q)))
+
+    def _note_stale(self, first: int, n: int, what: str, values) -> None:
+        """Log once when input double registers ``first .. first+n-1`` were not written since the
+        command register last changed: the command then reads what an earlier command left there."""
+        c, since = self.c, self.c.int_changed[self.off_i]
+        if all(c.double_written[i + self.off_f] >= since for i in range(first, first + n)):
+            return
+        key = ("stale", what)
+        if key not in self.warned:
+            self.warned.add(key)
+            _LOG.info(
+                "%s comes from input registers %d-%d as an earlier command left them (%s): ur_rtde 1.6 "
+                "does not send it with this command (URDriver.robot_fk writes it first with poseTrans)",
+                what,
+                first + self.off_f,
+                first + self.off_f + n - 1,
+                np.round(np.asarray(values, float), 6).tolist(),
+            )
 
     def flange_pose(self) -> None:
         self._out_six(matrix_to_pose(self.c.robot.fk(self.c.q, frame="tool0")))

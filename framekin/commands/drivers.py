@@ -13,7 +13,7 @@ def cmd_sim(a) -> int:
 
     sys.setswitchinterval(0.0005)  # the controller clock thread must not delay the servers' replies
 
-    logging.basicConfig(level=logging.INFO, format="framekin sim: %(message)s")  # one line per bad client
+    logging.basicConfig(level=sim_log_level(a.log_level), format="framekin sim: %(message)s")  # a line per event
 
     sim = RTDESimulator(
         a.model,
@@ -44,6 +44,17 @@ def cmd_sim(a) -> int:
     with contextlib.suppress(KeyboardInterrupt):
         sim.serve_forever()
     return 0
+
+
+def sim_log_level(name: str | None) -> int:
+    """The simulator's log level: ``--log-level``, else DEBUG where ``FRAMEKIN_SIM_DEBUG`` is set
+    (to anything but ``0`` or nothing), else INFO."""
+    import logging
+    import os
+
+    if name:
+        return getattr(logging, name.upper())
+    return logging.DEBUG if os.environ.get("FRAMEKIN_SIM_DEBUG", "0") not in ("", "0") else logging.INFO
 
 
 def cmd_monitor_plot(a) -> int:

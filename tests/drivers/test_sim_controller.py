@@ -384,3 +384,23 @@ def test_calibrated_controller_differs_from_the_nominal_model(tmp_path):
     assert 1e-4 < dp < 0.02  # millimetres off the nominal table, as a real arm
     dp, dr = pose_error(pose, ur.model("ur5e", tcp_offset=tcp, calibration=path).fk(q))
     assert dp < 1e-9 and dr < 1e-9
+
+
+def test_queries_ur_rtde_does_not_wait_for_answer_from_the_second_call(fast):
+    # ur_rtde 1.6 sends these and reads the registers at once (its script signals ready, not done):
+    # the first call shows what was there before, as on a real controller; the next one the truth.
+    arm = fast
+    arm.home()
+    q = arm.q()
+    checks = [
+        (arm.c.getStepTime, lambda v: v == PERIOD),
+        (lambda: arm.c.getActualJointPositionsHistory(0), lambda v: np.abs(np.array(v) - q).max() < 1e-12),
+        (
+            arm.c.getActualToolFlangePose,
+            lambda v: pose_error(pose_to_matrix(v), reference_fk("ur5e", q))[0] < 1e-9,
+        ),
+        (arm.c.getJointTorques, lambda v: v == [0.0] * 6),  # documented: no dynamics model
+    ]
+    for call, ok in checks:
+        call()
+        wait_for(lambda call=call, ok=ok: ok(call()), what=f"{call} answering")

@@ -242,3 +242,49 @@ def test_integer_register_writes_out_of_range_are_refused(caplog):
     assert c.out_int[0] == 0 and c.out_int[1] == -7  # the 32-bit one is done, the others refused
     assert "2147483648) refused" in caplog.text and "(99, 1) refused" in caplog.text
     struct.pack("<" + "i" * len(c.out_int), *c.out_int)  # every register still packs as RTDE's int32
+
+
+def test_a_command_reading_registers_an_earlier_command_left_says_so_once(caplog):
+    import logging
+
+    caplog.set_level(logging.INFO, logger="framekin.sim")
+    c = controller()
+    _script(c)
+    tcp = [0.0, 0.0, 0.15, 0.0, 0.0, 0.0]
+
+    def package(cmd, doubles):  # what ur_rtde's recipes send: the command and its values, one package
+        fields = {"input_int_register_0": cmd}
+        fields.update({f"input_double_register_{i}": v for i, v in enumerate(doubles)})
+        c.apply_inputs(fields)
+        c.step()
+        c.apply_inputs({"input_int_register_0": 0})
+        c.step()
+
+    package(39, [0.0] * 6 + tcp)  # poseTrans(0, tcp): twelve values, as URDriver.robot_fk sends it
+    package(44, HOME.tolist() + tcp)  # fk(q, tcp) with all twelve written: no note
+    assert not [r for r in caplog.records if "earlier command left" in r.getMessage()]
+    package(44, HOME.tolist())  # ur_rtde 1.6: the six-value recipe; 6-11 are poseTrans's
+    package(44, HOME.tolist())
+    notes = [r.getMessage() for r in caplog.records if "earlier command left" in r.getMessage()]
+    assert len(notes) == 1 and "registers 6-11" in notes[0] and str([0.0, 0.0, 0.15, 0.0, 0.0, 0.0]) in notes[0]
+    # and the answer is FK with that TCP (what the real script computes): checked by the DH product
+    want = ur.model("ur5e", tcp_offset=tcp).fk(HOME)
+    from frames.rotations import pose_to_matrix
+
+    np.testing.assert_allclose(pose_to_matrix(c.out_double[:6]), want, atol=1e-12)
+
+
+def test_queries_answer_the_truth_in_their_registers():
+    c = controller()
+    _script(c)
+    c.step()
+    _command(c, 26)  # getStepTime
+    assert c.out_double[0] == DT
+    _command(c, 58)  # getActualToolFlangePose: UR's published DH product (the flange is tool0)
+    from published import reference_fk
+
+    from frames.rotations import pose_to_matrix
+
+    np.testing.assert_allclose(pose_to_matrix(c.out_double[:6]), reference_fk("ur5e", c.q), atol=1e-12)
+    _command(c, 27, ints=[0])  # getActualJointPositionsHistory(0): the joints of the last step
+    np.testing.assert_allclose(c.out_double[:6], c.q, atol=0)

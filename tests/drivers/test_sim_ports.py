@@ -1,0 +1,144 @@
+"""The simulated controller's servers under load: descriptors past 1024, thousands of
+connect/close cycles, pipelined dashboard commands past 64 KiB, a flood of unterminated program
+text. Measured from outside: the replies, the wall clock, the process's resident memory."""
+
+from __future__ import annotations
+
+import logging
+import resource
+import socket
+import threading
+import time
+
+import pytest
+
+from drivers.sim.simulator import RTDESimulator, free_loopback_host
+
+
+def _ask(host, command, timeout=5.0):
+    with socket.create_connection((host, 29999), timeout=timeout) as s:
+        f = s.makefile("rw")
+        f.readline()
+        f.write(command + "\n")
+        f.flush()
+        return f.readline().strip()
+
+
+def _rss_mib() -> float:
+    with open("/proc/self/statm") as fh:
+        return int(fh.read().split()[1]) * resource.getpagesize() / 2**20
+
+
+def _enough_descriptors(n: int) -> None:
+    soft, hard = resource.getrlimit(resource.RLIMIT_NOFILE)
+    if soft >= n:
+        return
+    try:
+        resource.setrlimit(resource.RLIMIT_NOFILE, (n, max(n, hard)))
+    except (ValueError, OSError):
+        pytest.fail(f"this test needs {n} open files; the limit is {soft} (hard {hard}): raise it with ulimit -n")
+
+
+def test_a_new_client_is_answered_past_1100_idle_connections():
+    _enough_descriptors(4096)
+    host = free_loopback_host()
+    with RTDESimulator("ur5e", host=host):
+        idle = [socket.create_connection((host, 29999), timeout=5) for _ in range(1100)]
+        try:
+            t0 = time.monotonic()
+            assert _ask(host, "robotmode") == "Robotmode: RUNNING"  # its descriptor is past 1024
+            assert time.monotonic() - t0 < 2.0
+        finally:
+            for s in idle:
+                s.close()
+
+
+def test_connections_that_close_leave_nothing_behind():
+    host = free_loopback_host()
+    with RTDESimulator("ur5e", host=host) as sim:
+        for _ in range(300):  # warm up: the allocator's pools and the thread machinery
+            socket.create_connection((host, 29999)).close()
+        time.sleep(0.5)
+        before = _rss_mib()
+        for _ in range(8000):
+            socket.create_connection((host, 29999)).close()
+        deadline = time.monotonic() + 20
+        while (sim.connections < 8300 or sim._live or sim._conns) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert not sim._live and not sim._conns  # every finished connection released
+        grown = _rss_mib() - before
+        assert grown < 6.0, f"{grown:.1f} MiB more after 8,000 connect/close cycles"
+        assert sim.connections == 8300
+        assert _ask(host, "robotmode") == "Robotmode: RUNNING"
+
+
+def test_pipelined_dashboard_commands_past_64_kib_are_all_answered():
+    host = free_loopback_host()
+    with RTDESimulator("ur5e", host=host), socket.create_connection((host, 29999), timeout=10) as s:
+        f = s.makefile("rb")
+        f.readline()
+        n = 8000  # 8,000 × "robotmode\n" = 80 KB in one send, no line longer than 10 bytes
+        sender = threading.Thread(target=s.sendall, args=(b"robotmode\n" * n,))
+        sender.start()
+        replies = [f.readline() for _ in range(n)]
+        sender.join()
+        assert replies == [b"Robotmode: RUNNING\n"] * n
+
+
+def test_unterminated_program_text_does_not_stall_the_dashboard(caplog):
+    caplog.set_level(logging.INFO, logger="framekin.sim")
+    host = free_loopback_host()
+    with RTDESimulator("ur5e", host=host), socket.create_connection((host, 30002), timeout=10) as s:
+        s.sendall(b"def flood():\n")
+        worst = 0.0
+        line = b'  textmsg("' + b"x" * 90 + b'")\n'
+        for k in range(3000):  # ~300 KB of program text, no end yet
+            s.sendall(line)
+            if k % 300 == 0:
+                t0 = time.monotonic()
+                assert _ask(host, "robotmode") == "Robotmode: RUNNING"
+                worst = max(worst, time.monotonic() - t0)
+        s.sendall(b"  if True:\n    textmsg(1)\n  end\nend\n")  # the nested end is indented; the last is not
+        time.sleep(0.5)
+        assert worst < 0.5, f"the dashboard took {worst:.2f} s to answer during the flood"
+    assert any("program flood received" in r.getMessage() for r in caplog.records)
+
+
+def _run_sim(env_extra: dict, args: list[str]) -> str:
+    """``framekin sim`` in a child process: ask the dashboard once, stop it, return what it logged."""
+    import os
+    import subprocess
+    import sys
+
+    host = free_loopback_host()
+    env = dict(os.environ, **env_extra)
+    p = subprocess.Popen(
+        [sys.executable, "-m", "framekin", "sim", "ur5e", "--host", host, *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        env=env,
+    )
+    try:
+        deadline = time.monotonic() + 60
+        while True:
+            try:
+                assert _ask(host, "robotmode", timeout=2) == "Robotmode: RUNNING"
+                break
+            except OSError:
+                if time.monotonic() > deadline or p.poll() is not None:
+                    raise
+                time.sleep(0.2)
+    finally:
+        p.terminate()
+        _, err = p.communicate(timeout=20)
+    return err
+
+
+def test_framekin_sim_debug_and_log_level():
+    err = _run_sim({"FRAMEKIN_SIM_DEBUG": "1"}, [])
+    assert "dashboard 'robotmode' -> 'Robotmode: RUNNING'" in err and "connection 1 accepted" in err
+    quiet = _run_sim({"FRAMEKIN_SIM_DEBUG": "1"}, ["--log-level", "warning"])  # the option wins
+    assert "robotmode" not in quiet and "loading the kinematics" not in quiet
+    plain = _run_sim({"FRAMEKIN_SIM_DEBUG": "0"}, [])
+    assert "loading the kinematics" in plain and "robotmode" not in plain
