@@ -76,14 +76,16 @@ def _open(out) -> tuple[str, str]:
     return out, out
 
 
-def _status_and_row(driver, pkg: dict, last_ts: float | None) -> tuple[str, list]:
+def _status_and_row(driver, pkg: dict, last_ts: float | None, restarted: bool = False) -> tuple[str, list]:
     """``ok``, or why the reading is not one — ``stale`` (a package already received), ``backward``,
-    ``bad`` (non-finite or absurd values) — and its CSV columns; the comparison is made once."""
+    ``bad`` (non-finite or absurd values) — and its CSV columns; the comparison is made once.
+    ``restarted``: the first reading after an outage, when a restarted controller's clock may have
+    begun again (an earlier timestamp is then ``ok``; the same one is still ``stale``)."""
     ts = float(pkg["timestamp"])
     status = "ok"
     if last_ts is not None and ts == last_ts:
         status = f"stale (timestamp {ts} already received)"
-    elif last_ts is not None and ts < last_ts:
+    elif last_ts is not None and ts < last_ts and not restarted:
         status = f"backward (timestamp {ts} < {last_ts})"
     try:
         return status, driver.compare(pkg).row()
@@ -133,6 +135,7 @@ def run_monitor(driver, duration: float, rate: float, out, max_retries: int, bac
     fh.flush()
     nan_row = [float("nan")] * (len(COLUMNS) - 3)
     last_ts: float | None = None
+    restarted = False  # after an outage, until the next ok row
     last_new = time.monotonic()
     t0 = time.monotonic()
     next_t = t0
@@ -145,7 +148,7 @@ def run_monitor(driver, duration: float, rate: float, out, max_retries: int, bac
         old_term = signal.signal(signal.SIGTERM, _term)
 
     def outage(why: str) -> None:
-        nonlocal last_ts, last_new, next_t
+        nonlocal restarted, last_new, next_t
         start = time.monotonic()
         try:
             _reconnect(driver, max_retries, backoff, summary)
@@ -155,7 +158,9 @@ def run_monitor(driver, duration: float, rate: float, out, max_retries: int, bac
             summary.lost += int(lost / period)
             w.writerow([start - t0, f"gap ({why}; {lost:.3f} s)", float("nan"), *nan_row])
             fh.flush()
-        last_ts, last_new = None, time.monotonic()  # a restarted controller may start its clock again
+        # The last package read before the outage stays known: read again, it is stale, not a second
+        # ok row; a restarted controller may start its clock again (an earlier stamp is then ok).
+        restarted, last_new = True, time.monotonic()
         next_t = time.monotonic()  # resume on the wall clock: no burst of catch-up readings
 
     try:
@@ -173,14 +178,14 @@ def run_monitor(driver, duration: float, rate: float, out, max_retries: int, bac
                 if not pkg.get("connected", True):
                     outage("disconnected")
                     continue
-                status, row = _status_and_row(driver, pkg, last_ts)
+                status, row = _status_and_row(driver, pkg, last_ts, restarted)
                 if status.startswith("stale") and now - last_new > stale_after:
                     outage(f"no new package for {now - last_new:.2f} s")
                     continue
                 w.writerow([now - t0, status, *row])
                 if status == "ok":
                     summary.rows += 1
-                    last_ts, last_new = float(pkg["timestamp"]), now
+                    last_ts, last_new, restarted = float(pkg["timestamp"]), now, False
                 elif status.startswith("stale"):
                     summary.stale += 1
                 elif status.startswith("backward"):

@@ -257,3 +257,32 @@ def test_monitor_writes_its_summary_on_sigterm(tmp_path):
     summary = json.loads((tmp_path / "m.summary.json").read_text())
     assert summary["interrupted"] and summary["rows"] >= 10
     assert read_monitor(tmp_path / "m.npz")["status"].size >= summary["rows"]
+
+
+def test_monitor_rows_stay_honest_across_reconnects(tmp_path):
+    # A controller whose clock stops at 0.04 s while the link drops every fourth reading: after each
+    # reconnect the client reads the same last package. One ok row per package, however many gaps.
+    class Flaky(FakeReceive):
+        calls = 0
+
+        def getTimestamp(self):
+            return min((time.monotonic() - self.t0) // 0.008 * 0.008, 0.04)
+
+        def isConnected(self):
+            self.calls += 1
+            return self.calls % 4 != 0
+
+        def reconnect(self):
+            self.reconnects += 1
+            return True
+
+    rec = Flaky()
+    d = driver(receive=rec)
+    d.reconnect = lambda: rec.reconnect() or None
+    s = d.monitor(0.4, rate=100, out=tmp_path / "m.csv", backoff=(0.001, 0.002), stale_after=10.0)
+    data = read_monitor(tmp_path / "m.csv")
+    ok = data["status"] == "ok"
+    assert s.gaps >= 5
+    stamps = data["timestamp"][ok]
+    assert len(stamps) == len(set(stamps.tolist())) == s.rows  # never the same package twice as ok
+    assert any(st.startswith("stale") for st in data["status"])
