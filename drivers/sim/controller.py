@@ -149,7 +149,14 @@ class Controller:
 
     # --------------------------------------------------------------- safety
     def protective_stop(self, reason: str) -> None:
-        """Stop the arm at once and report a protective stop (cleared by the dashboard's unlock)."""
+        """Stop the arm at once and report a protective stop.
+
+        One recovery for every kind (a move out of reach, the floor, a collision ahead, a joint
+        limit, ``triggerProtectiveStop``), as an e-Series controller running ur_rtde's control script
+        needs: the program stops with the arm, the dashboard's ``unlock protective stop`` (not within
+        5 s) clears the stop, and the script is uploaded again (ur_rtde's ``reuploadScript()``).
+        Until then the dashboard says ``STOPPED`` and ``Program running: false``: what a move does.
+        """
         with self.lock:
             self.motion = None
             self.qd = np.zeros(6)
@@ -160,6 +167,11 @@ class Controller:
             self.stopped_at = self.t
             if self.script is not None:
                 self.script.on_protective_stop()
+            if self.program_running:
+                self.stop_program(
+                    "a protective stop; to go on: dashboard 'unlock protective stop' (5 s after it), "
+                    "then upload the script again (ur_rtde: reuploadScript())"
+                )
 
     def unlock_protective_stop(self) -> str:
         with self.lock:

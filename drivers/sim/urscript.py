@@ -150,6 +150,7 @@ class ControlScript:
         """Start a planned move: refused with a protective stop where it cannot be done."""
         c = self.c
         if c.safety_mode != 1:  # refused without "done": the client sees the protective stop
+            _LOG.info("move refused: the robot is in a protective stop")
             return
         why = c.can_move()
         if why is not None:

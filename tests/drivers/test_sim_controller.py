@@ -65,10 +65,17 @@ class Arm:
         self.settle(HOME)
 
     def unlock(self):
-        """Unlock a protective stop: refused for 5 s of controller time (0.5 s at time scale 10)."""
+        """The one recovery from every protective stop: the program stopped with the arm (the
+        dashboard says so); unlock (refused for 5 s of controller time, 0.5 s at time scale 10),
+        then upload the script again."""
+        assert self.db.programState().startswith("STOPPED") and not self.db.running()
+        assert not self.c.isProgramRunning()
         time.sleep(0.6)
         self.db.unlockProtectiveStop()
         wait_for(lambda: not self.r.isProtectiveStopped(), what="unlocked")
+        assert self.c.reuploadScript()
+        wait_for(lambda: self.c.isProgramRunning() and self.r.getRuntimeState() == 2, what="program running")
+        assert self.db.programState().startswith("PLAYING") and self.db.running()
 
     def wait_controller(self, seconds):
         """Wait for ``seconds`` of controller time (its timestamps), whatever the machine's pace."""
