@@ -18,6 +18,7 @@ SUITES = {
     "pictures": "bench.pictures_bench",
     "collision": "bench.collision_bench",
     "bags": "bench.bag_bench",
+    "sim": "bench.sim_bench",
 }
 
 

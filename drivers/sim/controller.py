@@ -13,6 +13,7 @@ power on, bit 1 program running; ``safety_status_bits`` bit 0 normal, bit 2 prot
 from __future__ import annotations
 
 import logging
+import math
 import threading
 from collections import deque
 from typing import Any
@@ -350,7 +351,10 @@ class Controller:
                     self.in_bits = (self.in_bits | (1 << i)) if val else (self.in_bits & ~(1 << i))
             if fields.get("speed_slider_mask", 0) & 1:
                 f = float(fields.get("speed_slider_fraction", self.slider))
-                self.slider = min(max(f, 0.0), 1.0)  # the controller's slider range
+                if math.isfinite(f):
+                    self.slider = min(max(f, 0.0), 1.0)  # the controller's slider range
+                else:
+                    _LOG.info("speed_slider_fraction %r refused (not a number): the slider stays at %g", f, self.slider)
             for mask, value, attr in (
                 ("standard_digital_output_mask", "standard_digital_output", "digital_out"),
                 ("configurable_digital_output_mask", "configurable_digital_output", "configurable_out"),
@@ -363,4 +367,8 @@ class Controller:
             am = int(fields.get("standard_analog_output_mask", 0))
             for i in range(2):
                 if am & (1 << i):
-                    self.analog_out[i] = float(fields.get(f"standard_analog_output_{i}", 0.0))
+                    v = float(fields.get(f"standard_analog_output_{i}", 0.0))
+                    if 0.0 <= v <= 1.0:  # a fraction of the output's range (NaN fails too)
+                        self.analog_out[i] = v
+                    else:
+                        _LOG.info("standard_analog_output_%d = %r refused: a fraction 0..1 of the range", i, v)

@@ -13,6 +13,7 @@ uploaded text. No URScript is interpreted: :class:`ControlScript` does what each
 from __future__ import annotations
 
 import logging
+import math
 import re
 
 import numpy as np
@@ -74,7 +75,15 @@ class ControlScript:
         return self.c.in_int[i + self.off_i]
 
     def _f(self, i: int, n: int = 1):
+        """Input double registers ``i .. i+n-1`` a command reads: where a value enters a command, so
+        it is checked here, once. NaN, an infinity or a magnitude no UR quantity has (metres,
+        radians, their rates, kilograms, newtons: |x| ≤ 1e6) is a runtime error of the program, as
+        URScript raises for a non-finite argument."""
         v = self.c.in_double[i + self.off_f : i + self.off_f + n]
+        for k, x in enumerate(v):
+            if not abs(x) <= _MAX_VALUE:  # NaN compares False: caught too
+                why = "not a finite number" if not math.isfinite(x) else f"out of range (|x| ≤ {_MAX_VALUE:g})"
+                raise _ProgramError(f"input_double_register_{i + k + self.off_f} = {x!r} is {why}")
         return np.array(v) if n > 1 else v[0]
 
     def _out_int(self, i: int, v: int) -> None:
@@ -141,8 +150,8 @@ class ControlScript:
         try:
             fn(self)
         except _ProgramError as exc:
-            _LOG.info("the program stops: %s", exc)
-            self.c.stop_program(str(exc))
+            _LOG.info("the program stops: command %d (%s): %s", cmd, fn.__name__, exc)
+            self.c.stop_program(f"a runtime error in command {cmd} ({fn.__name__})")
             return False
         return True
 
@@ -467,6 +476,9 @@ def _fit_blend(W: np.ndarray, v: float, a: float, blend: float, length) -> float
         mid = 0.5 * (lo + hi)
         lo, hi = (lo, mid) if need(mid) <= mid else (mid, hi)
     return hi
+
+
+_MAX_VALUE = 1e6
 
 
 class _ProgramError(Exception):

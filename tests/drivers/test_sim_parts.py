@@ -288,3 +288,51 @@ def test_queries_answer_the_truth_in_their_registers():
     np.testing.assert_allclose(pose_to_matrix(c.out_double[:6]), reference_fk("ur5e", c.q), atol=1e-12)
     _command(c, 27, ints=[0])  # getActualJointPositionsHistory(0): the joints of the last step
     np.testing.assert_allclose(c.out_double[:6], c.q, atol=0)
+
+
+@pytest.mark.parametrize("bad", [math.nan, math.inf, -math.inf, 1e308, -1e308])
+def test_every_command_with_any_bad_register_fails_cleanly_and_the_clock_goes_on(bad, caplog):
+    # Each entry point of the control script: every command number it answers, every input double
+    # register set to the bad value. No exception leaves a step; the program stops (a runtime
+    # error, logged with the command and the register) or the command never reads a double.
+    import logging
+
+    from drivers.sim.urscript import _COMMANDS
+
+    caplog.set_level(logging.INFO, logger="framekin.sim")
+    for cmd in sorted(_COMMANDS):
+        c = controller()
+        _script(c)
+        c.step()
+        caplog.clear()
+        c.in_double[:] = [bad] * 48
+        c.in_int[1] = 1
+        t0 = c.t
+        _command(c, cmd)
+        for _ in range(5):
+            c.step()
+        assert c.t > t0 + 5 * DT * 0.99
+        assert np.all(np.isfinite(c.q)) and np.all(np.isfinite(c.out_double)), cmd
+        if (c.program_running and c.safety_mode == NORMAL) or cmd == 255:
+            continue  # a command that reads no double (zero, watchdog kick ...), or stopScript itself
+        text = caplog.text
+        assert (
+            f"command {cmd} (" in text
+            and "input_double_register_" in text
+            and repr(bad) in text
+            or ("protective stop" in text)
+        ), (cmd, text)
+
+
+def test_rtde_inputs_out_of_range_are_refused_and_logged(caplog):
+    import logging
+
+    caplog.set_level(logging.INFO, logger="framekin.sim")
+    c = controller()
+    c.apply_inputs({"speed_slider_mask": 1, "speed_slider_fraction": 0.4})
+    c.apply_inputs({"speed_slider_mask": 1, "speed_slider_fraction": math.nan})
+    assert c.slider == 0.4 and "speed_slider_fraction nan refused" in caplog.text
+    c.apply_inputs({"standard_analog_output_mask": 1, "standard_analog_output_0": math.inf})
+    c.apply_inputs({"standard_analog_output_mask": 2, "standard_analog_output_1": 1.5})
+    assert c.analog_out == [0.0, 0.0] and "standard_analog_output_1 = 1.5 refused" in caplog.text
+    c.step()  # the clock goes on
