@@ -21,7 +21,6 @@ import contextlib
 import logging
 import os
 import socket
-import struct
 import sys
 import threading
 import time
@@ -29,10 +28,9 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from drivers import rtde_protocol as rp
-from drivers.rtde_protocol import MessageType as MT
 from drivers.sim.controller import Controller
-from drivers.sim.ports import readable, serve_dashboard, serve_script
+from drivers.sim.ports import serve_dashboard, serve_script
+from drivers.sim.rtde_service import RtdeClient, RtdeService
 from drivers.sim.startup import CONTROLLER_PORTS, free_loopback_host, load_trajectory, warm_up_kernels
 from frames.rotations import matrix_to_pose
 
@@ -43,7 +41,7 @@ _LOG = logging.getLogger("framekin.sim")
 HOME = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
 
 
-class RTDESimulator:
+class RTDESimulator(RtdeService):
     """A simulated UR controller.
 
     Parameters
@@ -145,6 +143,7 @@ class RTDESimulator:
         self._live: set[threading.Thread] = set()  # one per open connection, gone when it closes
         self._conns: set[socket.socket] = set()
         self._owners: dict[str, socket.socket] = {}  # input field -> the connection whose recipe holds it
+        self._clients: set[RtdeClient] = set()  # the RTDE connections (streaming or not)
         self._warned: set = set()
         self._stop = threading.Event()
         self._t0 = time.monotonic()
@@ -162,7 +161,7 @@ class RTDESimulator:
             return HOME + 0.4 * np.sin(w * t + np.arange(6))
         return self.controller.q.copy()
 
-    def _values(self, names: list[str], t: float) -> dict:
+    def _values(self, names: list[str] | None, t: float) -> dict:
         vals = self.controller.values()
         if self.trajectory is not None or self.demo:  # played back: the recording decides
             q = self.joints_at(t)
@@ -234,11 +233,14 @@ class RTDESimulator:
             self.stop()
 
     def _clock(self) -> None:
-        """Step the controller so that its time keeps up with ``time_scale`` × the wall clock."""
+        """Step the controller so that its time keeps up with ``time_scale`` × the wall clock, and
+        send the RTDE packages due after each step (:meth:`RtdeService._send_due`); sleep until the
+        next step or package is due."""
         ctrl, period = self.controller, self.controller.period
         t_wall0, t_ctrl0 = time.monotonic(), ctrl.t
         while not self._stop.is_set():
-            goal = t_ctrl0 + (time.monotonic() - t_wall0) * self.time_scale
+            now = time.monotonic()
+            goal = t_ctrl0 + (now - t_wall0) * self.time_scale
             n = 0
             while ctrl.t + 0.5 * period < goal and n < 2000:
                 try:
@@ -249,7 +251,15 @@ class RTDESimulator:
                 n += 1
             if n == 2000:  # the machine cannot keep up: the controller clock slows instead of jumping
                 t_wall0, t_ctrl0 = time.monotonic(), ctrl.t
-            time.sleep(min(period / self.time_scale, 0.002))
+            try:
+                self._send_due(time.monotonic())
+            except Exception:  # noqa: BLE001 - a client's package must not stop the clock either
+                _LOG.exception("sending RTDE packages failed (the clock goes on)")
+            next_step = t_wall0 + (ctrl.t + 0.5 * period - t_ctrl0) / self.time_scale
+            wake = min(next_step, self._next_due(), time.monotonic() + 0.002)
+            time.sleep(max(0.0, wake - time.monotonic() - 0.0002))
+            while time.monotonic() < wake:  # the last 0.2 ms: sleep() overshoots by up to that much
+                time.sleep(0)
 
     def _accept_loop(self, sock: socket.socket, handler) -> None:
         while not self._stop.is_set():
@@ -301,137 +311,6 @@ class RTDESimulator:
 
     def _serve_script(self, conn: socket.socket, peer: str) -> None:
         serve_script(conn, peer, self.controller, self._stop)
-
-    # ----------------------------------------------------------------- RTDE
-    def _serve_rtde(self, conn: socket.socket, peer: str) -> None:
-        recipe: list[str] = []
-        inputs: dict[int, tuple[list[str], list[str]]] = {}
-        period = 1 / 125.0
-        streaming = False
-        sent = 0
-        next_t = time.monotonic()
-        wait = readable(conn)
-        while not self._stop.is_set():
-            if wait(max(0.0, next_t - time.monotonic()) if streaming else 0.25):
-                msg = rp.read_message(conn)
-                if msg is None:
-                    return
-                if self.silent:
-                    continue
-                kind, body = msg
-                if kind == MT.DATA_PACKAGE:
-                    self._apply_input(inputs, body, peer)
-                elif kind == MT.REQUEST_PROTOCOL_VERSION:
-                    conn.sendall(rp.pack(MT.REQUEST_PROTOCOL_VERSION, b"\x01"))
-                elif kind == MT.GET_URCONTROL_VERSION:
-                    conn.sendall(rp.pack(MT.GET_URCONTROL_VERSION, struct.pack(">IIII", *self.controller_version)))
-                elif kind == MT.CONTROL_PACKAGE_SETUP_OUTPUTS:
-                    if len(body) < 8:
-                        raise ValueError(f"output setup of {len(body)} bytes, expected a frequency and names")
-                    freq = struct.unpack(">d", body[:8])[0]
-                    recipe = [n for n in body[8:].decode().split(",") if n]
-                    if not (0 < freq <= self.max_frequency):  # the controller refuses such a recipe
-                        _LOG.info("%s: refused output frequency %g Hz (1..%g)", peer, freq, self.max_frequency)
-                        recipe = []
-                        conn.sendall(rp.pack(MT.CONTROL_PACKAGE_SETUP_OUTPUTS, b"\x00"))
-                        continue
-                    period = 1.0 / freq
-                    types = [rp.OUTPUTS.get(n, "NOT_FOUND") for n in recipe]
-                    _LOG.debug("%s: RTDE outputs at %g Hz: %s", peer, freq, ", ".join(recipe))
-                    conn.sendall(rp.pack(MT.CONTROL_PACKAGE_SETUP_OUTPUTS, b"\x01" + ",".join(types).encode()))
-                elif kind == MT.CONTROL_PACKAGE_SETUP_INPUTS:
-                    conn.sendall(rp.pack(MT.CONTROL_PACKAGE_SETUP_INPUTS, self._input_setup(conn, inputs, body)))
-                elif kind == MT.CONTROL_PACKAGE_START:
-                    streaming = bool(recipe) and all(n in rp.OUTPUTS for n in recipe)
-                    conn.sendall(rp.pack(MT.CONTROL_PACKAGE_START, b"\x01" if streaming or inputs else b"\x00"))
-                    next_t = time.monotonic()
-                elif kind == MT.CONTROL_PACKAGE_PAUSE:
-                    streaming = False
-                    conn.sendall(rp.pack(MT.CONTROL_PACKAGE_PAUSE, b"\x01"))
-                continue
-            if not streaming:
-                continue
-            if self.drop_after is not None and sent >= self.drop_after:
-                return
-            if self.stall_after is not None and sent >= self.stall_after:
-                streaming = False  # keep the socket open, send nothing more
-                continue
-            if self.malformed_after is not None and sent == self.malformed_after:
-                conn.sendall(struct.pack(">HB", 3 + 5, MT.DATA_PACKAGE) + b"\x01\xff\xff\xff\xff")
-                sent += 1
-                continue
-            t_pkg = self.controller.t
-            if self.trajectory is not None or self.demo:
-                t_pkg = (time.monotonic() - self._t0) * self.time_scale
-            vals = self._values(recipe, t_pkg)
-            t_pkg = vals["timestamp"]  # one snapshot: the controller may have stepped since
-            if self._log is not None:  # before sending: a kill between the two then never hides a sent one
-                self._log.write(f"{t_pkg!r}\n")
-                self._log.flush()
-            conn.sendall(self._package(recipe, vals))
-            sent += 1
-            self.packages_sent += 1
-            next_t += period
-            if next_t < time.monotonic() - 0.5:  # fell far behind (a paused debugger): resync
-                next_t = time.monotonic()
-
-    def _input_setup(self, conn: socket.socket, inputs: dict, body: bytes) -> bytes:
-        """An input recipe: its id and types, ``IN_USE`` where another client's recipe holds a field."""
-        names = [n for n in body.decode().split(",") if n]
-        types = [rp.INPUTS.get(n, "NOT_FOUND") for n in names]
-        for i, n in enumerate(names):
-            owner = self._owners.get(n)
-            if owner is not None and owner is not conn:
-                types[i] = "IN_USE"
-        rid = len(inputs) + 1
-        if all(t not in ("IN_USE", "NOT_FOUND") for t in types):
-            inputs[rid] = (names, types)
-            for n in names:
-                self._owners[n] = conn
-        else:
-            inputs[rid] = ([], [])  # refused: its packages are ignored, as the controller does
-            bad = [f"{n} ({t})" for n, t in zip(names, types, strict=True) if t in ("IN_USE", "NOT_FOUND")]
-            _LOG.info("input recipe %d refused: %s", rid, ", ".join(bad))
-        return bytes([rid]) + ",".join(types).encode()
-
-    def _apply_input(self, inputs: dict, body: bytes, peer: str) -> None:
-        if not body:
-            raise ValueError("an empty data package")
-        names, types = inputs.get(body[0], (None, None))
-        if names is None:
-            raise ValueError(f"a data package for recipe {body[0]}, which was never set up")
-        if not names:
-            return
-        size = rp.fields_size(types)
-        if len(body) - 1 != size:
-            key = (peer, body[0])
-            if key not in self._warned:
-                self._warned.add(key)
-                _LOG.info(
-                    "%s: a package of %d bytes for input recipe %d of %d bytes: %s",
-                    peer,
-                    len(body) - 1,
-                    body[0],
-                    size,
-                    "its recipe's fields are read, the rest ignored" if len(body) - 1 > size else "ignored",
-                )
-            if len(body) - 1 < size:
-                return
-        fields = rp.unpack_fields(types, body[1 : 1 + size])
-        self.controller.apply_inputs(dict(zip(names, fields, strict=True)))
-
-    def _package(self, recipe: list[str], vals: dict) -> bytes:
-        out = [b"\x01"]
-        for name in recipe:
-            typ = rp.OUTPUTS[name]
-            value = vals.get(name)
-            if value is None:
-                value = self.controller.register(name)
-            if value is None:  # a variable the simulation does not model: zero
-                f = rp.TYPE_FORMATS[typ]
-                value = [0] * int(f[0]) if f[0].isdigit() else (False if typ == "BOOL" else 0)
-            out.append(rp.field_bytes(typ, value))
-        return rp.pack(MT.DATA_PACKAGE, b"".join(out))
 
 
 def _serve_in_child(kwargs: dict, ready, parent_pid: int) -> None:
