@@ -21,6 +21,7 @@ path, for one chunk of times at a time, so writers and :meth:`wait_for` never wa
 
 from __future__ import annotations
 
+import bisect
 import difflib
 import math
 import threading
@@ -53,7 +54,7 @@ from frames.stamps import (
     seconds_to_ns,
     seconds_to_ns_array,
 )
-from frames.time_cache import EdgeCache
+from frames.time_cache import EdgeCache, sample_batch
 
 __all__ = ["TransformBuffer"]
 
@@ -206,7 +207,7 @@ class TransformBuffer(BufferWalk):
         if len(stamps) != len(v):
             raise InvalidTransformError(f"transform {parent!r} -> {child!r}: {len(v)} poses but {len(stamps)} stamps")
         order = np.argsort(ns, kind="stable")
-        stamps, ns, v = stamps[order], ns[order], v[order]
+        batch = sample_batch(stamps[order], ns[order], v[order])  # the plain lists, made unlocked
         with self._changed:
             c, p = self._id(child), self._id(parent)
             if c in self._static:
@@ -214,14 +215,14 @@ class TransformBuffer(BufferWalk):
                     f"frame {child!r} has a static parent {self._names[self._static[c][0]]!r}; "
                     "it cannot also have time-stamped samples"
                 )
-            self._check_no_cycle(p, c, stamps.tolist())
+            self._check_no_cycle(p, c, batch.stamps)
             cache = self._dynamic.get(c)
             if cache is None:
                 cache = self._dynamic[c] = EdgeCache(child, self.cache_time)
+            first = 0
             if self.cache_time is not None and cache.stamps:  # tf2 drops data older than the cache window
-                keep = stamps >= cache.latest - self.cache_time
-                stamps, ns, v = stamps[keep], ns[keep], v[keep]
-            kept = cache.insert(stamps, ns, p, v) if len(stamps) else 0
+                first = bisect.bisect_left(batch.stamps, cache.latest - self.cache_time)
+            kept = cache.insert(batch, p, first)
             if p not in self._ever_parents.setdefault(c, set()):
                 self._ever_parents[c].add(p)
                 self._structure += 1

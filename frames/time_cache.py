@@ -16,12 +16,13 @@ from __future__ import annotations
 
 import bisect
 import math
+from typing import NamedTuple
 
 import numpy as np
 
 from frames.errors import ExtrapolationError
 
-__all__ = ["EdgeCache", "slerp_columns", "slerp_floats"]
+__all__ = ["EdgeCache", "SampleBatch", "sample_batch", "slerp_columns", "slerp_floats"]
 
 _LERP_DOT = 0.9995  # above this quaternion dot product slerp's sin(θ) is tiny: normalized lerp is exact enough
 
@@ -88,6 +89,21 @@ def slerp_columns(q0: np.ndarray, q1: np.ndarray, u: np.ndarray) -> np.ndarray:
     return q
 
 
+class SampleBatch(NamedTuple):
+    """Samples sorted by nanosecond, as the plain lists an :class:`EdgeCache` keeps, made before
+    the buffer's lock is taken (a long batch then holds the lock only to append them)."""
+
+    stamps: list[float]
+    ns: list[int]
+    rows: list[tuple]
+    strict: bool  # the stamps strictly increase (no repeats inside the batch)
+
+
+def sample_batch(stamps: np.ndarray, ns: np.ndarray, values: np.ndarray) -> SampleBatch:
+    """A :class:`SampleBatch` of float ``stamps (n,)``, ``ns (n,)`` (sorted) and ``values (n, 7)``."""
+    return SampleBatch(stamps.tolist(), ns.tolist(), list(map(tuple, values.tolist())), bool(np.all(np.diff(ns) > 0)))
+
+
 class EdgeCache:
     """Samples of ``T_parent_child`` for one child frame.
 
@@ -113,21 +129,23 @@ class EdgeCache:
         self._quiet = 0  # single lookups since the last change
 
     # ---------------------------------------------------------------- writing
-    def insert(self, stamps: np.ndarray, ns: np.ndarray, parent: int, values: np.ndarray) -> int:
-        """Add samples at float ``stamps (n,)`` and nanoseconds ``ns (n,)`` (sorted by ``ns``; ``values
-        (n, 7)``: translation, quaternion); returns how many were kept."""
+    def insert(self, batch: SampleBatch, parent: int, first: int = 0) -> int:
+        """Add the samples ``batch[first:]`` (see :func:`sample_batch`); returns how many were kept."""
         st = self.stamps
         kept = 0
-        in_order = not st or ns[0] > self.ns[-1]
-        if in_order and len(stamps) > 1 and np.all(np.diff(ns) > 0):
-            st.extend(stamps.tolist())  # the common case: a batch newer than everything stored
-            self.ns.extend(ns.tolist())
-            self.parents.extend([parent] * len(stamps))
-            self.values.extend(map(tuple, values.tolist()))
-            kept = len(stamps)
+        count = len(batch.ns) - first
+        if count <= 0:
+            return 0
+        in_order = not st or batch.ns[first] > self.ns[-1]
+        if in_order and count > 1 and batch.strict:
+            st.extend(batch.stamps[first:])  # the common case: a batch newer than everything stored
+            self.ns.extend(batch.ns[first:])
+            self.parents.extend([parent] * count)
+            self.values.extend(batch.rows[first:])
+            kept = count
         else:  # out of order or overlapping: one sample at a time, each where it belongs
-            for t, n, v in zip(stamps.tolist(), ns.tolist(), values.tolist()):
-                kept += self.insert_one(t, n, parent, tuple(v))
+            for k in range(first, len(batch.ns)):
+                kept += self.insert_one(batch.stamps[k], batch.ns[k], parent, batch.rows[k])
         if kept:
             self.parent_ids.add(parent)
             self._prune()

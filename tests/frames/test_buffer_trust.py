@@ -243,3 +243,26 @@ def test_edges_is_a_snapshot_list():
     done = threading.Event()
     threading.Thread(target=lambda: (b.set_transform("p", "other", np.eye(4), 0.0), done.set())).start()
     assert done.wait(2.0)
+
+
+def test_wait_for_returns_on_time_while_a_huge_batch_is_inserted():
+    b = TransformBuffer(cache_time=None)
+    n = 1_000_000  # under the lock before: ~1 s of building Python lists
+    T = np.broadcast_to(np.eye(4), (n, 4, 4))
+    stamps = np.arange(n) * 1e-3
+    started = threading.Event()
+
+    def writer():
+        started.set()
+        b.set_transform("p", "c", T, stamps)
+
+    th = threading.Thread(target=writer)
+    th.start()
+    started.wait()
+    t0 = time.monotonic()
+    with pytest.raises(LookupTimeoutError):
+        b.wait_for("p", "missing", 0.5, timeout=0.2)
+    took = time.monotonic() - t0
+    th.join()
+    assert took < 0.2 + 0.25, took
+    assert b.edges()[0]["samples"] == n
