@@ -79,6 +79,14 @@ double sum_sq(const double* e) {
   for (int i = 0; i < 6; ++i) c += e[i] * e[i];
   return c;
 }
+
+void weigh(double* J, double* e, int64_t dof, const double* w) {
+  if (w == nullptr) return;
+  for (int a = 0; a < 6; ++a) {
+    e[a] *= w[a];
+    for (int64_t i = 0; i < dof; ++i) J[a * dof + i] *= w[a];
+  }
+}
 }  // namespace
 
 LmResult lm_run(const double* P, int64_t dof, const double* G, double* q, const double* lo, const double* hi,
@@ -88,6 +96,7 @@ LmResult lm_run(const double* P, int64_t dof, const double* G, double* q, const 
   double T[16], Tn[16], e[6], en[6];
   if (!base::chain_one(q, dof, P, T, J)) return {INFINITY, false, 0};
   pose_error(T, G, e);
+  weigh(J, e, dof, o.w);
   double cost = sum_sq(e), lam = o.lam0;
   int64_t steps = 0;
   for (;;) {
@@ -113,6 +122,7 @@ LmResult lm_run(const double* P, int64_t dof, const double* G, double* q, const 
     }
     if (!base::chain_one(qn, dof, P, Tn, Jn)) return {cost, false, steps};
     pose_error(Tn, G, en);
+    weigh(Jn, en, dof, o.w);
     const double cn = sum_sq(en);
     ++steps;
     if (cn < cost) {

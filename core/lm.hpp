@@ -10,6 +10,7 @@ struct LmOptions {
   double tol2p, tol2r, lam0, factor;
   int64_t max_iter;
   bool respect;
+  const double* w = nullptr;  // 6 weights of the error's components (position, rotation), or none
 };
 
 struct LmResult {
@@ -26,7 +27,9 @@ void pose_error(const double* T, const double* G, double* err);
 // Cholesky factor); false when A is not positive definite.
 bool solve_spd(double* A, const double* b, double* x, int64_t n);
 
-// One run from q (overwritten with the result) toward the target G.
+// One run from q (overwritten with the result) toward the target G. With weights o.w, the error
+// and the Jacobian's rows are scaled by them: the run minimises the weighted error, and the
+// tolerances hold for the weighted components (a weight 0 leaves its component free).
 LmResult lm_run(const double* P, int64_t dof, const double* G, double* q, const double* lo, const double* hi,
                 const LmOptions& o);
 

@@ -146,15 +146,17 @@ void ur_ik(CF rows, CF T, CF q6, double tol, F Q, B V, int threads) {
   });
 }
 
-fk::LmOptions lm_options(double tol2p, double tol2r, int64_t max_iter, double lam0, double factor, bool respect) {
-  return fk::LmOptions{tol2p, tol2r, lam0, factor, max_iter, respect};
+// Weights: an empty array for none, else six (checked by kinematics/ik.py).
+fk::LmOptions lm_options(double tol2p, double tol2r, int64_t max_iter, double lam0, double factor, bool respect,
+                         CF w) {
+  return fk::LmOptions{tol2p, tol2r, lam0, factor, max_iter, respect, dim(w, 0) == 6 ? w.data() : nullptr};
 }
 
 // Independent LM runs, one per row of q (overwritten), side by side on threads.
 void lm_runs(CF P, CF targets, F q, CF lo, CF hi, double tol2p, double tol2r, int64_t max_iter, double lam0,
-             double factor, bool respect, F cost, B conv, I64 steps, int threads) {
+             double factor, bool respect, CF w, F cost, B conv, I64 steps, int threads) {
   const int64_t m = dim(q, 0), dof = dim(q, 1);
-  const fk::LmOptions o = lm_options(tol2p, tol2r, max_iter, lam0, factor, respect);
+  const fk::LmOptions o = lm_options(tol2p, tol2r, max_iter, lam0, factor, respect, w);
   const double *Pd = P.data(), *G = targets.data(), *l = lo.data(), *h = hi.data();
   double *qd = q.data(), *cd = cost.data();
   bool* vd = conv.data();
@@ -173,7 +175,7 @@ void lm_runs(CF P, CF targets, F q, CF lo, CF hi, double tol2p, double tol2r, in
 // the answer: (cost, converged, steps, position error, rotation error); q receives the answer.
 std::tuple<double, bool, int64_t, double, double> lm_solve_one(CF P, CF target, CF q0, CF lim, F q, double tol2p,
                                                                double tol2r, int64_t max_iter, double lam0,
-                                                               double factor, bool respect) {
+                                                               double factor, bool respect, CF w) {
   const int64_t dof = dim(q, 0);
   const double* L = lim.data();
   std::vector<double> lo(dof), hi(dof);
@@ -190,7 +192,7 @@ std::tuple<double, bool, int64_t, double, double> lm_solve_one(CF P, CF target, 
     qd[i] = respect ? std::min(std::max(v, lo[i]), hi[i]) : v;
   }
   const fk::LmResult r =
-      fk::lm_run(P.data(), dof, target.data(), qd, lo.data(), hi.data(), lm_options(tol2p, tol2r, max_iter, lam0, factor, respect));
+      fk::lm_run(P.data(), dof, target.data(), qd, lo.data(), hi.data(), lm_options(tol2p, tol2r, max_iter, lam0, factor, respect, w));
   double T[16], e[6];
   fk::base::chain_one(qd, dof, P.data(), T, nullptr);
   fk::pose_error(T, target.data(), e);

@@ -77,6 +77,14 @@ def parser() -> argparse.ArgumentParser:
         metavar="P",
         help="target tool pose in base: x y z (m) and rotation vector rx ry rz (rad)",
     )
+    i.add_argument("--frame", help="the frame to put at the pose (default the tool); numerical IK")
+    i.add_argument(
+        "--mask",
+        nargs=6,
+        type=float,
+        metavar="W",
+        help="weights of x y z rx ry rz in the error (position only: 1 1 1 0 0 0); numerical IK",
+    )
     i.set_defaults(fn=cmd_kinematics.cmd_ik)
 
     lk = sub.add_parser(

@@ -149,6 +149,7 @@ def _lm_runs(
     respect_limits: bool,
     group: np.ndarray | None = None,
     solved=None,
+    w: np.ndarray | None = None,
 ) -> _Runs:
     """Independent LM runs side by side, one per row of ``q``; each stops when it converges,
     when its λ reaches 1e6 (stuck), or after ``max_iter`` steps. With ``group`` (the target of
@@ -160,6 +161,7 @@ def _lm_runs(
     T = np.empty((m, 4, 4))
     J = ch.jacobian(q, pose_out=T)
     e = _error(T, targets)
+    _weigh(J, e, w)
     cost = np.einsum("ij,ij->i", e, e)
     lam = np.full(m, lam0)
     q = q.copy()
@@ -191,13 +193,35 @@ def _lm_runs(
         Tn = np.empty((len(qn), 4, 4))
         Jn = ch.jacobian(qn, pose_out=Tn)
         en = _error(Tn, targets)
+        _weigh(Jn, en, w)
         cn = np.einsum("ij,ij->i", en, en)
         better, lam = lm_update(cost, cn, lam, factor)
         q[better], J[better], e[better], cost[better] = qn[better], Jn[better], en[better], cn[better]
     return _Runs(out_q, out_cost, out_conv, out_steps)
 
 
-def _lm_runs_compiled(ch, targets, q, lo, hi, tol2, max_iter, lam0, factor, respect) -> _Runs:
+def _weights(mask) -> np.ndarray | None:
+    """The IK mask as six weights (None for all ones); a clear error for anything else."""
+    if mask is None:
+        return None
+    w = np.asarray(mask, dtype=float)
+    if w.shape != (6,) or not np.all(np.isfinite(w)) or np.any(w < 0) or not np.any(w > 0):
+        from kinematics.errors import KinematicsError
+
+        raise KinematicsError(
+            f"IK mask must be six finite weights >= 0, not all zero, for (x, y, z, rx, ry, rz); got {mask!r}"
+        )
+    return None if np.all(w == 1.0) else np.ascontiguousarray(w)
+
+
+def _weigh(J: np.ndarray, e: np.ndarray, w: np.ndarray | None) -> None:
+    """Scale the error's components and the Jacobian's rows by the mask's weights, in place."""
+    if w is not None:
+        e *= w
+        J *= w[:, None]
+
+
+def _lm_runs_compiled(ch, targets, q, lo, hi, tol2, max_iter, lam0, factor, respect, w=None) -> _Runs:
     """:func:`_lm_runs` through the compiled core (``core/lm.cpp``), the runs side by side on every core."""
     c = core()
     q = np.array(q, dtype=np.float64, order="C")
@@ -217,6 +241,7 @@ def _lm_runs_compiled(ch, targets, q, lo, hi, tol2, max_iter, lam0, factor, resp
         lam0,
         factor,
         respect,
+        _NO_WEIGHTS if w is None else w,
         cost,
         conv,
         steps,
@@ -226,7 +251,7 @@ def _lm_runs_compiled(ch, targets, q, lo, hi, tol2, max_iter, lam0, factor, resp
 
 
 def _solve_one_compiled(
-    robot, chain, target, q0, shape, tol2, max_iter, lam0, factor, respect
+    robot, chain, target, q0, shape, tol2, max_iter, lam0, factor, respect, w=None
 ) -> tuple[_Runs, float, float]:
     """One target: start, run and errors in one call of the compiled core (``lm_solve_one``): the
     run, and the position and rotation errors of its answer."""
@@ -235,7 +260,18 @@ def _solve_one_compiled(
     q = np.empty(dof)
     lim = np.ascontiguousarray(robot.limits, dtype=float)
     c, ok, st, pe, re = core().lm_solve_one(  # type: ignore[union-attr]
-        chain.packed, target, kernel_array(start), lim, q, tol2[0], tol2[1], max_iter, lam0, factor, respect
+        chain.packed,
+        target,
+        kernel_array(start),
+        lim,
+        q,
+        tol2[0],
+        tol2[1],
+        max_iter,
+        lam0,
+        factor,
+        respect,
+        _NO_WEIGHTS if w is None else w,
     )
     return _Runs(q[None], np.array([c]), np.array([ok]), np.array([st])), pe, re
 
@@ -252,6 +288,7 @@ def _one_result(run: _Runs, pe: float, re: float, shape: tuple[int, ...]) -> IKR
 
 
 _NO_START = np.empty(0)  # lm_solve_one's q0 when the caller gave none
+_NO_WEIGHTS = np.empty(0)  # the compiled runs' weights when there is no mask
 
 
 def solve(
@@ -269,6 +306,7 @@ def solve(
     seeds: int | None = None,
     lam0: float = 0.1,
     factor: float = 2.0,
+    mask=None,
 ) -> IKResult:
     """Joint values putting ``frame`` (default the tool) at ``T_target (..., 4, 4)`` in the base.
 
@@ -287,25 +325,33 @@ def solve(
     seeds : int, optional
         After the first attempt from ``q0``, each restart runs this many random
         starts side by side per target; a target stops as soon as one converges.
-        Default: 4 for a handful of targets, 1 for large batches.
+        Default: 4 for a handful of targets, 1 for large batches (4 from the third restart on,
+        when only the hard targets are left).
     restarts : int
         Rounds of fresh random starts for targets not yet solved.
+    mask : array_like (6,), optional
+        Weights of the error's components ``(x, y, z, rx, ry, rz)`` in the base frame: the solver
+        minimises the weighted error and the tolerances hold for the weighted components, so a
+        weight 0 leaves that component free. Position only: ``[1, 1, 1, 0, 0, 0]``; a weight 0.1
+        on the rotation trades 1 rad against 0.1 m. Default: all ones.
 
     Returns
     -------
     IKResult
-        ``q (..., dof)``, ``success (...)``, position and rotation errors, steps taken.
+        ``q (..., dof)``, ``success (...)``, position and rotation errors (unweighted: what the
+        answer misses by), steps taken.
     """
     target = as_array(T_target, (4, 4), "IK target")
     shape = target.shape[:-2]
     targets = kernel_array(target.reshape(-1, 4, 4))  # the compiled paths' layout
     n, dof = len(targets), robot.dof
     chain = robot.chain(frame)
+    w = _weights(mask)
     tol2 = np.array([tol_position**2, tol_rotation**2])
     first_run = None
     if n == 1 and core() is not None:  # the latency path: start, one run and its check in one compiled call
         first_run, pe1, re1 = _solve_one_compiled(
-            robot, chain, targets[0], q0, shape, tol2, max_iter, lam0, factor, respect_limits
+            robot, chain, targets[0], q0, shape, tol2, max_iter, lam0, factor, respect_limits, w
         )
         if first_run.converged[0]:
             return _one_result(first_run, pe1, re1, shape)
@@ -333,23 +379,26 @@ def solve(
         todo = np.flatnonzero(~solved)
         if not len(todo):
             break
-        runs_each = 1 if attempt == 0 else per_target  # first q0 alone (usually enough), then random starts
+        # first q0 alone (usually enough), then random starts; the few targets still unsolved after
+        # two rounds (a limit-bound arm's hard poses) get four starts a round
+        runs_each = 1 if attempt == 0 else (per_target if attempt <= 2 else max(per_target, 4))
         group = np.repeat(todo, runs_each)  # the target of each run
         if attempt and rng is None:
             rng = np.random.default_rng(seed)  # made only when needed: it costs tens of microseconds
         q = start[todo].copy() if attempt == 0 else _sample(robot, len(group), rng)
         if core() is not None:
-            runs = _lm_runs_compiled(chain, targets[group], q, lo, hi, tol2, max_iter, lam0, factor, respect_limits)
+            runs = _lm_runs_compiled(chain, targets[group], q, lo, hi, tol2, max_iter, lam0, factor, respect_limits, w)
         else:
             runs = _lm_runs(
-                chain, targets[group], q, lo, hi, tol2, max_iter, lam0, factor, respect_limits, group, solved.copy()
+                chain, targets[group], q, lo, hi, tol2, max_iter, lam0, factor, respect_limits, group, solved.copy(), w
             )
         iterations += np.bincount(group, weights=runs.steps, minlength=n).astype(int)
         _keep_best(group, runs.q, runs.cost, runs.converged, best_q, best_cost, solved)
     T_best = chain.fk(best_q)
     e_best = _error(T_best, targets)
     pe, re = np.linalg.norm(e_best[:, :3], axis=1), np.linalg.norm(e_best[:, 3:], axis=1)
-    ok = (pe <= tol_position) & (re <= tol_rotation)
+    ew = e_best if w is None else e_best * w  # success: the weighted components within the tolerances
+    ok = (np.linalg.norm(ew[:, :3], axis=1) <= tol_position) & (np.linalg.norm(ew[:, 3:], axis=1) <= tol_rotation)
     if respect_limits:
         ok &= np.all((best_q >= lo) & (best_q <= hi), axis=1)
     return IKResult(

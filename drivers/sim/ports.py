@@ -37,7 +37,7 @@ def _chunks(conn: socket.socket, stop: threading.Event):
     """What the client sends, as it comes; ends when it closes the connection or ``stop`` is set."""
     wait = readable(conn)
     while not stop.is_set():
-        if not wait(0.25):
+        if not wait(1.0):  # stop() shuts every connection down: that wakes it at once
             continue
         chunk = conn.recv(65536)
         if not chunk:

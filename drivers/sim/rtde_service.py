@@ -110,7 +110,7 @@ class RtdeService:
         wait = readable(conn)
         try:
             while not self._stop.is_set():
-                if not wait(0.25):
+                if not wait(1.0):  # an idle client costs a wake-up a second (stop() shuts it down)
                     continue
                 msg = rp.read_message(conn)
                 if msg is None:

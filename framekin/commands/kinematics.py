@@ -40,7 +40,11 @@ def cmd_ik(a) -> int:
     if a.deg:
         pose[3:] = np.radians(pose[3:])
     T = pose_to_matrix(pose)
-    if isinstance(r, URRobot):
+    numerical = a.frame is not None or a.mask is not None  # the closed form is for the tool alone
+    if numerical:
+        res = r.ik(T, frame=a.frame, mask=a.mask)
+        sols = [("numerical (LM)", res.q, bool(res.success))]
+    elif isinstance(r, URRobot):
         res = ur.ik(r, T)
         sols = [
             (_branch_label(i, q) if v else f"{i + 1}", q, bool(v)) for i, (q, v) in enumerate(zip(res.q, res.valid))

@@ -340,3 +340,25 @@ def test_check_path_reads_npy_waypoints_too(tmp_path, capsys):
     np.save(tmp_path / "q.npy", np.zeros((2, 6)))
     assert main(["check-path", str(tmp_path / "cell.json"), str(tmp_path / "q.npy")]) == 0
     assert "free" in capsys.readouterr().out
+
+
+def test_ik_with_frame_and_mask(capsys):
+    # --frame puts another frame at the pose; --mask 1 1 1 0 0 0 asks for the position only.
+    from framekin.cli import main
+    from kinematics import ur
+
+    r = ur.model("ur5e")
+    q = np.array([0.3, -1.2, 1.4, -0.8, 1.1, 0.2])
+    from frames.rotations import matrix_to_pose
+
+    p = matrix_to_pose(r.fk(q, frame="link5"))
+    assert main(["ik", "ur5e", *map(str, p), "--frame", "link5", "--json"]) == 0
+    got = np.array(json.loads(capsys.readouterr().out)["solutions"][0])
+    np.testing.assert_allclose(r.fk(got, frame="link5"), r.fk(q, frame="link5"), atol=1e-9)
+    far = matrix_to_pose(r.fk(q))
+    far[3:] = [0.0, 0.0, 0.0]  # an orientation the arm may not take there: position only still solves
+    assert main(["ik", "ur5e", *map(str, far), "--mask", "1", "1", "1", "0", "0", "0", "--json"]) == 0
+    got = np.array(json.loads(capsys.readouterr().out)["solutions"][0])
+    np.testing.assert_allclose(r.fk(got)[:3, 3], r.fk(q)[:3, 3], atol=1e-9)
+    assert main(["ik", "ur5e", *map(str, far), "--frame", "nope"]) == 2
+    assert "unknown frame 'nope'" in capsys.readouterr().err

@@ -42,12 +42,16 @@ def _enough_descriptors(n: int) -> None:
 def test_a_new_client_is_answered_past_1100_idle_connections():
     _enough_descriptors(4096)
     host = free_loopback_host()
-    with RTDESimulator("ur5e", host=host):
+    with RTDESimulator("ur5e", host=host) as sim:
         idle = [socket.create_connection((host, 29999), timeout=5) for _ in range(1100)]
         try:
             t0 = time.monotonic()
             assert _ask(host, "robotmode") == "Robotmode: RUNNING"  # its descriptor is past 1024
             assert time.monotonic() - t0 < 2.0
+            c0, w0 = sim.controller.t, time.monotonic()
+            time.sleep(1.0)
+            rate = (sim.controller.t - c0) / (time.monotonic() - w0)
+            assert rate > 0.9, f"the controller clock ran at {rate:.2f} of real time"  # the clock keeps its rate
         finally:
             for s in idle:
                 s.close()

@@ -1,7 +1,6 @@
 """A scene from a published URDF and SRDF (example-robot-data's UR5, meshes) against pinocchio + coal."""
 
 import os
-from importlib.metadata import PackageNotFoundError, distribution
 
 import numpy as np
 import pytest
@@ -13,10 +12,9 @@ pin = pytest.importorskip("pinocchio", reason="pin is in the test extra")
 
 
 def _share() -> str:
-    try:
-        return str(distribution("example-robot-data").locate_file("cmeel.prefix/share"))
-    except PackageNotFoundError:  # the test extra installs it
-        pytest.fail("example-robot-data is not installed (it comes with the test extra)")
+    from robot_data import example_robots
+
+    return str(example_robots().parents[1])
 
 
 @pytest.fixture(scope="module")

@@ -15,12 +15,12 @@ pin = pytest.importorskip("pinocchio")
 
 
 def _corpus() -> list[str]:
-    from importlib.metadata import PackageNotFoundError, distribution
+    from robot_data import example_robot_data_share
 
-    try:
-        root = distribution("example-robot-data").locate_file("cmeel.prefix/share/example-robot-data/robots")
-    except PackageNotFoundError:
+    share = example_robot_data_share()
+    if share is None:
         return []
+    root = share / "example-robot-data" / "robots"
     return sorted(glob.glob(os.path.join(str(root), "**", "*.urdf"), recursive=True))
 
 

@@ -83,13 +83,9 @@ def test_mesh_paths_resolve_like_ros(tmp_path, monkeypatch):
 
 
 def _example_robot_data() -> Path:
-    from importlib.metadata import PackageNotFoundError, distribution
+    from robot_data import example_robots
 
-    try:
-        root = Path(distribution("example-robot-data").locate_file("cmeel.prefix/share/example-robot-data/robots"))
-    except PackageNotFoundError:
-        pytest.skip("example-robot-data is not installed (pip install example-robot-data)")
-    return root
+    return example_robots()
 
 
 def test_published_panda_meshes_load_and_match_their_collision_meshes():
