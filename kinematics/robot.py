@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 
@@ -96,6 +97,8 @@ class Robot:
         self.notes: list[str] = []  # how a builder chose what its source did not say
         self.visuals: list = []  # a URDF's <visual> elements (kinematics.viz.visuals.Visual)
         self.source_dir: str | None = None  # where mesh file names are resolved from
+        self.states: dict[str, np.ndarray] = {}  # named configurations (an SRDF group's states)
+        self.srdf: Any = None  # what an SRDF said (kinematics.io.srdf.SRDF), when one was read
 
     @classmethod
     def from_description(cls, d: RobotDescription, **kw) -> Robot:
@@ -402,11 +405,51 @@ class Robot:
         return cls.from_description(dh_description(rows, modified=modified, **kw))
 
     @classmethod
-    def from_urdf(cls, path_or_text, base: str | None = None, tool: str | None = None) -> Robot:
-        """Build from a URDF file or string; see :func:`kinematics.io.urdf.urdf_description`."""
-        from kinematics.io.urdf import urdf_description
+    def from_urdf(
+        cls, path_or_text, base: str | None = None, tool: str | None = None, srdf=None, group: str | None = None
+    ) -> Robot:
+        """Build from a URDF file or string; see :func:`kinematics.io.urdf.urdf_description`.
 
-        return cls.from_description(urdf_description(path_or_text, base=base, tool=tool))
+        With ``srdf`` (a file or text, :mod:`kinematics.io.srdf`) its names are checked against the
+        URDF and kept as ``robot.srdf``; with ``group`` too the robot is that planning group: the
+        joints outside it held fixed (at a named state that sets them, else 0 within the limits),
+        the group's end effector (else its chain's tip) as the default tool, and the group states
+        that set every joint of the group as ``robot.states`` (name → joint values).
+        """
+        from kinematics.io.urdf import parse_xml, urdf_description
+
+        robot = cls.from_description(urdf_description(path_or_text, base=base, tool=tool))
+        if srdf is None:
+            if group is not None:
+                raise KinematicsError(f"robot {robot.name!r}: group={group!r} needs the SRDF that defines it (srdf=)")
+            return robot
+        from kinematics.io import srdf as srdf_io
+
+        s = srdf_io.read_srdf(srdf)
+        root, _ = parse_xml(path_or_text)
+        srdf_io.check_names(s, robot, {str(j.get("name")) for j in root.findall("joint")})
+        if group is not None:
+            joints = srdf_io.group_joints(s, group, robot)
+            others = [j for j in robot.joint_names if j not in joints]
+            held = srdf_io.group_states(s, others)
+            start = next(iter(held.values()), {})
+            lo, hi = robot.limits[:, 0], robot.limits[:, 1]
+            values = {
+                j: start.get(j, float(np.clip(0.0, lo[robot.joint_names.index(j)], hi[robot.joint_names.index(j)])))
+                for j in others
+            }
+            robot = robot.lock(values) if values else robot
+            ee = tool or srdf_io.group_tool(s, group)
+            if ee is not None and ee != robot.tool:
+                visuals, source = robot.visuals, robot.source_dir
+                robot = Robot(robot.tree, robot.base, ee, robot.joint_names, robot.name)
+                robot.visuals, robot.source_dir = visuals, source
+            robot.states = {
+                n: np.array([v[j] for j in robot.joint_names])
+                for n, v in srdf_io.group_states(s, robot.joint_names).items()
+            }
+        robot.srdf = s
+        return robot
 
     def to_urdf(self) -> str:
         """URDF text of this robot (frames become links, edges joints; joint order, base and tool kept)."""
