@@ -107,8 +107,15 @@ def parser() -> argparse.ArgumentParser:
     ec.add_argument("source_file", metavar="BAG_OR_TREE", help="a ROS 1/2 bag (needs the ros extra) or a tree .json")
     ec.add_argument("target", help="the frame to express the pose in")
     ec.add_argument("source", help="the frame whose pose is wanted")
-    ec.add_argument("--time", type=float, help="seconds (the bag's header stamps)")
-    ec.add_argument("--json", action="store_true")
+    ec.add_argument("--time", type=float, help="seconds (the bag's header stamps; with --relative from its start)")
+    ec.add_argument("--relative", action="store_true", help="--time and the printed times count from the bag's start")
+    ec.add_argument(
+        "--follow",
+        action="store_true",
+        help="print the transform every 1/--rate s of bag time through the bag (from --time), like tf2_echo",
+    )
+    ec.add_argument("--rate", type=positive_float, default=1.0, help="prints per second of bag time with --follow")
+    ec.add_argument("--json", action="store_true", help="one JSON object per print")
     ec.set_defaults(fn=cmd_frames.cmd_echo)
 
     vf = sub.add_parser("view-frames", help="draw the frames of a bag or tree file with each edge's rate and span")

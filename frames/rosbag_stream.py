@@ -7,6 +7,10 @@ edge keeps only what the answer needs.
 - :func:`buffer_near`: a :class:`TransformBuffer` holding, per edge, its first and last samples
   and the two around one time: lookups at that time, and their extrapolation errors, are those of
   the whole bag. With ``time=None`` a first pass finds the latest common time of two frames.
+- :func:`follow`: the transform at every ``1/rate`` s of bag time, as tf2_echo prints it from a
+  live buffer: the messages fill a buffer that keeps 10 s, and each time is answered once the
+  bag has gone a second past it (so every edge that publishes at 1 Hz or faster has data beyond it).
+- :func:`bag_start`: the earliest stamp of the bag's time-stamped transforms.
 """
 
 from __future__ import annotations
@@ -18,7 +22,7 @@ import numpy as np
 from frames.rosbag import iter_transforms, pose_of
 from frames.stamps import ns_to_seconds
 
-__all__ = ["bag_edges", "buffer_near"]
+__all__ = ["bag_edges", "bag_start", "buffer_near", "follow"]
 
 
 def bag_edges(path: Any) -> list[dict]:
@@ -122,3 +126,54 @@ def _build(cls, kept: dict, static: dict):
             Ts = np.array([pose_of(tr) for _, tr in rows])
             b.set_transform(parent, child, Ts, stamp_ns=np.array([ns for ns, _ in rows], dtype=np.int64))
     return b
+
+
+def bag_start(path: Any) -> float:
+    """The earliest stamp (s) of the bag's ``/tf`` transforms (0.0 for a bag of statics only), streamed."""
+    first = min((ns for is_static, _, _, ns, _ in iter_transforms(path) if not is_static), default=0)
+    return ns_to_seconds(first)
+
+
+_FOLLOW_LAG = 1.0  # s of bag time past a print time before it is answered
+
+
+def follow(path: Any, target: str, source: str, rate: float = 1.0, start: float | None = None):
+    """``(time, T_target_source)`` every ``1/rate`` s of bag time from ``start`` (default: the first
+    time both frames are connected) to the end of the bag; memory bounded by a 10 s buffer.
+
+    A time whose lookup fails (an edge with no data yet, a gap) is skipped, as tf2_echo waits.
+    """
+    from frames.buffer import TransformBuffer
+    from frames.errors import FrameError
+
+    b = TransformBuffer(cache_time=10.0)
+    step = 1.0 / rate
+    nxt = start
+    newest = None
+
+    def due(until: float):
+        nonlocal nxt
+        while nxt is not None and nxt <= until:
+            try:
+                T = b.lookup(target, source, nxt)
+            except FrameError:
+                T = None
+            if T is not None:
+                yield nxt, T
+            nxt += step
+
+    for is_static, parent, child, ns, tr in iter_transforms(path):
+        if is_static:
+            b.set_static(parent, child, pose_of(tr), stamp_ns=ns)
+            continue
+        b.set_transform(parent, child, pose_of(tr), stamp_ns=ns)
+        t = ns_to_seconds(ns)
+        newest = t if newest is None else max(newest, t)
+        if nxt is None:
+            try:
+                nxt = b.latest_common_time(target, source)
+            except FrameError:
+                continue
+        yield from due(newest - _FOLLOW_LAG)
+    if newest is not None:
+        yield from due(newest)  # the bag's end: what its data still answer

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import sys
 
 import numpy as np
 
@@ -71,14 +72,24 @@ def load_buffer(path: str):
 
 def cmd_echo(a) -> int:
     if _is_tree(a.source_file):
+        if a.follow or a.relative:
+            raise ValueError("--follow and --relative are for bags; a tree file has no time")
         b = load_buffer(a.source_file)
         t = a.time if a.time is not None else b.latest_common_time(a.target, a.source)
-    else:  # a bag, streamed: only the samples around the time are kept (memory independent of its length)
-        from frames.rosbag_stream import buffer_near
+        print_pose(b.lookup(a.target, a.source, t), a.json, target=a.target, source=a.source, time=t)
+        return 0
+    from frames.rosbag_stream import bag_start, buffer_near, follow
 
-        b, t = buffer_near(a.source_file, a.time, a.target, a.source)
-    T = b.lookup(a.target, a.source, t)
-    print_pose(T, a.json, target=a.target, source=a.source, time=t)
+    start = bag_start(a.source_file) if a.relative else 0.0
+    time = None if a.time is None else start + a.time
+    if a.follow:
+        for t, T in follow(a.source_file, a.target, a.source, a.rate, time):
+            print_pose(T, a.json, target=a.target, source=a.source, time=t - start)
+            sys.stdout.flush()
+        return 0
+    # a bag, streamed: only the samples around the time are kept (memory independent of its length)
+    b, t = buffer_near(a.source_file, time, a.target, a.source)
+    print_pose(b.lookup(a.target, a.source, t), a.json, target=a.target, source=a.source, time=t - start)
     return 0
 
 

@@ -109,3 +109,25 @@ def test_a_corrupt_bag_is_one_line_on_the_command_line(tmp_path):
             if len(lines) > 1:
                 bad.append((storage, k, lines[:3]))
     assert bad == []
+
+
+def test_echo_follow_and_relative_against_the_whole_bag(tmp_path, capsys):
+    import json
+
+    from framekin.cli import main
+
+    p = _bag(tmp_path)
+    full = TransformBuffer.from_bag(p)
+    start = min(e["first"] for e in full.edges() if not e["static"])
+    assert main(["echo", str(p), "map", "base", "--follow", "--rate", "2", "--time", "3", "--relative", "--json"]) == 0
+    rows = [json.loads(x) for x in capsys.readouterr().out.splitlines()]
+    times = [r["time"] for r in rows]
+    assert times[0] == pytest.approx(3.0) and np.allclose(np.diff(times), 0.5)  # every 1/rate s of bag time
+    last = min(e["last"] for e in full.edges() if e["child"] in ("base", "odom") and not e["static"])
+    assert start + times[-1] <= last < start + times[-1] + 0.5  # through the end of the data
+    for r in rows:  # each print is the whole bag's answer at that time
+        np.testing.assert_allclose(np.array(r["matrix"]), full.lookup("map", "base", start + r["time"]), atol=1e-12)
+    assert main(["echo", str(p), "map", "arm", "--time", "2.5", "--relative", "--json"]) == 0
+    one = json.loads(capsys.readouterr().out)
+    assert one["time"] == pytest.approx(2.5)
+    np.testing.assert_allclose(np.array(one["matrix"]), full.lookup("map", "arm", start + 2.5), atol=1e-12)
