@@ -240,21 +240,33 @@ def test_floor_plane_stops_a_move_through_it(fast):
     arm.home()
 
 
-def test_speed_slider_digital_and_analog_outputs(fast):
+def _span_10_to_90(rec, joint: int) -> float:
+    """Controller seconds between the recorded joint passing 10% and 90% of its way, each crossing
+    interpolated between samples (ur_rtde's recording samples the stream unevenly)."""
+    t, q = rec["timestamp"], _columns(rec, "actual_q")[:, joint]
+    s = np.abs(q - q[0]) / abs(q[-1] - q[0])  # 0 -> 1 along the way (monotonic for a trapezoid)
+    return float(np.interp(0.9, s, t) - np.interp(0.1, s, t))
+
+
+def test_speed_slider_digital_and_analog_outputs(fast, tmp_path):
     arm = fast
     arm.home()
     assert arm.io.setSpeedSlider(0.5)
     wait_for(lambda: arm.r.getTargetSpeedFraction() == 0.5, what="slider")
     q1 = HOME + [0.0, 0.0, 0.0, 0.0, 0.0, 0.8]
-    t0 = time.monotonic()
-    arm.c.moveJ(q1.tolist(), 1.05, 1.4)
-    slow = time.monotonic() - t0
+    slow = _span_10_to_90(
+        _record(arm, tmp_path, ["timestamp", "actual_q"], lambda: arm.c.moveJ(q1.tolist(), 1.05, 1.4)), 5
+    )
     assert arm.io.setSpeedSlider(1.0)
     wait_for(lambda: arm.r.getTargetSpeedFraction() == 1.0, what="slider")
-    t0 = time.monotonic()
-    arm.c.moveJ(HOME.tolist(), 1.05, 1.4)
-    full = time.monotonic() - t0
-    assert slow > 1.5 * full  # half the slider, twice the time (0.16 s against 0.08 s here)
+    full = _span_10_to_90(
+        _record(arm, tmp_path, ["timestamp", "actual_q"], lambda: arm.c.moveJ(HOME.tolist(), 1.05, 1.4)), 5
+    )
+    # by hand: 0.8 rad at a = 1.4, v = 1.05 is a trapezoid of 0.8/1.05 + 1.05/1.4 = 1.512 s; 10% of
+    # the way is passed at sqrt(2·0.08/1.4) = 0.338 s, 90% as long before the end: 0.836 s apart.
+    # Half the slider halves the path's clock: twice that, in controller time whatever the load.
+    assert full == pytest.approx(0.836, abs=0.08)  # ur_rtde's recording is late now and then under load
+    assert 1.8 < slow / full < 2.2
     assert arm.io.setStandardDigitalOut(2, True)
     wait_for(lambda: arm.r.getDigitalOutState(2), what="digital out 2")
     assert arm.io.setAnalogOutputVoltage(0, 0.3)
