@@ -221,6 +221,11 @@ def _weigh(J: np.ndarray, e: np.ndarray, w: np.ndarray | None) -> None:
         J *= w[:, None]
 
 
+def _run_options(tol2, max_iter, lam0, factor, respect, w) -> tuple:
+    """The compiled runs' options in their order (``core/module.cpp``: ``lm_options``)."""
+    return (tol2[0], tol2[1], max_iter, lam0, factor, respect, _NO_WEIGHTS if w is None else w)
+
+
 def _lm_runs_compiled(ch, targets, q, lo, hi, tol2, max_iter, lam0, factor, respect, w=None) -> _Runs:
     """:func:`_lm_runs` through the compiled core (``core/lm.cpp``), the runs side by side on every core."""
     c = core()
@@ -235,13 +240,7 @@ def _lm_runs_compiled(ch, targets, q, lo, hi, tol2, max_iter, lam0, factor, resp
         q,
         lo,
         hi,
-        tol2[0],
-        tol2[1],
-        max_iter,
-        lam0,
-        factor,
-        respect,
-        _NO_WEIGHTS if w is None else w,
+        *_run_options(tol2, max_iter, lam0, factor, respect, w),
         cost,
         conv,
         steps,
@@ -265,13 +264,7 @@ def _solve_one_compiled(
         kernel_array(start),
         lim,
         q,
-        tol2[0],
-        tol2[1],
-        max_iter,
-        lam0,
-        factor,
-        respect,
-        _NO_WEIGHTS if w is None else w,
+        *_run_options(tol2, max_iter, lam0, factor, respect, w),
     )
     return _Runs(q[None], np.array([c]), np.array([ok]), np.array([st])), pe, re
 

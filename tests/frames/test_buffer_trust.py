@@ -210,18 +210,15 @@ def test_wait_for_refuses_a_timeout_that_is_no_time(timeout):
         b.wait_for("p", "c", 0.0, timeout=timeout)
 
 
-def test_wait_for_returns_on_time_while_a_huge_batched_lookup_runs():
-    b = TransformBuffer(cache_time=None)
-    b.set_transform("p", "c", translation([[0, 0, 0], [1, 0, 0]]), [0.0, 1.0])
-    times = np.random.default_rng(1).uniform(0, 1, 3_000_000)
+def _wait_for_while(b, work) -> float:
+    """Seconds a wait_for(timeout=0.2) for a missing frame takes while ``work`` runs in another thread."""
     started = threading.Event()
 
-    def reader():
+    def other():
         started.set()
-        for _ in range(3):
-            b.lookup("p", "c", times)
+        work()
 
-    th = threading.Thread(target=reader)
+    th = threading.Thread(target=other)
     th.start()
     started.wait()
     t0 = time.monotonic()
@@ -229,6 +226,14 @@ def test_wait_for_returns_on_time_while_a_huge_batched_lookup_runs():
         b.wait_for("p", "missing", 0.5, timeout=0.2)
     took = time.monotonic() - t0
     th.join()
+    return took
+
+
+def test_wait_for_returns_on_time_while_a_huge_batched_lookup_runs():
+    b = TransformBuffer(cache_time=None)
+    b.set_transform("p", "c", translation([[0, 0, 0], [1, 0, 0]]), [0.0, 1.0])
+    times = np.random.default_rng(1).uniform(0, 1, 3_000_000)
+    took = _wait_for_while(b, lambda: [b.lookup("p", "c", times) for _ in range(3)])
     assert took < 0.2 + 0.25, took  # the issue's bound is 50 ms; the margin covers a loaded CI machine
 
 
@@ -249,20 +254,6 @@ def test_wait_for_returns_on_time_while_a_huge_batch_is_inserted():
     b = TransformBuffer(cache_time=None)
     n = 1_000_000  # under the lock before: ~1 s of building Python lists
     T = np.broadcast_to(np.eye(4), (n, 4, 4))
-    stamps = np.arange(n) * 1e-3
-    started = threading.Event()
-
-    def writer():
-        started.set()
-        b.set_transform("p", "c", T, stamps)
-
-    th = threading.Thread(target=writer)
-    th.start()
-    started.wait()
-    t0 = time.monotonic()
-    with pytest.raises(LookupTimeoutError):
-        b.wait_for("p", "missing", 0.5, timeout=0.2)
-    took = time.monotonic() - t0
-    th.join()
+    took = _wait_for_while(b, lambda: b.set_transform("p", "c", T, np.arange(n) * 1e-3))
     assert took < 0.2 + 0.25, took
     assert b.edges()[0]["samples"] == n
