@@ -99,6 +99,7 @@ class RtdeService:
     _owners: dict
     _warned: set
     _clients: set[RtdeClient]
+    _plans: dict[tuple, tuple[struct.Struct, list]]  # recipe -> how its packages are packed
 
     def _values(self, names: list[str] | None, t: float) -> dict:  # the simulator's
         raise NotImplementedError
@@ -154,12 +155,8 @@ class RtdeService:
             client.reply(rp.pack(MT.CONTROL_PACKAGE_PAUSE, b"\x01"))
 
     # ------------------------------------------------------------ the stream
-    def _next_due(self) -> float:
-        """The earliest time a streaming client's next package is due (inf with none)."""
-        return min((c.next_t for c in list(self._clients) if c.streaming), default=float("inf"))
-
     def _send_due(self, now: float) -> None:
-        """Send every package due by ``now``: one controller snapshot, one package per recipe."""
+        """Send every package due by ``now`` (wall clock): one controller snapshot, one package per recipe."""
         due = [c for c in list(self._clients) if c.streaming and c.next_t <= now]
         if not due:
             return
@@ -257,14 +254,42 @@ class RtdeService:
         self.controller.apply_inputs(dict(zip(names, fields, strict=True)))
 
     def _package(self, recipe: list[str], vals: dict) -> bytes:
-        out = [b"\x01"]
+        """One data package of ``recipe`` from the snapshot ``vals`` (registers read from the
+        controller; a variable the simulation does not model is zero)."""
+        key = tuple(recipe)
+        plan = self._plans.get(key)
+        if plan is None:
+            plan = self._plans[key] = self._plan(recipe, vals)
+        fmt, fields = plan
+        flat: list = []
+        ctrl = self.controller
+        for name, n, source in fields:
+            if source == "vals":
+                v = vals[name]
+                if n == 1:
+                    flat.append(v)
+                else:
+                    flat.extend(v.tolist() if hasattr(v, "tolist") else v)
+            elif source == "register":
+                flat.append(ctrl.register(name))
+            else:
+                flat.extend(source)
+        return rp.pack(MT.DATA_PACKAGE, b"\x01" + fmt.pack(*flat))
+
+    def _plan(self, recipe: list[str], vals: dict) -> tuple[struct.Struct, list]:
+        """How to fill a recipe's package: one struct for all its fields, and per field where its
+        value comes from (the snapshot, a register, or zeros), decided once per recipe."""
+        fmts: list[str] = []
+        fields: list[tuple[str, int, Any]] = []
         for name in recipe:
             typ = rp.OUTPUTS[name]
-            value = vals.get(name)
-            if value is None:
-                value = self.controller.register(name)
-            if value is None:  # a variable the simulation does not model: zero
-                f = rp.TYPE_FORMATS[typ]
-                value = [0] * int(f[0]) if f[0].isdigit() else (False if typ == "BOOL" else 0)
-            out.append(rp.field_bytes(typ, value))
-        return rp.pack(MT.DATA_PACKAGE, b"".join(out))
+            f = rp.TYPE_FORMATS[typ]
+            n = int(f[0]) if f[0].isdigit() else 1
+            fmts.append(f)
+            if name in vals:
+                fields.append((name, n, "vals"))
+            elif self.controller.register(name) is not None:
+                fields.append((name, n, "register"))
+            else:  # a variable the simulation does not model: zero
+                fields.append((name, n, [False] if typ == "BOOL" else [0] * n))
+        return struct.Struct(">" + "".join(fmts)), fields

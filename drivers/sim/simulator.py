@@ -144,6 +144,7 @@ class RTDESimulator(RtdeService):
         self._conns: set[socket.socket] = set()
         self._owners: dict[str, socket.socket] = {}  # input field -> the connection whose recipe holds it
         self._clients: set[RtdeClient] = set()  # the RTDE connections (streaming or not)
+        self._plans: dict = {}  # recipe -> its packing (RtdeService._plan)
         self._warned: set = set()
         self._stop = threading.Event()
         self._t0 = time.monotonic()
@@ -235,9 +236,10 @@ class RTDESimulator(RtdeService):
     def _clock(self) -> None:
         """Step the controller so that its time keeps up with ``time_scale`` × the wall clock, and
         send the RTDE packages due after each step (:meth:`RtdeService._send_due`); sleep until the
-        next step or package is due."""
+        next step."""
         ctrl, period = self.controller, self.controller.period
         t_wall0, t_ctrl0 = time.monotonic(), ctrl.t
+        spin = 0.0002 if self.time_scale <= 1.0 else 0.0  # package timing matters at real time only
         while not self._stop.is_set():
             now = time.monotonic()
             goal = t_ctrl0 + (now - t_wall0) * self.time_scale
@@ -251,14 +253,15 @@ class RTDESimulator(RtdeService):
                 n += 1
             if n == 2000:  # the machine cannot keep up: the controller clock slows instead of jumping
                 t_wall0, t_ctrl0 = time.monotonic(), ctrl.t
-            try:
-                self._send_due(time.monotonic())
+            try:  # packages go out at controller ticks, as a controller's do: those due within half a tick
+                self._send_due(time.monotonic() + 0.5 * period / self.time_scale)
             except Exception:  # noqa: BLE001 - a client's package must not stop the clock either
                 _LOG.exception("sending RTDE packages failed (the clock goes on)")
+            now = time.monotonic()
             next_step = t_wall0 + (ctrl.t + 0.5 * period - t_ctrl0) / self.time_scale
-            wake = min(next_step, self._next_due(), time.monotonic() + 0.002)
-            time.sleep(max(0.0, wake - time.monotonic() - 0.0002))
-            while time.monotonic() < wake:  # the last 0.2 ms: sleep() overshoots by up to that much
+            wake = max(min(next_step, now + 0.002), now + 0.0005)  # a faster clock steps in small batches
+            time.sleep(max(0.0, wake - now - spin))
+            while time.monotonic() < wake:  # the last 0.2 ms at real time: sleep() overshoots by that much
                 time.sleep(0)
 
     def _accept_loop(self, sock: socket.socket, handler) -> None:

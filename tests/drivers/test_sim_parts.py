@@ -336,3 +336,28 @@ def test_rtde_inputs_out_of_range_are_refused_and_logged(caplog):
     c.apply_inputs({"standard_analog_output_mask": 2, "standard_analog_output_1": 1.5})
     assert c.analog_out == [0.0, 0.0] and "standard_analog_output_1 = 1.5 refused" in caplog.text
     c.step()  # the clock goes on
+
+
+def test_a_data_package_is_its_fields_packed_one_by_one():
+    # The packer compiled per recipe against the protocol's one-field packing (rtde_protocol.field_bytes).
+    from drivers import rtde_protocol as rp
+    from drivers.sim.simulator import RTDESimulator
+
+    sim = RTDESimulator("ur5e", host="127.0.0.1", port=0)
+    sim.controller.out_int[12], sim.controller.out_double[13] = -7, 2.5
+    recipe = ["timestamp", "actual_q", "actual_TCP_pose", "robot_mode", "joint_mode", "runtime_state"]
+    recipe += ["output_int_register_12", "output_double_register_13", "actual_momentum", "output_bit_register_70"]
+    recipe += ["ft_raw_wrench", "actual_digital_input_bits", "payload"]
+    vals = sim._values(None, 0.0)
+    want = [b"\x01"]
+    for name in recipe:
+        v = vals.get(name)
+        if v is None:
+            v = sim.controller.register(name)
+        typ = rp.OUTPUTS[name]
+        if v is None:
+            f = rp.TYPE_FORMATS[typ]
+            v = [0] * int(f[0]) if f[0].isdigit() else (False if typ == "BOOL" else 0)
+        want.append(rp.field_bytes(typ, v))
+    assert sim._package(recipe, vals) == rp.pack(rp.MessageType.DATA_PACKAGE, b"".join(want))
+    assert sim._package(recipe, vals) == sim._package(recipe, vals)  # the cached plan gives the same bytes
