@@ -90,6 +90,10 @@ def serve_script(conn: socket.socket, peer: str, ctrl, stop: threading.Event) ->
             if _END.fullmatch(line):
                 run_program(ctrl, name, "\n".join(body), peer)
                 name = None
+        if name is not None and _END.fullmatch(partial.decode("utf-8", "replace").rstrip("\r")):
+            # a program's last line need not end in a newline: a client may send "...\nend" and wait
+            run_program(ctrl, name, "\n".join([*body, "end"]), peer)
+            name, partial = None, b""
 
 
 _INT32_MIN, _INT32_MAX = -(2**31), 2**31 - 1
@@ -102,6 +106,7 @@ def run_program(ctrl, name: str, text: str, peer: str) -> None:
     other program only the ``write_output_integer_register`` calls are done (ur_rtde's custom
     scripts signal through them); its motions are not simulated, which the log says.
     """
+    _LOG.debug("%s: program %s, %d lines", peer, name, text.count("\n") + 1)
     with ctrl.lock:
         ctrl.stop_program(f"a new program from {peer}")
         if "read_input_integer_reg" in text and "signal_done_with_cmd" in text:

@@ -67,6 +67,10 @@ class ControlScript:
         self.progress = 0  # the last waypoint index written to the progress register
         self.wr_count = self.op_id = 0
         self.warned: set = set()  # commands (and notes) logged once
+        # A command left in the register from before this program (a stopScript's 255 not yet
+        # cleared when the next upload starts) is not this program's: it acts on what is written
+        # after it started.
+        self._since = ctrl.packages_in
         self._async_progress(-1)
         self._out_int(0, READY)
 
@@ -119,6 +123,8 @@ class ControlScript:
                 self._out_int(0, DONE)
             return
         cmd = self._int(0)
+        if cmd and self._since and self.c.int_changed[self.off_i] <= self._since:
+            cmd = 0
         if cmd in CONTINUOUS:
             self._run(cmd)
             self._out_int(0, READY)

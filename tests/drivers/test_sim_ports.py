@@ -146,3 +146,18 @@ def test_framekin_sim_debug_and_log_level():
     assert "robotmode" not in quiet and "loading the kinematics" not in quiet
     plain = _run_sim({"FRAMEKIN_SIM_DEBUG": "0"}, [])
     assert "loading the kinematics" in plain and "robotmode" not in plain
+
+
+def test_a_program_whose_last_line_has_no_newline_runs(caplog):
+    caplog.set_level(logging.INFO, logger="framekin.sim")
+    host = free_loopback_host()
+    with RTDESimulator("ur5e", host=host), socket.create_connection((host, 30002), timeout=10) as s:
+        s.sendall(b"def first():\n  textmsg(1)\nend")  # no newline after end; the client then waits
+        time.sleep(0.3)
+        s.sendall(b"\ndef second():\n  textmsg(2)\n")
+        s.sendall(b"en")  # the end line split across two sends
+        time.sleep(0.1)
+        s.sendall(b"d\n")
+        time.sleep(0.3)
+    got = [r.getMessage() for r in caplog.records if "received" in r.getMessage()]
+    assert any("program first received" in x for x in got) and any("program second received" in x for x in got)
