@@ -260,6 +260,18 @@ class TransformBuffer(BufferWalk):
 
         ``stamp_ns`` is only kept (a bag's ``/tf_static`` header stamp, written back by :meth:`to_bag`);
         the edge holds at every time whatever it is.
+
+        Parameters
+        ----------
+        parent, child : str
+        T : array_like, shape (4, 4)
+            A rigid, right-handed pose of ``child`` in ``parent``.
+        stamp_ns : int
+            The header stamp to keep (nanoseconds).
+
+        Raises
+        ------
+        InvalidTransformError, InvalidTimeError, CycleError, FrameError
         """
         self._check_names(parent, child)
         ns = int(check_ns(stamp_ns, f"stamp of static {parent!r} -> {child!r}").reshape(-1)[0])
@@ -386,7 +398,19 @@ class TransformBuffer(BufferWalk):
     def can_transform(
         self, target: str, source: str, time: Any = None, *, source_time: Any = None, fixed: str | None = None
     ) -> bool:
-        """True when :meth:`lookup` with the same arguments would succeed."""
+        """True when :meth:`lookup` with the same arguments would succeed.
+
+        Parameters
+        ----------
+        target, source : str
+        time, source_time : float or array_like, optional
+        fixed : str, optional
+            As :meth:`lookup`.
+
+        Returns
+        -------
+        bool
+        """
         try:
             self.lookup(target, source, time, source_time=source_time, fixed=fixed)
         except (UnknownFrameError, ConnectivityError, ExtrapolationError, CycleError):
@@ -397,6 +421,15 @@ class TransformBuffer(BufferWalk):
         """The latest time at which every dynamic edge between the frames has data (tf2's ``time 0``).
 
         A path of static edges only gives 0.0 (they hold at every time).
+
+        Parameters
+        ----------
+        target, source : str
+
+        Returns
+        -------
+        float
+            Seconds.
         """
         with self._lock:
             return self._latest_common(self._known(target), self._known(source))
@@ -414,6 +447,18 @@ class TransformBuffer(BufferWalk):
             After ``timeout`` seconds without an answer; says why the last try failed.
         ValueError
             A timeout that is not a finite number of seconds ≥ 0 (:class:`InvalidTimeError`).
+
+        Parameters
+        ----------
+        target, source : str
+        time : float or array_like, optional
+            As :meth:`lookup`.
+        timeout : float
+            Seconds, finite and ≥ 0.
+
+        Returns
+        -------
+        ndarray, shape (4, 4) or (..., 4, 4)
         """
         if isinstance(timeout, bool) or not isinstance(timeout, (int, float)) or not 0 <= timeout < 1e9:
             raise InvalidTimeError(f"wait_for timeout must be finite seconds ≥ 0, got {timeout!r}")
@@ -441,6 +486,11 @@ class TransformBuffer(BufferWalk):
         """Add a :class:`~frames.FrameTree`'s edges (at its stored joint values) as static ones.
 
         With ``parent``, the tree's root hangs under that frame (identity pose).
+
+        Parameters
+        ----------
+        tree : FrameTree
+        parent : str, optional
         """
         with self._lock:
             if parent is not None and parent != tree.root:
@@ -451,7 +501,15 @@ class TransformBuffer(BufferWalk):
 
     def add_robot(self, robot: Any, parent: str | None = None, pose: Any = None) -> None:
         """Publish a robot's frames (ROS's robot_state_publisher): fixed edges static, joint edges
-        from :meth:`set_joints`. With ``parent`` the robot's root frame hangs under it at ``pose``."""
+        from :meth:`set_joints`. With ``parent`` the robot's root frame hangs under it at ``pose``.
+
+        Parameters
+        ----------
+        robot : kinematics.Robot
+        parent : str, optional
+        pose : array_like, shape (4, 4), optional
+            ``T_parent_root`` (identity by default).
+        """
         tree = robot.tree
         with self._lock:
             if parent is not None:
@@ -467,7 +525,16 @@ class TransformBuffer(BufferWalk):
 
     def set_joints(self, robot: Any, q: Any, stamp: Any) -> None:
         """Store every moving link frame of ``robot`` (added with :meth:`add_robot`) at joint values
-        ``q (dof,)`` or ``(n, dof)`` and stamps ``(n,)``."""
+        ``q (dof,)`` or ``(n, dof)`` and stamps ``(n,)``.
+
+        Parameters
+        ----------
+        robot : kinematics.Robot
+            A robot added with :meth:`add_robot`.
+        q : array_like, shape (dof,) or (n, dof)
+        stamp : float or array_like, shape (n,)
+            Seconds.
+        """
         moving = self._robots.get(id(robot))
         if moving is None:
             raise FrameError(f"robot {getattr(robot, 'name', robot)!r} was not added: call add_robot first")
@@ -483,6 +550,15 @@ class TransformBuffer(BufferWalk):
         """A :class:`~frames.FrameTree` of every frame that has data at ``time`` (default: the newest).
 
         ``root`` picks the tree when the buffer holds several.
+
+        Parameters
+        ----------
+        time : float, optional
+        root : str, optional
+
+        Returns
+        -------
+        FrameTree
         """
         from frames.tree import FrameTree
 
@@ -558,7 +634,20 @@ class TransformBuffer(BufferWalk):
 
     def samples(self, child: str, *, ns: bool = False) -> tuple[np.ndarray, list[str], np.ndarray]:
         """The stored samples of a dynamic edge: stamps ``(n,)`` (float seconds, or int64 nanoseconds
-        with ``ns=True``), parent names, poses ``(n, 4, 4)``."""
+        with ``ns=True``), parent names, poses ``(n, 4, 4)``.
+
+        Parameters
+        ----------
+        child : str
+        ns : bool
+            Stamps as int64 nanoseconds instead of float seconds.
+
+        Returns
+        -------
+        stamps : ndarray, shape (n,)
+        parents : list of str
+        poses : ndarray, shape (n, 4, 4)
+        """
         with self._lock:
             c = self._dynamic.get(self._known(child))
             if c is None:
@@ -569,7 +658,18 @@ class TransformBuffer(BufferWalk):
 
     def statics(self, *, ns: bool = False) -> list[tuple]:
         """``(parent, child, T_parent_child)`` of every static edge; with ``ns=True`` each also has its
-        stamp in nanoseconds (``set_static``'s ``stamp_ns``, a bag's ``/tf_static`` header)."""
+        stamp in nanoseconds (``set_static``'s ``stamp_ns``, a bag's ``/tf_static`` header).
+
+        Parameters
+        ----------
+        ns : bool
+            Also each edge's stamp (int nanoseconds).
+
+        Returns
+        -------
+        list of tuple
+            ``(parent, child, T)`` or ``(parent, child, T, stamp_ns)``.
+        """
         with self._lock:
             if ns:
                 return [
@@ -587,7 +687,20 @@ class TransformBuffer(BufferWalk):
         return read_bag(path, cls(cache_time))
 
     def to_bag(self, path: Any, storage: str = "mcap") -> None:
-        """Write the buffer as ``/tf`` and ``/tf_static``; ``storage``: ``mcap``, ``sqlite3`` or ``ros1``."""
+        """Write the buffer as ``/tf`` and ``/tf_static``; ``storage``: ``mcap``, ``sqlite3`` or ``ros1``.
+
+        Parameters
+        ----------
+        path : str or path-like
+            A new bag (it must not exist).
+        storage : str
+            ``"mcap"``, ``"sqlite3"`` or ``"ros1"``.
+
+        Raises
+        ------
+        FrameFileError
+            A stamp the format cannot hold, or the bag exists; nothing is written.
+        """
         from frames.rosbag import write_bag
 
         write_bag(self, path, storage)

@@ -58,6 +58,17 @@ def matrix_to_euler(R, seq: str) -> np.ndarray:  # noqa: C901 - two families, tw
 
     A reflection (a left-handed frame) has no Euler angles: :class:`InvalidTransformError`.
     See the module docstring for the ranges and gimbal lock.
+
+    Parameters
+    ----------
+    R : array_like, shape (..., 3, 3) or (..., 4, 4)
+    seq : str
+        One of scipy's 24 spellings (``"xyz"`` extrinsic, ``"XYZ"`` intrinsic, ...).
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        Radians.
     """
     axes, intrinsic = _parse(seq)
     R = np.asarray(R, dtype=float)

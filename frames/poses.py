@@ -20,6 +20,15 @@ def transform(R=None, p=None) -> np.ndarray:
     ``R`` defaults to the identity, ``p`` to 0. ``R`` must be orthonormal (a reflection, a
     left-handed frame, is allowed, as everywhere in frames); otherwise
     :class:`InvalidTransformError` says by how much it is not.
+
+    Parameters
+    ----------
+    R : array_like, shape (..., 3, 3), optional
+    p : array_like, shape (..., 3), optional
+
+    Returns
+    -------
+    ndarray, shape (..., 4, 4)
     """
     Rm = np.eye(3) if R is None else as_array(R, (3, 3), "transform: R")
     pv = np.zeros(3) if p is None else as_array(p, (3,), "transform: p")
@@ -41,6 +50,11 @@ def interpolate(T0, T1, s) -> np.ndarray:
     samples: the shortest-path slerp of the two quaternions. ``T0``, ``T1`` ``(..., 4, 4)`` and
     ``s (...)`` broadcast together; ``s`` outside [0, 1] extrapolates along the same screw-free
     path (lerp and slerp continued).
+
+    Parameters
+    ----------
+    T0, T1 : array_like, shape (..., 4, 4)
+    s : float or array_like, shape (...)
 
     Returns
     -------

@@ -41,7 +41,16 @@ def _rosbags():
 
 
 def pose_of(tr) -> np.ndarray:
-    """The 4×4 of a ``geometry_msgs/Transform`` (its quaternion normalized)."""
+    """The 4×4 of a ``geometry_msgs/Transform`` (its quaternion normalized).
+
+    Parameters
+    ----------
+    tr : geometry_msgs/Transform
+
+    Returns
+    -------
+    ndarray, shape (4, 4)
+    """
     t, r = tr.translation, tr.rotation
     x, y, z, w = r.x, r.y, r.z, r.w
     n = (x * x + y * y + z * z + w * w) ** 0.5
@@ -110,6 +119,15 @@ def iter_transforms(path: Any) -> Iterator[tuple[bool, str, str, int, Any]]:
     ------
     FrameFileError
         A missing, corrupt or unreadable bag, or one without ``/tf`` / ``/tf_static``.
+
+    Parameters
+    ----------
+    path : str or path-like
+
+    Yields
+    ------
+    tuple
+        ``(static, parent, child, stamp_ns, transform)``.
     """
     _rosbags()
     from rosbags.highlevel import AnyReader

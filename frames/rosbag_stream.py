@@ -26,7 +26,16 @@ __all__ = ["bag_edges", "bag_start", "buffer_near", "follow"]
 
 
 def bag_edges(path: Any) -> list[dict]:
-    """One record per edge of the bag (keys as :meth:`TransformBuffer.edges`), streamed."""
+    """One record per edge of the bag (keys as :meth:`TransformBuffer.edges`), streamed.
+
+    Parameters
+    ----------
+    path : str or path-like
+
+    Returns
+    -------
+    list of dict
+    """
     static: dict[str, str] = {}
     seen: dict[str, dict] = {}
     for is_static, parent, child, ns, _ in iter_transforms(path):
@@ -101,6 +110,18 @@ def buffer_near(path: Any, time: float | None = None, target: str | None = None,
     common time of ``target`` and ``source`` (a first pass over the bag finds it).
 
     Memory: a few samples per edge, whatever the bag's length.
+
+    Parameters
+    ----------
+    path : str or path-like
+    time : float, optional
+    target, source : str, optional
+        Needed with ``time=None``.
+
+    Returns
+    -------
+    buffer : TransformBuffer
+    time : float
     """
     from frames.buffer import TransformBuffer
     from frames.stamps import check_time, seconds_to_ns
@@ -129,7 +150,16 @@ def _build(cls, kept: dict, static: dict):
 
 
 def bag_start(path: Any) -> float:
-    """The earliest stamp (s) of the bag's ``/tf`` transforms (0.0 for a bag of statics only), streamed."""
+    """The earliest stamp (s) of the bag's ``/tf`` transforms (0.0 for a bag of statics only), streamed.
+
+    Parameters
+    ----------
+    path : str or path-like
+
+    Returns
+    -------
+    float
+    """
     first = min((ns for is_static, _, _, ns, _ in iter_transforms(path) if not is_static), default=0)
     return ns_to_seconds(first)
 
@@ -142,6 +172,19 @@ def follow(path: Any, target: str, source: str, rate: float = 1.0, start: float 
     time both frames are connected) to the end of the bag; memory bounded by a 10 s buffer.
 
     A time whose lookup fails (an edge with no data yet, a gap) is skipped, as tf2_echo waits.
+
+    Parameters
+    ----------
+    path : str or path-like
+    target, source : str
+    rate : float
+        Prints per second of bag time.
+    start : float, optional
+
+    Yields
+    ------
+    time : float
+    T : ndarray, shape (4, 4)
     """
     from frames.buffer import TransformBuffer
     from frames.errors import FrameError

@@ -43,7 +43,18 @@ _MAX_NS = 2**63 - 1
 
 def check_time(t: Any, what: str) -> float:
     """``t`` as a float of seconds within ``±MAX_SECONDS``; :class:`InvalidTimeError` naming ``what``
-    otherwise (a bool, a string, NaN, an infinity, ``10**400``)."""
+    otherwise (a bool, a string, NaN, an infinity, ``10**400``).
+
+    Parameters
+    ----------
+    t : float
+    what : str
+        Named in the error.
+
+    Returns
+    -------
+    float
+    """
     if isinstance(t, (bool, np.bool_)) or not isinstance(t, numbers.Real):
         raise InvalidTimeError(f"{what} must be a number of seconds, got {t!r}")
     try:
@@ -58,7 +69,17 @@ def check_time(t: Any, what: str) -> float:
 
 
 def check_times(t: Any, what: str) -> np.ndarray:
-    """:func:`check_time` for any array-like of times: a float64 array of the same shape."""
+    """:func:`check_time` for any array-like of times: a float64 array of the same shape.
+
+    Parameters
+    ----------
+    t : array_like
+    what : str
+
+    Returns
+    -------
+    ndarray
+    """
     raw = np.asarray(t)
     if raw.dtype.kind not in "iufO":  # bools, strings, dates: not seconds
         raise InvalidTimeError(f"{what} must be numbers of seconds, got {raw.dtype} values")
@@ -76,7 +97,17 @@ def check_times(t: Any, what: str) -> np.ndarray:
 
 def check_ns(ns: Any, what: str) -> np.ndarray:
     """Integer nanoseconds (a Python int, numpy integers, an array of them) as an int64 array; a bool,
-    a float or a value beyond int64 is an :class:`InvalidTimeError`."""
+    a float or a value beyond int64 is an :class:`InvalidTimeError`.
+
+    Parameters
+    ----------
+    ns : int or array_like of int
+    what : str
+
+    Returns
+    -------
+    ndarray of int64
+    """
     if isinstance(ns, (bool, np.bool_)):
         raise InvalidTimeError(f"{what} must be integer nanoseconds, got {ns!r}")
     if isinstance(ns, int):
@@ -99,24 +130,60 @@ def check_ns(ns: Any, what: str) -> np.ndarray:
 
 
 def seconds_to_ns(t: float) -> int:
-    """The nanosecond nearest to float seconds ``t`` (the module's rule)."""
+    """The nanosecond nearest to float seconds ``t`` (the module's rule).
+
+    Parameters
+    ----------
+    t : float
+
+    Returns
+    -------
+    int
+    """
     s = math.floor(t)
     return s * _NS + round((t - s) * 1e9)
 
 
 def seconds_to_ns_array(t: np.ndarray) -> np.ndarray:
-    """:func:`seconds_to_ns` for an array (the same operations, int64 results)."""
+    """:func:`seconds_to_ns` for an array (the same operations, int64 results).
+
+    Parameters
+    ----------
+    t : ndarray
+
+    Returns
+    -------
+    ndarray of int64
+    """
     s = np.floor(t)
     return s.astype(np.int64) * _NS + np.rint((t - s) * 1e9).astype(np.int64)
 
 
 def ns_to_seconds(ns: int) -> float:
-    """Float seconds of integer nanoseconds ``ns`` (the module's rule)."""
+    """Float seconds of integer nanoseconds ``ns`` (the module's rule).
+
+    Parameters
+    ----------
+    ns : int
+
+    Returns
+    -------
+    float
+    """
     s, r = divmod(ns, _NS)
     return float(s) + r / 1e9
 
 
 def ns_to_seconds_array(ns: np.ndarray) -> np.ndarray:
-    """:func:`ns_to_seconds` for an int64 array (the same operations)."""
+    """:func:`ns_to_seconds` for an int64 array (the same operations).
+
+    Parameters
+    ----------
+    ns : ndarray of int64
+
+    Returns
+    -------
+    ndarray
+    """
     s, r = np.divmod(ns, _NS)
     return s.astype(np.float64) + r.astype(np.float64) / 1e9

@@ -55,6 +55,14 @@ def read_srdf(path_or_text: Any) -> SRDF:
     SRDFError
         Not readable, not XML, or an element without the attributes it needs (named with its
         line).
+
+    Parameters
+    ----------
+    path_or_text : str or path-like
+
+    Returns
+    -------
+    SRDF
     """
     text = isinstance(path_or_text, str) and path_or_text.lstrip().startswith("<")
     where = "<text>" if text else str(path_or_text)
@@ -150,7 +158,18 @@ def check_names(srdf: SRDF, robot, joints: set[str]) -> None:
 
 def group_joints(srdf: SRDF, group: str, robot) -> list[str]:
     """The robot's moving joints in ``group`` (nested groups, links and chains resolved), in the
-    robot's joint order."""
+    robot's joint order.
+
+    Parameters
+    ----------
+    srdf : SRDF
+    group : str
+    robot : Robot
+
+    Returns
+    -------
+    list of str
+    """
     if group not in srdf.groups:
         raise SRDFError(f"SRDF {srdf.path}: no group {group!r}; groups: {sorted(srdf.groups)}")
     tree = robot.tree
@@ -190,7 +209,17 @@ def group_joints(srdf: SRDF, group: str, robot) -> list[str]:
 
 
 def group_tool(srdf: SRDF, group: str) -> str | None:
-    """The default tool of ``group``: its end effector's parent link, else its last chain's tip."""
+    """The default tool of ``group``: its end effector's parent link, else its last chain's tip.
+
+    Parameters
+    ----------
+    srdf : SRDF
+    group : str
+
+    Returns
+    -------
+    str or None
+    """
     for key in ("parent_group", "group"):
         for e in srdf.end_effectors:
             if e[key] == group:
@@ -200,7 +229,18 @@ def group_tool(srdf: SRDF, group: str) -> str | None:
 
 
 def group_states(srdf: SRDF, joints: list[str]) -> dict[str, dict[str, float]]:
-    """Named configurations that give every one of ``joints`` a value (from any group's states)."""
+    """Named configurations that give every one of ``joints`` a value (from any group's states).
+
+    Parameters
+    ----------
+    srdf : SRDF
+    joints : list of str
+
+    Returns
+    -------
+    dict
+        State name → joint → value.
+    """
     out: dict[str, dict[str, float]] = {}
     for named in srdf.states.values():
         for name, vals in named.items():
