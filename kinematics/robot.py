@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -433,17 +434,12 @@ class Robot:
             others = [j for j in robot.joint_names if j not in joints]
             held = srdf_io.group_states(s, others)
             start = next(iter(held.values()), {})
-            lo, hi = robot.limits[:, 0], robot.limits[:, 1]
-            values = {
-                j: start.get(j, float(np.clip(0.0, lo[robot.joint_names.index(j)], hi[robot.joint_names.index(j)])))
-                for j in others
-            }
+            rest = dict(zip(robot.joint_names, np.clip(0.0, robot.limits[:, 0], robot.limits[:, 1]).tolist()))
+            values = {j: start.get(j, rest[j]) for j in others}
             robot = robot.lock(values) if values else robot
             ee = tool or srdf_io.group_tool(s, group)
             if ee is not None and ee != robot.tool:
-                visuals, source = robot.visuals, robot.source_dir
-                robot = Robot(robot.tree, robot.base, ee, robot.joint_names, robot.name)
-                robot.visuals, robot.source_dir = visuals, source
+                robot = cls.from_description(replace(robot.description, tool=ee))
             robot.states = {
                 n: np.array([v[j] for j in robot.joint_names])
                 for n, v in srdf_io.group_states(s, robot.joint_names).items()
