@@ -101,7 +101,7 @@ class RtdeService:
     _clients: set[RtdeClient]
     _plans: dict[tuple, tuple[struct.Struct, list]]  # recipe -> how its packages are packed
 
-    def _values(self, names: list[str] | None, t: float) -> dict:  # the simulator's
+    def _values(self, t: float) -> dict:  # the simulator's
         raise NotImplementedError
 
     def _serve_rtde(self, conn: socket.socket, peer: str) -> None:
@@ -163,7 +163,7 @@ class RtdeService:
         t_pkg = self.controller.t
         if self.trajectory is not None or self.demo:
             t_pkg = (now - self._t0) * self.time_scale
-        vals = self._values(None, t_pkg)
+        vals = self._values(t_pkg)
         t_pkg = vals["timestamp"]
         built: dict[tuple, bytes] = {}
         for c in due:

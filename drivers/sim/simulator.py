@@ -162,7 +162,9 @@ class RTDESimulator(RtdeService):
             return HOME + 0.4 * np.sin(w * t + np.arange(6))
         return self.controller.q.copy()
 
-    def _values(self, names: list[str] | None, t: float) -> dict:
+    def _values(self, t: float) -> dict:
+        """The RTDE output variables at controller time ``t`` (a played-back recording decides the
+        joints; measurement noise added)."""
         vals = self.controller.values()
         if self.trajectory is not None or self.demo:  # played back: the recording decides
             q = self.joints_at(t)

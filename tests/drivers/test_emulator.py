@@ -136,7 +136,7 @@ def test_trajectory_file_and_noise(tmp_path):
     sim = RTDESimulator("ur5e", trajectory=p, trajectory_rate=10.0, noise=1e-3, seed=1)
     np.testing.assert_array_equal(sim.joints_at(0.25), q[2])  # 10 rows per second
     np.testing.assert_array_equal(sim.joints_at(0.55), q[0])  # loops
-    vals = sim._values(["actual_q"], 0.0)
+    vals = sim._values(0.0)
     assert 0 < np.abs(vals["actual_q"] - q[0]).max() < 1e-2  # measurement noise on actual_q only
     dp, _ = pose_error(pose_to_matrix(vals["actual_TCP_pose"]), reference_fk("ur5e", q[0]))
     assert dp < 1e-12

@@ -348,7 +348,7 @@ def test_a_data_package_is_its_fields_packed_one_by_one():
     recipe = ["timestamp", "actual_q", "actual_TCP_pose", "robot_mode", "joint_mode", "runtime_state"]
     recipe += ["output_int_register_12", "output_double_register_13", "actual_momentum", "output_bit_register_70"]
     recipe += ["ft_raw_wrench", "actual_digital_input_bits", "payload"]
-    vals = sim._values(None, 0.0)
+    vals = sim._values(0.0)
     want = [b"\x01"]
     for name in recipe:
         v = vals.get(name)
