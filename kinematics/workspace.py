@@ -11,14 +11,19 @@ numpy and dask paths give identical maps for the same seed and chunking.
 
 from __future__ import annotations
 
-import math
 import sys
-from dataclasses import dataclass
 
 import numpy as np
 
 from frames.rotations import matrix_to_pose
 from kinematics.errors import KinematicsError
+from kinematics.reachability_map import (
+    ReachabilityMap,
+    SparseCounts,
+    direction_bins,
+    grid_shape,
+    nearest_direction,
+)
 
 __all__ = [
     "SparseCounts",
@@ -30,6 +35,7 @@ __all__ = [
     "label",
     "ik_batch",
     "default_bounds",
+    "direction_bins",
 ]
 
 CHUNK = 100_000
@@ -110,167 +116,21 @@ def default_bounds(robot) -> tuple[np.ndarray, np.ndarray]:
     return np.full(3, -reach), np.full(3, reach)
 
 
-@dataclass
-class SparseCounts:
-    """A chunk's contribution to a map: the voxels it hit (flat indices, sorted), their counts and best values.
-
-    A chunk of 1e5 samples touches at most 1e5 voxels, however fine the grid: a 5 mm grid
-    around a UR10e has ~1e9 voxels, so a dense grid per chunk would not fit in memory.
-    """
-
-    index: np.ndarray  # (k,) int64, sorted, unique
-    counts: np.ndarray  # (k,) int64
-    best: np.ndarray  # (k,) float64
-    outside: int = 0
-
-    @classmethod
-    def of(cls, points: np.ndarray, w: np.ndarray, lower: np.ndarray, voxel: float, shape) -> SparseCounts:
-        """Voxels hit by ``points (n, 3)`` with values ``w (n,)`` on the grid ``lower + voxel·index``."""
-        idx = np.floor((points - lower) / voxel).astype(np.int64)
-        inside = np.all((idx >= 0) & (idx < shape), axis=1)
-        flat = np.ravel_multi_index(idx[inside].T, shape)
-        return cls._reduce(flat, np.ones(len(flat), np.int64), w[inside], int((~inside).sum()))
-
-    @classmethod
-    def _reduce(cls, flat: np.ndarray, counts: np.ndarray, w: np.ndarray, outside: int) -> SparseCounts:
-        order = np.lexsort((-w, flat))  # by voxel, best value first within each voxel
-        flat, counts, w = flat[order], counts[order], w[order]
-        first = np.r_[True, flat[1:] != flat[:-1]] if len(flat) else np.zeros(0, bool)
-        starts = np.flatnonzero(first)
-        return cls(flat[first], np.add.reduceat(counts, starts) if len(starts) else counts[:0], w[first], outside)
-
-    def merge(self, other: SparseCounts) -> SparseCounts:
-        """The union of two chunks' voxels (counts added, best values kept)."""
-        return SparseCounts._reduce(
-            np.concatenate([self.index, other.index]),
-            np.concatenate([self.counts, other.counts]),
-            np.concatenate([self.best, other.best]),
-            self.outside + other.outside,
-        )
-
-
-@dataclass
-class ReachabilityMap:
-    """Counts of samples and best manipulability per voxel of a box ``[lower, upper)``."""
-
-    lower: np.ndarray
-    voxel: float
-    counts: np.ndarray  # (nx, ny, nz) int64
-    best: np.ndarray  # (nx, ny, nz) float64, 0 where empty
-    outside: int = 0  # samples whose tool fell outside the box (counted, never clipped)
-
-    @classmethod
-    def empty(cls, lower, upper, voxel: float) -> ReachabilityMap:
-        """An empty map of the box ``[lower, upper)`` (m) with voxels of edge ``voxel`` (m)."""
-        lower, upper = np.asarray(lower, float), np.asarray(upper, float)
-        if voxel <= 0 or not np.all(upper > lower):
-            raise KinematicsError(f"reachability map: voxel {voxel} must be > 0 and bounds {lower}..{upper} non-empty")
-        shape = _grid_shape(lower, upper, voxel)
-        return cls(lower, float(voxel), np.zeros(shape, np.int64), np.zeros(shape), 0)
-
-    @property
-    def shape(self) -> tuple[int, int, int]:
-        """Voxels along x, y, z."""
-        return self.counts.shape
-
-    def reachable(self, points) -> np.ndarray:
-        """Whether each point ``(..., 3)`` (m, base) lies in a voxel some sample reached: bool ``(...)``.
-
-        Points outside the map's box are False (nothing was counted there).
-        """
-        p = np.asarray(points, dtype=float)
-        if p.shape[-1:] != (3,) or not np.all(np.isfinite(p)):
-            raise KinematicsError(f"reachable: points must be finite (..., 3) positions in metres, got shape {p.shape}")
-        idx = np.floor((p - self.lower) / self.voxel).astype(np.int64)
-        inside = np.all((idx >= 0) & (idx < np.array(self.shape)), axis=-1)
-        out = np.zeros(p.shape[:-1], dtype=bool)
-        k = idx[inside]
-        out[inside] = self.counts[k[:, 0], k[:, 1], k[:, 2]] > 0
-        return out
-
-    def fraction_reachable(self, lower, upper) -> float:
-        """The share of the map's voxels inside the box ``[lower, upper]`` (m) that were reached."""
-        lo = np.floor((np.asarray(lower, float) - self.lower) / self.voxel).astype(int)
-        hi = np.ceil((np.asarray(upper, float) - self.lower) / self.voxel).astype(int)
-        lo, hi = np.clip(lo, 0, self.shape), np.clip(hi, 0, self.shape)
-        block = self.counts[lo[0] : hi[0], lo[1] : hi[1], lo[2] : hi[2]]
-        if block.size == 0:
-            raise KinematicsError(f"fraction_reachable: the box {lower}..{upper} holds no voxel of the map")
-        return float((block > 0).mean())
-
-    def add(self, points: np.ndarray, w: np.ndarray) -> ReachabilityMap:
-        """Accumulate tool positions ``(n, 3)`` with manipulability ``w (n,)`` (in place)."""
-        return self.add_sparse(SparseCounts.of(points, w, self.lower, self.voxel, self.shape))
-
-    def add_sparse(self, part: SparseCounts) -> ReachabilityMap:
-        """Add a chunk's voxels (in place): only the voxels it touched are written."""
-        self.counts.reshape(-1)[part.index] += part.counts
-        b = self.best.reshape(-1)
-        b[part.index] = np.maximum(b[part.index], part.best)
-        self.outside += part.outside
-        return self
-
-    def merge(self, other: ReachabilityMap) -> ReachabilityMap:
-        """Combine two maps of the same grid (order-free: exact)."""
-        if other.shape != self.shape or not np.array_equal(other.lower, self.lower) or other.voxel != self.voxel:
-            raise KinematicsError("reachability maps on different grids cannot be merged")
-        return ReachabilityMap(
-            self.lower,
-            self.voxel,
-            self.counts + other.counts,
-            np.maximum(self.best, other.best),
-            self.outside + other.outside,
-        )
-
-    def centers(self) -> np.ndarray:
-        """Centres ``(k, 3)`` of the occupied voxels."""
-        idx = np.argwhere(self.counts > 0)
-        return self.lower + (idx + 0.5) * self.voxel
-
-    def save(self, path) -> str:
-        """Write the map as ``.npz``; returns the name written (numpy adds ``.npz`` when missing)."""
-        import os
-
-        path = os.fspath(path)
-        if not path.endswith(".npz"):
-            path += ".npz"
-        np.savez_compressed(
-            path, lower=self.lower, voxel=self.voxel, counts=self.counts, best=self.best, outside=self.outside
-        )
-        return path
-
-    @classmethod
-    def load(cls, path) -> ReachabilityMap:
-        """Read a map written by :meth:`save`."""
-        with np.load(path) as z:
-            return cls(z["lower"], float(z["voxel"]), z["counts"], z["best"], int(z["outside"]))
-
-    def plot(self, path=None, **kw):
-        """Occupied voxels as points coloured by best manipulability (pyvista); see
-        :func:`kinematics.viz.plot.plot_reachability`."""
-        from kinematics.viz.plot import plot_reachability
-
-        return plot_reachability(self, path, **kw)
-
-
-def _grid_shape(lower, upper, voxel: float) -> tuple[int, ...]:
-    return tuple(int(math.ceil(x)) for x in (upper - lower) / voxel)
-
-
-def _chunk_map(robot, q: np.ndarray, lower, upper, voxel: float, scene=None) -> SparseCounts:
+def _chunk_map(robot, q: np.ndarray, lower, upper, voxel: float, scene=None, k: int = 0) -> SparseCounts:
     if scene is not None:  # only configurations that collide with nothing in the cell count
         q = q[scene.collision_free(q, robot)]
     T = np.empty((len(q), 4, 4))
     J = robot.chain().jacobian(q, pose_out=T)
-    return SparseCounts.of(T[:, :3, 3], manipulability(J), lower, voxel, _grid_shape(lower, upper, voxel))
+    bins = nearest_direction(T[:, :3, 2], direction_bins(k)) if k else None
+    return SparseCounts.of(T[:, :3, 3], manipulability(J), lower, voxel, grid_shape(lower, upper, voxel), bins, k)
 
 
-def _sampled_chunk_map(robot, i: int, n: int, seed: int, lower, upper, voxel: float, scene=None) -> SparseCounts:
-    return _chunk_map(robot, sample_joints(robot, n, seed, i), lower, upper, voxel, scene)
+def _sampled_chunk_map(robot, i, n, seed, lower, upper, voxel, scene=None, k: int = 0) -> SparseCounts:
+    return _chunk_map(robot, sample_joints(robot, n, seed, i), lower, upper, voxel, scene, k)
 
 
-def _dense(part: SparseCounts, lower, upper, voxel: float) -> ReachabilityMap:
-    return ReachabilityMap.empty(lower, upper, voxel).add_sparse(part)
+def _dense(part: SparseCounts, lower, upper, voxel: float, k: int = 0) -> ReachabilityMap:
+    return ReachabilityMap.empty(lower, upper, voxel, k).add_sparse(part)
 
 
 def _is_dask(x) -> bool:
@@ -300,6 +160,7 @@ def reachability(
     use_dask: bool = False,
     progress: bool | None = None,
     scene=None,
+    directions: int = 0,
 ):
     """A voxel reachability map of the tool: counts and best manipulability per voxel.
 
@@ -323,6 +184,11 @@ def reachability(
     scene : kinematics.collision.Scene, optional
         A cell holding this robot alone: samples that collide (with the cell or the arm itself)
         are left out of the map entirely (neither counted nor ``outside``).
+    directions : int
+        Also record, per voxel, which of ``directions`` tool-direction bins (the tool's z axis,
+        :func:`direction_bins`) reached it: a map with orientation (``direction_counts()``,
+        ``direction_fraction()``, ``reachable(points, direction=...)``). 0 (default): none.
+        50–200 suit most uses; each 64 bins cost 8 bytes a voxel.
 
     Returns
     -------
@@ -331,6 +197,8 @@ def reachability(
     lower, upper = (
         default_bounds(robot) if bounds is None else (np.asarray(bounds[0], float), np.asarray(bounds[1], float))
     )
+    k = int(directions)
+    ReachabilityMap.empty(lower, upper, voxel, k)  # checks the grid and the direction count up front
     if q is None:
         if samples is None:
             raise KinematicsError("reachability: give samples=N or q=array")
@@ -339,14 +207,14 @@ def reachability(
             import dask
 
             parts = [
-                dask.delayed(_sampled_chunk_map)(robot, i, n, seed, lower, upper, voxel, scene)
+                dask.delayed(_sampled_chunk_map)(robot, i, n, seed, lower, upper, voxel, scene, k)
                 for i, n in enumerate(sizes)
             ]
-            return dask.delayed(_dense)(_tree_merge(parts), lower, upper, voxel)
-        out = ReachabilityMap.empty(lower, upper, voxel)
+            return dask.delayed(_dense)(_tree_merge(parts), lower, upper, voxel, k)
+        out = ReachabilityMap.empty(lower, upper, voxel, k)
         bar = _progress(int(samples), progress)
         for i, n in enumerate(sizes):
-            out.add_sparse(_sampled_chunk_map(robot, i, n, seed, lower, upper, voxel, scene))
+            out.add_sparse(_sampled_chunk_map(robot, i, n, seed, lower, upper, voxel, scene, k))
             if bar is not None:
                 bar.update(n)
         if bar is not None:
@@ -356,12 +224,12 @@ def reachability(
         import dask
 
         blocks = q.rechunk({1: q.shape[1]}).to_delayed().ravel()
-        parts = [dask.delayed(_chunk_map)(robot, b, lower, upper, voxel, scene) for b in blocks]
-        return dask.delayed(_dense)(_tree_merge(parts), lower, upper, voxel)
+        parts = [dask.delayed(_chunk_map)(robot, b, lower, upper, voxel, scene, k) for b in blocks]
+        return dask.delayed(_dense)(_tree_merge(parts), lower, upper, voxel, k)
     q = robot.check_q(q).reshape(-1, robot.dof)
-    out = ReachabilityMap.empty(lower, upper, voxel)
+    out = ReachabilityMap.empty(lower, upper, voxel, k)
     for s in range(0, len(q), chunk):
-        out.add_sparse(_chunk_map(robot, q[s : s + chunk], lower, upper, voxel, scene))
+        out.add_sparse(_chunk_map(robot, q[s : s + chunk], lower, upper, voxel, scene, k))
     return out
 
 

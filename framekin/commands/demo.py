@@ -54,6 +54,7 @@ def run(out: str = "out") -> int:
         pl = plot_tree(
             world, off_screen=True, window_size=(900, 700), scale=0.12, title="a UR5e on a table, in 'world'"
         )
+        _draw_table(pl, world)
         plot_robot(robot, home, plotter=pl, labels=False, base_pose=world.lookup("world", "base"))
         screenshot(pl, os.path.join(out, "world.png"))
         pl.close()
@@ -63,6 +64,21 @@ def run(out: str = "out") -> int:
         print(f"no pictures: {exc}")
         return 1
     return 0
+
+
+def _draw_table(pl, world) -> None:
+    """The table the UR5e stands on: a 0.8 m x 0.7 m top under the frame 'table', four legs to the floor."""
+    from frames.viz.plot import pyvista_module
+    from frames.viz.scene import dress
+
+    pv = pyvista_module()
+    x, y, z = world.lookup("world", "table")[:3, 3]
+    top = (x - 0.4, x + 0.4, y - 0.35, y + 0.35, z - 0.04, z)
+    pl.add_mesh(pv.Box(top), color="#b08a60")
+    for lx in (top[0] + 0.03, top[1] - 0.07):
+        for ly in (top[2] + 0.03, top[3] - 0.07):
+            pl.add_mesh(pv.Box((lx, lx + 0.04, ly, ly + 0.04, 0.0, z - 0.04)), color="#8a6a48")
+    dress(pl, [[top[0], top[2], 0.0], [top[1], top[3], z]])
 
 
 def _more_pictures(robot, home: np.ndarray, out: str) -> list[str]:
@@ -78,14 +94,15 @@ def _more_pictures(robot, home: np.ndarray, out: str) -> list[str]:
     goal = home + np.array([1.2, 0.5, -0.6, 0.3, 0.4, 0.0])
     animate(robot, np.linspace(home, goal, 40), os.path.join(out, "motion.gif"), window_size=(480, 360))
     m = workspace.reachability(robot, samples=200_000, voxel=0.05)
-    m.plot(os.path.join(out, "workspace.png"), window_size=(800, 600)).close()
+    m.plot(os.path.join(out, "workspace.png")).close()
     made = ["viewer.png", "motion.gif", "workspace.png"]
     panda = _published_panda()
     if panda is not None:  # a URDF with meshes, when example-robot-data (the test extra) is installed
         from kinematics import Robot
 
-        arm = Robot.from_urdf(panda)
-        pl = arm.plot([0.0, -0.5, 0.0, -2.0, 0.0, 1.6, 0.8, 0.02], off_screen=True, window_size=(900, 700))
+        # the SRDF's arm group: 7 joints, the fingers held, the end effector panda_hand_tcp as the tool
+        arm = Robot.from_urdf(panda, srdf=panda.replace("/urdf/panda.urdf", "/srdf/panda.srdf"), group="arm")
+        pl = arm.plot([0.0, -0.5, 0.0, -2.0, 0.0, 1.6, 0.8], off_screen=True, window_size=(900, 700))
         screenshot(pl, os.path.join(out, "panda.png"))
         pl.close()
         made.append("panda.png")

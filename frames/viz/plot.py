@@ -41,6 +41,7 @@ __all__ = [
     "new_plotter",
     "add_triad",
     "scene_scale",
+    "triad_tips",
 ]
 
 _LAST: dict = {}  # the plotter made last, for screenshot(path)
@@ -129,6 +130,22 @@ def scene_scale(points: np.ndarray) -> float:
     return max(extent * 0.08, 1e-3)
 
 
+def triad_tips(poses: np.ndarray, scale: float) -> np.ndarray:
+    """Origins and axis tips ``(4 n, 3)`` of triads of length ``scale`` at ``poses (n, 4, 4)`` (what to frame).
+
+    Parameters
+    ----------
+    poses : ndarray, shape (n, 4, 4)
+    scale : float
+
+    Returns
+    -------
+    ndarray, shape (4 n, 3)
+    """
+    o = poses[:, :3, 3]
+    return np.concatenate([o] + [o + 1.25 * scale * poses[:, :3, i] for i in range(3)])  # the cones reach 1.25
+
+
 def plot_tree(
     tree,
     joints: Mapping[str, Any] | None = None,
@@ -188,8 +205,13 @@ def plot_tree(
         if p is not None and p in shown and np.linalg.norm(poses[n][:3, 3] - poses[p][:3, 3]) > 1e-12:
             pl.add_mesh(pv.Line(poses[p][:3, 3], poses[n][:3, 3]), color="grey", line_width=1)
         left |= add_triad(pl, poses[n], s, n, labels)
-    tips = np.concatenate([pts] + [pts + s * np.array([poses[n][:3, i] for n in names]) for i in range(3)])
-    dress(pl, tips, title or f"{len(names)} frames, drawn in {ref!r}", floor=floor, left_handed=left)
+    dress(
+        pl,
+        triad_tips(np.array([poses[n] for n in names]), s),
+        title or f"{len(names)} frames, drawn in {ref!r}",
+        floor=floor,
+        left_handed=left,
+    )
     return pl
 
 
@@ -367,5 +389,5 @@ def plot_trajectory(
 
     if title is None:
         title = f"{frame} in {reference}: {len(poses)} poses" if frame else f"a path of {len(poses)} poses"
-    dress(pl, pts, title, left_handed=left)
+    dress(pl, np.concatenate([pts, triad_tips(poses[marks], s)]), title, left_handed=left)  # whole triads in view
     return pl

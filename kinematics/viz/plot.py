@@ -13,12 +13,25 @@ import numpy as np
 
 from frames.viz.plot import RenderingUnavailable, add_triad, new_plotter, pyvista_module, scene_scale, screenshot
 from kinematics.errors import KinematicsError
+from kinematics.viz.reachability_plot import plot_reachability
 
 __all__ = ["plot_robot", "animate", "plot_reachability"]
 
 
 def _q_text(q) -> str:
     return "[" + ", ".join(f"{v:.2f}" for v in np.asarray(q).ravel()) + "]"
+
+
+def _robot_title(robot, q, ghosts, path) -> str:
+    """What a robot picture shows: the model at q, and what the pale arms and the line are."""
+    text = f"{robot.name} at q = {_q_text(q)} rad"
+    if ghosts is not None and len(ghosts) == 1:
+        text += f"; pale: q = {_q_text(ghosts[0])}"
+    elif ghosts is not None and len(ghosts) > 1:
+        text += f"; pale: {len(ghosts)} more configurations"
+    if path is not None:
+        text += "; purple: the tool's path"
+    return text
 
 
 def plot_robot(
@@ -77,7 +90,7 @@ def plot_robot(
     pyvista_module()
     q = np.zeros(robot.dof) if q is None else robot.check_q(q)
     if title is None and plotter is None:
-        title = f"{robot.name}   q = {_q_text(q)} rad"
+        title = _robot_title(robot, q, ghosts, path)
     pl = new_plotter(plotter, off_screen, window_size)
     n_robots = getattr(pl, "_framekin_robots", 0)
     pl._framekin_robots = n_robots + 1
@@ -101,6 +114,13 @@ def plot_robot(
         pts.append(T[:, :3, 3])
     dress(pl, np.concatenate(pts), title, floor=floor, left_handed=left)  # a plotter's own title stays
     return pl
+
+
+def _motion_title(robot, traj: np.ndarray, fps: float) -> str:
+    """What an animation shows: which joints move, for how long, and what the magenta line is."""
+    moving = [robot.joint_names[j] for j in np.flatnonzero(np.ptp(traj, axis=0) > 1e-12)]
+    what = moving[0] if len(moving) == 1 else f"{len(moving)} of its {robot.dof} joints"
+    return f"{robot.name} moving {what} over {len(traj) / fps:.1f} s; magenta: the tool's path so far"
 
 
 def animate(
@@ -137,7 +157,7 @@ def animate(
     style : str
         As :func:`plot_robot`.
     title : str, optional
-        Default: the model's name.
+        Default: the model, which joints move and for how long.
     mesh_path : sequence of path-like
 
     Returns
@@ -167,7 +187,7 @@ def animate(
     trail_line = pv.lines_from_points(np.repeat(tool[:1], 2, axis=0))
     if trail:
         pl.add_mesh(trail_line, color="#c02080", line_width=4, reset_camera=False)
-    dress(pl, pts, title or f"{robot.name}: {n} frames at {fps:g} fps", view=camera)
+    dress(pl, pts, title or _motion_title(robot, traj, fps), view=camera)
     counter = pl.add_text(" ", position=(10, window_size[1] - 50), font_size=10, color="black")
     bar = _progress(n)
     try:
@@ -242,37 +262,3 @@ def _progress(n: int):
     except ImportError:
         return None
     return tqdm(total=n, unit="frame", file=sys.stderr)
-
-
-def plot_reachability(m, path=None, cut: str | None = "y", **kw):
-    """Occupied voxels of a :class:`~kinematics.workspace.ReachabilityMap` coloured by best manipulability.
-
-    By default the map is cut open through the base axis (only voxels with ``y ≤ 0`` are
-    drawn), so the inside of the workspace shows; ``cut=None`` draws every voxel, ``"x"``
-    cuts at ``x ≤ 0``. The colour bar gives Yoshikawa's measure ``√det(J·Jᵀ)`` (m³ for an arm
-    with six or more joints); the title gives the sample and voxel counts.
-
-    Parameters
-    ----------
-    m : ReachabilityMap
-    path : str, optional
-        A PNG to write.
-    cut : {"y", "x", None}
-    **kw
-        Passed to :func:`frames.viz.plot.plot_points`.
-
-    Returns
-    -------
-    pyvista.Plotter
-    """
-    from frames.viz.plot import plot_points
-
-    idx = np.argwhere(m.counts > 0)
-    centers, values = m.centers(), m.best[tuple(idx.T)]
-    if cut not in (None, "x", "y"):
-        raise KinematicsError(f"plot_reachability: cut must be 'x', 'y' or None, got {cut!r}")
-    keep = np.ones(len(centers), bool) if cut is None else centers[:, "xy".index(cut)] <= 0.5 * m.voxel
-    samples = int(m.counts.sum()) + int(m.outside)
-    how = f", cut at {cut} = 0" if cut else ""
-    title = kw.pop("title", None) or f"reachability: {samples:,} samples, {len(centers):,} voxels ({m.voxel:g} m){how}"
-    return plot_points(centers[keep], values[keep], path=path, label="manipulability (m³)", title=title, **kw)

@@ -69,7 +69,7 @@ def test_picture_has_floor_scale_title_legend_and_a_tight_camera(tmp_path):
     assert (img[mid[0] - 2 : mid[0] + 3, mid[1] - 2 : mid[1] + 3] < 80).all(-1).any()  # the dark bar
     names = {n: k for n, k, _ in label_boxes(pl)}
     assert names[length_text(floor["bar"])] == "scale" and "tool0" in names and "base" in names
-    assert sc["title"].startswith("ur5e   q = [0.00, -1.57, 1.57")
+    assert sc["title"].startswith("ur5e at q = [0.00, -1.57, 1.57")
     # the camera is fitted: the arm's FK points span most of the picture in one direction
     pts = np.array([r.fk(HOME, f)[:3, 3] for f in r.tree.path(r.base, r.tool)])
     px = np.array([world_to_pixel(pl, p) for p in np.vstack([pts, floor["bar_ends"]])])
@@ -137,22 +137,37 @@ def test_mp4_animation(tmp_path):
         animate(r, traj, tmp_path / "a.avi")
 
 
-def test_map_is_cut_open_through_the_base_axis(tmp_path):
+def _voxel_cells(renderer, label):
+    return next(
+        pv.wrap(a.GetMapper().GetInput())
+        for a in renderer.actors.values()
+        if a.GetMapper() is not None and label in pv.wrap(a.GetMapper().GetInput()).cell_data
+    )
+
+
+def test_map_is_cut_open_through_the_base_axis_beside_two_slices(tmp_path):
     from kinematics import workspace as ws
 
     m = ws.reachability(ur.model("ur3e"), samples=20000, voxel=0.1)
-    pl = m.plot(tmp_path / "map.png", window_size=(400, 300))
+    pl = m.plot(tmp_path / "map.png", window_size=(600, 300))
     idx = np.argwhere(m.counts > 0)
-    y = m.lower[1] + (idx[:, 1] + 0.5) * m.voxel  # voxel centres, by hand
-    cloud = next(
-        pv.wrap(a.GetMapper().GetInput())
-        for a in pl.renderer.actors.values()
-        if a.GetMapper() is not None and "manipulability (m³)" in pv.wrap(a.GetMapper().GetInput()).point_data
-    )
-    assert cloud.n_points == int((y <= 0.5 * m.voxel).sum()) < len(idx)
+    centre = m.lower + (idx + 0.5) * m.voxel  # voxel centres, by hand
+    pl.subplot(0)
+    cubes = _voxel_cells(pl.renderer, "manipulability (m³)")
+    assert cubes.n_cells == int((centre[:, 1] <= 0.5 * m.voxel).sum()) < len(idx)
+    # each slice: the occupied voxels of the layer holding the base's origin (0 in [lower, lower + voxel))
+    for panel, axis in ((1, 1), (2, 2)):
+        pl.subplot(panel)
+        k = int(np.floor(-m.lower[axis] / m.voxel))
+        layer = idx[:, axis] == k
+        assert _voxel_cells(pl.renderer, "manipulability (m³)").n_cells == int(layer.sum()) > 0
+    pl.subplot(0)
     assert "20,000 samples" in pl._framekin_scene["title"]
     assert pl.scalar_bar.GetTitle() == "manipulability (m³)"
     pl.close()
+    single = m.plot(tmp_path / "one.png", slices=False, window_size=(300, 300))
+    assert single.shape == (1, 1)
+    single.close()
 
 
 def test_viewer_sliders_move_the_arm_to_fk(tmp_path):
