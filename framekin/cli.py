@@ -13,7 +13,7 @@ import warnings
 from framekin.commands import drivers as cmd_drivers
 from framekin.commands import frames as cmd_frames
 from framekin.commands import kinematics as cmd_kinematics
-from framekin.commands.common import positive_float, positive_int
+from framekin.commands.common import direction_count, positive_float, positive_int
 
 ROBOT = "a catalog UR arm (ur5e, ur10e, ... see `framekin models`) or a URDF file"
 
@@ -188,6 +188,13 @@ def parser() -> argparse.ArgumentParser:
     w.add_argument("--chunk", type=positive_int, default=100_000, help="samples per chunk")
     w.add_argument("--dask", action="store_true", help="run the chunks as dask tasks on this machine")
     w.add_argument("--scheduler", help="address of a dask.distributed scheduler to run the chunks on")
+    w.add_argument(
+        "--directions",
+        type=direction_count,
+        default=0,
+        metavar="K",
+        help="also record which of K tool directions (the tool's z axis) reach each voxel (e.g. 50)",
+    )
     w.add_argument("--png", help="also write a picture of the map")
     w.add_argument("-o", "--output", default="workspace.npz", help="the map (.npz)")
     w.set_defaults(fn=cmd_kinematics.cmd_workspace)

@@ -74,6 +74,15 @@ def print_pose(T: np.ndarray, as_json: bool, **extra: Any) -> None:
         print(T)
 
 
+def direction_count(text: str) -> int:
+    """argparse type: a number of tool-direction bins, 0 (none) to 4096."""
+    import argparse
+
+    if not text.isdigit() or int(text) > 4096:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number of directions in 0..4096")
+    return int(text)
+
+
 def positive_int(text: str) -> int:
     """argparse type: a whole number > 0 (``1e6`` allowed)."""
     import argparse

@@ -86,7 +86,9 @@ def cmd_workspace(a) -> int:
     r = load_robot(a.model)
     tty = sys.stderr.isatty()
     if a.dask or a.scheduler:
-        lazy = ws.reachability(r, samples=a.samples, voxel=a.voxel, seed=a.seed, chunk=a.chunk, use_dask=True)
+        lazy = ws.reachability(
+            r, samples=a.samples, voxel=a.voxel, seed=a.seed, chunk=a.chunk, use_dask=True, directions=a.directions
+        )
         if a.scheduler:  # a dask.distributed cluster: dask's own progress bar on a terminal
             from distributed import Client, progress
 
@@ -101,13 +103,19 @@ def cmd_workspace(a) -> int:
             with ProgressBar(out=sys.stderr) if tty else contextlib.nullcontext():
                 m = lazy.compute()
     else:
-        m = ws.reachability(r, samples=a.samples, voxel=a.voxel, seed=a.seed, chunk=a.chunk)
+        m = ws.reachability(r, samples=a.samples, voxel=a.voxel, seed=a.seed, chunk=a.chunk, directions=a.directions)
     written = m.save(a.output)
     occupied = int((m.counts > 0).sum())
     print(
         f"{r.name}: {a.samples:,} samples, {occupied:,} of {m.counts.size:,} voxels of {a.voxel} m reached, "
         f"best manipulability {m.best.max():.4g}; wrote {written}"
     )
+    if m.n_directions:
+        share = m.direction_fraction()[m.counts > 0]
+        print(
+            f"tool directions: of {m.n_directions}, a reached voxel has {share.mean():.0%} on average, "
+            f"at most {share.max():.0%}"
+        )
     if a.png:
         m.plot(a.png).close()
         print(f"wrote {a.png}")

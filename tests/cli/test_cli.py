@@ -118,6 +118,27 @@ def test_packages_import_without_optional_dependencies():
     assert 'ur: reading a UR robot needs ur_rtde: pip install "framekin[ur]"' in out.stdout
 
 
+def test_workspace_command_with_directions(tmp_path, capsys):
+    import pytest
+
+    from kinematics import ur
+    from kinematics.workspace import ReachabilityMap, reachability
+
+    out = tmp_path / "d.npz"
+    assert (
+        main(["workspace", "ur3e", "--samples", "20000", "--voxel", "0.1", "--directions", "30", "-o", str(out)]) == 0
+    )
+    m = ReachabilityMap.load(out)
+    ref = reachability(ur.model("ur3e"), samples=20000, voxel=0.1, directions=30)  # the same call in Python
+    assert m.n_directions == 30 and np.array_equal(m.directions, ref.directions)
+    assert "tool directions: of 30" in capsys.readouterr().out
+    for bad in ("5000", "-3", "x"):
+        with pytest.raises(SystemExit) as e:
+            main(["workspace", "ur3e", "--samples", "100", "--directions", bad, "-o", str(out)])
+        assert e.value.code == 2
+    assert "0..4096" in capsys.readouterr().err
+
+
 def test_workspace_on_a_scheduler(tmp_path, capsys):
     distributed = __import__("pytest").importorskip("distributed")
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as c:
