@@ -1,10 +1,13 @@
 """A 7-dof Franka Panda from one URDF (example-robot-data) for every library: FK and numerical IK.
 
-FK: batched N = 1e6 against framekin's numpy path and the write floor, single calls against
-pinocchio. IK: 500 random reachable poses, each solved from q = 0; every library's answer is
-judged by the same check, its FK error (1e-10 m and 1e-10 rad through framekin's FK, which is
-tested against pinocchio to 1e-15), not by its own tolerance (roboticstoolbox's ``tol`` bounds
-½|e|², not the error).
+The robot is the SRDF's ``arm`` group (``Robot.from_urdf(urdf, srdf=, group="arm")``: the 7 arm
+joints, the fingers held, the end effector ``panda_hand_tcp`` as the tool). FK: batched N = 1e6
+against framekin's numpy path and the write floor, single calls against pinocchio. IK: 500
+random reachable poses, each solved from q = 0; every library's answer is judged by the same
+check, its FK error (1e-10 m and 1e-10 rad through framekin's FK, which is tested against
+pinocchio to 1e-15), not by its own tolerance (roboticstoolbox's ``tol`` bounds ½|e|², not the
+error); position-only IK (``mask=[1, 1, 1, 0, 0, 0]``) on the same poses; and the UR5's
+framekin/roboticstoolbox ratio measured the same way in the same run, to compare the ratios.
 """
 
 from __future__ import annotations
@@ -27,6 +30,7 @@ from ._timing import (
 )
 
 ARM = [f"panda_joint{i}" for i in range(1, 8)]
+TOOL = "panda_hand_tcp"
 
 
 def panda_urdf() -> Path | None:
@@ -54,10 +58,9 @@ def run(quick: bool = False) -> None:
         print("\npanda: not available (pip install example-robot-data)")
         return
     from kinematics import Robot
-    from kinematics.io.urdf import urdf_description
 
-    d = urdf_description(path, tool="panda_link8")
-    robot = Robot(d.tree, d.base, "panda_link8", ARM, name="panda")  # the 7 arm joints; fingers stay at 0
+    robot = Robot.from_urdf(path, srdf=path.parent.parent / "srdf" / "panda.srdf", group="arm")
+    assert robot.joint_names == ARM and robot.tool == TOOL
     lo, hi = robot.sampling_limits()
     rng = np.random.default_rng(0)
     N = 100_000 if quick else 1_000_000
@@ -83,7 +86,7 @@ def run(quick: bool = False) -> None:
     if pin is not None:
         m = pin.buildModelFromUrdf(str(path))
         data = m.createData()
-        fid = m.getFrameId("panda_link8")
+        fid = m.getFrameId(TOOL)
         idx = [m.joints[m.getJointId(j)].idx_q for j in ARM]
         qp = pin.neutral(m)
 
@@ -108,6 +111,20 @@ def run(quick: bool = False) -> None:
     print(f"  numerical IK, {n_ik} random reachable poses from q = 0; success = FK error <= 1e-10 m / rad")
     row("", "median µs", "per second", "success")
     row("framekin robot.ik (LM)", f"{med:.0f}", f"{1e6 / med:,.0f}", f"{ok.mean() * 100:.1f}%")
+    mask = [1, 1, 1, 0, 0, 0]
+    pos = robot.ik(targets, q0=np.zeros((n_ik, 7)), mask=mask)
+    p_ok = (_errors(robot, pos.q, targets)[0] <= 1e-10) & robot.within_limits(pos.q)
+    it3 = iter(range(10**9))
+    p_med = median_us(lambda: robot.ik(targets[next(it3) % n_ik], q0=q0, mask=mask), n_ik)
+    row("framekin robot.ik, position only (mask)", f"{p_med:.0f}", f"{1e6 / p_med:,.0f}", f"{p_ok.mean() * 100:.1f}%")
+    b_s = best_s(lambda: robot.ik(targets, q0=np.zeros((n_ik, 7))), 1)
+    b_ok = robot.ik(targets, q0=np.zeros((n_ik, 7))).success
+    row(
+        f"framekin robot.ik, one batch of {n_ik}",
+        f"{b_s / n_ik * 1e6:.0f}",
+        f"{n_ik / b_s:,.0f}",
+        f"{b_ok.mean() * 100:.1f}%",
+    )
     rtb = optional("roboticstoolbox")
     if rtb is None:
         row("roboticstoolbox", "not installed")
@@ -120,7 +137,7 @@ def run(quick: bool = False) -> None:
     try:
         with tempfile.NamedTemporaryFile("w", suffix=".urdf", delete=False) as f:
             f.write(bare)
-        ets = rtb.Robot.URDF(f.name).ets(end="panda_link8")
+        ets = rtb.Robot.URDF(f.name).ets(end=TOOL)
     except Exception as exc:
         row("roboticstoolbox", f"cannot load the URDF ({type(exc).__name__})")
         return
@@ -133,3 +150,30 @@ def run(quick: bool = False) -> None:
     rmed = median_us(lambda: ets.ik_LM(targets[next(it2) % n_ik], q0=q0, tol=5e-21, joint_limits=True), n_ik)
     row("roboticstoolbox ik_LM (C++)", f"{rmed:.0f}", f"{1e6 / rmed:,.0f}", f"{ok.mean() * 100:.1f}%")
     print(f"  framekin / roboticstoolbox median: {med / rmed:.2f}x")
+    ur_ratio = _ur5_ratio(rtb, n_ik)
+    print(f"  the UR5 in the same run, measured the same way: framekin / roboticstoolbox {ur_ratio:.2f}x")
+
+
+def _ur5_ratio(rtb, n: int) -> float:
+    """framekin's median LM time over roboticstoolbox ik_LM's on ``n`` random reachable UR5 poses from q = 0."""
+    import os
+    import tempfile
+
+    from kinematics import ur
+    from kinematics.ur.ros_urdf import ros_urdf
+
+    ours = ur.model("ur5")  # as the kinematics bench: the catalog UR5 against its ROS URDF in roboticstoolbox
+    with tempfile.NamedTemporaryFile("w", suffix=".urdf", delete=False) as fh:
+        fh.write(ros_urdf("ur5"))
+    try:
+        ets = rtb.Robot.URDF(fh.name).ets(end="tool0")
+    finally:
+        os.unlink(fh.name)
+    lo, hi = ours.sampling_limits()
+    qs = lo + (hi - lo) * np.random.default_rng(1).random((n, 6))
+    targets = ours.fk(qs)
+    theirs = [np.asarray(ets.fkine(q)) for q in qs]  # the same configurations (the ROS base is turned 180°)
+    a, b = iter(range(10**9)), iter(range(10**9))
+    ours_us = median_us(lambda: ours.ik(targets[next(a) % n]), n)
+    theirs_us = median_us(lambda: ets.ik_LM(theirs[next(b) % n], tol=5e-21), n)
+    return ours_us / theirs_us

@@ -284,6 +284,12 @@ _NO_START = np.empty(0)  # lm_solve_one's q0 when the caller gave none
 _NO_WEIGHTS = np.empty(0)  # the compiled runs' weights when there is no mask
 
 
+# The run from the caller's start gets this many times max_iter: it is the likeliest to converge
+# (a 7-dof arm's TCP often needs 60-120 steps from q = 0, where restarting at 60 cost 3x the time),
+# and on an unreachable target it adds one run to the ~20 random ones.
+FIRST_RUN = 2
+
+
 def solve(
     robot,
     T_target,
@@ -344,7 +350,7 @@ def solve(
     first_run = None
     if n == 1 and core() is not None:  # the latency path: start, one run and its check in one compiled call
         first_run, pe1, re1 = _solve_one_compiled(
-            robot, chain, targets[0], q0, shape, tol2, max_iter, lam0, factor, respect_limits, w
+            robot, chain, targets[0], q0, shape, tol2, FIRST_RUN * max_iter, lam0, factor, respect_limits, w
         )
         if first_run.converged[0]:
             return _one_result(first_run, pe1, re1, shape)
@@ -379,11 +385,12 @@ def solve(
         if attempt and rng is None:
             rng = np.random.default_rng(seed)  # made only when needed: it costs tens of microseconds
         q = start[todo].copy() if attempt == 0 else _sample(robot, len(group), rng)
+        steps = FIRST_RUN * max_iter if attempt == 0 else max_iter
         if core() is not None:
-            runs = _lm_runs_compiled(chain, targets[group], q, lo, hi, tol2, max_iter, lam0, factor, respect_limits, w)
+            runs = _lm_runs_compiled(chain, targets[group], q, lo, hi, tol2, steps, lam0, factor, respect_limits, w)
         else:
             runs = _lm_runs(
-                chain, targets[group], q, lo, hi, tol2, max_iter, lam0, factor, respect_limits, group, solved.copy(), w
+                chain, targets[group], q, lo, hi, tol2, steps, lam0, factor, respect_limits, group, solved.copy(), w
             )
         iterations += np.bincount(group, weights=runs.steps, minlength=n).astype(int)
         _keep_best(group, runs.q, runs.cost, runs.converged, best_q, best_cost, solved)
