@@ -8,6 +8,13 @@ theme:
   features: [navigation.sections, content.code.copy]
 nav:
   - Home: index.md
+  - Tutorials:
+      - A camera on the flange: tutorials/hand-eye.md
+      - A robot from URDF and SRDF: tutorials/urdf-srdf.md
+      - Frames in time and bags: tutorials/time-and-bags.md
+      - Workspace maps on Dask: tutorials/dask-workspace.md
+      - Drive and record framekin sim: tutorials/sim-recording.md
+      - A robot cell with collision: cells.md
   - Conventions: conventions.md
   - The seed chapter: seed.md
   - Frames: frames.md
