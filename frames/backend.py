@@ -75,7 +75,17 @@ def threads() -> int:
 
 def kernel_array(a: np.ndarray) -> np.ndarray:
     """``a`` in the one layout the compiled core takes: float64, C-contiguous, aligned (a copy only
-    when it is not). Inputs only: an output of another layout is refused by its caller."""
+    when it is not). Inputs only: an output of another layout is refused by its caller.
+
+    Parameters
+    ----------
+    a : ndarray
+        Acceleration (rad/s² in joint space, m/s² for the tool).
+
+    Returns
+    -------
+    ndarray
+    """
     if type(a) is np.ndarray and a.dtype == np.float64 and a.flags.c_contiguous and a.flags.aligned:
         return a  # (a subclass is copied into a plain array: numpy's C API path takes those only)
     return np.array(a, dtype=np.float64, order="C")

@@ -490,7 +490,9 @@ class TransformBuffer(BufferWalk):
         Parameters
         ----------
         tree : FrameTree
+            A frame tree.
         parent : str, optional
+            The parent frame's name.
         """
         with self._lock:
             if parent is not None and parent != tree.root:
@@ -506,7 +508,9 @@ class TransformBuffer(BufferWalk):
         Parameters
         ----------
         robot : kinematics.Robot
+            The model (built once).
         parent : str, optional
+            The parent frame's name.
         pose : array_like, shape (4, 4), optional
             ``T_parent_root`` (identity by default).
         """
@@ -532,6 +536,7 @@ class TransformBuffer(BufferWalk):
         robot : kinematics.Robot
             A robot added with :meth:`add_robot`.
         q : array_like, shape (dof,) or (n, dof)
+            Joint values (rad; m for a prismatic joint).
         stamp : float or array_like, shape (n,)
             Seconds.
         """
@@ -554,6 +559,7 @@ class TransformBuffer(BufferWalk):
         Parameters
         ----------
         time : float, optional
+            Seconds.
         root : str, optional
 
         Returns
@@ -681,7 +687,18 @@ class TransformBuffer(BufferWalk):
     # ------------------------------------------------------------------ bags
     @classmethod
     def from_bag(cls, path: Any, cache_time: float | None = None) -> TransformBuffer:
-        """Read ``/tf`` and ``/tf_static`` of a ROS 2 (MCAP, sqlite3) or ROS 1 bag (extra ``ros``)."""
+        """Read ``/tf`` and ``/tf_static`` of a ROS 2 (MCAP, sqlite3) or ROS 1 bag (extra ``ros``).
+
+        Parameters
+        ----------
+        path : Any
+            A file name.
+        cache_time : float, optional
+
+        Returns
+        -------
+        TransformBuffer
+        """
         from frames.rosbag import read_bag
 
         return read_bag(path, cls(cache_time))

@@ -424,12 +424,30 @@ def pose_error(T_a, T_b) -> tuple[np.ndarray, np.ndarray]:
 
 
 def exp_so3(omega) -> np.ndarray:
-    """``exp(ω̂)``: rotation matrices ``(..., 3, 3)`` of rotation vectors ``(..., 3)`` (Rodrigues)."""
+    """``exp(ω̂)``: rotation matrices ``(..., 3, 3)`` of rotation vectors ``(..., 3)`` (Rodrigues).
+
+    Parameters
+    ----------
+    omega : array_like, shape (..., 3)
+
+    Returns
+    -------
+    ndarray
+    """
     return rotvec_to_matrix(omega)
 
 
 def log_so3(R) -> np.ndarray:
-    """The rotation vectors ``(..., 3)`` (angle in [0, π]) of rotation matrices ``(..., 3, 3)``."""
+    """The rotation vectors ``(..., 3)`` (angle in [0, π]) of rotation matrices ``(..., 3, 3)``.
+
+    Parameters
+    ----------
+    R : array_like, shape (..., 3, 3)
+
+    Returns
+    -------
+    ndarray
+    """
     return matrix_to_rotvec(R)
 
 
@@ -441,7 +459,16 @@ def _cubic_term(theta: np.ndarray) -> np.ndarray:
 
 
 def exp_se3(twist) -> np.ndarray:
-    """Rigid motions ``(..., 4, 4)`` of twists ``(..., 6)`` = ``(v, ω)`` (linear first, as pinocchio's exp6)."""
+    """Rigid motions ``(..., 4, 4)`` of twists ``(..., 6)`` = ``(v, ω)`` (linear first, as pinocchio's exp6).
+
+    Parameters
+    ----------
+    twist : array_like, shape (..., 6)
+
+    Returns
+    -------
+    ndarray
+    """
     x = as_array(twist, (6,), "twist (v, ω)")
     v, w = x[..., :3], x[..., 3:]
     theta = np.linalg.norm(w, axis=-1)
@@ -460,6 +487,15 @@ def log_se3(T) -> np.ndarray:
     """Twists ``(..., 6)`` = ``(v, ω)`` of rigid motions ``(..., 4, 4)``: the inverse of :func:`exp_se3`.
 
     The rotation angle is taken in [0, π]; a reflection (a left-handed frame) has no logarithm.
+
+    Parameters
+    ----------
+    T : array_like, shape (..., 4, 4)
+        Homogeneous transforms.
+
+    Returns
+    -------
+    ndarray
     """
     T = check_rigid(T, "log_se3", allow_reflection=False)
     w = log_so3(T[..., :3, :3])
@@ -482,7 +518,16 @@ def log_se3(T) -> np.ndarray:
 
 
 def pq_to_matrix(pq) -> np.ndarray:
-    """Poses ``(..., 4, 4)`` from ``pq (..., 7)`` = ``(x, y, z, qx, qy, qz, qw)`` (ROS's, scalar last)."""
+    """Poses ``(..., 4, 4)`` from ``pq (..., 7)`` = ``(x, y, z, qx, qy, qz, qw)`` (ROS's, scalar last).
+
+    Parameters
+    ----------
+    pq : array_like, shape (..., 7)
+
+    Returns
+    -------
+    ndarray
+    """
     a = as_array(pq, (7,), "pq (x, y, z, qx, qy, qz, qw)")
     T = np.zeros(a.shape[:-1] + (4, 4))
     T[..., :3, :3] = quat_to_matrix(a[..., 3:])
@@ -492,7 +537,17 @@ def pq_to_matrix(pq) -> np.ndarray:
 
 
 def matrix_to_pq(T) -> np.ndarray:
-    """``(x, y, z, qx, qy, qz, qw)`` of poses ``(..., 4, 4)`` (the quaternion with ``qw ≥ 0``)."""
+    """``(x, y, z, qx, qy, qz, qw)`` of poses ``(..., 4, 4)`` (the quaternion with ``qw ≥ 0``).
+
+    Parameters
+    ----------
+    T : array_like, shape (..., 4, 4)
+        Homogeneous transforms.
+
+    Returns
+    -------
+    ndarray
+    """
     T = as_array(T, (4, 4), "matrix_to_pq")
     out = np.empty(T.shape[:-2] + (7,))
     out[..., :3] = T[..., :3, 3]

@@ -100,7 +100,16 @@ class SampleBatch(NamedTuple):
 
 
 def sample_batch(stamps: np.ndarray, ns: np.ndarray, values: np.ndarray) -> SampleBatch:
-    """A :class:`SampleBatch` of float ``stamps (n,)``, ``ns (n,)`` (sorted) and ``values (n, 7)``."""
+    """A :class:`SampleBatch` of float ``stamps (n,)``, ``ns (n,)`` (sorted) and ``values (n, 7)``.
+
+    Parameters
+    ----------
+    stamps, ns, values : ndarray
+
+    Returns
+    -------
+    SampleBatch
+    """
     return SampleBatch(stamps.tolist(), ns.tolist(), list(map(tuple, values.tolist())), bool(np.all(np.diff(ns) > 0)))
 
 
@@ -130,7 +139,19 @@ class EdgeCache:
 
     # ---------------------------------------------------------------- writing
     def insert(self, batch: SampleBatch, parent: int, first: int = 0) -> int:
-        """Add the samples ``batch[first:]`` (see :func:`sample_batch`); returns how many were kept."""
+        """Add the samples ``batch[first:]`` (see :func:`sample_batch`); returns how many were kept.
+
+        Parameters
+        ----------
+        batch : SampleBatch
+        parent : int
+            The parent frame's name.
+        first : int, optional
+
+        Returns
+        -------
+        int
+        """
         st = self.stamps
         kept = 0
         count = len(batch.ns) - first
@@ -155,7 +176,21 @@ class EdgeCache:
 
     def insert_one(self, t: float, n: int, parent: int, value: tuple) -> int:
         """Add one sample at float seconds ``t`` and nanoseconds ``n`` (plain floats); returns 1, or 0 for
-        a repeated stamp."""
+        a repeated stamp.
+
+        Parameters
+        ----------
+        t : float
+        n : int
+        parent : int
+            The parent frame's name.
+        value : tuple
+            A value.
+
+        Returns
+        -------
+        int
+        """
         st, sn = self.stamps, self.ns
         if not sn or n > sn[-1]:
             st.append(t)
@@ -245,7 +280,16 @@ class EdgeCache:
         )
 
     def parent_at(self, t: float) -> int | None:
-        """The parent id at time ``t``, or None where there is no data (extrapolation)."""
+        """The parent id at time ``t``, or None where there is no data (extrapolation).
+
+        Parameters
+        ----------
+        t : float
+
+        Returns
+        -------
+        int | None
+        """
         st = self.stamps
         if not st or t > st[-1] or t < st[0]:
             return None
@@ -253,7 +297,16 @@ class EdgeCache:
         return self.parents[i]
 
     def at(self, t: float) -> tuple[int, tuple] | None:
-        """``(parent, (x, y, z, qx, qy, qz, qw))`` at time ``t``; None where there is no data."""
+        """``(parent, (x, y, z, qx, qy, qz, qw))`` at time ``t``; None where there is no data.
+
+        Parameters
+        ----------
+        t : float
+
+        Returns
+        -------
+        tuple[int, tuple] | None
+        """
         st = self.stamps
         if not st or t > st[-1] or t < st[0]:
             return None
@@ -267,7 +320,16 @@ class EdgeCache:
 
     def at_times(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Vectorized :meth:`at` for sorted times ``t (n,)``: ``(ok (n,), parent ids (n,), columns (7, n))``;
-        ``ok`` False where there is no data."""
+        ``ok`` False where there is no data.
+
+        Parameters
+        ----------
+        t : ndarray
+
+        Returns
+        -------
+        tuple[ndarray, ndarray, ndarray]
+        """
         stamps, parents, values = self.arrays()
         n = len(stamps)
         if n == 0:

@@ -43,6 +43,13 @@ class JointLike(Protocol):
     ``multiplier·q[source] + offset``; ``limits``: ``None`` or ``(lower, upper)``;
     a batched ``transform(q)`` → ``(..., 4, 4)``; ``to_dict()`` for saving (its
     ``"type"`` must be registered with :func:`frames.tree_io.register_joint_type`).
+
+    Attributes
+    ----------
+    name : str
+    dof : int
+    mimic : tuple[str, float, float], optional
+    limits : tuple[float, float], optional
     """
 
     name: str
@@ -51,7 +58,17 @@ class JointLike(Protocol):
     limits: tuple[float, float] | None
 
     def transform(self, q: Any) -> np.ndarray:
-        """The joint's motion ``(..., 4, 4)`` at values ``q (...)``."""
+        """The joint's motion ``(..., 4, 4)`` at values ``q (...)``.
+
+        Parameters
+        ----------
+        q : Any
+            Joint values (rad; m for a prismatic joint).
+
+        Returns
+        -------
+        ndarray
+        """
         ...
 
     def to_dict(self) -> dict[str, Any]:
@@ -166,6 +183,18 @@ class FrameTree(TreeCaches, TreePersistence):
         ``axes=(x_axis, y_axis, z_axis)``: unit vectors in parent coordinates
         (seed 7.3's u'x, u'y, u'z; a left-handed set is allowed). With a
         ``joint`` the edge is ``pose @ joint.transform(q)``.
+
+        Parameters
+        ----------
+        name : str
+            A name.
+        parent : str
+            The parent frame's name.
+        pose : array_like, shape (4, 4), optional
+            A pose in the parent frame (4×4; identity when omitted).
+        origin : array_like, shape (3,), optional
+        axes : three array_like of shape (3,), optional
+        joint : JointLike, optional
         """
         if not isinstance(name, str) or not name:
             raise FrameError(f"frame name must be a non-empty string, got {name!r}")
@@ -203,6 +232,13 @@ class FrameTree(TreeCaches, TreePersistence):
         ``poses`` is ``(n, 4, 4)``, checked in one batched call; a parent may be an
         existing frame or one earlier in ``names``. ``joints`` is a sequence of joints
         or ``None`` entries.
+
+        Parameters
+        ----------
+        names, parents : Sequence[str]
+        poses : array_like, shape (n, 4, 4)
+        joints : mapping of str to float or array_like, optional
+            Joint values by name (rad; arrays for a batch).
         """
         names, parents = list(names), list(parents)
         n = len(names)
@@ -244,13 +280,36 @@ class FrameTree(TreeCaches, TreePersistence):
             self.version += 1
 
     def attach(self, other, parent: str, pose=None, prefix: str = "") -> list[str]:
-        """Mount ``other`` (a FrameTree or a Robot) under ``parent``; see :func:`frames.tree_attach.attach_tree`."""
+        """Mount ``other`` (a FrameTree or a Robot) under ``parent``; see :func:`frames.tree_attach.attach_tree`.
+
+        Parameters
+        ----------
+        other : object
+        parent : str
+            The parent frame's name.
+        pose : array_like, shape (4, 4), optional
+            A pose in the parent frame (4×4; identity when omitted).
+        prefix : str, optional
+            Put before every frame and joint name.
+
+        Returns
+        -------
+        list[str]
+        """
         from frames.tree_attach import attach_tree
 
         return attach_tree(self, other, parent, pose, prefix)
 
     def set_pose(self, name: str, pose) -> None:
-        """Replace the fixed pose of ``name`` in its parent; only its subtree is recomputed."""
+        """Replace the fixed pose of ``name`` in its parent; only its subtree is recomputed.
+
+        Parameters
+        ----------
+        name : str
+            A name.
+        pose : array_like, shape (4, 4)
+            A pose in the parent frame (4×4; identity when omitted).
+        """
         if type(pose) is np.ndarray and self._fast is not None:
             with self._lock:  # the compiled path: one call checks the matrix (shape too) and writes it
                 fast = self._fast  # read again under the lock: another thread may have dropped it
@@ -275,7 +334,12 @@ class FrameTree(TreeCaches, TreePersistence):
             self.version += 1
 
     def set_joints(self, values: Mapping[str, Any]) -> None:
-        """Store joint values used by lookups that pass no ``joints`` (default 0)."""
+        """Store joint values used by lookups that pass no ``joints`` (default 0).
+
+        Parameters
+        ----------
+        values : Mapping[str, Any]
+        """
         with self._lock:
             checked = self._check_joint_values(values)  # all checked before any is stored
             for j, v in checked.items():
@@ -302,7 +366,14 @@ class FrameTree(TreeCaches, TreePersistence):
             return {j: self._values.get(j, 0.0) for j in self._joint_frames}
 
     def remove(self, name: str, recursive: bool = False) -> None:
-        """Remove ``name``; with children, only when ``recursive`` (the subtree goes too)."""
+        """Remove ``name``; with children, only when ``recursive`` (the subtree goes too).
+
+        Parameters
+        ----------
+        name : str
+            A name.
+        recursive : bool, optional
+        """
         with self._lock:
             self._require_frame(name)
             if name == self.root:
@@ -337,6 +408,13 @@ class FrameTree(TreeCaches, TreePersistence):
 
         By default the pose relative to the parent is kept; with
         ``keep_world_pose`` the pose is recomputed so the frame stays put in the root.
+
+        Parameters
+        ----------
+        name : str
+            A name.
+        new_parent : str
+        keep_world_pose : bool, optional
         """
         with self._lock:
             self._require_frame(name)
@@ -367,31 +445,81 @@ class FrameTree(TreeCaches, TreePersistence):
             self.version += 1
 
     def parent(self, name: str) -> str | None:
-        """Name of the parent frame (``None`` for the root)."""
+        """Name of the parent frame (``None`` for the root).
+
+        Parameters
+        ----------
+        name : str
+            A name.
+
+        Returns
+        -------
+        str | None
+        """
         with self._lock:
             self._require_frame(name)
             return self._parent[name]
 
     def children(self, name: str) -> list[str]:
-        """Names of the direct children, in insertion order."""
+        """Names of the direct children, in insertion order.
+
+        Parameters
+        ----------
+        name : str
+            A name.
+
+        Returns
+        -------
+        list[str]
+        """
         with self._lock:
             self._require_frame(name)
             return list(self._children[name])
 
     def pose(self, name: str) -> np.ndarray:
-        """The fixed pose of ``name`` in its parent (before its joint)."""
+        """The fixed pose of ``name`` in its parent (before its joint).
+
+        Parameters
+        ----------
+        name : str
+            A name.
+
+        Returns
+        -------
+        ndarray
+        """
         with self._lock:
             self._require_frame(name)
             return self._pose[name].copy()
 
     def joint(self, name: str) -> JointLike | None:
-        """The joint on the edge into ``name``, if any."""
+        """The joint on the edge into ``name``, if any.
+
+        Parameters
+        ----------
+        name : str
+            A name.
+
+        Returns
+        -------
+        JointLike | None
+        """
         with self._lock:
             self._require_frame(name)
             return self._joint[name]
 
     def ancestors(self, name: str) -> list[str]:
-        """``name`` and its ancestors up to the root."""
+        """``name`` and its ancestors up to the root.
+
+        Parameters
+        ----------
+        name : str
+            A name.
+
+        Returns
+        -------
+        list[str]
+        """
         with self._lock:
             self._require_frame(name)
             out = []
@@ -402,14 +530,38 @@ class FrameTree(TreeCaches, TreePersistence):
             return out
 
     def path(self, source: str, target: str) -> list[str]:
-        """Frames from ``source`` up to the common ancestor and down to ``target``."""
+        """Frames from ``source`` up to the common ancestor and down to ``target``.
+
+        Parameters
+        ----------
+        source : str
+            The frame whose pose (or points) is wanted.
+        target : str
+            The frame the result is expressed in.
+
+        Returns
+        -------
+        list[str]
+        """
         with self._lock:
             up, down = self._split_path(source, target)
         return up + down[::-1][1:]
 
     def split_path(self, source: str, target: str) -> tuple[list[str], list[str]]:
         """The two halves of :meth:`path`: ``up`` from ``source`` to the common ancestor and
-        ``down`` from ``target`` to it (both end at the common ancestor)."""
+        ``down`` from ``target`` to it (both end at the common ancestor).
+
+        Parameters
+        ----------
+        source : str
+            The frame whose pose (or points) is wanted.
+        target : str
+            The frame the result is expressed in.
+
+        Returns
+        -------
+        tuple[list[str], list[str]]
+        """
         with self._lock:
             return self._split_path(source, target)
 
@@ -487,6 +639,19 @@ class FrameTree(TreeCaches, TreePersistence):
         ``p_target = lookup(target, source) @ p_source``. ``joints`` maps joint
         names to values (scalars or arrays, broadcast together): the result is
         then shaped ``batch + (4, 4)``. Joints not named keep their stored values.
+
+        Parameters
+        ----------
+        target : str
+            The frame the result is expressed in.
+        source : str
+            The frame whose pose (or points) is wanted.
+        joints : Mapping[str, Any], optional
+            Joint values by name (rad; arrays for a batch).
+
+        Returns
+        -------
+        ndarray
         """
         with self._lock:
             fast = self._fast
@@ -513,6 +678,22 @@ class FrameTree(TreeCaches, TreePersistence):
         return rigid_inverse(T_lca_tgt) @ T_lca_src
 
     def transform_points(self, points, source: str, target: str, joints: Mapping[str, Any] | None = None) -> np.ndarray:
-        """Map points ``(..., 3)`` given in ``source`` into ``target`` coordinates."""
+        """Map points ``(..., 3)`` given in ``source`` into ``target`` coordinates.
+
+        Parameters
+        ----------
+        points : array_like, shape (..., 3)
+            Points (m).
+        source : str
+            The frame whose pose (or points) is wanted.
+        target : str
+            The frame the result is expressed in.
+        joints : Mapping[str, Any], optional
+            Joint values by name (rad; arrays for a batch).
+
+        Returns
+        -------
+        ndarray
+        """
         p = as_array(points, (3,), f"points in frame {source!r}")
         return _apply_unchecked(self.lookup(target, source, joints), p)

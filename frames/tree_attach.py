@@ -19,7 +19,18 @@ __all__ = ["attach_tree", "prefixed_joint"]
 
 
 def prefixed_joint(joint: Any, prefix: str) -> Any:
-    """A copy of ``joint`` named ``prefix + name`` (a mimic source is prefixed the same way)."""
+    """A copy of ``joint`` named ``prefix + name`` (a mimic source is prefixed the same way).
+
+    Parameters
+    ----------
+    joint : Any
+    prefix : str
+        Put before every frame and joint name.
+
+    Returns
+    -------
+    Any
+    """
     if joint is None or not prefix:
         return joint
     j = copy.copy(joint)

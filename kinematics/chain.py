@@ -49,7 +49,20 @@ def _axis_frame(joint) -> np.ndarray:
 
 def check_out(out, shape: tuple, what: str = "out") -> np.ndarray:
     """``out`` if it is a writeable, aligned, C-contiguous float64 ndarray of ``shape``; otherwise
-    :class:`JointValueError` saying what it is (an output of another layout is never ignored)."""
+    :class:`JointValueError` saying what it is (an output of another layout is never ignored).
+
+    Parameters
+    ----------
+    out : ndarray
+        An array to write the result into (C-contiguous float64 of the result's shape).
+    shape : tuple
+        A collision shape.
+    what : str, optional
+
+    Returns
+    -------
+    ndarray
+    """
     if (
         isinstance(out, np.ndarray)
         and out.shape == shape
@@ -70,7 +83,16 @@ def check_out(out, shape: tuple, what: str = "out") -> np.ndarray:
 
 def streaming(*outs: np.ndarray | None) -> int:
     """The compiled core's ``nt`` bits: bit k set sends output k past the cache (larger than
-    :data:`STREAM` bytes and 16-byte aligned, as numpy's large arrays are)."""
+    :data:`STREAM` bytes and 16-byte aligned, as numpy's large arrays are).
+
+    Parameters
+    ----------
+    *outs : ndarray, optional
+
+    Returns
+    -------
+    int
+    """
     nt = 0
     for k, a in enumerate(outs):
         if a is not None and a.nbytes > STREAM and a.ctypes.data % 16 == 0:
@@ -80,7 +102,22 @@ def streaming(*outs: np.ndarray | None) -> int:
 
 @dataclass
 class Chain:
-    """Compiled ``C0·Z1·C1 ··· Zm·Cm``; see the module docstring."""
+    """Compiled ``C0·Z1·C1 ··· Zm·Cm``; see the module docstring.
+
+    Attributes
+    ----------
+    consts : ndarray
+        (m+1, 4, 4)
+    revolute : ndarray
+        (m,) bool; False means prismatic
+    index : ndarray
+        (m,) int: which entry of q drives each joint
+    mult : ndarray
+        (m,)
+    offset : ndarray
+        (m,)
+    dof : int
+    """
 
     consts: np.ndarray  # (m+1, 4, 4)
     revolute: np.ndarray  # (m,) bool; False means prismatic
@@ -92,7 +129,17 @@ class Chain:
     # ------------------------------------------------------------- building
     @classmethod
     def from_edges(cls, items: list, dof: int) -> Chain:
-        """``items``: ``("const", 4×4)`` and ``("joint", joint, index, mult, offset)`` in order."""
+        """``items``: ``("const", 4×4)`` and ``("joint", joint, index, mult, offset)`` in order.
+
+        Parameters
+        ----------
+        items : list
+        dof : int
+
+        Returns
+        -------
+        Chain
+        """
         consts, rev, idx, mult, off = [], [], [], [], []
         C = np.eye(4)
         for it in items:
@@ -141,12 +188,32 @@ class Chain:
         return float(np.linalg.norm(self.consts[1:, :3, 3], axis=1).sum())
 
     def values(self, q: np.ndarray) -> np.ndarray:
-        """Chain joint values ``(..., m)`` from robot joint values ``(..., dof)``."""
+        """Chain joint values ``(..., m)`` from robot joint values ``(..., dof)``.
+
+        Parameters
+        ----------
+        q : ndarray
+            Joint values (rad; m for a prismatic joint).
+
+        Returns
+        -------
+        ndarray
+        """
         return q[..., self.index] * self.mult + self.offset
 
     # ----------------------------------------------------------- evaluation
     def fk_single(self, q: np.ndarray) -> np.ndarray:
-        """One configuration ``(dof,)`` → ``(4, 4)`` (the same bits as any row of :meth:`fk`)."""
+        """One configuration ``(dof,)`` → ``(4, 4)`` (the same bits as any row of :meth:`fk`).
+
+        Parameters
+        ----------
+        q : ndarray
+            Joint values (rad; m for a prismatic joint).
+
+        Returns
+        -------
+        ndarray
+        """
         c = core()
         if c is not None:
             T = c.fk_one(kernel_array(q), self.packed)  # None for NaN in q: NaN out, as fk gives
@@ -185,13 +252,37 @@ class Chain:
 
     def fk(self, q: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """Batched forward kinematics: ``q (n, dof)`` → ``(n, 4, 4)`` (NaN in, NaN out: the checks
-        are the caller's, see :meth:`fk_checked`)."""
+        are the caller's, see :meth:`fk_checked`).
+
+        Parameters
+        ----------
+        q : ndarray
+            Joint values (rad; m for a prismatic joint).
+        out : ndarray, optional
+            An array to write the result into (C-contiguous float64 of the result's shape).
+
+        Returns
+        -------
+        ndarray
+        """
         return self.fk_checked(q, out)[0]
 
     def fk_checked(self, q: np.ndarray, out: np.ndarray | None = None) -> tuple[np.ndarray, int]:
         """:meth:`fk`, and the first row of ``q`` that holds NaN or infinity (−1: none). The compiled
         core finds it while it reads q; the numpy path scans q first and then skips the work.
-        When there is one, the poses are not to be used (with ``out=``, some rows are written)."""
+        When there is one, the poses are not to be used (with ``out=``, some rows are written).
+
+        Parameters
+        ----------
+        q : ndarray
+            Joint values (rad; m for a prismatic joint).
+        out : ndarray, optional
+            An array to write the result into (C-contiguous float64 of the result's shape).
+
+        Returns
+        -------
+        tuple[ndarray, int]
+        """
         n = q.shape[0]
         out = np.empty((n, 4, 4)) if out is None else check_out(out, (n, 4, 4))
         c = core()
@@ -204,7 +295,19 @@ class Chain:
         return self.fk_numpy(q, out), -1
 
     def fk_numpy(self, q: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
-        """:meth:`fk` on the numpy path (the fallback, and the check of the compiled core)."""
+        """:meth:`fk` on the numpy path (the fallback, and the check of the compiled core).
+
+        Parameters
+        ----------
+        q : ndarray
+            Joint values (rad; m for a prismatic joint).
+        out : ndarray, optional
+            An array to write the result into (C-contiguous float64 of the result's shape).
+
+        Returns
+        -------
+        ndarray
+        """
         n = q.shape[0]
         if out is None:
             out = np.empty((n, 4, 4))
@@ -224,13 +327,37 @@ class Chain:
         configurations (the 8 IK branches of one pose). The angle is
         ``2·asin(‖R − R*‖_F / √8)``: exact, and accurate for tiny angles (unlike the
         trace formula, which loses half the digits there).
+
+        Parameters
+        ----------
+        q : ndarray
+            Joint values (rad; m for a prismatic joint).
+        target : ndarray
+            The frame the result is expressed in.
+        repeat : int, optional
+
+        Returns
+        -------
+        tuple[ndarray, ndarray]
         """
         return self.residual_joint_major(np.ascontiguousarray(q.T), target, repeat)
 
     def residual_joint_major(
         self, qT: np.ndarray, target: np.ndarray, repeat: int = 1
     ) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`residual` for joint-major values ``qT (dof, n)``."""
+        """:meth:`residual` for joint-major values ``qT (dof, n)``.
+
+        Parameters
+        ----------
+        qT : ndarray
+        target : ndarray
+            The frame the result is expressed in.
+        repeat : int, optional
+
+        Returns
+        -------
+        tuple[ndarray, ndarray]
+        """
         n = qT.shape[1]
         dp, dr = np.empty(n), np.empty(n)
         step = CHUNK - CHUNK % repeat
@@ -245,13 +372,35 @@ class Chain:
 
     def jacobian(self, q: np.ndarray, out: np.ndarray | None = None, pose_out: np.ndarray | None = None):
         """Geometric Jacobian ``(n, 6, dof)`` (linear rows first) in the chain's first frame (NaN in,
-        NaN out; see :meth:`jacobian_checked`)."""
+        NaN out; see :meth:`jacobian_checked`).
+
+        Parameters
+        ----------
+        q : ndarray
+            Joint values (rad; m for a prismatic joint).
+        out : ndarray, optional
+            An array to write the result into (C-contiguous float64 of the result's shape).
+        pose_out : ndarray, optional
+        """
         return self.jacobian_checked(q, out, pose_out)[0]
 
     def jacobian_checked(
         self, q: np.ndarray, out: np.ndarray | None = None, pose_out: np.ndarray | None = None
     ) -> tuple[np.ndarray, int]:
-        """:meth:`jacobian`, and the first row of ``q`` that holds NaN or infinity (−1: none)."""
+        """:meth:`jacobian`, and the first row of ``q`` that holds NaN or infinity (−1: none).
+
+        Parameters
+        ----------
+        q : ndarray
+            Joint values (rad; m for a prismatic joint).
+        out : ndarray, optional
+            An array to write the result into (C-contiguous float64 of the result's shape).
+        pose_out : ndarray, optional
+
+        Returns
+        -------
+        tuple[ndarray, int]
+        """
         n = len(q)
         out = np.empty((n, 6, self.dof)) if out is None else check_out(out, (n, 6, self.dof))
         if pose_out is not None:
@@ -270,7 +419,16 @@ class Chain:
 
     def jacobian_numpy(self, q: np.ndarray, out: np.ndarray | None = None, pose_out: np.ndarray | None = None):
         """:meth:`jacobian` on the numpy path: ``z × (p − o)`` per joint (an independent check of
-        the core's ``Σ z × o`` then ``ω × p``)."""
+        the core's ``Σ z × o`` then ``ω × p``).
+
+        Parameters
+        ----------
+        q : ndarray
+            Joint values (rad; m for a prismatic joint).
+        out : ndarray, optional
+            An array to write the result into (C-contiguous float64 of the result's shape).
+        pose_out : ndarray, optional
+        """
         n = q.shape[0]
         if out is None:
             out = np.empty((n, 6, self.dof))
@@ -343,6 +501,7 @@ def chain_items(tree, source: str, target: str, index_of) -> list:
     Parameters
     ----------
     tree : FrameTree
+        A frame tree.
     source, target : str
         The chain runs from ``source`` to ``target`` (it evaluates ``T_source_target``).
     index_of : callable

@@ -34,6 +34,16 @@ class RobotDescription:
         What the links look like (a URDF's ``<visual>`` elements); empty for DH models.
     source_dir : str or None
         The folder of the source file, against which mesh file names are resolved.
+
+    Attributes
+    ----------
+    tree : FrameTree
+    base, tool : str
+    joint_names : list[str]
+    name : str
+    notes : list[str]
+    visuals : list[Any]
+    source_dir : str, optional
     """
 
     tree: FrameTree

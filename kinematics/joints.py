@@ -80,7 +80,14 @@ def _unit_vector(v: Any, what: str) -> np.ndarray:
 
 
 class Joint:
-    """Common base: a name, optional limits ``(lower, upper)`` and optional mimic."""
+    """Common base: a name, optional limits ``(lower, upper)`` and optional mimic.
+
+    Parameters
+    ----------
+    name : str
+        A name.
+    limits, mimic : object, optional
+    """
 
     kind = "joint"
     dof = 1
@@ -93,7 +100,17 @@ class Joint:
         self.mimic = _mimic(mimic, name)
 
     def transform(self, q) -> np.ndarray:  # pragma: no cover - abstract
-        """The edge's motion ``(..., 4, 4)`` at joint values ``q (...)`` (batched)."""
+        """The edge's motion ``(..., 4, 4)`` at joint values ``q (...)`` (batched).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., dof)
+            Joint values (rad; m for a prismatic joint).
+
+        Returns
+        -------
+        ndarray
+        """
         raise NotImplementedError
 
     def to_dict(self) -> dict[str, Any]:
@@ -113,6 +130,14 @@ class Revolute(Joint):
     """Rotation about the line through ``point`` along ``axis`` (normalized).
 
     Without ``limits`` the joint is continuous.
+
+    Parameters
+    ----------
+    name : str
+        A name.
+    axis : object
+    point : array_like, shape (3,), optional
+    limits, mimic : object, optional
     """
 
     kind = "revolute"
@@ -132,7 +157,17 @@ class Revolute(Joint):
         return self._terms
 
     def transform(self, q) -> np.ndarray:
-        """``T(P)·M(q)·T(−P)`` with 7.2.3's ``M = Â + cos q (I − Â) + sin q·A*``, shape ``(..., 4, 4)``."""
+        """``T(P)·M(q)·T(−P)`` with 7.2.3's ``M = Â + cos q (I − Â) + sin q·A*``, shape ``(..., 4, 4)``.
+
+        Parameters
+        ----------
+        q : array_like, shape (..., dof)
+            Joint values (rad; m for a prismatic joint).
+
+        Returns
+        -------
+        ndarray
+        """
         hat, rest, star = self._rodrigues_terms()
         q = np.asarray(q, dtype=np.float64)
         c = np.cos(q)[..., None, None]
@@ -153,7 +188,15 @@ class Revolute(Joint):
 
 
 class Prismatic(Joint):
-    """Translation by ``q`` along the unit ``axis``."""
+    """Translation by ``q`` along the unit ``axis``.
+
+    Parameters
+    ----------
+    name : str
+        A name.
+    axis : object
+    limits, mimic : object, optional
+    """
 
     kind = "prismatic"
 
@@ -162,7 +205,17 @@ class Prismatic(Joint):
         self.axis = _unit_vector(axis, f"joint {name!r} axis")
 
     def transform(self, q) -> np.ndarray:
-        """Translation ``T(q·axis)`` (seed 7.2.1 (1)), shape ``(..., 4, 4)``."""
+        """Translation ``T(q·axis)`` (seed 7.2.1 (1)), shape ``(..., 4, 4)``.
+
+        Parameters
+        ----------
+        q : array_like, shape (..., dof)
+            Joint values (rad; m for a prismatic joint).
+
+        Returns
+        -------
+        ndarray
+        """
         q = np.asarray(q, dtype=np.float64)
         T = np.zeros(q.shape + (4, 4))
         T[..., [0, 1, 2, 3], [0, 1, 2, 3]] = 1.0
@@ -177,7 +230,13 @@ class Prismatic(Joint):
 
 
 class Fixed(Joint):
-    """A joint that does not move (URDF ``fixed``): the identity, no degree of freedom."""
+    """A joint that does not move (URDF ``fixed``): the identity, no degree of freedom.
+
+    Parameters
+    ----------
+    name : str, optional
+        A name.
+    """
 
     kind = "fixed"
     dof = 0
@@ -186,7 +245,17 @@ class Fixed(Joint):
         super().__init__(name)
 
     def transform(self, q=0.0) -> np.ndarray:
-        """Identities of shape ``q.shape + (4, 4)``."""
+        """Identities of shape ``q.shape + (4, 4)``.
+
+        Parameters
+        ----------
+        q : float, optional
+            Joint values (rad; m for a prismatic joint).
+
+        Returns
+        -------
+        ndarray
+        """
         q = np.asarray(q, dtype=np.float64)
         T = np.zeros(q.shape + (4, 4))
         T[..., [0, 1, 2, 3], [0, 1, 2, 3]] = 1.0

@@ -94,6 +94,18 @@ class SparseCounts:
 
     A chunk of 1e5 samples touches at most 1e5 voxels, however fine the grid: a 5 mm grid
     around a UR10e has ~1e9 voxels, so a dense grid per chunk would not fit in memory.
+
+    Attributes
+    ----------
+    index : ndarray
+        (k,) int64, sorted, unique
+    counts : ndarray
+        (k,) int64
+    best : ndarray
+        (k,) float64
+    outside : int
+    bits : ndarray, optional
+        (k, words) uint64: the direction bins reached, when the map has them
     """
 
     index: np.ndarray  # (k,) int64, sorted, unique
@@ -107,6 +119,22 @@ class SparseCounts:
         """Voxels hit by ``points (n, 3)`` with values ``w (n,)`` on the grid ``lower + voxel·index``.
 
         ``bin_index (n,)``: each sample's direction bin (of ``n_directions``), or None.
+
+        Parameters
+        ----------
+        points : array_like, shape (..., 3)
+            Points (m).
+        w : object
+        lower : array_like, shape (3,)
+        voxel : float
+        shape : Shape
+            A collision shape.
+        bin_index : object, optional
+        n_directions : int, optional
+
+        Returns
+        -------
+        SparseCounts
         """
         idx = np.floor((points - lower) / voxel).astype(np.int64)
         inside = np.all((idx >= 0) & (idx < shape), axis=1)
@@ -127,7 +155,16 @@ class SparseCounts:
         return cls(flat[first], summed, w[first], outside, bits)
 
     def merge(self, other: SparseCounts) -> SparseCounts:
-        """The union of two chunks' voxels (counts added, best values kept, direction bits joined)."""
+        """The union of two chunks' voxels (counts added, best values kept, direction bits joined).
+
+        Parameters
+        ----------
+        other : SparseCounts
+
+        Returns
+        -------
+        SparseCounts
+        """
         bits = None if self.bits is None or other.bits is None else np.concatenate([self.bits, other.bits])
         return SparseCounts._reduce(
             np.concatenate([self.index, other.index]),
@@ -144,6 +181,20 @@ class ReachabilityMap:
 
     With ``n_directions > 0`` (``reachability(..., directions=K)``), ``directions`` holds per
     voxel a bit set of the tool-direction bins that reached it (see :func:`direction_bins`).
+
+    Attributes
+    ----------
+    lower : ndarray
+    voxel : float
+    counts : ndarray
+        (nx, ny, nz) int64
+    best : ndarray
+        (nx, ny, nz) float64, 0 where empty
+    outside : int
+        Samples whose tool fell outside the box (counted, never clipped)
+    directions : ndarray, optional
+        (nx, ny, nz, words) uint64 bit sets
+    n_directions : int
     """
 
     lower: np.ndarray
@@ -208,6 +259,7 @@ class ReachabilityMap:
         Parameters
         ----------
         points : array_like, shape (..., 3)
+            Points (m).
         direction : array_like, shape (3,) or (..., 3), optional
 
         Returns
@@ -263,6 +315,17 @@ class ReachabilityMap:
         """Accumulate tool positions ``(n, 3)`` with manipulability ``w (n,)`` (in place).
 
         ``tool_z (n, 3)``: the tool's z axes, needed when the map records directions.
+
+        Parameters
+        ----------
+        points : ndarray
+            Points (m).
+        w : ndarray
+        tool_z : array_like, shape (n, 3), optional
+
+        Returns
+        -------
+        ReachabilityMap
         """
         bin_index = None
         if self.n_directions:
@@ -273,7 +336,16 @@ class ReachabilityMap:
         return self.add_sparse(part)
 
     def add_sparse(self, part: SparseCounts) -> ReachabilityMap:
-        """Add a chunk's voxels (in place): only the voxels it touched are written."""
+        """Add a chunk's voxels (in place): only the voxels it touched are written.
+
+        Parameters
+        ----------
+        part : SparseCounts
+
+        Returns
+        -------
+        ReachabilityMap
+        """
         self.counts.reshape(-1)[part.index] += part.counts
         b = self.best.reshape(-1)
         b[part.index] = np.maximum(b[part.index], part.best)
@@ -284,7 +356,16 @@ class ReachabilityMap:
         return self
 
     def merge(self, other: ReachabilityMap) -> ReachabilityMap:
-        """Combine two maps of the same grid (order-free: exact)."""
+        """Combine two maps of the same grid (order-free: exact).
+
+        Parameters
+        ----------
+        other : ReachabilityMap
+
+        Returns
+        -------
+        ReachabilityMap
+        """
         same = other.shape == self.shape and np.array_equal(other.lower, self.lower) and other.voxel == self.voxel
         if not same or other.n_directions != self.n_directions:
             raise KinematicsError("reachability maps on different grids (or direction bins) cannot be merged")
@@ -305,7 +386,17 @@ class ReachabilityMap:
         return self.lower + (idx + 0.5) * self.voxel
 
     def save(self, path) -> str:
-        """Write the map as ``.npz``; returns the name written (numpy adds ``.npz`` when missing)."""
+        """Write the map as ``.npz``; returns the name written (numpy adds ``.npz`` when missing).
+
+        Parameters
+        ----------
+        path : str or path-like
+            A file name.
+
+        Returns
+        -------
+        str
+        """
         path = os.fspath(path)
         if not path.endswith(".npz"):
             path += ".npz"
@@ -324,7 +415,17 @@ class ReachabilityMap:
 
     @classmethod
     def load(cls, path) -> ReachabilityMap:
-        """Read a map written by :meth:`save`."""
+        """Read a map written by :meth:`save`.
+
+        Parameters
+        ----------
+        path : str or path-like
+            A file name.
+
+        Returns
+        -------
+        ReachabilityMap
+        """
         with np.load(path) as z:
             k = int(z["n_directions"]) if "n_directions" in z else 0
             bits = z["directions"] if k else None
@@ -332,7 +433,14 @@ class ReachabilityMap:
 
     def plot(self, path=None, **kw):
         """The map cut open in 3D beside slices through the base (pyvista); see
-        :func:`kinematics.viz.plot.plot_reachability`."""
+        :func:`kinematics.viz.plot.plot_reachability`.
+
+        Parameters
+        ----------
+        path : str or path-like, optional
+            A file name.
+        **kw
+        """
         from kinematics.viz.plot import plot_reachability
 
         return plot_reachability(self, path, **kw)

@@ -103,7 +103,17 @@ class Robot:
 
     @classmethod
     def from_description(cls, d: RobotDescription, **kw) -> Robot:
-        """Wrap a builder's :class:`RobotDescription`."""
+        """Wrap a builder's :class:`RobotDescription`.
+
+        Parameters
+        ----------
+        d : RobotDescription
+        **kw
+
+        Returns
+        -------
+        Robot
+        """
         r = cls(d.tree, d.base, d.tool, d.joint_names, name=d.name, **kw)
         r.notes = list(d.notes)
         r.visuals, r.source_dir = list(d.visuals), d.source_dir
@@ -149,7 +159,19 @@ class Robot:
         return i, mult * m, mult * o + off
 
     def chain(self, frame: str | None = None, base: str | None = None) -> Chain:
-        """The compiled chain from ``base`` (default the robot's base) to ``frame`` (default tool)."""
+        """The compiled chain from ``base`` (default the robot's base) to ``frame`` (default tool).
+
+        Parameters
+        ----------
+        frame : str, optional
+            A frame name (default: the tool).
+        base : str, optional
+            A frame name (default: the robot's base).
+
+        Returns
+        -------
+        Chain
+        """
         key = (base or self.base, frame or self.tool)
         if self._tree_version != self.tree.version:  # the tree was edited: recompile
             self._chains.clear()
@@ -172,6 +194,16 @@ class Robot:
 
         ``finite=False`` leaves the NaN check to the caller (the compiled kernels report the
         first bad row while they read q: see :meth:`_raise_nonfinite`).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., dof)
+            Joint values (rad; m for a prismatic joint).
+        finite : bool, optional
+
+        Returns
+        -------
+        ndarray
         """
         a = as_float_array(q, f"robot {self.name!r}: joint values", JointValueError)
         if a.ndim == 0 or a.shape[-1] != self.dof:
@@ -202,7 +234,19 @@ class Robot:
         return np.where(np.isfinite(lo), lo, -np.pi), np.where(np.isfinite(hi), hi, np.pi)
 
     def within_limits(self, q, tol: float = 0.0) -> np.ndarray:
-        """True where every joint of ``q (..., dof)`` lies within its limits (± ``tol``)."""
+        """True where every joint of ``q (..., dof)`` lies within its limits (± ``tol``).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., dof)
+            Joint values (rad; m for a prismatic joint).
+        tol : float, optional
+            Tolerance.
+
+        Returns
+        -------
+        ndarray
+        """
         q = self.check_q(q)
         return np.all((q >= self.limits[:, 0] - tol) & (q <= self.limits[:, 1] + tol), axis=-1)
 
@@ -230,6 +274,21 @@ class Robot:
         evaluated as given (nothing is clipped; see :meth:`within_limits`). NaN or infinity in q
         raises :class:`JointValueError` naming its first place; with ``out=``, some rows of
         ``out`` may have been written by then.
+
+        Parameters
+        ----------
+        q : array_like, shape (..., dof)
+            Joint values (rad; m for a prismatic joint).
+        frame : str, optional
+            A frame name (default: the tool).
+        base : str, optional
+            A frame name (default: the robot's base).
+        out : ndarray, optional
+            An array to write the result into (C-contiguous float64 of the result's shape).
+
+        Returns
+        -------
+        ndarray
         """
         if out is None:
             # the latency path: one call of the compiled core, which takes q only as it should be
@@ -259,6 +318,16 @@ class Robot:
 
         Each frame's pose is the one :meth:`fk` gives for it (the same chain, the same bits),
         all frames in one call of the compiled core (the poses are then views of one array).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., dof)
+            Joint values (rad; m for a prismatic joint).
+        frames : Sequence[str], optional
+
+        Returns
+        -------
+        dict[str, ndarray]
         """
         if not (type(q) is np.ndarray and q.dtype is _F64 and q.shape == self._q_shape and q.flags.carray):
             q = self.check_q(q, finite=False)  # (one configuration as it should be needs no check)
@@ -281,6 +350,18 @@ class Robot:
         Returns the ``(k, n, 4, 4)`` poses (written into ``out`` when given) and the first row of
         ``flat`` with a non-finite value (-1: none). All chains in one call of the compiled core,
         on threads from ``parallel_from`` rows; :meth:`fk_all` and the collision queries use it.
+
+        Parameters
+        ----------
+        flat : ndarray
+        chains : Sequence[tuple[str, str]]
+        out : ndarray, optional
+            An array to write the result into (C-contiguous float64 of the result's shape).
+        parallel_from : int, optional
+
+        Returns
+        -------
+        tuple[ndarray, int]
         """
         key = tuple(chains)
         out = np.empty((len(key), len(flat), 4, 4)) if out is None else out
@@ -321,7 +402,23 @@ class Robot:
         self, q, frame: str | None = None, base: str | None = None, out: np.ndarray | None = None
     ) -> np.ndarray:
         """Geometric Jacobian ``(..., 6, dof)``: rows ``v_x, v_y, v_z, ω_x, ω_y, ω_z`` of ``frame``'s
-        origin, expressed in ``base``."""
+        origin, expressed in ``base``.
+
+        Parameters
+        ----------
+        q : array_like, shape (..., dof)
+            Joint values (rad; m for a prismatic joint).
+        frame : str, optional
+            A frame name (default: the tool).
+        base : str, optional
+            A frame name (default: the robot's base).
+        out : ndarray, optional
+            An array to write the result into (C-contiguous float64 of the result's shape).
+
+        Returns
+        -------
+        ndarray
+        """
         if out is None:
             P = self._latency_packed(frame, base)  # the latency path, as in fk
             if P is not None:
@@ -340,11 +437,35 @@ class Robot:
         return J.reshape(lead + (6, self.dof))
 
     def lookup(self, target: str, source: str, q) -> np.ndarray:
-        """``T_target_source`` at joint values ``q`` (a compiled chain between any two frames)."""
+        """``T_target_source`` at joint values ``q`` (a compiled chain between any two frames).
+
+        Parameters
+        ----------
+        target : str
+            The frame the result is expressed in.
+        source : str
+            The frame whose pose (or points) is wanted.
+        q : array_like, shape (..., dof)
+            Joint values (rad; m for a prismatic joint).
+
+        Returns
+        -------
+        ndarray
+        """
         return self.fk(q, frame=source, base=target)
 
     def joint_dict(self, q) -> dict[str, np.ndarray]:
-        """``q (..., dof)`` as a mapping joint name → values, for :meth:`FrameTree.lookup`."""
+        """``q (..., dof)`` as a mapping joint name → values, for :meth:`FrameTree.lookup`.
+
+        Parameters
+        ----------
+        q : array_like, shape (..., dof)
+            Joint values (rad; m for a prismatic joint).
+
+        Returns
+        -------
+        dict[str, ndarray]
+        """
         q = self.check_q(q)
         return {n: q[..., i] for i, n in enumerate(self.joint_names)}
 
@@ -355,6 +476,14 @@ class Robot:
         locked joint too); the result is a plain :class:`Robot` (a catalog arm's DH facts no
         longer describe it) with the original joint order less the locked joints, the same base,
         tool and visuals. An unknown name or a non-finite value is a :class:`KinematicsError`.
+
+        Parameters
+        ----------
+        values : Mapping[str, float]
+
+        Returns
+        -------
+        Robot
         """
         if not isinstance(values, Mapping):
             raise KinematicsError(f"robot {self.name!r}: lock takes a mapping joint name -> value, got {values!r}")
@@ -389,6 +518,15 @@ class Robot:
 
         With a ``scene`` (a :class:`kinematics.collision.Scene` holding this robot alone), the
         result's ``free`` flags the solutions that are successful and collision-free.
+
+        Parameters
+        ----------
+        T_target : array_like, shape (..., 4, 4)
+        q0 : array_like, shape (..., dof), optional
+            Start configuration (rad).
+        scene : kinematics.collision.Scene, optional
+            The cell.
+        **options
         """
         from kinematics.ik import solve
 
@@ -400,7 +538,18 @@ class Robot:
     # ------------------------------------------------------------- builders
     @classmethod
     def from_dh(cls, rows, modified: bool = False, **kw) -> Robot:
-        """Build from DH rows; see :func:`kinematics.io.dh.dh_description` for the options."""
+        """Build from DH rows; see :func:`kinematics.io.dh.dh_description` for the options.
+
+        Parameters
+        ----------
+        rows : object
+        modified : bool, optional
+        **kw
+
+        Returns
+        -------
+        Robot
+        """
         from kinematics.io.dh import dh_description
 
         return cls.from_description(dh_description(rows, modified=modified, **kw))
@@ -416,6 +565,20 @@ class Robot:
         joints outside it held fixed (at a named state that sets them, else 0 within the limits),
         the group's end effector (else its chain's tip) as the default tool, and the group states
         that set every joint of the group as ``robot.states`` (name → joint values).
+
+        Parameters
+        ----------
+        path_or_text : str or path-like
+        base : str, optional
+            A frame name (default: the robot's base).
+        tool : str, optional
+        srdf : str or path-like, optional
+            An SRDF file (or its text).
+        group : str, optional
+
+        Returns
+        -------
+        Robot
         """
         from kinematics.io.urdf import parse_xml, urdf_description
 
@@ -454,13 +617,27 @@ class Robot:
         return urdf_text(self.description)
 
     def plot(self, q=None, **kw):
-        """Draw the arm with pyvista; see :func:`kinematics.viz.plot.plot_robot`."""
+        """Draw the arm with pyvista; see :func:`kinematics.viz.plot.plot_robot`.
+
+        Parameters
+        ----------
+        q : array_like, shape (..., dof), optional
+            Joint values (rad; m for a prismatic joint).
+        **kw
+        """
         from kinematics.viz.plot import plot_robot
 
         return plot_robot(self, q, **kw)
 
     def show(self, q=None, **kw):
-        """Look at the arm with joint sliders; see :func:`kinematics.viz.viewer.show`."""
+        """Look at the arm with joint sliders; see :func:`kinematics.viz.viewer.show`.
+
+        Parameters
+        ----------
+        q : array_like, shape (..., dof), optional
+            Joint values (rad; m for a prismatic joint).
+        **kw
+        """
         from kinematics.viz.viewer import show
 
         return show(self, q, **kw)
@@ -478,5 +655,14 @@ class Robot:
 
     @classmethod
     def from_dict(cls, d: Mapping) -> Robot:
-        """Rebuild from :meth:`to_dict` output."""
+        """Rebuild from :meth:`to_dict` output.
+
+        Parameters
+        ----------
+        d : Mapping
+
+        Returns
+        -------
+        Robot
+        """
         return cls(FrameTree.from_dict(d["tree"]), d["base"], d["tool"], d.get("joint_names"), d.get("name", "robot"))

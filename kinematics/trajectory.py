@@ -72,6 +72,18 @@ def trapezoid_profile(distance: float, v: float, a: float) -> tuple[float, float
     Returns ``(t_accel, t_cruise, peak_speed)``: accelerate for ``t_accel``, cruise for ``t_cruise``,
     decelerate for ``t_accel``. When ``v²/a > distance`` the top speed is never reached: a triangle
     with peak ``√(distance·a)``.
+
+    Parameters
+    ----------
+    distance : float
+    v : float
+        Top speed (rad/s in joint space, m/s for the tool).
+    a : float
+        Acceleration (rad/s² in joint space, m/s² for the tool).
+
+    Returns
+    -------
+    tuple[float, float, float]
     """
     d, v, a = float(distance), _positive(v, "speed v"), _positive(a, "acceleration a")
     if d < 0 or not math.isfinite(d):
@@ -87,6 +99,18 @@ def trapezoid_at(t, distance: float, v: float, a: float) -> tuple[np.ndarray, np
 
     Closed form per phase: ``s = a·t²/2`` while accelerating, ``s = a·ta²/2 + v·(t − ta)`` while
     cruising, ``s = d − a·r²/2`` with ``r`` the time left while decelerating.
+
+    Parameters
+    ----------
+    t, distance : float
+    v : float
+        Top speed (rad/s in joint space, m/s for the tool).
+    a : float
+        Acceleration (rad/s² in joint space, m/s² for the tool).
+
+    Returns
+    -------
+    tuple[ndarray, ndarray, ndarray]
     """
     s, sd, sdd = _profile_samples(np.atleast_1d(np.asarray(t, dtype=float)), distance, v, a)
     return s, sd, sdd
@@ -113,6 +137,23 @@ def trapezoid(q0, q1, v: float, a: float, rate: float = 500.0) -> Trajectory:
 
     The coordinate with the longest way (``max |q1 − q0|``) moves with top speed ``v`` and
     acceleration ``a``; the others are scaled to start and finish with it (UR's ``movej``).
+
+    Parameters
+    ----------
+    q0 : array_like, shape (..., dof)
+        Start configuration (rad).
+    q1 : array_like, shape (..., dof)
+        End configuration (rad).
+    v : float
+        Top speed (rad/s in joint space, m/s for the tool).
+    a : float
+        Acceleration (rad/s² in joint space, m/s² for the tool).
+    rate : float, optional
+        Samples per second (Hz).
+
+    Returns
+    -------
+    Trajectory
     """
     p0 = np.atleast_1d(as_finite_array(q0, "q0")).astype(float)
     p1 = np.atleast_1d(as_finite_array(q1, "q1")).astype(float)
@@ -132,7 +173,25 @@ def trapezoid(q0, q1, v: float, a: float, rate: float = 500.0) -> Trajectory:
 
 def move_j(q0, q1, v: float = 1.05, a: float = 1.4, rate: float = 500.0) -> Trajectory:
     """UR's ``movej(q1, a, v)`` from ``q0``: :func:`trapezoid` with UR's default speed and acceleration
-    (1.05 rad/s, 1.4 rad/s²)."""
+    (1.05 rad/s, 1.4 rad/s²).
+
+    Parameters
+    ----------
+    q0 : array_like, shape (..., dof)
+        Start configuration (rad).
+    q1 : array_like, shape (..., dof)
+        End configuration (rad).
+    v : float, optional
+        Top speed (rad/s in joint space, m/s for the tool).
+    a : float, optional
+        Acceleration (rad/s² in joint space, m/s² for the tool).
+    rate : float, optional
+        Samples per second (Hz).
+
+    Returns
+    -------
+    Trajectory
+    """
     return trapezoid(q0, q1, v, a, rate)
 
 
@@ -145,7 +204,22 @@ def _quintic(tau: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 
 def jtraj(q0, q1, duration: float, rate: float = 500.0) -> Trajectory:
-    """A quintic joint trajectory over ``duration`` s: rest to rest, zero acceleration at both ends."""
+    """A quintic joint trajectory over ``duration`` s: rest to rest, zero acceleration at both ends.
+
+    Parameters
+    ----------
+    q0 : array_like, shape (..., dof)
+        Start configuration (rad).
+    q1 : array_like, shape (..., dof)
+        End configuration (rad).
+    duration : float
+    rate : float, optional
+        Samples per second (Hz).
+
+    Returns
+    -------
+    Trajectory
+    """
     p0 = np.atleast_1d(as_finite_array(q0, "q0")).astype(float)
     p1 = np.atleast_1d(as_finite_array(q1, "q1")).astype(float)
     if p0.shape != p1.shape or p0.ndim != 1:
@@ -181,7 +255,19 @@ def _line(T0: np.ndarray, T1: np.ndarray, s: np.ndarray) -> np.ndarray:
 
 def ctraj(T0, T1, duration: float, rate: float = 500.0) -> Trajectory:
     """A Cartesian trajectory: poses from ``T0`` to ``T1`` on a straight line with slerped rotation,
-    quintic time scaling. ``q`` holds the path fraction ``s (n, 1)``; the poses are in ``T``."""
+    quintic time scaling. ``q`` holds the path fraction ``s (n, 1)``; the poses are in ``T``.
+
+    Parameters
+    ----------
+    T0, T1 : array_like, shape (..., 4, 4)
+    duration : float
+    rate : float, optional
+        Samples per second (Hz).
+
+    Returns
+    -------
+    Trajectory
+    """
     A, B = as_array(T0, (4, 4), "T0"), as_array(T1, (4, 4), "T1")
     T = _positive(duration, "duration")
     t = _times(T, rate)
@@ -202,6 +288,25 @@ def move_l(
     KinematicsError
         Where the line leaves the workspace (no IK solution) or a joint would have to jump by more
         than ``max_joint_step`` rad between samples (a singularity needs infinite joint speed).
+
+    Parameters
+    ----------
+    robot : Robot
+        The model (built once).
+    q0 : array_like, shape (..., dof)
+        Start configuration (rad).
+    T1 : array_like, shape (..., 4, 4)
+    v : float, optional
+        Top speed (rad/s in joint space, m/s for the tool).
+    a : float, optional
+        Acceleration (rad/s² in joint space, m/s² for the tool).
+    rate : float, optional
+        Samples per second (Hz).
+    max_joint_step : float, optional
+
+    Returns
+    -------
+    Trajectory
     """
     q_start = robot.check_q(q0)
     A = robot.fk(q_start)
@@ -270,7 +375,16 @@ def _joints_along(robot, q_start: np.ndarray, t: np.ndarray, poses: np.ndarray, 
 
 def concatenate(parts: list[Trajectory]) -> Trajectory:
     """Trajectories one after the other in time (each starting where the one before ends), the shared
-    sample once."""
+    sample once.
+
+    Parameters
+    ----------
+    parts : list[Trajectory]
+
+    Returns
+    -------
+    Trajectory
+    """
     ts, qs, qds, qdds, Ts, t0 = [], [], [], [], [], 0.0
     for i, p in enumerate(parts):
         sl = slice(0 if i == 0 else 1, None)
@@ -290,6 +404,21 @@ def path_j(waypoints, v: float = 1.05, a: float = 1.4, blend: float = 0.0, rate:
     arm does not stop at the interior waypoints: each corner is replaced by a constant-acceleration
     blend of ``2·blend`` seconds between the speeds of the two segments (linear segments with
     parabolic blends). Without blends every segment is a full :func:`move_j`.
+
+    Parameters
+    ----------
+    waypoints : array_like, shape (n, dof)
+    v : float, optional
+        Top speed (rad/s in joint space, m/s for the tool).
+    a : float, optional
+        Acceleration (rad/s² in joint space, m/s² for the tool).
+    blend : float, optional
+    rate : float, optional
+        Samples per second (Hz).
+
+    Returns
+    -------
+    Trajectory
     """
     W = np.asarray(as_finite_array(waypoints, "waypoints"), float)
     if W.ndim != 2 or len(W) < 2:
@@ -337,6 +466,15 @@ def sample(traj: Trajectory, t) -> tuple[np.ndarray, np.ndarray]:
     Returns
     -------
     q, qd : ndarray (t.shape + (dof,))
+
+    Parameters
+    ----------
+    traj : Trajectory
+    t : float
+
+    Returns
+    -------
+    tuple[ndarray, ndarray]
     """
     tt = np.clip(np.asarray(t, dtype=float), traj.t[0], traj.t[-1])
     i = np.clip(np.searchsorted(traj.t, tt, side="right") - 1, 0, max(len(traj.t) - 2, 0))
@@ -359,6 +497,25 @@ def path_l(robot, q0, poses, v: float = 0.25, a: float = 1.2, blend: float = 0.0
     ------
     KinematicsError
         As :func:`move_l`: where a line leaves the workspace or passes a singularity.
+
+    Parameters
+    ----------
+    robot : Robot
+        The model (built once).
+    q0 : array_like, shape (..., dof)
+        Start configuration (rad).
+    poses : array_like, shape (n, 4, 4)
+    v : float, optional
+        Top speed (rad/s in joint space, m/s for the tool).
+    a : float, optional
+        Acceleration (rad/s² in joint space, m/s² for the tool).
+    blend : float, optional
+    rate : float, optional
+        Samples per second (Hz).
+
+    Returns
+    -------
+    Trajectory
     """
     P = np.asarray(poses, dtype=float)
     if P.ndim == 2:

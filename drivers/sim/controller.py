@@ -157,6 +157,10 @@ class Controller:
         needs: the program stops with the arm, the dashboard's ``unlock protective stop`` (not within
         5 s) clears the stop, and the script is uploaded again (ur_rtde's ``reuploadScript()``).
         Until then the dashboard says ``STOPPED`` and ``Program running: false``: what a move does.
+
+        Parameters
+        ----------
+        reason : str
         """
         with self.lock:
             self.motion = None
@@ -188,7 +192,17 @@ class Controller:
             return "Protective stop releasing"
 
     def within_limits(self, q) -> bool:
-        """``q`` within the joints' range and its TCP above the floor (UR's ``is_within_safety_limits``)."""
+        """``q`` within the joints' range and its TCP above the floor (UR's ``is_within_safety_limits``).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., dof)
+            Joint values (rad; m for a prismatic joint).
+
+        Returns
+        -------
+        bool
+        """
         q = np.asarray(q, float)
         if q.shape != (6,) or not np.all(np.isfinite(q)) or not self._in_range(q):
             return False
@@ -212,12 +226,29 @@ class Controller:
 
     # --------------------------------------------------------------- motion
     def start(self, motion: Motion) -> None:
+        """Make ``motion`` what the arm does from the next step on (a deceleration keeps the speed).
+
+        Parameters
+        ----------
+        motion : Motion
+        """
         with self.lock:
             self.qd = np.zeros(6) if not isinstance(motion, Decelerate) else self.qd
             self.motion = motion
 
     def stop_motion(self, a: float, tool: bool = False) -> Decelerate:
-        """Replace the motion by a deceleration with ``a`` (rad/s², or m/s² of the TCP with ``tool``)."""
+        """Replace the motion by a deceleration with ``a`` (rad/s², or m/s² of the TCP with ``tool``).
+
+        Parameters
+        ----------
+        a : float
+            Acceleration (rad/s² in joint space, m/s² for the tool).
+        tool : bool, optional
+
+        Returns
+        -------
+        Decelerate
+        """
         with self.lock:
             speed = float(np.linalg.norm(self.tcp_speed[:3])) if tool else None
             d = Decelerate(self.q, self.qd, a, speed)
@@ -243,6 +274,12 @@ class Controller:
                 self.robot_mode = RUNNING
 
     def stop_program(self, why: str) -> None:
+        """Stop the running program (the dashboard then says STOPPED), logging ``why``.
+
+        Parameters
+        ----------
+        why : str
+        """
         with self.lock:
             if self.program_running:
                 _LOG.info("program %s stopped: %s", self.program_name, why)
@@ -254,6 +291,13 @@ class Controller:
 
     # ------------------------------------------------------------- TCP
     def set_tcp(self, pose) -> None:
+        """Use the tool offset ``pose`` (a UR pose vector ``x y z rx ry rz`` in the flange) from now on.
+
+        Parameters
+        ----------
+        pose : array_like, shape (6,)
+            A pose in the parent frame (4×4; identity when omitted).
+        """
         with self.lock:
             r = self.robot
             self.robot = self._ur.model(r.model_name, tcp_offset=np.asarray(pose, float), calibration=r.calibration)
@@ -307,7 +351,13 @@ class Controller:
 
     def register(self, name: str):
         """An RTDE register by its name (``output_int_register_3``, ``input_double_register_0`` ...);
-        None for a name that is no register."""
+        None for a name that is no register.
+
+        Parameters
+        ----------
+        name : str
+            A name.
+        """
         kind, _, index = name.rpartition("_")
         if not index.isdigit():
             return None
@@ -332,7 +382,12 @@ class Controller:
         return self._target_cache
 
     def apply_inputs(self, fields: dict) -> None:
-        """One RTDE input package: registers, the speed slider, standard and tool outputs."""
+        """One RTDE input package: registers, the speed slider, standard and tool outputs.
+
+        Parameters
+        ----------
+        fields : dict
+        """
         with self.lock:
             self.last_input = self.t
             self.packages_in += 1

@@ -30,12 +30,32 @@ class Motion:
     progress: int = 0
 
     def step(self, q: np.ndarray, qd: np.ndarray, dt: float, fraction: float) -> tuple[np.ndarray, np.ndarray, bool]:
-        """The joint values and speeds after ``dt``; True when the motion is over."""
+        """The joint values and speeds after ``dt``; True when the motion is over.
+
+        Parameters
+        ----------
+        q : ndarray
+            Joint values (rad; m for a prismatic joint).
+        qd : ndarray
+        dt : float
+            Time step (s).
+        fraction : float
+
+        Returns
+        -------
+        tuple[ndarray, ndarray, bool]
+        """
         raise NotImplementedError
 
 
 class Playback(Motion):
-    """A planned trajectory, its clock advanced by ``dt·fraction`` (the speed slider)."""
+    """A planned trajectory, its clock advanced by ``dt·fraction`` (the speed slider).
+
+    Parameters
+    ----------
+    traj : Trajectory
+    waypoint_times : ndarray, optional
+    """
 
     def __init__(self, traj: Trajectory, waypoint_times: np.ndarray | None = None) -> None:
         self.traj = traj
@@ -52,7 +72,17 @@ class Playback(Motion):
 
 
 class Decelerate(Motion):
-    """``stopj(a)`` / ``stopl(a)``: every joint slows at the same relative rate, all stop together."""
+    """``stopj(a)`` / ``stopl(a)``: every joint slows at the same relative rate, all stop together.
+
+    Parameters
+    ----------
+    q : ndarray
+        Joint values (rad; m for a prismatic joint).
+    qd : ndarray
+    a : float
+        Acceleration (rad/s² in joint space, m/s² for the tool).
+    tool_speed : float, optional
+    """
 
     def __init__(self, q: np.ndarray, qd: np.ndarray, a: float, tool_speed: float | None = None) -> None:
         speed = float(np.abs(qd).max()) if tool_speed is None else tool_speed
@@ -78,7 +108,14 @@ def _approach(current: np.ndarray, goal: np.ndarray, a: float, dt: float) -> np.
 
 
 class JointSpeed(Motion):
-    """``speedj(qd, a)``: joint speeds approach ``qd`` with acceleration ``a`` and hold it."""
+    """``speedj(qd, a)``: joint speeds approach ``qd`` with acceleration ``a`` and hold it.
+
+    Parameters
+    ----------
+    qd : ndarray
+    a : float
+        Acceleration (rad/s² in joint space, m/s² for the tool).
+    """
 
     def __init__(self, qd: np.ndarray, a: float) -> None:
         self.qd_target, self.a = np.asarray(qd, float), float(a)
@@ -94,6 +131,14 @@ class ToolSpeed(Motion):
     The commanded pose is integrated exactly (translation ``v·dt``, rotation ``exp(ω·dt)``) and
     the joints follow it by IK on the branch they are on, so the tool moves on the twist's line;
     where that needs more than the joint speed limit (a singularity) it flags ``singular``.
+
+    Parameters
+    ----------
+    robot : Robot
+        The model (built once).
+    xd : ndarray
+    a : float
+        Acceleration (rad/s² in joint space, m/s² for the tool).
     """
 
     def __init__(self, robot, xd: np.ndarray, a: float) -> None:
@@ -104,6 +149,13 @@ class ToolSpeed(Motion):
         self.pose: np.ndarray | None = None
 
     def stop(self, a: float) -> None:
+        """Bring the tool to rest at the linear acceleration ``a`` (m/s²), as speedStop does.
+
+        Parameters
+        ----------
+        a : float
+            Acceleration (rad/s² in joint space, m/s² for the tool).
+        """
         self.xd_target, self.a, self.stopping = np.zeros(6), float(a), True
 
     def step(self, q, qd, dt, fraction):
@@ -125,12 +177,29 @@ class Servo(Motion):
 
     The joints move towards the target at ``k·(target − q)`` with ``k = min(gain, 1/lookahead_time)``
     s⁻¹ (a longer lookahead smooths more, a lower gain is softer), capped at the arm's joint speed.
+
+    Parameters
+    ----------
+    target : ndarray
+        The frame the result is expressed in.
+    lookahead, gain : float
     """
 
     def __init__(self, target: np.ndarray, lookahead: float, gain: float) -> None:
         self.update(target, lookahead, gain)
 
     def update(self, target: np.ndarray, lookahead: float, gain: float) -> None:
+        """A new servo target and its tracking: the gain is capped at ``1 / lookahead`` (servoj's rule).
+
+        Parameters
+        ----------
+        target : ndarray, shape (6,)
+            Joint values (rad).
+        lookahead : float
+            Seconds (0.03-0.2 on a UR).
+        gain : float
+            Proportional gain (100-2000 on a UR).
+        """
         self.target = np.asarray(target, float).copy()
         self.k = min(float(gain), 1.0 / max(float(lookahead), 1e-3))
 

@@ -46,7 +46,15 @@ def _chunks(conn: socket.socket, stop: threading.Event):
 
 
 def serve_dashboard(conn: socket.socket, ctrl, stop: threading.Event, peer: str = "?") -> None:
-    """One dashboard client: the welcome line, then a reply line to every command line."""
+    """One dashboard client: the welcome line, then a reply line to every command line.
+
+    Parameters
+    ----------
+    conn : socket.socket
+    ctrl : Controller
+    stop : threading.Event
+    peer : str, optional
+    """
     conn.sendall((WELCOME + "\n").encode())
     buf = b""
     for chunk in _chunks(conn, stop):
@@ -67,6 +75,13 @@ def serve_script(conn: socket.socket, peer: str, ctrl, stop: threading.Event) ->
 
     Lines are looked at once each as they complete: outside a program only a ``def`` line counts,
     inside one the lines are kept until ``end`` at column 0 (the program's size bounded).
+
+    Parameters
+    ----------
+    conn : socket.socket
+    peer : str
+    ctrl : Controller
+    stop : threading.Event
     """
     partial = b""
     name: str | None = None
@@ -105,6 +120,13 @@ def run_program(ctrl, name: str, text: str, peer: str) -> None:
     ur_rtde's control script is carried out by :class:`~drivers.sim.urscript.ControlScript`. Of any
     other program only the ``write_output_integer_register`` calls are done (ur_rtde's custom
     scripts signal through them); its motions are not simulated, which the log says.
+
+    Parameters
+    ----------
+    ctrl : Controller
+    name : str
+        A name.
+    text, peer : str
     """
     _LOG.debug("%s: program %s, %d lines", peer, name, text.count("\n") + 1)
     with ctrl.lock:

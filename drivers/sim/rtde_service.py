@@ -31,7 +31,13 @@ _MAX_PENDING = 1 << 20  # bytes a client may fall behind before it is dropped
 
 
 class RtdeClient:
-    """One RTDE connection: its recipes, its stream's schedule, and the one writer of its socket."""
+    """One RTDE connection: its recipes, its stream's schedule, and the one writer of its socket.
+
+    Parameters
+    ----------
+    conn : socket.socket
+    peer : str
+    """
 
     def __init__(self, conn: socket.socket, peer: str) -> None:
         self.conn, self.peer = conn, peer
@@ -46,13 +52,27 @@ class RtdeClient:
         self.skipped = 0
 
     def reply(self, data: bytes) -> None:
-        """A control reply: blocking, after whatever part of a package is still unsent."""
+        """A control reply: blocking, after whatever part of a package is still unsent.
+
+        Parameters
+        ----------
+        data : bytes
+        """
         with self.lock:
             self.conn.sendall(self.pending + data)
             self.pending = b""
 
     def push(self, data: bytes) -> bool:
-        """A data package, without blocking; False where the client is behind (the package is skipped)."""
+        """A data package, without blocking; False where the client is behind (the package is skipped).
+
+        Parameters
+        ----------
+        data : bytes
+
+        Returns
+        -------
+        bool
+        """
         with self.lock:
             fd = self.conn.fileno()
             if fd < 0:

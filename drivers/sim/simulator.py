@@ -153,7 +153,16 @@ class RTDESimulator(RtdeService):
 
     # ------------------------------------------------------------ the arm
     def joints_at(self, t: float) -> np.ndarray:
-        """The arm's true joint values at controller time ``t`` (s since start)."""
+        """The arm's true joint values at controller time ``t`` (s since start).
+
+        Parameters
+        ----------
+        t : float
+
+        Returns
+        -------
+        ndarray
+        """
         if self.trajectory is not None:
             i = int(t * self.trajectory_rate) % len(self.trajectory)
             return self.trajectory[i].copy()
@@ -225,7 +234,12 @@ class RTDESimulator(RtdeService):
         self.stop()
 
     def serve_forever(self, parent_pid: int | None = None) -> None:
-        """Block until interrupted (for ``framekin sim``), or until process ``parent_pid`` has ended."""
+        """Block until interrupted (for ``framekin sim``), or until process ``parent_pid`` has ended.
+
+        Parameters
+        ----------
+        parent_pid : int, optional
+        """
         if self._sock is None:
             self.start()
         try:
@@ -338,6 +352,10 @@ class SimulatorProcess:
     ur_rtde's C++ client holds Python's lock while it waits for the controller, so a simulator
     thread in the same process could never answer it; a child process can. Use as a context
     manager; ``stop()`` terminates and joins it.
+
+    Parameters
+    ----------
+    **kwargs : object
     """
 
     def __init__(self, **kwargs) -> None:
@@ -351,6 +369,18 @@ class SimulatorProcess:
         self._proc = ctx.Process(target=_serve_in_child, args=(kwargs, self._ready, os.getpid()), daemon=True)
 
     def start(self, timeout: float = 120.0) -> SimulatorProcess:
+        """Start the child process and return once every port answers (or raise why not).
+
+        Parameters
+        ----------
+        timeout : float
+            Seconds to wait for the servers (a cold start warms the kernels up first).
+
+        Returns
+        -------
+        SimulatorProcess
+            This object, for ``sim = SimulatorProcess(...).start()``.
+        """
         self._proc.start()
         end = time.monotonic() + timeout  # a cold start compiles the kernels first: ~25 s here
         while not self._ready.wait(0.1):

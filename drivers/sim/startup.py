@@ -36,6 +36,7 @@ def load_trajectory(path) -> np.ndarray:
     Parameters
     ----------
     path : str or path-like
+        A file name.
 
     Returns
     -------
@@ -53,6 +54,15 @@ def warm_up_kernels(robot) -> float:
     The compiled core is built ahead of time, so this only imports and sets up what those paths
     load lazily (the IK modules, their caches) before the servers start: a first client's call
     then waits for nothing, where a stall would make ur_rtde drop the connection and reconnect.
+
+    Parameters
+    ----------
+    robot : Robot
+        The model (built once).
+
+    Returns
+    -------
+    float
     """
     import time
 

@@ -37,7 +37,16 @@ _OFFSET = re.compile(r"global\s+reg_offset_(float|int)\s*=\s*(\d+)")
 
 
 def parse_path(text: str) -> list[tuple[str, bool, np.ndarray, float, float, float]]:
-    """The moves injected after ``# inject move path``: ``(kind, is_pose, target(6), a, v, r)`` each."""
+    """The moves injected after ``# inject move path``: ``(kind, is_pose, target(6), a, v, r)`` each.
+
+    Parameters
+    ----------
+    text : str
+
+    Returns
+    -------
+    list[tuple[str, bool, ndarray, float, float, float]]
+    """
     i = text.find("# inject move path\n")
     if i < 0:
         return []
@@ -54,7 +63,13 @@ def parse_path(text: str) -> list[tuple[str, bool, np.ndarray, float, float, flo
 
 
 class ControlScript:
-    """ur_rtde's control script running on a :class:`~drivers.sim.controller.Controller`."""
+    """ur_rtde's control script running on a :class:`~drivers.sim.controller.Controller`.
+
+    Parameters
+    ----------
+    ctrl : Controller
+    text : str
+    """
 
     def __init__(self, ctrl, text: str) -> None:
         self.c = ctrl

@@ -196,7 +196,16 @@ class URDriver:
         return self._vector(self.read_package()["actual_TCP_pose"], 6, "actual_TCP_pose")
 
     def compare(self, package: dict | None = None) -> Comparison:
-        """Read q and the TCP pose (from one RTDE package), predict the pose by FK, and report the difference."""
+        """Read q and the TCP pose (from one RTDE package), predict the pose by FK, and report the difference.
+
+        Parameters
+        ----------
+        package : dict, optional
+
+        Returns
+        -------
+        Comparison
+        """
         pkg = self.read_package() if package is None else package
         q = self._vector(pkg["actual_q"], 6, "actual_q", Q_ABSURD)
         measured = self._vector(pkg["actual_TCP_pose"], 6, "actual_TCP_pose")
@@ -210,6 +219,15 @@ class URDriver:
         ur_rtde 1.6 sends ``getForwardKinematics(q, tcp_offset)``'s twelve values in a six-value
         input recipe, so the control script reads the TCP from input registers 6–11 as they were
         left. ``poseTrans(0, tcp_offset)`` (a twelve-value recipe) puts the TCP there first.
+
+        Parameters
+        ----------
+        q : array_like, shape (..., dof)
+            Joint values (rad; m for a prismatic joint).
+
+        Returns
+        -------
+        ndarray
         """
         q = self._vector(q, 6, "q")
         tcp = self.tcp_offset.tolist()
@@ -246,6 +264,21 @@ class URDriver:
         backoff; after ``max_retries`` failed attempts in a row the error is raised,
         with every row measured so far on disk. Malformed readings become
         ``rejected`` rows with the reason, never a crash.
+
+        Parameters
+        ----------
+        duration : float
+        rate : float, optional
+            Samples per second (Hz).
+        out : ndarray, optional
+            An array to write the result into (C-contiguous float64 of the result's shape).
+        max_retries : int, optional
+        backoff : tuple[float, float], optional
+        stale_after : float, optional
+
+        Returns
+        -------
+        MonitorSummary
         """
         return run_monitor(
             self,

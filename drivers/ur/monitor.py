@@ -17,7 +17,23 @@ __all__ = ["Comparison", "MonitorSummary", "COLUMNS", "run_monitor", "read_monit
 
 @dataclass
 class Comparison:
-    """One reading of the robot beside the model's prediction."""
+    """One reading of the robot beside the model's prediction.
+
+    Attributes
+    ----------
+    timestamp : float
+        : controller time (s)
+    q : ndarray
+        : measured joints (rad)
+    measured : ndarray
+        : the controller's TCP pose, UR pose vector
+    predicted : ndarray
+        : framekin FK of ``q``, UR pose vector
+    position_error : float
+        : metres
+    rotation_error : float
+        : radians (compared as matrices)
+    """
 
     timestamp: float  #: controller time (s)
     q: np.ndarray  #: measured joints (rad)
@@ -33,7 +49,29 @@ class Comparison:
 
 @dataclass
 class MonitorSummary:
-    """What :meth:`URDriver.monitor` measured."""
+    """What :meth:`URDriver.monitor` measured.
+
+    Attributes
+    ----------
+    rows : int
+        : ok rows: one per controller package received
+    stale : int
+        : readings of a package already received
+    backward : int
+        : readings whose timestamp ran backwards
+    bad : int
+        : non-finite or absurd readings
+    gaps : int
+        : outages (each one gap row, with its duration)
+    lost : int
+        : scheduled readings that fell into outages
+    reconnects : int
+    interrupted : bool
+    position_error_max, position_error_mean, position_error_p95 : float
+    rotation_error_max, rotation_error_mean, rotation_error_p95 : float
+    path : str
+    notes : list[str]
+    """
 
     rows: int = 0  #: ok rows: one per controller package received
     stale: int = 0  #: readings of a package already received

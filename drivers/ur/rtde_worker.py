@@ -71,7 +71,16 @@ def _child(conn, keep: int) -> None:
 
 def read_package(iface) -> Package:
     """The newest package of an interface with ur_rtde's getters: q and the pose from one RTDE package
-    (re-read when a package lands between the two reads), and the connection state."""
+    (re-read when a package lands between the two reads), and the connection state.
+
+    Parameters
+    ----------
+    iface : object
+
+    Returns
+    -------
+    Package
+    """
     for _ in range(3):
         ts = float(iface.getTimestamp())
         q, pose = iface.getActualQ(), iface.getActualTCPPose()
@@ -87,6 +96,7 @@ class ReceiveWorker:
     Parameters
     ----------
     host : str
+        The controller's address.
     frequency : float
         RTDE output frequency (Hz).
     variables : list of str or None
@@ -138,12 +148,35 @@ class ReceiveWorker:
         return value
 
     def read(self, timeout: float | None = None) -> Package:
-        """The newest package's timestamp, ``actual_q``, ``actual_TCP_pose`` and the connection state."""
+        """The newest package's timestamp, ``actual_q``, ``actual_TCP_pose`` and the connection state.
+
+        Parameters
+        ----------
+        timeout : float, optional
+            Seconds to wait.
+
+        Returns
+        -------
+        Package
+        """
         t = self.timeout if timeout is None else timeout
         return self._call("read", 0.8 * t, timeout=t)
 
     def call(self, name: str, *args: Any, timeout: float | None = None) -> Any:
-        """``interface.name(*args)`` in the worker (e.g. ``getForwardKinematics``)."""
+        """``interface.name(*args)`` in the worker (e.g. ``getForwardKinematics``).
+
+        Parameters
+        ----------
+        name : str
+            A name.
+        *args : Any
+        timeout : float, optional
+            Seconds to wait.
+
+        Returns
+        -------
+        Any
+        """
         return self._call("call", (name, args), what=name, timeout=timeout)
 
     @property

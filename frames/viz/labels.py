@@ -119,7 +119,9 @@ def add_labels(pl, points, names, font_size: int = 12, kind: str = "frame") -> l
     Parameters
     ----------
     pl : pyvista.Plotter
+        The plotter to draw into.
     points : array_like, shape (n, 3)
+        Points (m).
     names : sequence of str
     font_size : int
     kind : str
@@ -173,7 +175,17 @@ def add_labels(pl, points, names, font_size: int = 12, kind: str = "frame") -> l
 
 
 def relabel(pl, item: dict, point, name: str) -> None:
-    """Move a label made by :func:`add_labels` and change its text."""
+    """Move a label made by :func:`add_labels` and change its text.
+
+    Parameters
+    ----------
+    pl : pyvista.Plotter
+        The plotter to draw into.
+    item : dict
+    point : array_like, shape (3,)
+    name : str
+        A name.
+    """
     item["point"], item["name"] = tuple(np.asarray(point, float)), str(name)
     item["text"].SetInput(str(name))
     item["size"] = _estimate(str(name), item["text"].GetTextProperty().GetFontSize())
@@ -181,7 +193,13 @@ def relabel(pl, item: dict, point, name: str) -> None:
 
 
 def layout_labels(pl) -> None:
-    """Place the labels for the current camera now (it also happens before every render)."""
+    """Place the labels for the current camera now (it also happens before every render).
+
+    Parameters
+    ----------
+    pl : pyvista.Plotter
+        The plotter to draw into.
+    """
     s = getattr(pl, "_framekin_labels", None)
     if s is not None:
         s.layout(force=True)
@@ -192,6 +210,15 @@ def label_boxes(pl) -> list[tuple[str, str, tuple[float, float, float, float]]]:
 
     The boxes come from VTK's own text metrics at the labels' current positions, not from the
     layout's bookkeeping, so a test of them checks what is on screen.
+
+    Parameters
+    ----------
+    pl : pyvista.Plotter
+        The plotter to draw into.
+
+    Returns
+    -------
+    list[tuple[str, str, tuple[float, float, float, float]]]
     """
     s = getattr(pl, "_framekin_labels", None)
     if s is None:
@@ -206,7 +233,15 @@ def label_boxes(pl) -> list[tuple[str, str, tuple[float, float, float, float]]]:
 
 
 def set_labels_visible(pl, on: bool, kind: str | None = None) -> None:
-    """Show or hide the labels (of one ``kind``, or all) and their leader lines."""
+    """Show or hide the labels (of one ``kind``, or all) and their leader lines.
+
+    Parameters
+    ----------
+    pl : pyvista.Plotter
+        The plotter to draw into.
+    on : bool
+    kind : str, optional
+    """
     s = getattr(pl, "_framekin_labels", None)
     for it in s.items if s is not None else []:
         if kind is None or it["kind"] == kind:

@@ -44,6 +44,7 @@ def add_floor(pl, points, z: float | None = None, toward=None) -> dict:
     Parameters
     ----------
     pl : pyvista.Plotter
+        The plotter to draw into.
     points : array_like, shape (n, 3)
         What is drawn (its footprint sizes the grid).
     z : float, optional
@@ -85,13 +86,30 @@ def add_floor(pl, points, z: float | None = None, toward=None) -> dict:
 
 
 def length_text(m: float) -> str:
-    """``0.5 m``, ``20 mm``, ``2 m``: a round length as a person writes it."""
+    """``0.5 m``, ``20 mm``, ``2 m``: a round length as a person writes it.
+
+    Parameters
+    ----------
+    m : float
+
+    Returns
+    -------
+    str
+    """
     return f"{m * 1e3:g} mm" if m < 0.1 else f"{m:g} m"
 
 
 def add_title(pl, text: str, font_size: int = 11) -> None:
     """A title at the top edge, its font made smaller until it fits the window's (or subplot's) width;
-    a title too long even at the smallest font is broken after its "; " parts onto more lines."""
+    a title too long even at the smallest font is broken after its "; " parts onto more lines.
+
+    Parameters
+    ----------
+    pl : pyvista.Plotter
+        The plotter to draw into.
+    text : str
+    font_size : int, optional
+    """
     vx0, _, vx1, _ = pl.renderer.GetViewport()  # a subplot's title fits the subplot
     width = pl.window_size[0] * (vx1 - vx0)
 
@@ -116,6 +134,7 @@ def add_legend(pl, left_handed: bool = False, extra: list | None = None) -> None
     Parameters
     ----------
     pl : pyvista.Plotter
+        The plotter to draw into.
     left_handed : bool
         Explain the magenta ring (a left-handed frame).
     extra : list of (label, colour), optional
@@ -137,7 +156,9 @@ def fit_camera(pl, points, view="iso", margin: float = 0.06) -> None:
     Parameters
     ----------
     pl : pyvista.Plotter
+        The plotter to draw into.
     points : array_like, shape (n, 3)
+        Points (m).
     view : str or camera position
         ``"iso"``, ``"xy"``, ... or a pyvista camera position.
     margin : float
@@ -190,6 +211,7 @@ def dress(
     Parameters
     ----------
     pl : pyvista.Plotter
+        The plotter to draw into.
     points : array_like, shape (n, 3)
         What was just drawn.
     title : str, optional
@@ -199,6 +221,7 @@ def dress(
         A left-handed frame is drawn: the legend explains its ring.
     view : str or camera position
     margin : float
+        A clearance that counts as contact (m).
     floor_z : float, optional
         The floor's height (default: see :func:`add_floor`).
 

@@ -24,7 +24,13 @@ def _coal():
 
 
 def coal_geometry(shape):
-    """The coal object for one of framekin's shapes (kept per shape object)."""
+    """The coal object for one of framekin's shapes (kept per shape object).
+
+    Parameters
+    ----------
+    shape : Shape
+        A collision shape.
+    """
     key = id(shape)
     if key in _cache:
         return _cache[key][1]
@@ -58,7 +64,17 @@ def _placed(coal, T: np.ndarray):
 
 
 def external_distances(pk, Tw: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Signed distances ``(n, len(rows))`` and witnesses ``(n, len(rows), 6)`` through coal."""
+    """Signed distances ``(n, len(rows))`` and witnesses ``(n, len(rows), 6)`` through coal.
+
+    Parameters
+    ----------
+    pk : object
+    Tw, rows : ndarray
+
+    Returns
+    -------
+    tuple[ndarray, ndarray]
+    """
     coal = _coal()
     n = len(Tw)
     d = np.empty((n, len(rows)))
@@ -80,6 +96,17 @@ def external_contacts(pk, Tw: np.ndarray, rows: np.ndarray, margin: float) -> np
 
     Bounding spheres first (vectorized), then coal's ``collide`` (cheaper than a distance) only
     for the pairs whose spheres meet.
+
+    Parameters
+    ----------
+    pk : object
+    Tw, rows : ndarray
+    margin : float
+        A clearance that counts as contact (m).
+
+    Returns
+    -------
+    ndarray
     """
     coal = _coal()
     n = len(Tw)

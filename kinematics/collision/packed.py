@@ -22,6 +22,38 @@ __all__ = ["PackedScene", "pack_scene"]
 
 @dataclass
 class PackedScene:
+    """A scene in the arrays the queries read (see the module's docstring for the pose rule).
+
+    Attributes
+    ----------
+    version : int
+        The scene tree's version it was packed from (a later edit repacks).
+    dof : int
+    robots : list of tuple
+        Per mounted robot: the robot, its edges ``((frame, from), ...)`` and its first row in ``F``.
+    n_frames : int
+    frame_parent : ndarray, shape (rows,)
+        The row each row's edge starts from (-1: the robot's base).
+    kinds, params, bound : ndarray
+        Per shape: its code, its size parameters and its bounding-sphere radius.
+    frame_of : ndarray
+        Per shape: its row in ``F`` (-1: static).
+    left, right : ndarray, shape (g, 4, 4)
+        Per shape: the mount of its robot in the world and its pose in its link frame.
+    pairs_list : list of (int, int)
+        Every checked pair of shapes.
+    names : list of (str, str)
+        Per checked pair, the two bodies' names.
+    pairs : ndarray, shape (p, 2)
+        The pairs the core answers (both shapes primitive); ``core_rows`` their rows in ``pairs_list``.
+    core_rows, external_rows : ndarray
+        The rows answered by the core and through coal.
+    rate : ndarray, shape (g, dof), or None
+        How far any point of a shape moves per unit of each joint; None where a prismatic joint
+        makes the bound unknown.
+    shapes : list
+    """
+
     version: int  # the scene tree's version it was packed from
     dof: int
     robots: list[tuple]  # (mounted robot, its edges ((frame, from), ...), its first row in F)
@@ -53,6 +85,17 @@ def _static_below(tree, anchor: str, frame: str) -> bool:
 
 
 def pack_scene(scene) -> PackedScene:
+    """Pack ``scene`` (its robots, geometry and pair rules) for the queries.
+
+    Parameters
+    ----------
+    scene : kinematics.collision.Scene
+        The cell.
+
+    Returns
+    -------
+    PackedScene
+    """
     tree = scene.tree
     robots: list[tuple[Any, list[str], int]] = []
     frame_rows: dict[tuple[int, str], int] = {}

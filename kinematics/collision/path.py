@@ -35,6 +35,13 @@ class PathCheck:
         The names of the pair in contact there.
     queries : int
         Configurations whose distances were computed (the cost).
+
+    Attributes
+    ----------
+    ok : bool
+    first : float, optional
+    pair : tuple[str, str], optional
+    queries : int
     """
 
     ok: bool
@@ -52,6 +59,7 @@ def check_path(scene, waypoints, tol: float = 1e-4, max_steps: int = 100_000) ->
     Parameters
     ----------
     scene : Scene
+        The cell.
     waypoints : (k, dof) array_like, or a ``kinematics.trajectory`` result (its ``.q``)
     tol : float
         A clearance below this counts as contact (metres); the steps shrink towards it near contact.

@@ -17,7 +17,14 @@ _OBSTACLE = "#9a9a9a"
 
 
 def shape_mesh(shape, extent: float = 1.0):
-    """A pyvista mesh of ``shape`` in its own frame (a half-space as a square of side ``extent``)."""
+    """A pyvista mesh of ``shape`` in its own frame (a half-space as a square of side ``extent``).
+
+    Parameters
+    ----------
+    shape : Shape
+        A collision shape.
+    extent : float, optional
+    """
     pv = pyvista_module()
     kind = type(shape).__name__
     if kind == "Sphere":
@@ -50,6 +57,20 @@ def plot_scene(
     Returns
     -------
     pyvista.Plotter
+
+    Parameters
+    ----------
+    scene : kinematics.collision.Scene
+        The cell.
+    q : array_like, shape (..., dof), optional
+        Joint values (rad; m for a prismatic joint).
+    plotter : pyvista.Plotter, optional
+        The plotter to draw into (a new one when omitted).
+    off_screen : bool, optional
+        Render without a window (default: when there is no display).
+    window_size : (int, int), optional
+        Pixels (width, height).
+    visuals : bool, optional
     """
     from frames.viz.scene import dress
     from kinematics.viz.plot import plot_robot

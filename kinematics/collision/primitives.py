@@ -58,7 +58,14 @@ def segment_segment(p1, d1, p2, d2):
 
 
 def segment_box_distance(a, d, h):
-    """Distance from segments ``a + t·d`` (box coordinates) to boxes ``[-h, h]``: ``(dist, t)``."""
+    """Distance from segments ``a + t·d`` (box coordinates) to boxes ``[-h, h]``: ``(dist, t)``.
+
+    Parameters
+    ----------
+    a : object
+        Acceleration (rad/s² in joint space, m/s² for the tool).
+    d, h : object
+    """
     with np.errstate(divide="ignore", invalid="ignore"):
         cuts = np.concatenate([(h - a) / d, (-h - a) / d], axis=-1)
     cuts = np.where(np.isfinite(cuts) & (cuts > 0.0) & (cuts < 1.0), cuts, 1.0)

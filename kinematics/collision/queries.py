@@ -45,6 +45,12 @@ class DistanceResult:
         The names of every checked pair.
     points : ndarray (..., 2, 3)
         Witness points in the world, on the first and the second shape of the pair.
+
+    Attributes
+    ----------
+    distance, index : ndarray
+    pairs : list
+    points : ndarray
     """
 
     distance: np.ndarray
@@ -106,7 +112,19 @@ def _compose(pk, F: np.ndarray) -> np.ndarray:
 
 
 def world_poses(scene, q) -> np.ndarray:
-    """Every shape's world pose, ``(..., g, 4, 4)``."""
+    """Every shape's world pose, ``(..., g, 4, 4)``.
+
+    Parameters
+    ----------
+    scene : kinematics.collision.Scene
+        The cell.
+    q : array_like, shape (..., dof)
+        Joint values (rad; m for a prismatic joint).
+
+    Returns
+    -------
+    ndarray
+    """
     pk = scene.compiled()
     flat, lead = _flat(scene, q)
     return _world(pk, _frames(pk, flat), len(flat)).reshape(lead + (len(pk.kinds), 4, 4))
@@ -137,7 +155,16 @@ def _args(pk, F, n):
 
 
 def pair_distances(scene, q, witnesses: bool = False):
-    """Every checked pair's signed distance, ``(..., p)`` (and witness points ``(..., p, 2, 3)``)."""
+    """Every checked pair's signed distance, ``(..., p)`` (and witness points ``(..., p, 2, 3)``).
+
+    Parameters
+    ----------
+    scene : kinematics.collision.Scene
+        The cell.
+    q : array_like, shape (..., dof)
+        Joint values (rad; m for a prismatic joint).
+    witnesses : bool, optional
+    """
     pk = scene.compiled()
     flat, lead = _flat(scene, q)
     d, W = _pair_distances(pk, flat, witnesses)
@@ -183,6 +210,7 @@ def in_collision(scene, q, margin: float = 0.0) -> np.ndarray:
     Parameters
     ----------
     scene : Scene
+        The cell.
     q : (..., dof) array_like
         The scene's joint values (robots in the order added).
     margin : float
@@ -226,7 +254,21 @@ def _pair_contacts(pk, flat: np.ndarray, margin: float) -> np.ndarray:
 
 
 def colliding_pairs(scene, q, margin: float = 0.0) -> set[tuple[str, str]]:
-    """The names of the pairs within ``margin`` of contact at one configuration ``q (dof,)``."""
+    """The names of the pairs within ``margin`` of contact at one configuration ``q (dof,)``.
+
+    Parameters
+    ----------
+    scene : kinematics.collision.Scene
+        The cell.
+    q : array_like, shape (..., dof)
+        Joint values (rad; m for a prismatic joint).
+    margin : float, optional
+        A clearance that counts as contact (m).
+
+    Returns
+    -------
+    set[tuple[str, str]]
+    """
     pk = scene.compiled()
     flat, lead = _flat(scene, q)
     if lead != ():
@@ -238,7 +280,19 @@ def colliding_pairs(scene, q, margin: float = 0.0) -> set[tuple[str, str]]:
 
 
 def distance(scene, q) -> DistanceResult:
-    """The least signed distance over the checked pairs, its pair and witness points (batched)."""
+    """The least signed distance over the checked pairs, its pair and witness points (batched).
+
+    Parameters
+    ----------
+    scene : kinematics.collision.Scene
+        The cell.
+    q : array_like, shape (..., dof)
+        Joint values (rad; m for a prismatic joint).
+
+    Returns
+    -------
+    DistanceResult
+    """
     pk = scene.compiled()
     flat, lead = _flat(scene, q)
     n = len(flat)
@@ -262,7 +316,21 @@ def distance(scene, q) -> DistanceResult:
 
 
 def collision_free(scene, q, robot=None) -> np.ndarray:
-    """``~in_collision(q)`` for the IK helpers: ``q (..., dof)`` of a scene holding ``robot`` alone."""
+    """``~in_collision(q)`` for the IK helpers: ``q (..., dof)`` of a scene holding ``robot`` alone.
+
+    Parameters
+    ----------
+    scene : kinematics.collision.Scene
+        The cell.
+    q : array_like, shape (..., dof)
+        Joint values (rad; m for a prismatic joint).
+    robot : Robot, optional
+        The model (built once).
+
+    Returns
+    -------
+    ndarray
+    """
     if robot is not None and (len(scene.robots) != 1 or scene.robots[0].robot.dof != robot.dof):
         raise CollisionError(
             f"scene= for IK must hold this robot alone ({robot.dof} joints); it holds "

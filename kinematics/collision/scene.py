@@ -28,7 +28,14 @@ __all__ = ["Geometry", "MountedRobot", "Scene"]
 
 @dataclass
 class Geometry:
-    """A shape on a frame: ``name`` (the link or obstacle it belongs to), ``frame``, ``pose`` in it."""
+    """A shape on a frame: ``name`` (the link or obstacle it belongs to), ``frame``, ``pose`` in it.
+
+    Attributes
+    ----------
+    name, frame : str
+    pose : ndarray
+    shape : Shape
+    """
 
     name: str
     frame: str
@@ -38,7 +45,14 @@ class Geometry:
 
 @dataclass
 class MountedRobot:
-    """A robot in a scene: its ``prefix``, the frame it stands on, its joints' slice of q."""
+    """A robot in a scene: its ``prefix``, the frame it stands on, its joints' slice of q.
+
+    Attributes
+    ----------
+    robot : Any
+    prefix, parent : str
+    start : int
+    """
 
     robot: Any
     prefix: str
@@ -94,6 +108,18 @@ class Scene:
         (:func:`kinematics.collision.ur_capsules.ur_capsules`); other robots get their shapes
         from :meth:`add_geometry` or :meth:`from_urdf`. ``"none"`` adds no shapes.
         Returns the :class:`MountedRobot`.
+
+        Parameters
+        ----------
+        robot : Robot
+            The model (built once).
+        parent : str, optional
+            The parent frame's name.
+        pose : array_like, shape (4, 4), optional
+            A pose in the parent frame (4×4; identity when omitted).
+        prefix : str, optional
+            Put before every frame and joint name.
+        geometry : str, optional
         """
         parent = self.root if parent is None else parent
         if geometry not in ("auto", "none"):
@@ -113,14 +139,46 @@ class Scene:
         return mounted
 
     def add_obstacle(self, name: str, shape: Shape, parent: str | None = None, pose=None) -> Geometry:
-        """A new frame ``name`` under ``parent`` at ``pose``, holding ``shape``."""
+        """A new frame ``name`` under ``parent`` at ``pose``, holding ``shape``.
+
+        Parameters
+        ----------
+        name : str
+            A name.
+        shape : Shape
+            A collision shape.
+        parent : str, optional
+            The parent frame's name.
+        pose : array_like, shape (4, 4), optional
+            A pose in the parent frame (4×4; identity when omitted).
+
+        Returns
+        -------
+        Geometry
+        """
         if not isinstance(shape, Shape):
             raise CollisionError(f"obstacle {name!r}: {shape!r} is not a shape (Box, Sphere, Capsule, ...)")
         self.tree.add_frame(name, self.root if parent is None else parent, pose)
         return self.add_geometry(name, shape)
 
     def add_geometry(self, frame: str, shape: Shape, pose=None, name: str | None = None) -> Geometry:
-        """Put ``shape`` on an existing ``frame`` at ``pose`` (in that frame); ``name`` its owner."""
+        """Put ``shape`` on an existing ``frame`` at ``pose`` (in that frame); ``name`` its owner.
+
+        Parameters
+        ----------
+        frame : str
+            A frame name (default: the tool).
+        shape : Shape
+            A collision shape.
+        pose : array_like, shape (4, 4), optional
+            A pose in the parent frame (4×4; identity when omitted).
+        name : str, optional
+            A name.
+
+        Returns
+        -------
+        Geometry
+        """
         if not isinstance(shape, Shape):
             raise CollisionError(f"geometry on {frame!r}: {shape!r} is not a shape (Box, Sphere, Capsule, ...)")
         if frame not in self.tree:
@@ -136,14 +194,28 @@ class Scene:
         return g
 
     def allow(self, a: str, b: str) -> None:
-        """Never check ``a`` against ``b`` (link frame or obstacle names)."""
+        """Never check ``a`` against ``b`` (link frame or obstacle names).
+
+        Parameters
+        ----------
+        a : str
+            Acceleration (rad/s² in joint space, m/s² for the tool).
+        b : str
+        """
         key = self._pair_key(a, b)
         self._forbidden.discard(key)
         self._allowed.add(key)
         self._changed()
 
     def forbid(self, a: str, b: str) -> None:
-        """Always check ``a`` against ``b``, even where the defaults allow them to touch."""
+        """Always check ``a`` against ``b``, even where the defaults allow them to touch.
+
+        Parameters
+        ----------
+        a : str
+            Acceleration (rad/s² in joint space, m/s² for the tool).
+        b : str
+        """
         key = self._pair_key(a, b)
         self._allowed.discard(key)
         self._forbidden.add(key)
@@ -168,7 +240,17 @@ class Scene:
         return None
 
     def body(self, frame: str) -> str:
-        """The body ``frame`` moves with: itself or the nearest ancestor reached through a joint."""
+        """The body ``frame`` moves with: itself or the nearest ancestor reached through a joint.
+
+        Parameters
+        ----------
+        frame : str
+            A frame name (default: the tool).
+
+        Returns
+        -------
+        str
+        """
         r = self._robot_of(frame)
         robot_root = None if r is None else r.prefix + r.robot.tree.root
         for a in self.tree.ancestors(frame):
@@ -189,7 +271,16 @@ class Scene:
         return self._compiled
 
     def is_checked(self, ga: Geometry, gb: Geometry) -> bool:
-        """Whether the pair of shapes ``ga``, ``gb`` is checked (the rules in the module docstring)."""
+        """Whether the pair of shapes ``ga``, ``gb`` is checked (the rules in the module docstring).
+
+        Parameters
+        ----------
+        ga, gb : Geometry
+
+        Returns
+        -------
+        bool
+        """
         return self._pair_checked(
             ga, self._robot_of(ga.frame), self.body(ga.frame), gb, self._robot_of(gb.frame), self.body(gb.frame)
         )
@@ -219,31 +310,80 @@ class Scene:
 
     # ------------------------------------------------------------ queries
     def in_collision(self, q, margin: float = 0.0) -> np.ndarray:
-        """Whether any checked pair is within ``margin`` (touching or overlapping at 0): bool ``(...)``."""
+        """Whether any checked pair is within ``margin`` (touching or overlapping at 0): bool ``(...)``.
+
+        Parameters
+        ----------
+        q : array_like, shape (..., dof)
+            Joint values (rad; m for a prismatic joint).
+        margin : float, optional
+            A clearance that counts as contact (m).
+
+        Returns
+        -------
+        ndarray
+        """
         from kinematics.collision.queries import in_collision
 
         return in_collision(self, q, margin)
 
     def collision_free(self, q, robot=None) -> np.ndarray:
-        """``~in_collision(q)``, for IK and workspace maps: with ``robot``, the scene must hold it alone."""
+        """``~in_collision(q)``, for IK and workspace maps: with ``robot``, the scene must hold it alone.
+
+        Parameters
+        ----------
+        q : array_like, shape (..., dof)
+            Joint values (rad; m for a prismatic joint).
+        robot : Robot, optional
+            The model (built once).
+
+        Returns
+        -------
+        ndarray
+        """
         from kinematics.collision.queries import collision_free
 
         return collision_free(self, q, robot)
 
     def colliding_pairs(self, q, margin: float = 0.0) -> set[tuple[str, str]]:
-        """The pairs of names (links, obstacles) in contact at one configuration ``q (dof,)``."""
+        """The pairs of names (links, obstacles) in contact at one configuration ``q (dof,)``.
+
+        Parameters
+        ----------
+        q : array_like, shape (..., dof)
+            Joint values (rad; m for a prismatic joint).
+        margin : float, optional
+            A clearance that counts as contact (m).
+
+        Returns
+        -------
+        set[tuple[str, str]]
+        """
         from kinematics.collision.queries import colliding_pairs
 
         return colliding_pairs(self, q, margin)
 
     def distance(self, q):
-        """The least signed distance over checked pairs; see :func:`kinematics.collision.queries.distance`."""
+        """The least signed distance over checked pairs; see :func:`kinematics.collision.queries.distance`.
+
+        Parameters
+        ----------
+        q : array_like, shape (..., dof)
+            Joint values (rad; m for a prismatic joint).
+        """
         from kinematics.collision.queries import distance
 
         return distance(self, q)
 
     def check_path(self, waypoints, tol: float = 1e-4):
-        """Whether the joint-space segments between ``waypoints`` are free; see :mod:`kinematics.collision.path`."""
+        """Whether the joint-space segments between ``waypoints`` are free; see :mod:`kinematics.collision.path`.
+
+        Parameters
+        ----------
+        waypoints : array_like, shape (n, dof)
+        tol : float, optional
+            Tolerance.
+        """
         from kinematics.collision.path import check_path
 
         return check_path(self, waypoints, tol)
@@ -251,7 +391,20 @@ class Scene:
     # ------------------------------------------------------------ builders and files
     @classmethod
     def from_robot(cls, robot, root: str = "world", prefix: str = "") -> Scene:
-        """A scene of one robot at the world's origin, with its collision shapes."""
+        """A scene of one robot at the world's origin, with its collision shapes.
+
+        Parameters
+        ----------
+        robot : Robot
+            The model (built once).
+        root : str, optional
+        prefix : str, optional
+            Put before every frame and joint name.
+
+        Returns
+        -------
+        Scene
+        """
         s = cls(root)
         s.add_robot(robot, prefix=prefix)
         return s
@@ -263,26 +416,63 @@ class Scene:
         ``mesh_path`` lists folders to find ``package://`` meshes in (as for the visuals). Without
         an SRDF, links joined by a joint may touch; with one, exactly its ``disable_collisions``
         pairs may (whatever their ``reason``: adjacent, never, default).
+
+        Parameters
+        ----------
+        path : str or path-like
+            A file name.
+        srdf : str or path-like, optional
+            An SRDF file (or its text).
+        mesh_path : sequence of path-like, optional
+            Folders to look for mesh files in.
+        root : str, optional
+
+        Returns
+        -------
+        Scene
         """
         from kinematics.collision.urdf_geometry import scene_from_urdf
 
         return scene_from_urdf(cls(root), path, srdf, mesh_path)
 
     def save(self, path) -> None:
-        """Write the scene as JSON (its own frames, the robots, shapes and pair rules; meshes by path)."""
+        """Write the scene as JSON (its own frames, the robots, shapes and pair rules; meshes by path).
+
+        Parameters
+        ----------
+        path : str or path-like
+            A file name.
+        """
         from kinematics.collision.scene_io import save_scene
 
         save_scene(self, path)
 
     @classmethod
     def load(cls, path) -> Scene:
-        """Read a scene written by :meth:`save`; a bad file is a :class:`CollisionError`."""
+        """Read a scene written by :meth:`save`; a bad file is a :class:`CollisionError`.
+
+        Parameters
+        ----------
+        path : str or path-like
+            A file name.
+
+        Returns
+        -------
+        Scene
+        """
         from kinematics.collision.scene_io import load_scene
 
         return load_scene(cls, path)
 
     def plot(self, q=None, **kw):
-        """Draw the cell at ``q``: see :func:`kinematics.collision.plot.plot_scene` (needs pyvista)."""
+        """Draw the cell at ``q``: see :func:`kinematics.collision.plot.plot_scene` (needs pyvista).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., dof), optional
+            Joint values (rad; m for a prismatic joint).
+        **kw
+        """
         from kinematics.collision.plot import plot_scene
 
         return plot_scene(self, q, **kw)

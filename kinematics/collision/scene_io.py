@@ -35,7 +35,17 @@ def _robot_entry(m) -> dict[str, Any]:
 
 
 def scene_to_dict(scene) -> dict[str, Any]:
-    """Plain data of ``scene`` (see the module docstring)."""
+    """Plain data of ``scene`` (see the module docstring).
+
+    Parameters
+    ----------
+    scene : kinematics.collision.Scene
+        The cell.
+
+    Returns
+    -------
+    dict[str, Any]
+    """
     tree = scene.tree
     robot_frames = {r.prefix + n for r in scene.robots for n in r.robot.tree.names}
     frames = [
@@ -66,7 +76,12 @@ def scene_to_dict(scene) -> dict[str, Any]:
 
 
 def scene_from_dict(cls, d: Any):
-    """A scene from :func:`scene_to_dict` data; every defect is a CollisionError."""
+    """A scene from :func:`scene_to_dict` data; every defect is a CollisionError.
+
+    Parameters
+    ----------
+    d : Any
+    """
     if not isinstance(d, dict) or d.get("format") != FORMAT:
         raise CollisionError(f"not a framekin scene (expected format {FORMAT!r})")
     try:
@@ -124,12 +139,26 @@ def _robot(e: dict):
 
 
 def save_scene(scene, path) -> None:
-    """Write ``scene`` as JSON at ``path`` (atomically)."""
+    """Write ``scene`` as JSON at ``path`` (atomically).
+
+    Parameters
+    ----------
+    scene : kinematics.collision.Scene
+        The cell.
+    path : str or path-like
+        A file name.
+    """
     save_json(scene_to_dict(scene), path)
 
 
 def load_scene(cls, path):
-    """Read a scene file written by :func:`save_scene`."""
+    """Read a scene file written by :func:`save_scene`.
+
+    Parameters
+    ----------
+    path : str or path-like
+        A file name.
+    """
     try:
         d = load_json(path)
     except FramekinError as e:

@@ -60,7 +60,12 @@ class Shape:
 
 @dataclass(frozen=True)
 class Sphere(Shape):
-    """A ball of ``radius`` about the frame's origin."""
+    """A ball of ``radius`` about the frame's origin.
+
+    Attributes
+    ----------
+    radius : float
+    """
 
     radius: float
     kind = SPHERE
@@ -82,7 +87,12 @@ class Sphere(Shape):
 
 @dataclass(frozen=True)
 class Capsule(Shape):
-    """The points within ``radius`` of the segment of ``length`` along z, centred (length 0: a sphere)."""
+    """The points within ``radius`` of the segment of ``length`` along z, centred (length 0: a sphere).
+
+    Attributes
+    ----------
+    radius, length : float
+    """
 
     radius: float
     length: float
@@ -107,7 +117,12 @@ class Capsule(Shape):
 
 @dataclass(frozen=True)
 class Box(Shape):
-    """A box of edge lengths ``size = (x, y, z)``, centred."""
+    """A box of edge lengths ``size = (x, y, z)``, centred.
+
+    Attributes
+    ----------
+    size : tuple[float, float, float]
+    """
 
     size: tuple[float, float, float]
     kind = BOX
@@ -146,7 +161,12 @@ class HalfSpace(Shape):
 
 @dataclass(frozen=True)
 class Cylinder(Shape):
-    """A cylinder of ``radius`` and ``length`` along z, centred (answered through coal)."""
+    """A cylinder of ``radius`` and ``length`` along z, centred (answered through coal).
+
+    Attributes
+    ----------
+    radius, length : float
+    """
 
     radius: float
     length: float
@@ -169,6 +189,13 @@ class Mesh(Shape):
 
     ``scale`` is one number or three. ``convex=True`` uses the mesh's convex hull. The file is
     read when the shape is made: a file that cannot be read is a :class:`CollisionError`.
+
+    Attributes
+    ----------
+    path : str
+    scale : Any
+    convex : bool
+    vertices, faces : Any
     """
 
     path: str
@@ -215,7 +242,16 @@ def _read_mesh(path: str) -> tuple[np.ndarray, np.ndarray]:
 
 
 def shape_from_dict(d: dict[str, Any]) -> Shape:
-    """A shape from its :meth:`Shape.to_dict` form."""
+    """A shape from its :meth:`Shape.to_dict` form.
+
+    Parameters
+    ----------
+    d : dict[str, Any]
+
+    Returns
+    -------
+    Shape
+    """
     kind = d.get("type")
     try:
         if kind == "sphere":

@@ -27,14 +27,34 @@ UR_ALLOWED = [("base", "link2")]
 
 
 def ur_radii(robot) -> tuple[float, float]:
-    """The (shoulder and elbow, wrist) capsule radii of a catalog arm."""
+    """The (shoulder and elbow, wrist) capsule radii of a catalog arm.
+
+    Parameters
+    ----------
+    robot : Robot
+        The model (built once).
+
+    Returns
+    -------
+    tuple[float, float]
+    """
     a2 = abs(float(robot.dh[1][1]))  # the upper arm (row 2: d, a, alpha, offset)
     big = max(0.045, 0.11 * a2)
     return big, 0.75 * big
 
 
 def ur_capsules(robot) -> list[tuple[str, np.ndarray, Shape]]:
-    """``(frame, pose in the frame, Capsule)`` for each link of a catalog UR arm."""
+    """``(frame, pose in the frame, Capsule)`` for each link of a catalog UR arm.
+
+    Parameters
+    ----------
+    robot : Robot
+        The model (built once).
+
+    Returns
+    -------
+    list[tuple[str, ndarray, Shape]]
+    """
     big, wrist = ur_radii(robot)
     names = ["base", "link1", "link2", "link3", "link4", "link5", "link6"]
     T0 = robot.fk_all(np.zeros(robot.dof), frames=names)

@@ -12,7 +12,19 @@ __all__ = ["collision_shapes", "read_srdf_disabled", "scene_from_urdf"]
 
 
 def collision_shapes(path, mesh_path: Sequence = ()) -> list[tuple[str, object, Shape]]:
-    """``(link, origin 4x4, shape)`` for every ``<collision>`` element of the URDF at ``path``."""
+    """``(link, origin 4x4, shape)`` for every ``<collision>`` element of the URDF at ``path``.
+
+    Parameters
+    ----------
+    path : str or path-like
+        A file name.
+    mesh_path : Sequence, optional
+        Folders to look for mesh files in.
+
+    Returns
+    -------
+    list[tuple[str, object, Shape]]
+    """
     from kinematics.io.urdf import parse_xml
     from kinematics.viz.visuals import parse_visuals, resolve_mesh
 
@@ -38,7 +50,17 @@ def collision_shapes(path, mesh_path: Sequence = ()) -> list[tuple[str, object, 
 
 
 def read_srdf_disabled(path) -> set[frozenset[str]]:
-    """The link pairs an SRDF's ``<disable_collisions>`` elements name (any ``reason``)."""
+    """The link pairs an SRDF's ``<disable_collisions>`` elements name (any ``reason``).
+
+    Parameters
+    ----------
+    path : str or path-like
+        A file name.
+
+    Returns
+    -------
+    set[frozenset[str]]
+    """
     try:
         root = ET.parse(os.fspath(path)).getroot()
     except (OSError, ET.ParseError) as e:
@@ -55,7 +77,19 @@ def read_srdf_disabled(path) -> set[frozenset[str]]:
 
 
 def scene_from_urdf(scene, path, srdf=None, mesh_path=None):
-    """Fill ``scene`` with the URDF's robot, its collision shapes and the SRDF's allowed pairs."""
+    """Fill ``scene`` with the URDF's robot, its collision shapes and the SRDF's allowed pairs.
+
+    Parameters
+    ----------
+    scene : kinematics.collision.Scene
+        The cell.
+    path : str or path-like
+        A file name.
+    srdf : str or path-like, optional
+        An SRDF file (or its text).
+    mesh_path : sequence of path-like, optional
+        Folders to look for mesh files in.
+    """
     from kinematics.robot import Robot
 
     robot = Robot.from_urdf(path)

@@ -38,7 +38,17 @@ class Group:
 
 @dataclass
 class SRDF:
-    """What an SRDF says (names as written; :func:`check_names` holds them against a robot)."""
+    """What an SRDF says (names as written; :func:`check_names` holds them against a robot).
+
+    Attributes
+    ----------
+    groups : dict[str, Group]
+    end_effectors : list[dict[str, str]]
+    states : dict[str, dict[str, dict[str, float]]]
+        Group -> state name -> joint -> value
+    disabled : set[frozenset[str]]
+    path : str
+    """
 
     groups: dict[str, Group]
     end_effectors: list[dict[str, str]]
@@ -163,8 +173,10 @@ def group_joints(srdf: SRDF, group: str, robot) -> list[str]:
     Parameters
     ----------
     srdf : SRDF
+        An SRDF file (or its text).
     group : str
     robot : Robot
+        The model (built once).
 
     Returns
     -------
@@ -214,6 +226,7 @@ def group_tool(srdf: SRDF, group: str) -> str | None:
     Parameters
     ----------
     srdf : SRDF
+        An SRDF file (or its text).
     group : str
 
     Returns
@@ -234,7 +247,9 @@ def group_states(srdf: SRDF, joints: list[str]) -> dict[str, dict[str, float]]:
     Parameters
     ----------
     srdf : SRDF
+        An SRDF file (or its text).
     joints : list of str
+        Joint values by name (rad; arrays for a batch).
 
     Returns
     -------

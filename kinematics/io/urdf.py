@@ -43,7 +43,20 @@ _HINT = re.compile(r'\s*framekin\s+base=("[^"]*")\s+tool=("[^"]*")\s*')
 
 @dataclass
 class URDFJoint:
-    """One ``<joint>`` element, checked."""
+    """One ``<joint>`` element, checked.
+
+    Attributes
+    ----------
+    name : str
+    type : str
+        : revolute, continuous, prismatic or fixed
+    parent, child : str
+    xyz, rpy, axis : tuple[float, float, float]
+    limits : tuple[float, float], optional
+    mimic : tuple[str, float, float], optional
+    index : int
+        : position among the file's <joint> elements
+    """
 
     name: str
     type: str  #: revolute, continuous, prismatic or fixed
@@ -59,7 +72,20 @@ class URDFJoint:
 
 @dataclass
 class URDFDocument:
-    """The links and joints of a URDF file, in file order."""
+    """The links and joints of a URDF file, in file order.
+
+    Attributes
+    ----------
+    name : str
+    links : list[str]
+    joints : list[URDFJoint]
+    hint : tuple[str, str], optional
+        : base and tool written by :func:`urdf_text`, if present
+    lines : Callable[[str, int], int]
+        : line of the k-th <link> or <joint>
+    visuals : list[Visual]
+        : the links' <visual> elements
+    """
 
     name: str
     links: list[str]
@@ -69,7 +95,16 @@ class URDFDocument:
     visuals: list[Visual] = field(default_factory=list)  #: the links' <visual> elements
 
     def where(self, j: URDFJoint) -> str:
-        """`` (line N)`` for a joint of this document, for messages."""
+        """`` (line N)`` for a joint of this document, for messages.
+
+        Parameters
+        ----------
+        j : URDFJoint
+
+        Returns
+        -------
+        str
+        """
         return _where(self.lines("joint", j.index))
 
 

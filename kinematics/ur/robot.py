@@ -19,7 +19,12 @@ __all__ = ["URRobot", "Calibration"]
 
 @dataclass
 class Calibration:
-    """Factory calibration deltas (``calibration.conf`` ``[mounting]``), six values each."""
+    """Factory calibration deltas (``calibration.conf`` ``[mounting]``), six values each.
+
+    Attributes
+    ----------
+    delta_theta, delta_a, delta_d, delta_alpha : ndarray
+    """
 
     delta_theta: np.ndarray = field(default_factory=lambda: np.zeros(6))
     delta_a: np.ndarray = field(default_factory=lambda: np.zeros(6))
@@ -51,6 +56,21 @@ class URRobot(Robot):
     calibration : Calibration or None
     tcp_offset : ndarray (6,) or None
         The TCP as a UR pose vector in ``tool0``.
+
+    Parameters
+    ----------
+    tree : FrameTree
+        A frame tree.
+    base : str
+        A frame name (default: the robot's base).
+    tool : str
+    joint_names : Sequence[str], optional
+    name : str, optional
+        A name.
+    model_name : str
+    dh, nominal_dh : ndarray
+    calibration : Calibration, optional
+    tcp_offset : ndarray, optional
     """
 
     def __init__(

@@ -29,7 +29,9 @@ class RobotActors:
     Parameters
     ----------
     pl : pyvista.Plotter
+        The plotter to draw into.
     robot : Robot
+        The model (built once).
     style : str
         ``"solid"``: the URDF's visuals (meshes, boxes, ...) when it has any, else the
         skeleton; ``"shapes"``: always the skeleton (cylinders and joint housings sized from
@@ -96,13 +98,30 @@ class RobotActors:
         self._local_bounds = [(f, np.array(mesh_corners(a))) for f, a in self.actors]
 
     def poses(self, q) -> dict[str, np.ndarray]:
-        """FK of every drawn frame at ``q (..., dof)``, in the plotter's frame (batched)."""
+        """FK of every drawn frame at ``q (..., dof)``, in the plotter's frame (batched).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., dof)
+            Joint values (rad; m for a prismatic joint).
+
+        Returns
+        -------
+        dict[str, ndarray]
+        """
         frames = sorted(set(self.frames) | set(self.chain))
         P = self.robot.fk_all(q, frames)
         return {f: self.W @ T for f, T in P.items()}
 
     def pose(self, q=None, poses: dict | None = None) -> None:
-        """Move the actors to ``q`` (or to precomputed ``poses`` of :meth:`poses` for one q)."""
+        """Move the actors to ``q`` (or to precomputed ``poses`` of :meth:`poses` for one q).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., dof), optional
+            Joint values (rad; m for a prismatic joint).
+        poses : dict, optional
+        """
         P = poses if poses is not None else self.poses(q)
         if self.stick is not None:
             self.stick.points = np.array([P[f][:3, 3] for f in self.chain])
@@ -111,7 +130,16 @@ class RobotActors:
             a.user_matrix = P[f]
 
     def points(self, poses: dict) -> np.ndarray:
-        """World points that bound the drawn arm at ``poses`` (for the camera and the floor)."""
+        """World points that bound the drawn arm at ``poses`` (for the camera and the floor).
+
+        Parameters
+        ----------
+        poses : dict
+
+        Returns
+        -------
+        ndarray
+        """
         if self.stick is not None:
             return np.array([poses[f][:3, 3] for f in self.chain])
         out = [np.array([poses[f][:3, 3] for f in self.chain])]

@@ -35,7 +35,16 @@ JOINT_COLOR = "#3d6fa8"  # joint housings: a blue that stays apart from the link
 
 @dataclass
 class Part:
-    """A mesh in the coordinates of ``frame``, drawn in ``color``."""
+    """A mesh in the coordinates of ``frame``, drawn in ``color``.
+
+    Attributes
+    ----------
+    frame : str
+    mesh : Any
+        Pyvista.PolyData
+    color : Any
+        A colour name, "#rrggbb" or an RGB(A) tuple in 0..1
+    """
 
     frame: str
     mesh: Any  # pyvista.PolyData
@@ -83,7 +92,18 @@ def _trimesh() -> Any:
 
 
 def load_mesh_parts(path: os.PathLike | str, scale=(1.0, 1.0, 1.0)) -> list:
-    """A mesh file as ``[(pyvista.PolyData, colour or None), ...]``, one per material (fresh copies)."""
+    """A mesh file as ``[(pyvista.PolyData, colour or None), ...]``, one per material (fresh copies).
+
+    Parameters
+    ----------
+    path : os.PathLike | str
+        A file name.
+    scale : object, optional
+
+    Returns
+    -------
+    list
+    """
     out = []
     for mesh, color in _read(os.fspath(path)):
         mesh = mesh.copy()
@@ -99,6 +119,7 @@ def load_mesh(path: os.PathLike | str, scale=(1.0, 1.0, 1.0)):
     Parameters
     ----------
     path : path-like
+        A file name.
     scale : (float, float, float)
 
     Returns
@@ -128,6 +149,7 @@ def visual_parts(robot, mesh_path: Sequence[os.PathLike | str] = (), color="#c8c
     Parameters
     ----------
     robot : Robot
+        The model (built once).
     mesh_path : sequence of path-like
         Extra folders for ``package://`` and relative mesh names.
     color : colour
@@ -192,7 +214,17 @@ def _edges(robot):
 
 
 def link_radius(robot) -> float:
-    """The link radius :func:`skeleton_parts` uses: 8% of the longest straight link segment."""
+    """The link radius :func:`skeleton_parts` uses: 8% of the longest straight link segment.
+
+    Parameters
+    ----------
+    robot : Robot
+        The model (built once).
+
+    Returns
+    -------
+    float
+    """
     longest = 0.0
     for _, _, a, b, _, _ in _edges(robot):
         for pts in (a, b):
@@ -211,6 +243,7 @@ def skeleton_parts(robot, color="#f0a030") -> list[Part]:
     Parameters
     ----------
     robot : Robot
+        The model (built once).
     color : colour
         Of the links.
 

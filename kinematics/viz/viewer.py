@@ -24,7 +24,17 @@ __all__ = ["Viewer", "show", "pose_text"]
 
 
 def pose_text(T: np.ndarray) -> str:
-    """Position (m), quaternion (x, y, z, w) and roll-pitch-yaw (rad) of a pose, in three lines."""
+    """Position (m), quaternion (x, y, z, w) and roll-pitch-yaw (rad) of a pose, in three lines.
+
+    Parameters
+    ----------
+    T : ndarray
+        Homogeneous transforms.
+
+    Returns
+    -------
+    str
+    """
     p, quat, rpy = T[:3, 3], matrix_to_quat(T[:3, :3]), matrix_to_rpy(T[:3, :3])
     return (
         f"position  {p[0]:+.4f} {p[1]:+.4f} {p[2]:+.4f} m\n"
@@ -39,12 +49,17 @@ class Viewer:
     Parameters
     ----------
     robot : Robot
+        The model (built once).
     q : array_like, shape (dof,), optional
+        Joint values (rad; m for a prismatic joint).
     off_screen : bool, optional
+        Render without a window (default: when there is no display).
     window_size : (int, int)
+        Pixels (width, height).
     style : str
         As :func:`kinematics.viz.plot.plot_robot`.
     mesh_path : sequence of path-like
+        Folders to look for mesh files in.
 
     Attributes
     ----------
@@ -115,19 +130,37 @@ class Viewer:
         self.update()
 
     def set_joint(self, i: int, value: float) -> None:
-        """Set joint ``i`` (rad or m) and redraw: what a slider does."""
+        """Set joint ``i`` (rad or m) and redraw: what a slider does.
+
+        Parameters
+        ----------
+        i : int
+        value : float
+            A value.
+        """
         self.q[i] = float(value)
         self.update()
 
     def set_q(self, q) -> None:
-        """Set every joint (and move the sliders to match)."""
+        """Set every joint (and move the sliders to match).
+
+        Parameters
+        ----------
+        q : array_like, shape (..., dof)
+            Joint values (rad; m for a prismatic joint).
+        """
         self.q = self.robot.check_q(q).astype(float).copy()
         for w, v in zip(self.sliders, self.q):
             w.GetRepresentation().SetValue(float(v))
         self.update()
 
     def show_labels(self, on: bool) -> None:
-        """Show or hide the frame labels: what the check box does."""
+        """Show or hide the frame labels: what the check box does.
+
+        Parameters
+        ----------
+        on : bool
+        """
         self.labels_on = bool(on)
         set_labels_visible(self.plotter, self.labels_on)
 
@@ -143,7 +176,12 @@ class Viewer:
         self._pose.SetInput(self.pose_text)
 
     def show(self, **kw):
-        """Open the window (blocks until it is closed)."""
+        """Open the window (blocks until it is closed).
+
+        Parameters
+        ----------
+        **kw
+        """
         return self.plotter.show(**kw)
 
 
@@ -164,8 +202,11 @@ def show(robot, q=None, path=None, **kw):
     Parameters
     ----------
     robot : Robot
+        The model (built once).
     q : array_like, shape (dof,), optional
+        Joint values (rad; m for a prismatic joint).
     path : str, optional
+        A file name.
     **kw
         Passed to :class:`Viewer`.
     """

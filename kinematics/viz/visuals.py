@@ -46,6 +46,17 @@ class Visual:
         A mesh's scale per axis.
     rgba : tuple of float or None
         The material colour (0..1), if the URDF gives one.
+
+    Attributes
+    ----------
+    link : str
+    origin : ndarray
+    kind : str
+    size : tuple[float, ...]
+    filename : str, optional
+    scale : tuple[float, float, float]
+    rgba : tuple[float, float, float, float], optional
+    material : str, optional
     """
 
     link: str
