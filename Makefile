@@ -18,15 +18,16 @@ demo: $(VENV)/.installed
 	$(BIN)/python -m framekin demo --out out
 
 # The whole suite on the compiled core, then again on the numpy path that checks it (there
-# without the tests marked slow, calibrated UR IK on 900,000 poses takes minutes in numpy, and
+# without the tests marked heavy, calibrated UR IK on 900,000 poses takes minutes in numpy, and
 # realtime, the simulated controller's 500 Hz clock, which the numpy path cannot promise).
+# test-fast: everything but the tests marked slow (0.4 s or more each), under a minute.
 test: test-compiled test-numpy
 
 test-compiled: $(VENV)/.installed
 	$(BIN)/python -m pytest -q -p no:cacheprovider
 
 test-numpy: $(VENV)/.installed
-	FRAMEKIN_BACKEND=numpy $(BIN)/python -m pytest -q -p no:cacheprovider -m "not slow and not realtime"
+	FRAMEKIN_BACKEND=numpy $(BIN)/python -m pytest -q -p no:cacheprovider -m "not heavy and not realtime"
 
 test-fast: $(VENV)/.installed
 	$(BIN)/python -m pytest -q -p no:cacheprovider -m "not slow"

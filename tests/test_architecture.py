@@ -4,6 +4,8 @@ package is imported by another, and every sub-package ships in the wheel (it has
 import ast
 import pathlib
 
+import pytest
+
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 PACKAGES = ("frames", "kinematics", "drivers", "framekin")
 
@@ -18,6 +20,7 @@ def _imports(path: pathlib.Path):
                 yield node.lineno, a.name, []
 
 
+@pytest.mark.slow
 def test_no_private_name_crosses_a_package():
     bad = []
     for pkg in PACKAGES:

@@ -16,6 +16,7 @@ def _blocks(page: pathlib.Path) -> list[str]:
     return re.findall(r"```python\n(.*?)```", page.read_text(), re.S)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("page", [pytest.param(p, id=p.name, marks=MARKS.get(p.name, [])) for p in PAGES])
 def test_tutorial_runs_as_written(page, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)

@@ -5,6 +5,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 
 from framekin.cli import main
 from frames import FrameTree, translation
@@ -42,6 +43,7 @@ def test_errors_are_one_line(capsys, tmp_path):
     assert "cannot read" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_python_dash_m_entry_point():
     out = subprocess.run([sys.executable, "-m", "framekin", "models"], capture_output=True, text=True, check=True)
     assert "ur5e" in out.stdout and "0.1625" in out.stdout
@@ -67,6 +69,7 @@ def _has_orange(img):  # the arm's links (#f0a030) under shading: red and green 
     return bool(np.any((img[..., 0] > img[..., 2] + 60) & (img[..., 1] > img[..., 2] + 20)))
 
 
+@pytest.mark.slow
 def test_render_command(tmp_path, capsys):
     import pytest
 
@@ -78,6 +81,7 @@ def test_render_command(tmp_path, capsys):
     assert img.std() > 5 and _has_orange(img)
 
 
+@pytest.mark.slow
 def test_demo_end_to_end(tmp_path):
     import pytest
 
@@ -93,6 +97,7 @@ def test_demo_end_to_end(tmp_path):
         assert img.std() > 5 and _has_orange(img), name
 
 
+@pytest.mark.slow
 def test_packages_import_without_optional_dependencies():
     code = (
         "import sys\n"
@@ -139,6 +144,7 @@ def test_workspace_command_with_directions(tmp_path, capsys):
     assert "0..4096" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_workspace_on_a_scheduler(tmp_path, capsys):
     distributed = __import__("pytest").importorskip("distributed")
     with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None) as c:
@@ -246,6 +252,7 @@ def test_device_file_is_refused(capsys):
     assert "not a regular file" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_render_prints_no_vtk_noise(tmp_path):
     import os
 
@@ -278,6 +285,7 @@ def _bag(tmp_path):
     return p
 
 
+@pytest.mark.slow
 def test_echo_a_bag_like_tf2_echo(tmp_path, capsys):
     p = _bag(tmp_path)
     assert main(["echo", str(p), "world", "base", "--time", "0.5", "--json"]) == 0

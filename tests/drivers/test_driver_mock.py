@@ -120,6 +120,7 @@ def test_missing_ur_rtde(monkeypatch):
         URDriver("127.0.0.1").read_joints()
 
 
+@pytest.mark.slow
 def test_monitor_survives_a_drop(tmp_path):
     # Disconnected between t = 0.05 and a reconnect; rows before and after are kept.
     rec = FakeReceive(connected=lambda t: not (0.05 < t < 1.0))
@@ -172,6 +173,7 @@ def test_probe_nothing_listening():
         probe("127.0.0.1", port, timeout=1.0)
 
 
+@pytest.mark.slow
 def test_probe_silent_host_times_out():
     srv = socket.socket()
     srv.bind(("127.0.0.1", 0))
@@ -236,6 +238,7 @@ def test_monitor_marks_backward_stale_and_absurd_readings(tmp_path):
     assert json.loads((tmp_path / "m.summary.json").read_text())["rows"] == s.rows
 
 
+@pytest.mark.slow
 def test_monitor_writes_its_summary_on_sigterm(tmp_path):
     import json
     import signal
@@ -259,6 +262,7 @@ def test_monitor_writes_its_summary_on_sigterm(tmp_path):
     assert read_monitor(tmp_path / "m.npz")["status"].size >= summary["rows"]
 
 
+@pytest.mark.slow
 def test_monitor_rows_stay_honest_across_reconnects(tmp_path):
     # A controller whose clock stops at 0.04 s while the link drops every fourth reading: after each
     # reconnect the client reads the same last package. One ok row per package, however many gaps.

@@ -34,6 +34,7 @@ def sim():
         yield sp
 
 
+@pytest.mark.slow
 def test_real_client_reads_q_and_pose(sim):
     r = rtde_receive.RTDEReceiveInterface(sim.host, 125.0, RECEIVE_VARIABLES)
     try:
@@ -49,6 +50,7 @@ def test_real_client_reads_q_and_pose(sim):
         r.disconnect()
 
 
+@pytest.mark.slow
 def test_driver_against_emulator_agrees_with_fk(sim, tmp_path):
     with URDriver(sim.host, "ur5e") as d:
         c = d.compare()
@@ -60,6 +62,7 @@ def test_driver_against_emulator_agrees_with_fk(sim, tmp_path):
     assert s.rows >= 10 and s.position_error_max < 1e-9 and s.gaps == 0
 
 
+@pytest.mark.slow
 def test_calibrated_arm(tmp_path):
     path = tmp_path / "calibration.conf"
     path.write_text(CAL)
@@ -73,6 +76,7 @@ def test_calibrated_arm(tmp_path):
             assert c.position_error < 1e-9 and c.rotation_error < 1e-9
 
 
+@pytest.mark.slow
 def test_dropped_connection_reconnects(tmp_path):
     host = free_loopback_host()
     with SimulatorProcess(model="ur5e", host=host, drop_after=40), URDriver(host, "ur5e") as d:
@@ -80,6 +84,7 @@ def test_dropped_connection_reconnects(tmp_path):
     assert s.rows > 10 and s.gaps >= 1 and s.reconnects >= 1
 
 
+@pytest.mark.slow
 def test_silent_host_raises_not_hangs():
     host = free_loopback_host()
     with SimulatorProcess(model="ur5e", host=host, silent=True):
@@ -89,6 +94,7 @@ def test_silent_host_raises_not_hangs():
         assert time.monotonic() - t0 < 5
 
 
+@pytest.mark.slow
 def test_two_emulators_side_by_side():
     h1 = free_loopback_host()
     with SimulatorProcess(model="ur5e", host=h1):
@@ -144,6 +150,7 @@ def test_trajectory_file_and_noise(tmp_path):
     assert np.array_equal(RTDESimulator("ur5e", trajectory=tmp_path / "traj.npz").trajectory, q)
 
 
+@pytest.mark.slow
 def test_framekin_sim_command(tmp_path):
     # The README's way: `framekin sim ur5e --host 127.0.0.N` in another process, then a driver.
     import subprocess
@@ -176,6 +183,7 @@ def test_framekin_sim_command(tmp_path):
     assert "simulated ur5e controller on" in proc.stdout.read()
 
 
+@pytest.mark.slow
 def test_time_scale_runs_the_controller_clock_faster():
     host = free_loopback_host()
     with SimulatorProcess(model="ur5e", host=host, time_scale=10.0) as sim:

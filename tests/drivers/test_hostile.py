@@ -149,6 +149,7 @@ FAULTS = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("fault", list(FAULTS))
 def test_every_fault_is_a_connection_error_within_the_timeout(fault):
     behave, match = FAULTS[fault]
@@ -162,6 +163,7 @@ def test_every_fault_is_a_connection_error_within_the_timeout(fault):
         srv.close()
 
 
+@pytest.mark.slow
 def test_monitor_against_a_stalling_emulator_neither_crashes_nor_hangs(tmp_path):
     # ur_rtde's reconnect() on a live interface used to crash the process here (SIGSEGV).
     host = free_loopback_host()
@@ -182,6 +184,7 @@ def test_monitor_against_a_stalling_emulator_neither_crashes_nor_hangs(tmp_path)
     assert summary["gaps"] >= 1 and summary["rows"] == (data["status"] == "ok").sum()
 
 
+@pytest.mark.slow
 @pytest.mark.realtime  # the outage's bound includes the simulator's restart, slower on the numpy path
 def test_monitor_rows_match_what_the_emulator_sent_across_a_restart(tmp_path):
     host = free_loopback_host()
@@ -222,6 +225,7 @@ def test_monitor_rows_match_what_the_emulator_sent_across_a_restart(tmp_path):
     assert s.rows == ok.sum()
 
 
+@pytest.mark.slow
 def test_emulator_survives_bad_clients_and_refuses_absurd_frequencies(caplog):
     host = free_loopback_host()
     with RTDESimulator("ur5e", host=host) as sim:
@@ -244,6 +248,7 @@ def test_emulator_survives_bad_clients_and_refuses_absurd_frequencies(caplog):
     assert any("bad client message" in r.getMessage() for r in caplog.records)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("fault", ["version then silence", "handshake, then silence", "header size < 3"])
 def test_controller_fk_call_ends_within_the_timeout_too(fault):
     pytest.importorskip("rtde_control")

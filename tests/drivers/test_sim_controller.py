@@ -119,6 +119,7 @@ def _columns(rec, name, n=6):
     return np.column_stack([rec[f"{name}_{i}"] for i in range(n)])
 
 
+@pytest.mark.slow
 def test_movej_follows_the_synchronised_trapezoid(realtime, tmp_path):
     arm = realtime
     arm.home()
@@ -148,6 +149,7 @@ def test_movej_follows_the_synchronised_trapezoid(realtime, tmp_path):
     assert abs(wall - duration) < 0.5  # the call returns when the arm has arrived
 
 
+@pytest.mark.slow
 def test_movel_tcp_stays_on_the_line(realtime, tmp_path):
     arm = realtime
     arm.home()
@@ -165,6 +167,7 @@ def test_movel_tcp_stays_on_the_line(realtime, tmp_path):
     assert dp < 1e-9 and dr < 1e-9
 
 
+@pytest.mark.slow
 def test_async_move_progress_and_stopj_stops_early(fast):
     arm = fast
     arm.home()
@@ -179,6 +182,7 @@ def test_async_move_progress_and_stopj_stops_early(fast):
     assert not arm.c.getAsyncOperationProgressEx().isAsyncOperationRunning()
 
 
+@pytest.mark.slow
 def test_path_with_blends_does_not_stop_at_the_waypoints(fast, tmp_path):
     arm = fast
     arm.home()
@@ -212,6 +216,7 @@ def test_ik_and_fk_agree_with_framekin(fast):
     assert np.abs(q_all.q[q_all.valid] - np.mod(q_back + np.pi, 2 * np.pi) + np.pi).max(axis=1).min() < 1e-9
 
 
+@pytest.mark.slow
 def test_out_of_reach_is_a_protective_stop_that_unlock_clears(fast):
     arm = fast
     arm.home()
@@ -227,6 +232,7 @@ def test_out_of_reach_is_a_protective_stop_that_unlock_clears(fast):
     arm.home()  # moves again
 
 
+@pytest.mark.slow
 def test_floor_plane_stops_a_move_through_it(fast):
     arm = fast
     arm.home()
@@ -248,6 +254,7 @@ def _span_10_to_90(rec, joint: int) -> float:
     return float(np.interp(0.9, s, t) - np.interp(0.1, s, t))
 
 
+@pytest.mark.slow
 def test_speed_slider_digital_and_analog_outputs(fast, tmp_path):
     arm = fast
     arm.home()
@@ -306,6 +313,7 @@ def test_servoj_tracks_streamed_targets(fast):
     assert np.abs(arm.q() - target).max() < 1e-3
 
 
+@pytest.mark.slow
 def test_speedl_servol_stopl_and_a_triggered_protective_stop(fast):
     arm = fast
     arm.home()
@@ -386,6 +394,7 @@ def test_dashboard_replies_and_power_states(fast):
     arm.home()
 
 
+@pytest.mark.slow
 def test_calibrated_controller_differs_from_the_nominal_model(tmp_path):
     path = tmp_path / "calibration.conf"
     path.write_text(
@@ -407,6 +416,7 @@ def test_calibrated_controller_differs_from_the_nominal_model(tmp_path):
     assert dp < 1e-9 and dr < 1e-9
 
 
+@pytest.mark.slow
 def test_queries_ur_rtde_does_not_wait_for_answer_from_the_second_call(fast):
     # ur_rtde 1.6 sends these and reads the registers at once (its script signals ready, not done):
     # the first call shows what was there before, as on a real controller; the next one the truth.

@@ -31,6 +31,7 @@ def _serving(host):
     return _ask(host, "robotmode")
 
 
+@pytest.mark.slow
 def test_garbage_on_every_port_ends_only_that_connection(caplog):
     caplog.set_level(logging.INFO, logger="framekin.sim")
     host = free_loopback_host()
@@ -67,6 +68,7 @@ c.moveJ([1.5, -1.5708, 1.5708, -1.5708, -1.5708, 0.0], 0.3, 0.3)  # 5 s: killed 
 """
 
 
+@pytest.mark.slow
 @pytest.mark.realtime  # moves at the controller's clock rate (see test_sim_controller)
 def test_a_client_killed_mid_move_and_a_second_client():
     pytest.importorskip("rtde_control", reason="ur_rtde is installed by .ci/run (extra 'ur')")
@@ -98,6 +100,7 @@ def test_a_client_killed_mid_move_and_a_second_client():
         assert _serving(host) == "Robotmode: RUNNING"
 
 
+@pytest.mark.slow
 @pytest.mark.realtime  # moves at the controller's clock rate (see test_sim_controller)
 def test_the_readme_user_script_runs_against_framekin_sim():
     pytest.importorskip("rtde_control", reason="ur_rtde is installed by .ci/run (extra 'ur')")
@@ -133,6 +136,7 @@ def test_the_readme_user_script_runs_against_framekin_sim():
     np.testing.assert_allclose(tcp, expect - [0, 0, 0.1, 0, 0, 0], atol=1e-4)  # printed to 4 decimals
 
 
+@pytest.mark.slow
 def test_a_simulator_process_ends_when_its_parent_is_killed():
     # A test run killed by a timeout must not leave simulators behind: each would take a core's
     # share and slow every later run. The parent hard-exits without stopping its simulator.
@@ -158,6 +162,7 @@ def test_a_simulator_process_ends_when_its_parent_is_killed():
         socket.create_connection((host, 29999), timeout=1).close()
 
 
+@pytest.mark.slow
 def test_a_simulator_whose_port_is_taken_says_so_at_once():
     host = free_loopback_host()
     with socket.socket() as squatter:

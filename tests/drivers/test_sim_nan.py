@@ -42,6 +42,7 @@ def test_a_failing_motion_or_script_never_escapes_a_step(caplog):
     assert not c2.program_running and c2.t > t0 and "runtime error" in caplog.text
 
 
+@pytest.mark.slow
 @pytest.mark.realtime  # a simulator's clock (see test_sim_controller)
 def test_nan_and_inf_from_ur_rtde_fail_the_call_and_the_clock_goes_on():
     rtde_control = pytest.importorskip("rtde_control", reason="ur_rtde is installed by .ci/run (extra 'ur')")

@@ -60,6 +60,7 @@ def test_servo_is_a_first_order_lag_capped_at_the_joint_speed():
     assert far[0][1][0] == pytest.approx(MAX_JOINT_SPEED)
 
 
+@pytest.mark.slow
 def test_playback_at_the_slider_fraction_takes_longer():
     from drivers.sim.motion import Playback
 
@@ -175,6 +176,7 @@ def test_path_parsing_and_blends_within_the_acceleration():
     assert np.abs(p.qdd).max() == pytest.approx(2.0, rel=1e-6)  # exactly the acceleration, no more
 
 
+@pytest.mark.slow
 def test_the_simulated_moves_compile_nothing_at_run_time():
     # The compiled core is built when the package is installed: the warm-up and a simulated move
     # load no JIT (numba compiled kernels for seconds while holding Python's lock, and ur_rtde's
@@ -207,6 +209,7 @@ print(sorted(m for m in ("numba", "llvmlite") if m in sys.modules), took)
     assert float(took) < 5.0, took  # imports and first calls only (numba's cold compile took 9-20 s)
 
 
+@pytest.mark.slow
 def test_loopback_addresses_are_reserved_across_processes():
     """Two processes (two test runs on one machine) asking at once never get the same address: each
     holds a lock on its address until it ends."""

@@ -39,6 +39,7 @@ def _enough_descriptors(n: int) -> None:
         pytest.fail(f"this test needs {n} open files; the limit is {soft} (hard {hard}): raise it with ulimit -n")
 
 
+@pytest.mark.slow
 def test_a_new_client_is_answered_past_1100_idle_connections():
     _enough_descriptors(4096)
     host = free_loopback_host()
@@ -57,6 +58,7 @@ def test_a_new_client_is_answered_past_1100_idle_connections():
                 s.close()
 
 
+@pytest.mark.slow
 def test_connections_that_close_leave_nothing_behind():
     host = free_loopback_host()
     with RTDESimulator("ur5e", host=host) as sim:
@@ -76,6 +78,7 @@ def test_connections_that_close_leave_nothing_behind():
         assert _ask(host, "robotmode") == "Robotmode: RUNNING"
 
 
+@pytest.mark.slow
 def test_pipelined_dashboard_commands_past_64_kib_are_all_answered():
     host = free_loopback_host()
     with RTDESimulator("ur5e", host=host), socket.create_connection((host, 29999), timeout=10) as s:
@@ -89,6 +92,7 @@ def test_pipelined_dashboard_commands_past_64_kib_are_all_answered():
         assert replies == [b"Robotmode: RUNNING\n"] * n
 
 
+@pytest.mark.slow
 def test_unterminated_program_text_does_not_stall_the_dashboard(caplog):
     caplog.set_level(logging.INFO, logger="framekin.sim")
     host = free_loopback_host()
@@ -139,6 +143,7 @@ def _run_sim(env_extra: dict, args: list[str]) -> str:
     return err
 
 
+@pytest.mark.slow
 def test_framekin_sim_debug_and_log_level():
     err = _run_sim({"FRAMEKIN_SIM_DEBUG": "1"}, [])
     assert "dashboard 'robotmode' -> 'Robotmode: RUNNING'" in err and "connection 1 accepted" in err
@@ -148,6 +153,7 @@ def test_framekin_sim_debug_and_log_level():
     assert "loading the kinematics" in plain and "robotmode" not in plain
 
 
+@pytest.mark.slow
 def test_a_program_whose_last_line_has_no_newline_runs(caplog):
     caplog.set_level(logging.INFO, logger="framekin.sim")
     host = free_loopback_host()

@@ -21,6 +21,7 @@ HOME = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
 POST = [-0.247085893109786, -0.44573735315024837, 0.5]  # 0.8 rad around the base from the home TCP
 
 
+@pytest.mark.slow
 def test_a_move_into_a_post_stops_before_contact(tmp_path):
     robot = ur.model("ur5e")
     cell = Scene.from_robot(robot)

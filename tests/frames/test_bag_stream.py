@@ -34,6 +34,7 @@ def _bag(tmp_path, storage="mcap"):
     return p
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("storage", ["mcap", "ros1"])
 def test_buffer_near_answers_as_the_whole_bag(tmp_path, storage):
     from frames.rosbag_stream import bag_edges, buffer_near
@@ -62,6 +63,7 @@ def test_buffer_near_answers_as_the_whole_bag(tmp_path, storage):
     assert got_edges == want_edges
 
 
+@pytest.mark.slow
 def test_view_frames_and_echo_on_the_command_line(tmp_path, capsys):
     from framekin.cli import main
 
@@ -78,6 +80,7 @@ def test_view_frames_and_echo_on_the_command_line(tmp_path, capsys):
     assert '"arm" -> "obj"' in text and '"map" -> "odom" [label="static"]' in text and "300 samples" in text
 
 
+@pytest.mark.slow
 def test_a_corrupt_bag_is_one_line_on_the_command_line(tmp_path):
     from framekin.cli import main
 
@@ -111,6 +114,7 @@ def test_a_corrupt_bag_is_one_line_on_the_command_line(tmp_path):
     assert bad == []
 
 
+@pytest.mark.slow
 def test_echo_follow_and_relative_against_the_whole_bag(tmp_path, capsys):
     import json
 

@@ -273,6 +273,7 @@ def test_wait_for_wakes_on_new_data_and_honours_its_timeout():
     assert time.monotonic() - t0 < 4.0 and T[0, 3] == 1.0
 
 
+@pytest.mark.slow
 def test_many_readers_and_two_writers():
     b = TransformBuffer(cache_time=5.0)
     b.set_static("world", "odom", np.eye(4))

@@ -51,6 +51,7 @@ def _has_loop(samples: dict, static: dict) -> bool:
 ops = st.lists(st.tuples(st.sampled_from(NAMES), st.sampled_from(NAMES), st.integers(0, 6), st.booleans()), max_size=14)
 
 
+@pytest.mark.slow
 @settings(max_examples=300, deadline=None)
 @given(ops)
 def test_a_sample_is_refused_exactly_when_it_closes_a_loop_at_some_time(seq):
@@ -109,6 +110,7 @@ def test_the_conversion_rule_worked_by_hand():
     assert ns_to_seconds_array(ns).tolist() == [ns_to_seconds(n) for n in ns.tolist()]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("storage", ["mcap", "sqlite3", "ros1"])
 def test_bag_round_trip_keeps_every_nanosecond(tmp_path, storage):
     pytest.importorskip("rosbags", reason="the ros extra (rosbags) is installed by .ci/run")
@@ -229,6 +231,7 @@ def _wait_for_while(b, work) -> float:
     return took
 
 
+@pytest.mark.slow
 def test_wait_for_returns_on_time_while_a_huge_batched_lookup_runs():
     b = TransformBuffer(cache_time=None)
     b.set_transform("p", "c", translation([[0, 0, 0], [1, 0, 0]]), [0.0, 1.0])
@@ -250,6 +253,7 @@ def test_edges_is_a_snapshot_list():
     assert done.wait(2.0)
 
 
+@pytest.mark.slow
 def test_wait_for_returns_on_time_while_a_huge_batch_is_inserted():
     b = TransformBuffer(cache_time=None)
     n = 1_000_000  # under the lock before: ~1 s of building Python lists

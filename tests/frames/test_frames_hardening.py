@@ -184,6 +184,7 @@ def _good_file(tmp_path):
     return p
 
 
+@pytest.mark.slow
 @settings(max_examples=150)
 @given(data=st.data())
 def test_byte_mutations_load_or_raise_frame_file_error(tmp_path_factory, data):
@@ -236,6 +237,7 @@ def test_non_utf8_device_and_folder_refused(tmp_path):
 
 
 # ----------------------------------------------------------------- concurrency
+@pytest.mark.slow
 def test_accessors_are_consistent_under_concurrent_edits():
     t = FrameTree()
     t.add_frame("a", "world")

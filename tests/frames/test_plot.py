@@ -35,6 +35,7 @@ def test_triad_colours_at_projected_pixels(tmp_path):
     pl.close()
 
 
+@pytest.mark.slow
 def test_left_handed_frame_looks_different(tmp_path):
     imgs = []
     for axes in (([1, 0, 0], [0, 1, 0], [0, 0, 1]), ([1, 0, 0], [0, 1, 0], [0, 0, -1])):

@@ -108,6 +108,7 @@ def test_reflection_is_an_error():
         rot.quat_to_matrix([0, 0, 0, 0])
 
 
+@pytest.mark.slow
 @settings(max_examples=300, deadline=None)
 @given(st.integers(0, 2**31), st.floats(-5, 5))
 def test_matrix_to_pose_of_one_matrix_matches_the_batched_path_and_scipy(seed, x):

@@ -174,6 +174,7 @@ def _product_from_root(t, name):
     return out
 
 
+@pytest.mark.slow
 @settings(max_examples=25)
 @given(st.integers(0, 2**31 - 1))
 def test_lookup_equals_independent_product_after_edits(seed):
@@ -187,6 +188,7 @@ def test_lookup_equals_independent_product_after_edits(seed):
         t.set_pose(victim, hand_pose(rng.normal(size=3), rng.uniform(-3, 3)))
 
 
+@pytest.mark.slow
 def test_threads_never_see_torn_or_stale(rng):
     t = FrameTree()
     t.add_frame("a", "world")
@@ -217,6 +219,7 @@ def test_threads_never_see_torn_or_stale(rng):
     assert not bad
 
 
+@pytest.mark.slow
 @settings(max_examples=20)
 @given(st.integers(0, 2**31 - 1))
 def test_lookup_composes_and_inverts(seed):

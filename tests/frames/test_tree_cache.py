@@ -50,6 +50,7 @@ def _independent(t, values, name):
     return out
 
 
+@pytest.mark.slow
 @settings(max_examples=30, deadline=None)
 @given(st.integers(0, 2**31 - 1))
 def test_compiled_cache_agrees_with_dict_cache_and_hand_product(seed):

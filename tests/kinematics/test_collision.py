@@ -158,7 +158,8 @@ def test_cylinders_go_through_coal():
     assert d[k] == pytest.approx(0.4 - 0.05 - 0.11 * 0.425, abs=1e-6)
 
 
-@pytest.mark.slow  # thousands of rounds: minutes on the numpy path (CI runs it on the compiled one)
+@pytest.mark.slow
+@pytest.mark.heavy  # thousands of rounds: minutes on the numpy path (CI runs it on the compiled one)
 def test_check_path_misses_nothing_a_dense_sweep_finds():
     s = Scene.from_robot(ur.model("ur5e"))
     s.add_obstacle("floor", HalfSpace(), pose=translation([0, 0, -0.01]))

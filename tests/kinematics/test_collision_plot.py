@@ -30,6 +30,7 @@ def _cell():
     return s
 
 
+@pytest.mark.slow
 def test_contact_is_red_and_named_in_the_title():
     s = _cell()
     q = HOME + [0.7, 0, 0, 0, 0, 0]  # the wrist inside the post
@@ -42,6 +43,7 @@ def test_contact_is_red_and_named_in_the_title():
     assert "in contact" in title and "vs post" in title
 
 
+@pytest.mark.slow
 def test_a_free_cell_has_no_red_and_shows_the_clearance():
     s = _cell()
     pl = s.plot(HOME, off_screen=True, window_size=(640, 480))

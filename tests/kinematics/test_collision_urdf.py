@@ -59,6 +59,7 @@ def test_colliding_configurations_and_pairs_agree_with_pinocchio(ur5):
         assert {frozenset(p) for p in scene.colliding_pairs(qi)} == r
 
 
+@pytest.mark.slow
 def test_minimum_distances_agree_with_coal_through_pinocchio(ur5):
     scene, model, geom, *_ = ur5
     data, gdata = model.createData(), pin.GeometryData(geom)

@@ -116,6 +116,7 @@ def test_numpy_backend_can_be_forced():
     assert abs(float(x) + 0.8172) < 1e-12 and float(err) < 1e-9, out.stderr
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("make", [lambda: ur.model("ur5e"), _branchy], ids=["ur5e", "mimic-prismatic-branch"])
 def test_compiled_lm_solves_and_agrees_with_the_numpy_loop(make, rng):
     r = make()
@@ -138,6 +139,7 @@ def test_compiled_lm_solves_and_agrees_with_the_numpy_loop(make, rng):
             assert dp <= 1e-10 and dr <= 1e-10
 
 
+@pytest.mark.slow
 def test_calls_allocate_their_output_and_a_few_mib_only(rng):
     """At N = 1e6 a bool per joint value (np.isfinite(q)) would be 6 MB: the check must not make one.
     With out=, a call allocates next to nothing; without, its output and next to nothing."""

@@ -139,6 +139,7 @@ def test_urdf_in_another_encoding_and_a_path_with_a_bracket(tmp_path):
         Robot.from_urdf("/dev/zero")
 
 
+@pytest.mark.slow
 def test_urdf_loading_is_linear_in_any_order():
     # 20,000 links in reverse file order: the one-pass build (the old loop was quadratic)
     for reverse in (False, True):
@@ -213,6 +214,7 @@ def _random_calibration(rng):
     return Calibration(*(rng.normal(0, 1e-3, 6) for _ in range(4)))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ur.models())
 def test_ur_ik_solves_every_reachable_pose_nominal(name, rng):
     r = ur.model(name)
@@ -226,7 +228,8 @@ def test_ur_ik_solves_every_reachable_pose_nominal(name, rng):
     _mask_is_honest(r, T, res)
 
 
-@pytest.mark.slow  # 100,000 poses for each of nine arms: about 15 s each
+@pytest.mark.slow
+@pytest.mark.heavy  # 100,000 poses for each of nine arms: about 15 s each (minutes on the numpy path)
 @pytest.mark.parametrize("name", ur.models())
 def test_ur_ik_solves_every_reachable_pose_calibrated(name, rng):
     r = ur.model(name, calibration=_random_calibration(rng))

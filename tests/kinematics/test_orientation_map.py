@@ -35,6 +35,7 @@ def _one_joint_arm():
     return Robot.from_dh([(0.0, 0.5, -np.pi / 2, 0.0)], limits=[(-np.pi, np.pi)])
 
 
+@pytest.mark.slow
 def test_one_joint_arm_worked_by_hand():
     robot = _one_joint_arm()
     q = np.linspace(-np.pi, np.pi, 2001, endpoint=False)[:, None]
@@ -63,6 +64,7 @@ def ur5e_map():
     return robot, workspace.reachability(robot, samples=300_000, voxel=0.1, directions=50, chunk=70_000)
 
 
+@pytest.mark.slow
 def test_directions_are_an_option_of_the_same_map(ur5e_map):
     robot, m = ur5e_map
     plain = workspace.reachability(robot, samples=300_000, voxel=0.1, chunk=70_000)
@@ -78,6 +80,7 @@ def test_directions_are_an_option_of_the_same_map(ur5e_map):
     assert fr[r > 0.95].mean() < 0.5 * fr[(r > 0.3) & (r < 0.6)].mean()
 
 
+@pytest.mark.slow
 def test_chunks_dask_merge_and_files_give_the_same_bits(ur5e_map, tmp_path):
     robot, m = ur5e_map
     again = workspace.reachability(robot, samples=300_000, voxel=0.1, directions=50, chunk=70_000, use_dask=True)
@@ -113,6 +116,7 @@ def _poses(z: np.ndarray, n: int, p, rng) -> np.ndarray:
     return T
 
 
+@pytest.mark.slow
 def test_a_claimed_direction_has_an_analytic_ik_solution_nearby(ur5e_map):
     robot, m = ur5e_map
     bins = direction_bins(50)

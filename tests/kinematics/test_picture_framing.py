@@ -46,6 +46,7 @@ def test_framing_measure_by_hand():
     assert _framing(img)[1]
 
 
+@pytest.mark.slow
 def test_robot_and_tree_pictures_are_framed(tmp_path):
     pl = plot_robot(ur.model("ur5e"), HOME, ghosts=[np.zeros(6)], off_screen=True, window_size=(640, 480))
     _check(screenshot(pl))
@@ -59,6 +60,7 @@ def test_robot_and_tree_pictures_are_framed(tmp_path):
     pl.close()
 
 
+@pytest.mark.slow
 def test_trajectory_triads_are_not_cut(tmp_path):
     t = np.linspace(0, 2 * np.pi, 60)
     poses = np.stack([translation([np.cos(a), np.sin(a), 0.3 * a]) @ rot_z(a) for a in t])
@@ -67,6 +69,7 @@ def test_trajectory_triads_are_not_cut(tmp_path):
     pl.close()
 
 
+@pytest.mark.slow
 def test_urdf_robot_with_an_end_effector_has_its_triad_at_the_tcp(tmp_path):
     from kinematics import Robot
 
@@ -80,6 +83,7 @@ def test_urdf_robot_with_an_end_effector_has_its_triad_at_the_tcp(tmp_path):
     pl.close()
 
 
+@pytest.mark.slow
 def test_map_picture_panels_are_framed(tmp_path):
     m = workspace.reachability(ur.model("ur3e"), samples=30_000, voxel=0.05, directions=20)
     pl = m.plot(tmp_path / "map.png", window_size=(900, 450))
@@ -93,6 +97,7 @@ def test_map_picture_panels_are_framed(tmp_path):
     pl.close()
 
 
+@pytest.mark.slow
 def test_animation_says_what_moves(tmp_path):
     r = ur.model("ur5e")
     traj = np.linspace(HOME, HOME + [0.8, 0, 0, 0, 0, 0], 5)

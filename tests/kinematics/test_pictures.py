@@ -54,6 +54,7 @@ def test_skeleton_is_sized_from_the_published_dh_table():
     assert lengths == sorted(round(abs(x), 4) for x in (d1, a2, a3, d4, d5, d6))
 
 
+@pytest.mark.slow
 def test_picture_has_floor_scale_title_legend_and_a_tight_camera(tmp_path):
     r = ur.model("ur5e")
     pl = plot_robot(r, HOME, off_screen=True, window_size=(640, 480))
@@ -78,6 +79,7 @@ def test_picture_has_floor_scale_title_legend_and_a_tight_camera(tmp_path):
     pl.close()
 
 
+@pytest.mark.slow
 def test_labels_of_close_frames_do_not_overlap(tmp_path):
     # the demo's world: tool0 and camera 6 cm apart, base and table 14 cm apart
     w = FrameTree("world")
@@ -107,6 +109,7 @@ def test_labels_of_close_frames_do_not_overlap(tmp_path):
     pl.close()
 
 
+@pytest.mark.slow
 def test_ghosts_are_pale_and_see_through(tmp_path):
     r = ur.model("ur5e")
     q0 = np.zeros(6)
@@ -120,6 +123,7 @@ def test_ghosts_are_pale_and_see_through(tmp_path):
     pl.close()
 
 
+@pytest.mark.slow
 def test_mp4_animation(tmp_path):
     ffmpeg = pytest.importorskip("imageio_ffmpeg", reason="MP4 needs the video extra (imageio-ffmpeg)")
     from kinematics.viz.plot import animate
@@ -145,6 +149,7 @@ def _voxel_cells(renderer, label):
     )
 
 
+@pytest.mark.slow
 def test_map_is_cut_open_through_the_base_axis_beside_two_slices(tmp_path):
     from kinematics import workspace as ws
 
@@ -170,6 +175,7 @@ def test_map_is_cut_open_through_the_base_axis_beside_two_slices(tmp_path):
     single.close()
 
 
+@pytest.mark.slow
 def test_viewer_sliders_move_the_arm_to_fk(tmp_path):
     from kinematics.viz.viewer import Viewer
 
@@ -200,6 +206,7 @@ def test_viewer_sliders_move_the_arm_to_fk(tmp_path):
     pl.close()
 
 
+@pytest.mark.slow
 def test_view_command_and_show_without_a_display(tmp_path, monkeypatch, capsys):
     from framekin.cli import main
 

@@ -16,6 +16,7 @@ def _orange_near(img, rc, radius=4):
     return bool(np.any((patch[:, 0] > patch[:, 2] + 60) & (patch[:, 1] > patch[:, 2] + 20)))
 
 
+@pytest.mark.slow
 def test_robot_picture_links_at_fk_points(tmp_path):
     r = ur.model("ur5e")
     q = np.array([0, -np.pi / 2, np.pi / 2, -np.pi / 2, -np.pi / 2, 0])
@@ -30,6 +31,7 @@ def test_robot_picture_links_at_fk_points(tmp_path):
     pl.close()
 
 
+@pytest.mark.slow
 def test_animation_frame_count(tmp_path):
     from PIL import Image
 
@@ -48,6 +50,7 @@ def test_animation_frame_count(tmp_path):
     assert np.abs(first - last).sum() > 0  # the arm moved
 
 
+@pytest.mark.slow
 def test_map_picture(tmp_path):
     from PIL import Image
 
@@ -60,6 +63,7 @@ def test_map_picture(tmp_path):
     assert im.shape == (200, 300, 3) and im.std() > 5
 
 
+@pytest.mark.slow
 def test_lines_style_draws_a_stick_figure(tmp_path):
     r = ur.model("ur5e")
     q = np.array([0, -np.pi / 2, np.pi / 2, -np.pi / 2, -np.pi / 2, 0])

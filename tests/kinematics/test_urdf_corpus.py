@@ -35,6 +35,7 @@ def test_the_corpus_is_there():
     assert len(FILES) >= 60
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", FILES, ids=[os.path.basename(f) for f in FILES])
 def test_fk_and_jacobian_match_pinocchio(path, rng):
     name = os.path.basename(path)

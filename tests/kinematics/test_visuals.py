@@ -108,6 +108,7 @@ def test_published_panda_meshes_load_and_match_their_collision_meshes():
         np.testing.assert_allclose(np.array(a.bounds), np.array(b.bounds), atol=0.02, err_msg=v.link)
 
 
+@pytest.mark.slow
 def test_published_panda_is_drawn_with_its_meshes(tmp_path):
     pytest.importorskip("trimesh", reason="meshes need the viz extra (trimesh)")
     pytest.importorskip("collada", reason="DAE meshes need pycollada (viz extra)")

@@ -116,6 +116,7 @@ def client():
         yield cl
 
 
+@pytest.mark.slow
 def test_dask_cluster_equals_numpy(client):
     import dask.array as da
 
