@@ -91,36 +91,53 @@ def external_distances(pk, Tw: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray
     return d, W
 
 
-def external_contacts(pk, Tw: np.ndarray, rows: np.ndarray, margin: float) -> np.ndarray:
-    """Whether each pair of ``rows`` is within ``margin`` of contact, bool ``(n, len(rows))``.
+def external_contacts(pk, Tw: np.ndarray, rows: np.ndarray, margin: float, near=None, any_pair: bool = False):
+    """Whether each pair of ``rows`` is within ``margin`` of contact, bool ``(n, len(rows))``; with
+    ``any_pair``, whether any of them is, bool ``(n,)`` (a configuration stops at its first contact).
 
-    Bounding spheres first (vectorized), then coal's ``collide`` (cheaper than a distance) only
-    for the pairs whose spheres meet.
+    coal's ``collide`` (cheaper than a distance) runs only where a cheaper bound cannot rule the
+    pair out: ``near (n, len(rows))`` (the bounding boxes within the margin), else the bounding
+    spheres.
 
     Parameters
     ----------
-    pk : object
-    Tw, rows : ndarray
+    pk : PackedScene
+    Tw : ndarray, shape (n, g, 4, 4)
+        Every shape's world pose in each configuration.
+    rows : ndarray
+        Rows of ``pk.pairs_list`` answered here.
     margin : float
         A clearance that counts as contact (m).
+    near : ndarray of bool, shape (n, len(rows)), optional
+    any_pair : bool
 
     Returns
     -------
-    ndarray
+    ndarray of bool, shape (n, len(rows)) or (n,)
     """
     coal = _coal()
     n = len(Tw)
+    done = np.zeros(n, dtype=bool) if any_pair else None
     hit = np.zeros((n, len(rows)), dtype=bool)
     req = coal.CollisionRequest()
     req.security_margin = float(margin)
+    req.enable_contact = False  # a yes or no: no contact points to compute
     for j, row in enumerate(rows):
         a, b = pk.pairs_list[row]
-        gap = np.linalg.norm(Tw[:, a, :3, 3] - Tw[:, b, :3, 3], axis=-1) - pk.bound[a] - pk.bound[b]
-        near = np.flatnonzero(~(gap > margin))  # (a half-space's infinite bound: always near)
-        if len(near) == 0:
+        if near is not None:
+            cand = near[:, j].copy()
+        else:
+            gap = np.linalg.norm(Tw[:, a, :3, 3] - Tw[:, b, :3, 3], axis=-1) - pk.bound[a] - pk.bound[b]
+            cand = ~(gap > margin)  # (a half-space's infinite bound: always near)
+        if done is not None:
+            cand &= ~done
+        idx = np.flatnonzero(cand)
+        if len(idx) == 0:
             continue
         ga, gb = coal_geometry(pk.shapes[a]), coal_geometry(pk.shapes[b])
-        for c in near:
+        for c in idx:
             res = coal.CollisionResult()
             hit[c, j] = coal.collide(ga, _placed(coal, Tw[c, a]), gb, _placed(coal, Tw[c, b]), req, res) > 0
-    return hit
+        if done is not None:
+            done |= hit[:, j]
+    return done if done is not None else hit

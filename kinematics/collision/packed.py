@@ -9,15 +9,16 @@ of the scene's joint ``j`` (the path checker's conservative advancement).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
 
-from kinematics.collision.shapes import EXTERNAL, CollisionError
+from kinematics.collision.primitives import BOX
+from kinematics.collision.shapes import EXTERNAL, CollisionError, Cylinder
 from kinematics.joints import Prismatic
 
-__all__ = ["PackedScene", "pack_scene"]
+__all__ = ["PackedScene", "pack_scene", "bounding_boxes"]
 
 
 @dataclass
@@ -52,6 +53,8 @@ class PackedScene:
         How far any point of a shape moves per unit of each joint; None where a prismatic joint
         makes the bound unknown.
     shapes : list
+    boxed : PackedScene or None
+        The stand-in of :func:`bounding_boxes`, made on first use.
     """
 
     version: int  # the scene tree's version it was packed from
@@ -72,6 +75,7 @@ class PackedScene:
     external_rows: np.ndarray  # rows answered through coal
     rate: np.ndarray | None  # (g, dof), None where a prismatic joint makes the bound unknown
     shapes: list[Any] = field(default_factory=list)
+    boxed: Any = None  # the bounding-box stand-in of the coal pairs (bounding_boxes), made on first use
 
 
 def _static_below(tree, anchor: str, frame: str) -> bool:
@@ -222,3 +226,42 @@ def _rates(scene, anchors, right, bound) -> np.ndarray | None:
             for (col, mult), R in zip(cols, reach):
                 rate[i, col] += mult * R
     return rate
+
+
+def _local_box(shape) -> tuple[np.ndarray, np.ndarray]:
+    """Centre and half extents of a coal shape's box in its own frame (a mesh's vertices' bounds)."""
+    if isinstance(shape, Cylinder):
+        return np.zeros(3), np.array([shape.radius, shape.radius, 0.5 * shape.length])
+    v = np.asarray(shape.vertices, dtype=float)
+    if len(v) == 0:
+        return np.zeros(3), np.zeros(3)
+    lo, hi = v.min(0), v.max(0)
+    return 0.5 * (lo + hi), 0.5 * (hi - lo)
+
+
+def bounding_boxes(pk: PackedScene) -> PackedScene:
+    """``pk`` with each coal shape (mesh, cylinder) replaced by its box in its own frame, and the coal
+    pairs as the pairs: the core's distance between the stand-ins bounds the true one from below, so
+    a pair whose boxes are apart by more than a margin cannot be within it (kept in ``pk.boxed``).
+
+    Parameters
+    ----------
+    pk : PackedScene
+
+    Returns
+    -------
+    PackedScene
+    """
+    if pk.boxed is not None:
+        return pk.boxed
+    kinds, params, bound, right = pk.kinds.copy(), pk.params.copy(), pk.bound.copy(), pk.right.copy()
+    for i in np.flatnonzero(kinds == EXTERNAL):
+        c, h = _local_box(pk.shapes[i])
+        kinds[i], params[i] = BOX, h
+        centre = np.eye(4)
+        centre[:3, 3] = c
+        right[i] = right[i] @ centre
+        bound[i] = float(np.linalg.norm(h))  # about the box's centre, the stand-in's origin
+    pairs = np.array([pk.pairs_list[k] for k in pk.external_rows], dtype=np.int64).reshape(-1, 2)
+    pk.boxed = replace(pk, kinds=kinds, params=params, bound=bound, right=right, pairs=pairs, boxed=None)
+    return pk.boxed

@@ -14,10 +14,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from frames.backend import core, kernel_array, threads
+from kinematics.collision.packed import bounding_boxes
 from kinematics.collision.primitives import pair_distance
 from kinematics.collision.shapes import CollisionError
 
 CHUNK = 8192  # configurations per pass: their link poses (a few MB) stay in the last-level cache
+PARALLEL_FROM = 64  # configurations from which the pair kernels run on threads (a thread costs ~20 µs)
 
 __all__ = [
     "DistanceResult",
@@ -181,7 +183,7 @@ def _pair_distances(pk, flat: np.ndarray, witnesses: bool, external: bool = True
     if c is not None and len(pk.pairs):
         dc = np.empty((n, len(pk.pairs)))
         Wc = np.empty((n, len(pk.pairs), 6)) if witnesses else None
-        c.collision_distances(*_args(pk, F, n), dc, Wc, threads() if n >= 256 else 1)
+        c.collision_distances(*_args(pk, F, n), dc, Wc, threads() if n >= PARALLEL_FROM else 1)
         d[:, pk.core_rows] = dc
         if W is not None:
             W[:, pk.core_rows] = Wc
@@ -228,13 +230,37 @@ def _any_contact(pk, flat: np.ndarray, margin: float) -> np.ndarray:
     """Whether any checked pair is within ``margin``, bool ``(n,)``: the core's early exit where
     every pair is primitive, the table of :func:`_pair_contacts` otherwise."""
     c = core()
-    if c is None or len(pk.external_rows):
+    if c is None:
         return np.asarray(_pair_contacts(pk, flat, margin).any(-1))
     n = len(flat)
     hit = np.zeros(n, dtype=bool)
+    F = _frames(pk, flat)
     if len(pk.pairs):
-        c.collision_any(*_args(pk, _frames(pk, flat), n), margin, hit, threads() if n >= 256 else 1)
+        c.collision_any(*_args(pk, F, n), margin, hit, threads() if n >= PARALLEL_FROM else 1)
+    if len(pk.external_rows):  # coal only where the bounding boxes meet, and only until a contact is found
+        from kinematics.collision.coal_pairs import external_contacts
+
+        near = _external_candidates(c, pk, F, n, margin)
+        todo = np.flatnonzero(near.any(1) & ~hit)  # world poses only where coal has work
+        if len(todo):
+            Tw = _world(pk, F[:, todo], len(todo))
+            hit[todo] |= external_contacts(pk, Tw, pk.external_rows, margin, near[todo], any_pair=True)
     return hit
+
+
+def _external_candidates(c, pk, F: np.ndarray, n: int, margin: float) -> np.ndarray:
+    """Per configuration and coal pair, whether the pair's bounding boxes are within ``margin``
+    (the core ``c``'s box test; without the core the bounding spheres decide)."""
+    boxed = bounding_boxes(pk)
+    args = list(_args(boxed, F, n))
+    near = np.zeros((n, len(boxed.pairs)), dtype=bool)
+    hit = np.zeros(n, dtype=bool)
+    for j in range(len(boxed.pairs)):  # a pair at a time: the boolean kernel (separating axes), not distances
+        args[8] = boxed.pairs[j : j + 1]
+        hit[:] = False
+        c.collision_any(*args, margin, hit, threads() if n >= PARALLEL_FROM else 1)
+        near[:, j] = hit
+    return near
 
 
 def _pair_contacts(pk, flat: np.ndarray, margin: float) -> np.ndarray:
@@ -249,7 +275,9 @@ def _pair_contacts(pk, flat: np.ndarray, margin: float) -> np.ndarray:
     if len(pk.external_rows):
         from kinematics.collision.coal_pairs import external_contacts
 
-        hit[:, pk.external_rows] = external_contacts(pk, _world(pk, F, n), pk.external_rows, margin)
+        c = core()
+        near = None if c is None else _external_candidates(c, pk, F, n, margin)
+        hit[:, pk.external_rows] = external_contacts(pk, _world(pk, F, n), pk.external_rows, margin, near)
     return hit
 
 
@@ -302,7 +330,7 @@ def distance(scene, q) -> DistanceResult:
         idx = np.full(n, -1, dtype=np.int64)
         W = np.full((n, 6), np.nan)
         if len(pk.pairs):
-            c.collision_least(*_args(pk, _frames(pk, flat), n), d, idx, W, threads() if n >= 256 else 1)
+            c.collision_least(*_args(pk, _frames(pk, flat), n), d, idx, W, threads() if n >= PARALLEL_FROM else 1)
             idx = np.where(idx >= 0, pk.core_rows[np.maximum(idx, 0)], -1)
     else:
         D, Wall = _pair_distances(pk, flat, True)

@@ -47,16 +47,36 @@ def test_the_same_pairs_are_checked(ur5):
     assert {frozenset(p) for p in scene.compiled().names} == ref
 
 
+@pytest.mark.slow
 def test_colliding_configurations_and_pairs_agree_with_pinocchio(ur5):
     scene, model, geom, *_ = ur5
     data, gdata = model.createData(), pin.GeometryData(geom)
-    q = np.random.default_rng(0).uniform(-np.pi, np.pi, (300, 6))
+    q = np.random.default_rng(0).uniform(-np.pi, np.pi, (2000, 6))  # the 2,000 configurations
     hit = scene.in_collision(q)
     ref = [_pin_pairs(model, data, geom, gdata, qi) for qi in q]
-    assert sum(map(bool, ref)) >= 30  # collisions are exercised
+    assert sum(map(bool, ref)) >= 200  # collisions are exercised
     np.testing.assert_array_equal(hit, [bool(r) for r in ref])
-    for qi, r in zip(q[:100], ref[:100]):
+    for qi, r in zip(q[:300], ref[:300]):
         assert {frozenset(p) for p in scene.colliding_pairs(qi)} == r
+
+
+def test_the_bounding_boxes_before_coal_hold_every_vertex(ur5):
+    from kinematics.collision.packed import bounding_boxes
+    from kinematics.collision.queries import _flat, _frames, _world
+
+    scene = ur5[0]
+    pk = scene.compiled()
+    boxed = bounding_boxes(pk)
+    q = np.random.default_rng(3).uniform(-np.pi, np.pi, (5, 6))
+    F = _frames(pk, _flat(scene, q)[0])
+    Tw, Tb = _world(pk, F, 5), _world(boxed, F, 5)
+    for i, shape in enumerate(pk.shapes):
+        if not hasattr(shape, "vertices"):
+            continue
+        v = np.c_[shape.vertices, np.ones(len(shape.vertices))]
+        world = v @ Tw[:, i].transpose(0, 2, 1)  # (5, m, 4): each configuration's vertices in the world
+        local = np.einsum("cij,cmj->cmi", np.linalg.inv(Tb[:, i]), world)[..., :3]  # in the box's frame
+        assert np.all(np.abs(local) <= boxed.params[i] + 1e-9)
 
 
 @pytest.mark.slow
