@@ -345,14 +345,17 @@ void each_configuration(const Scene& s, int64_t begin, int64_t end, Fn fn) {
 
 }  // namespace
 
+// Configuration c's answers from its world poses P (g, 16).
+void distances_one(const Scene& s, const double* P, int64_t c, double* d, double* W) {
+  double wa[3], wb[3];
+  for (int64_t k = 0; k < s.p; ++k) {
+    d[c * s.p + k] = pair_at(s, P, k, wa, wb);
+    if (W) std::copy(wa, wa + 3, W + (c * s.p + k) * 6), std::copy(wb, wb + 3, W + (c * s.p + k) * 6 + 3);
+  }
+}
+
 void distances(const Scene& s, int64_t begin, int64_t end, double* d, double* W) {
-  each_configuration(s, begin, end, [&](int64_t c, const double* P) {
-    double wa[3], wb[3];
-    for (int64_t k = 0; k < s.p; ++k) {
-      d[c * s.p + k] = pair_at(s, P, k, wa, wb);
-      if (W) std::copy(wa, wa + 3, W + (c * s.p + k) * 6), std::copy(wb, wb + 3, W + (c * s.p + k) * 6 + 3);
-    }
-  });
+  each_configuration(s, begin, end, [&](int64_t c, const double* P) { distances_one(s, P, c, d, W); });
 }
 
 // Whether two boxes meet (touching counts): the separating axis test in A's frame, R = AᵀB and
@@ -405,30 +408,41 @@ inline bool pair_within(const Scene& s, const double* P, int64_t k, double margi
   return pair_at(s, P, k, wa, wb) <= margin;
 }
 
+bool any_within_one(const Scene& s, const double* P, double margin) {
+  for (int64_t k = 0; k < s.p; ++k)
+    if (lower_bound(s, P, s.pairs[2 * k], s.pairs[2 * k + 1]) <= margin && pair_within(s, P, k, margin)) return true;
+  return false;
+}
+
+void least_one(const Scene& s, const double* P, int64_t c, double* d, int64_t* pair, double* W) {
+  double wa[3], wb[3], best = INF;
+  int64_t bk = -1;
+  for (int64_t k = 0; k < s.p; ++k) {
+    if (lower_bound(s, P, s.pairs[2 * k], s.pairs[2 * k + 1]) >= best) continue;
+    const double v = pair_at(s, P, k, wa, wb);
+    if (v < best) {
+      best = v, bk = k;
+      std::copy(wa, wa + 3, W + c * 6), std::copy(wb, wb + 3, W + c * 6 + 3);
+    }
+  }
+  d[c] = best;
+  pair[c] = bk;
+}
+
 void any_within(const Scene& s, int64_t begin, int64_t end, double margin, bool* hit) {
-  each_configuration(s, begin, end, [&](int64_t c, const double* P) {
-    bool h = false;
-    for (int64_t k = 0; k < s.p && !h; ++k)
-      h = lower_bound(s, P, s.pairs[2 * k], s.pairs[2 * k + 1]) <= margin && pair_within(s, P, k, margin);
-    hit[c] = h;
-  });
+  each_configuration(s, begin, end, [&](int64_t c, const double* P) { hit[c] = any_within_one(s, P, margin); });
 }
 
 void least(const Scene& s, int64_t begin, int64_t end, double* d, int64_t* pair, double* W) {
-  each_configuration(s, begin, end, [&](int64_t c, const double* P) {
-    double wa[3], wb[3], best = INF;
-    int64_t bk = -1;
-    for (int64_t k = 0; k < s.p; ++k) {
-      if (lower_bound(s, P, s.pairs[2 * k], s.pairs[2 * k + 1]) >= best) continue;
-      const double v = pair_at(s, P, k, wa, wb);
-      if (v < best) {
-        best = v, bk = k;
-        std::copy(wa, wa + 3, W + c * 6), std::copy(wb, wb + 3, W + c * 6 + 3);
-      }
-    }
-    d[c] = best;
-    pair[c] = bk;
-  });
+  each_configuration(s, begin, end, [&](int64_t c, const double* P) { least_one(s, P, c, d, pair, W); });
+}
+
+void distances_at(const Scene& s, const double* P, int64_t n, double* d, double* W) {
+  for (int64_t c = 0; c < n; ++c) distances_one(s, P + 16 * s.g * c, c, d, W);
+}
+
+void least_at(const Scene& s, const double* P, int64_t n, double* d, int64_t* pair, double* W) {
+  for (int64_t c = 0; c < n; ++c) least_one(s, P + 16 * s.g * c, c, d, pair, W);
 }
 
 }  // namespace collision

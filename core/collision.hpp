@@ -45,5 +45,12 @@ void distances(const Scene& s, int64_t begin, int64_t end, double* d, double* W)
 void any_within(const Scene& s, int64_t begin, int64_t end, double margin, bool* hit);
 void least(const Scene& s, int64_t begin, int64_t end, double* d, int64_t* pair, double* W);
 
+// The same on world poses already computed, P (n, g, 16) (the frames of s are not read):
+// configuration c's answers at row c of the outputs.
+void distances_at(const Scene& s, const double* P, int64_t n, double* d, double* W);
+// Whether some pair of s is within margin in the configuration whose world poses are P (g, 16).
+bool any_within_one(const Scene& s, const double* P, double margin);
+void least_at(const Scene& s, const double* P, int64_t n, double* d, int64_t* pair, double* W);
+
 }  // namespace collision
 }  // namespace fk

@@ -10,6 +10,7 @@
 #endif
 
 #include "chain_kernel.hpp"
+#include "scene_block.hpp"
 #include "simd.hpp"
 #include "ur_ik_kernel.hpp"
 
@@ -158,6 +159,67 @@ void sincos_array(const double* v, int64_t n, double* c, double* s) {
 
 void atan2_array(const double* y, const double* x, int64_t n, double* out) {
   for (int64_t i = 0; i < n; ++i) out[i] = atan2_nb(y[i], x[i]);
+}
+
+int64_t scene_work_doubles(const SceneChains& s, int64_t dof) {
+  return (chain_work_rows(dof, false) + (s.nf + 1) * POSE_ROWS) * ROW + dof * BLOCK;
+}
+
+int64_t scene_soa_doubles(int64_t g) { return g * POSE_ROWS * ROW; }
+
+// The shapes' world poses of nb <= BLOCK configurations q (nb, dof), finite (the caller checked
+// them): in column form into soa (scene_soa_doubles(g)) and, when out is not null, as rows into
+// out (nb, g, 16); work holds scene_work_doubles(s, dof) doubles.
+void scene_poses_block(const SceneChains& s, const double* q, int64_t nb, int64_t dof, double* work, double* soa,
+                       double* out) {
+  double* S = work;
+  double* L = S + chain_work_rows(dof, false) * ROW;  // the link rows' poses, POSE_ROWS rows each
+  double* tmp = L + s.nf * POSE_ROWS * ROW;
+  double* qpart = tmp + POSE_ROWS * ROW;
+  int64_t have = -1;  // the first column of q held in qpart
+  for (int64_t f = 0; f < s.nf; ++f) {
+    const int64_t first = s.chain_q[2 * f], count = s.chain_q[2 * f + 1];
+    const double* src = q;
+    if (count != dof) {  // one robot of several: its columns, contiguous
+      if (have != first)
+        for (int64_t b = 0; b < nb; ++b) std::copy(q + b * dof + first, q + b * dof + first + count, qpart + b * count);
+      have = first;
+      src = qpart;
+    }
+    double qmax;
+    first_nonfinite<0>(src, nb, count, qmax);
+    double* Lf = L + f * POSE_ROWS * ROW;
+    const int64_t up = s.frame_parent[f];
+    chain_block<0, false>(src, nb, count, qmax, s.P + s.off[f], S, ColumnStore{up < 0 ? Lf : tmp});
+    if (up >= 0) mul_rigid_cols(L + up * POSE_ROWS * ROW, tmp, Lf, nb);
+  }
+  for (int64_t i = 0; i < s.g; ++i) {
+    double* shape = soa + i * POSE_ROWS * ROW;
+    const double* R = s.right + 16 * i;
+    const int64_t f = s.frame_of[i];
+    if (f < 0) {
+      for (int k = 0; k < POSE_ROWS; ++k) std::fill(shape + k * ROW, shape + k * ROW + nb, R[k]);
+    } else if (is_identity_pose(s.left + 16 * i)) {
+      mul_rigid_cols_const(L + f * POSE_ROWS * ROW, R, shape, nb);
+    } else {
+      mul_const_rigid_cols(s.left + 16 * i, L + f * POSE_ROWS * ROW, tmp, nb);
+      mul_rigid_cols_const(tmp, R, shape, nb);
+    }
+    if (out == nullptr) continue;
+    const int64_t stride = 16 * s.g;
+    double* o = out + 16 * i;
+    for (int64_t b = 0; b < nb; ++b) {
+      double* ob = o + b * stride;
+      for (int k = 0; k < POSE_ROWS; ++k) ob[k] = shape[k * ROW + b];
+      ob[12] = ob[13] = ob[14] = 0.0;
+      ob[15] = 1.0;
+    }
+  }
+}
+
+void capsule_pairs_within(const double* soa, int64_t nb, const int64_t* pairs, int64_t np, const double* params,
+                          const double* bound, double margin, double* acc) {
+  capsule_pairs_lanes(soa, nb, pairs, np, params, bound, margin, acc);
 }
 
 }  // namespace FK_NS

@@ -245,6 +245,100 @@ void collision_least(CF frames, CI64 frame_parent, CI64 frame_of, CF left, CF ri
   split_run(n, 16, threads, [&](int64_t, int64_t b, int64_t e) { fk::collision::least(s, b, e, dd, pp, w); });
 }
 
+// The same queries from joint values: each thread computes its configurations' shape poses a
+// block at a time (the chain kernel, then the link and shape products in column form, SIMD over
+// the block) and answers the block while they are in cache, instead of a pass writing every
+// link edge to memory and a second composing them one configuration at a time. The poses are the
+// bits of fk_chains + world_poses (scene_block.hpp keeps their arithmetic).
+constexpr int64_t POSE_BLOCK = 128;  // the chain kernel's block
+
+struct ChainArgs {
+  CF q, P;
+  CI64 offsets, chain_q;
+};
+
+void scene_poses_block(const fk::SceneChains& s, const double* q, int64_t nb, int64_t dof, double* work, double* soa,
+                       double* out) {
+  (use_avx2 ? fk::avx2::scene_poses_block : fk::base::scene_poses_block)(s, q, nb, dof, work, soa, out);
+}
+
+// fn(scene, world poses of the block in column form (soa) and as rows (nb, g, 16; null when
+// rows is false), first configuration, nb) for blocks of [0, n) on threads.
+template <class Fn>
+void per_pose_block(const ChainArgs& ch, const CollisionArgs& ca, int threads, Fn fn, bool rows = true) {
+  const int64_t n = dim(ch.q, 0), dof = dim(ch.q, 1);
+  const fk::collision::Scene sc = ca.scene(0);
+  const fk::SceneChains plan{ch.P.data(),  ch.offsets.data(), ch.chain_q.data(), sc.frame_parent, sc.f,
+                             sc.frame_of, sc.left,           sc.right,           sc.g};
+  const double* qd = ch.q.data();
+  const int64_t work = fk::base::scene_work_doubles(plan, dof);
+  nb::gil_scoped_release unlocked;
+  split_run(n, 16, threads, [&](int64_t, int64_t s, int64_t e) {  // lanes are independent: any cut
+    std::vector<double> scratch(work), soa(fk::base::scene_soa_doubles(sc.g)), poses(rows ? 16 * sc.g * POSE_BLOCK : 0);
+    for (int64_t b0 = s; b0 < e; b0 += POSE_BLOCK) {
+      const int64_t nb = std::min(POSE_BLOCK, e - b0);
+      double* out = rows ? poses.data() : nullptr;
+      scene_poses_block(plan, qd + b0 * dof, nb, dof, scratch.data(), soa.data(), out);
+      fn(sc, soa.data(), out, b0, nb);
+    }
+  });
+}
+
+void collision_any_q(CF q, CF P, CI64 offsets, CI64 chain_q, CI64 frame_parent, CI64 frame_of, CF left, CF right,
+                     CI64 kinds, CF params, CF bound, CI64 pairs, double margin, B hit, int threads) {
+  const CollisionArgs ca{q /* frames: not read */, frame_parent, frame_of, left, right, kinds, params, bound, pairs};
+  // pairs of two capsules (or spheres) go lane by lane over a block (SIMD); the others one
+  // configuration at a time, only where no capsule pair has answered yet
+  std::vector<int64_t> lanes, rest;
+  const int64_t* pk = pairs.data();
+  const int64_t* kd = kinds.data();
+  for (int64_t k = 0; k < dim(pairs, 0); ++k) {
+    const bool round = kd[pk[2 * k]] <= fk::collision::CAPSULE && kd[pk[2 * k + 1]] <= fk::collision::CAPSULE;
+    (round ? lanes : rest).insert((round ? lanes : rest).end(), {pk[2 * k], pk[2 * k + 1]});
+  }
+  const int64_t nl = static_cast<int64_t>(lanes.size() / 2), nr = static_cast<int64_t>(rest.size() / 2);
+  const double *pd = params.data(), *bd = bound.data();
+  bool* h = hit.data();
+  auto within = use_avx2 ? fk::avx2::capsule_pairs_within : fk::base::capsule_pairs_within;
+  per_pose_block(
+      ChainArgs{q, P, offsets, chain_q}, ca, threads,
+      [&](fk::collision::Scene sc, const double* soa, const double* T, int64_t b0, int64_t nb) {
+        double acc[POSE_BLOCK];
+        std::fill(acc, acc + nb, 0.0);
+        within(soa, nb, lanes.data(), nl, pd, bd, margin, acc);
+        sc.pairs = rest.data();
+        sc.p = nr;
+        for (int64_t b = 0; b < nb; ++b)
+          h[b0 + b] = acc[b] > 0.5 || (nr > 0 && fk::collision::any_within_one(sc, T + 16 * sc.g * b, margin));
+      },
+      nr > 0);
+}
+
+void collision_distances_q(CF q, CF P, CI64 offsets, CI64 chain_q, CI64 frame_parent, CI64 frame_of, CF left,
+                           CF right, CI64 kinds, CF params, CF bound, CI64 pairs, F d, std::optional<F> W,
+                           int threads) {
+  const CollisionArgs ca{q /* frames: not read */, frame_parent, frame_of, left, right, kinds, params, bound, pairs};
+  const int64_t p = dim(pairs, 0);
+  double* dd = d.data();
+  double* w = W ? W->data() : nullptr;
+  per_pose_block(ChainArgs{q, P, offsets, chain_q}, ca, threads,
+                 [&](const fk::collision::Scene& sc, const double*, const double* T, int64_t b0, int64_t nb) {
+                   fk::collision::distances_at(sc, T, nb, dd + b0 * p, w ? w + 6 * b0 * p : nullptr);
+                 });
+}
+
+void collision_least_q(CF q, CF P, CI64 offsets, CI64 chain_q, CI64 frame_parent, CI64 frame_of, CF left, CF right,
+                       CI64 kinds, CF params, CF bound, CI64 pairs, F d, I64 pair, F W, int threads) {
+  const CollisionArgs ca{q /* frames: not read */, frame_parent, frame_of, left, right, kinds, params, bound, pairs};
+  double* dd = d.data();
+  int64_t* pp = pair.data();
+  double* w = W.data();
+  per_pose_block(ChainArgs{q, P, offsets, chain_q}, ca, threads,
+                 [&](const fk::collision::Scene& sc, const double*, const double* T, int64_t b0, int64_t nb) {
+                   fk::collision::least_at(sc, T, nb, dd + b0, pp + b0, w + 6 * b0);
+                 });
+}
+
 fk::RootArrays root_arrays(I64& I, F& ER) {
   return fk::RootArrays{I.data(), ER.data(), static_cast<int64_t>(I.shape(1))};
 }
@@ -275,6 +369,17 @@ NB_MODULE(_core, m) {
   m.def("collision_least", &collision_least, "frames"_a.noconvert(), "frame_parent"_a.noconvert(), "frame_of"_a.noconvert(), "left"_a.noconvert(),
         "right"_a.noconvert(), "kinds"_a.noconvert(), "params"_a.noconvert(), "bound"_a.noconvert(),
         "pairs"_a.noconvert(), "n"_a, "d"_a.noconvert(), "pair"_a.noconvert(), "W"_a.noconvert(), "threads"_a);
+  m.def("collision_any_q", &collision_any_q, "q"_a.noconvert(), "P"_a.noconvert(), "offsets"_a.noconvert(), "chain_q"_a.noconvert(), "frame_parent"_a.noconvert(),
+        "frame_of"_a.noconvert(), "left"_a.noconvert(), "right"_a.noconvert(), "kinds"_a.noconvert(), "params"_a.noconvert(),
+        "bound"_a.noconvert(), "pairs"_a.noconvert(), "margin"_a, "hit"_a.noconvert(), "threads"_a);
+  m.def("collision_distances_q", &collision_distances_q, "q"_a.noconvert(), "P"_a.noconvert(), "offsets"_a.noconvert(), "chain_q"_a.noconvert(), "frame_parent"_a.noconvert(),
+        "frame_of"_a.noconvert(), "left"_a.noconvert(), "right"_a.noconvert(), "kinds"_a.noconvert(), "params"_a.noconvert(),
+        "bound"_a.noconvert(), "pairs"_a.noconvert(), "d"_a.noconvert(), "W"_a.noconvert().none(),
+        "threads"_a);
+  m.def("collision_least_q", &collision_least_q, "q"_a.noconvert(), "P"_a.noconvert(), "offsets"_a.noconvert(), "chain_q"_a.noconvert(), "frame_parent"_a.noconvert(),
+        "frame_of"_a.noconvert(), "left"_a.noconvert(), "right"_a.noconvert(), "kinds"_a.noconvert(), "params"_a.noconvert(),
+        "bound"_a.noconvert(), "pairs"_a.noconvert(), "d"_a.noconvert(), "pair"_a.noconvert(), "W"_a.noconvert(),
+        "threads"_a);
   m.def("lm_runs", &lm_runs);
   m.def("lm_solve_one", &lm_solve_one);
   m.def("pose_error", [](CF T, CF G, F err) { fk::pose_error(T.data(), G.data(), err.data()); });

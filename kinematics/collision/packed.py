@@ -55,6 +55,8 @@ class PackedScene:
     shapes : list
     boxed : PackedScene or None
         The stand-in of :func:`bounding_boxes`, made on first use.
+    chains : tuple or None
+        The rows' packed chains for the core's joint-value kernels, made on first use.
     """
 
     version: int  # the scene tree's version it was packed from
@@ -76,6 +78,7 @@ class PackedScene:
     rate: np.ndarray | None  # (g, dof), None where a prismatic joint makes the bound unknown
     shapes: list[Any] = field(default_factory=list)
     boxed: Any = None  # the bounding-box stand-in of the coal pairs (bounding_boxes), made on first use
+    chains: Any = None  # the rows' packed chains for the core's *_q kernels (queries._chains), made on first use
 
 
 def _static_below(tree, anchor: str, frame: str) -> bool:

@@ -141,9 +141,33 @@ def _world(pk, F: np.ndarray, n: int) -> np.ndarray:
     return W
 
 
+def _chains(pk) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The robots' packed chains of every row's edge, one after another, where each starts and
+    which columns of q it reads (``(first, count)`` per row), for the core's ``*_q`` kernels."""
+    if pk.chains is None:
+        packs, offsets, cols = [], [0], []
+        for r, edges, _start in pk.robots:
+            if edges:
+                P, off = r.robot._chains_plan(tuple(edges))
+                packs.append(P)
+                offsets.extend(offsets[-1] + off[1:])
+                cols.extend([(r.start, r.stop - r.start)] * len(edges))
+        pk.chains = (
+            np.concatenate(packs) if packs else np.zeros(0),
+            np.array(offsets, dtype=np.int64),
+            np.array(cols, dtype=np.int64).reshape(-1, 2),
+        )
+    return pk.chains
+
+
+def _q_args(pk, flat: np.ndarray) -> tuple:
+    """The arguments of the core's ``*_q`` kernels: joint values in, edges computed block by block."""
+    return (kernel_array(flat), *_chains(pk), *_args(pk, None, len(flat))[1:-1])
+
+
 def _args(pk, F, n):
     return (
-        kernel_array(F.reshape(pk.n_frames, n, 16)),
+        None if F is None else kernel_array(F.reshape(pk.n_frames, n, 16)),
         pk.frame_parent,
         pk.frame_of,
         pk.left,
@@ -176,14 +200,18 @@ def pair_distances(scene, q, witnesses: bool = False):
 
 def _pair_distances(pk, flat: np.ndarray, witnesses: bool, external: bool = True, F=None):
     n, P = len(flat), len(pk.pairs_list)
-    F = _frames(pk, flat) if F is None else F
+    c = core()
+    if F is None and (c is None or len(pk.external_rows)):  # the core's *_q kernels make their own
+        F = _frames(pk, flat)
     d = np.empty((n, P))
     W = np.empty((n, P, 6)) if witnesses else None
-    c = core()
     if c is not None and len(pk.pairs):
         dc = np.empty((n, len(pk.pairs)))
         Wc = np.empty((n, len(pk.pairs), 6)) if witnesses else None
-        c.collision_distances(*_args(pk, F, n), dc, Wc, threads() if n >= PARALLEL_FROM else 1)
+        if F is None:
+            c.collision_distances_q(*_q_args(pk, flat), dc, Wc, threads() if n >= PARALLEL_FROM else 1)
+        else:
+            c.collision_distances(*_args(pk, F, n), dc, Wc, threads() if n >= PARALLEL_FROM else 1)
         d[:, pk.core_rows] = dc
         if W is not None:
             W[:, pk.core_rows] = Wc
@@ -220,6 +248,8 @@ def in_collision(scene, q, margin: float = 0.0) -> np.ndarray:
     """
     pk = scene.compiled()
     flat, lead = _flat(scene, q)
+    if core() is not None and not len(pk.external_rows):  # the core blocks the batch itself
+        return _any_contact(pk, flat, float(margin)).reshape(lead)
     out = np.empty(len(flat), dtype=bool)
     for s in range(0, len(flat), CHUNK):  # the link poses of a chunk stay in cache
         out[s : s + CHUNK] = _any_contact(pk, flat[s : s + CHUNK], float(margin))
@@ -234,6 +264,10 @@ def _any_contact(pk, flat: np.ndarray, margin: float) -> np.ndarray:
         return np.asarray(_pair_contacts(pk, flat, margin).any(-1))
     n = len(flat)
     hit = np.zeros(n, dtype=bool)
+    if not len(pk.external_rows):  # primitives alone: the edges never leave the core's cache
+        if len(pk.pairs):
+            c.collision_any_q(*_q_args(pk, flat), margin, hit, threads() if n >= PARALLEL_FROM else 1)
+        return hit
     F = _frames(pk, flat)
     if len(pk.pairs):
         c.collision_any(*_args(pk, F, n), margin, hit, threads() if n >= PARALLEL_FROM else 1)
@@ -330,7 +364,7 @@ def distance(scene, q) -> DistanceResult:
         idx = np.full(n, -1, dtype=np.int64)
         W = np.full((n, 6), np.nan)
         if len(pk.pairs):
-            c.collision_least(*_args(pk, _frames(pk, flat), n), d, idx, W, threads() if n >= PARALLEL_FROM else 1)
+            c.collision_least_q(*_q_args(pk, flat), d, idx, W, threads() if n >= PARALLEL_FROM else 1)
             idx = np.where(idx >= 0, pk.core_rows[np.maximum(idx, 0)], -1)
     else:
         D, Wall = _pair_distances(pk, flat, True)

@@ -112,3 +112,35 @@ def test_tree_lookups_do_not_change_with_use(backend):
             np.testing.assert_array_equal(t.lookup("c", "b"), first)
         t.set_pose("a", rot_z(0.3) @ rot_x(0.2))  # an edit back to the same pose: the same answer
         np.testing.assert_array_equal(t.lookup("c", "b"), first)
+
+
+@pytest.mark.skipif(core() is None, reason="the compiled core's two collision paths (numpy has one)")
+def test_collision_from_joint_values_gives_the_bits_of_the_edge_path(rng):
+    # the core answers primitive scenes from joint values, a block of poses at a time in column form;
+    # scenes with meshes take the link edges first: both must give the distances bit for bit
+    from frames.backend import kernel_array
+    from kinematics.collision import Box, HalfSpace, Scene, Sphere
+    from kinematics.collision import queries as Q
+
+    robot = ur.model("ur5e")
+    s = Scene()
+    s.add_robot(robot, pose=rot_z(0.3), prefix="a/")  # a mount that is not the identity
+    s.add_robot(
+        robot, pose=rot_x(0.1) @ np.array([[1, 0, 0, 0.7], [0, 1, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]]), prefix="b/"
+    )  # the second robot's columns 6-11
+    s.add_obstacle("floor", HalfSpace(), pose=np.eye(4))
+    s.add_obstacle("post", Box((0.1, 0.1, 1.0)), pose=rot_z(0.2))
+    s.add_geometry("a/wrist_3_link", Sphere(0.05))
+    pk = s.compiled()
+    for n in (1, 127, 300):
+        q = np.ascontiguousarray(rng.uniform(-np.pi, np.pi, (n, 12)))
+        fused = Q._pair_distances(pk, q, True)
+        edges = Q._pair_distances(pk, q, True, F=Q._frames(pk, q))
+        np.testing.assert_array_equal(fused[0], edges[0])
+        np.testing.assert_array_equal(fused[1], edges[1])
+        with numpy_backend():  # the numpy formulas on numpy's FK: the same distances to rounding
+            d_np = Q._pair_distances(pk, q, False)[0]
+        np.testing.assert_allclose(d_np, fused[0], rtol=0, atol=1e-12)
+        hit = np.zeros(n, dtype=bool)
+        core().collision_any_q(*Q._q_args(pk, kernel_array(q)), 0.0, hit, 2)
+        np.testing.assert_array_equal(hit, (fused[0] <= 0).any(-1))
