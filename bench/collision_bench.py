@@ -84,7 +84,8 @@ def run(quick: bool = False) -> None:
             for qi in q:
                 pin.computeCollisions(model, data, geom, gdata, qi, True)
 
-        ours, theirs = best_interleaved([lambda scene=scene: scene.in_collision(q), pin_all])
+        # 9 rounds: one call of the boxes takes ~0.5 ms, where the machine's phases move a best of 3 by 20%
+        ours, theirs = best_interleaved([lambda scene=scene: scene.in_collision(q), pin_all], rounds=9)
         agree = np.mean(
             [
                 scene.in_collision(qi) == pin.computeCollisions(model, data, geom, gdata, qi, True)

@@ -10,7 +10,7 @@ import numpy as np
 
 from kinematics.collision.shapes import CollisionError, Mesh
 
-__all__ = ["coal_geometry", "external_contacts", "external_distances"]
+__all__ = ["coal_geometry", "coal_hull", "external_contacts", "external_distances"]
 
 _cache: dict[int, tuple] = {}  # id(shape) -> (shape, coal geometry)
 
@@ -47,15 +47,59 @@ def coal_geometry(shape):
     elif kind == "HalfSpace":
         g = coal.Halfspace(np.array([0.0, 0.0, 1.0]), 0.0)
     elif isinstance(shape, Mesh):
-        # coal reads the file itself, as pinocchio does: the same triangles, the same answers
-        g = coal.MeshLoader().load(str(shape.path), np.broadcast_to(np.asarray(shape.scale, dtype=float), (3,)).copy())
+        g = _load_mesh(coal, shape)
         if shape.convex:
-            g.buildConvexRepresentation(False)
-            g = g.convex
+            try:
+                g = _convex_hull(coal, g)
+            except Exception as e:  # qhull's own words: flat, too few points
+                raise CollisionError(
+                    f"{shape.path}: convex=True, but its vertices have no 3D convex hull ({e})"
+                ) from None
     else:
         raise CollisionError(f"no coal geometry for {shape!r}")
     _cache[key] = (shape, g)  # the shape is kept alive with its id, so the id is never reused
     return g
+
+
+def coal_hull(shape):
+    """The convex hull of a non-convex mesh as a coal shape (kept per shape object), or None for
+    every other shape: two hulls apart prove their meshes apart, in a few microseconds where the
+    meshes' own test takes tens.
+
+    Parameters
+    ----------
+    shape : Shape
+        A collision shape.
+    """
+    if not isinstance(shape, Mesh) or shape.convex:
+        return None
+    key = ("hull", id(shape))
+    if key not in _hulls:
+        coal = _coal()
+        try:
+            hull = _convex_hull(coal, _load_mesh(coal, shape))
+        except Exception:  # a flat or degenerate mesh has no 3D hull: no shortcut, the mesh decides
+            hull = None
+        _hulls[key] = (shape, hull)
+    return _hulls[key][1]
+
+
+def _load_mesh(coal, shape):
+    """coal reads the file itself, as pinocchio does: the same triangles, the same answers."""
+    return coal.MeshLoader().load(str(shape.path), np.broadcast_to(np.asarray(shape.scale, dtype=float), (3,)).copy())
+
+
+def _convex_hull(coal, mesh):
+    """qhull's hull of a coal mesh's vertices. (coal's buildConvexRepresentation(False) keeps every
+    vertex with the triangles as neighbours: on a non-convex mesh its support search stops at a
+    local maximum and GJK reports shapes apart that touch.)"""
+    points = coal.StdVec_Vec3s()
+    points.extend(list(np.asarray(mesh.vertices())))
+    return coal.Convex.convexHull(points, False, None)
+
+
+_hulls: dict[tuple, tuple] = {}  # ("hull", id(shape)) -> (shape, its convex hull in coal)
+HULL_SLACK = 1e-5  # m: a hull test's margin beyond the caller's, so GJK's tolerance never hides a contact
 
 
 def _placed(coal, T: np.ndarray):
@@ -122,6 +166,9 @@ def external_contacts(pk, Tw: np.ndarray, rows: np.ndarray, margin: float, near=
     req = coal.CollisionRequest()
     req.security_margin = float(margin)
     req.enable_contact = False  # a yes or no: no contact points to compute
+    hull_req = coal.CollisionRequest()
+    hull_req.security_margin = float(margin) + HULL_SLACK
+    hull_req.enable_contact = False
     for j, row in enumerate(rows):
         a, b = pk.pairs_list[row]
         if near is not None:
@@ -135,9 +182,13 @@ def external_contacts(pk, Tw: np.ndarray, rows: np.ndarray, margin: float, near=
         if len(idx) == 0:
             continue
         ga, gb = coal_geometry(pk.shapes[a]), coal_geometry(pk.shapes[b])
+        ha, hb = coal_hull(pk.shapes[a]), coal_hull(pk.shapes[b])
+        hulls = (ha is not None or hb is not None, ga if ha is None else ha, gb if hb is None else hb)
         for c in idx:
-            res = coal.CollisionResult()
-            hit[c, j] = coal.collide(ga, _placed(coal, Tw[c, a]), gb, _placed(coal, Tw[c, b]), req, res) > 0
+            Pa, Pb = _placed(coal, Tw[c, a]), _placed(coal, Tw[c, b])
+            if hulls[0] and not coal.collide(hulls[1], Pa, hulls[2], Pb, hull_req, coal.CollisionResult()):
+                continue  # the hulls (with a slack) are apart: so are the meshes
+            hit[c, j] = coal.collide(ga, Pa, gb, Pb, req, coal.CollisionResult()) > 0
         if done is not None:
             done |= hit[:, j]
     return done if done is not None else hit

@@ -327,3 +327,26 @@ def test_moving_an_obstacle_through_the_tree_is_seen():
     assert s.in_collision(np.zeros(6))
     s.tree.set_pose("ball", translation([-0.2, 0.0, 1.5]))  # an edit of the tree, not of the scene
     assert not s.in_collision(np.zeros(6))
+
+
+@pytest.mark.parametrize("convex", [False, True])
+def test_a_ball_in_a_notch_touches_the_hull_only(tmp_path, convex):
+    # a U of three boxes (pillars x in +-[0.1, 0.3], a bar below, y in +-0.1) with a ball of radius
+    # 0.05 on the tool at the notch's centre: 0.05 from either pillar's inner face (worked by hand),
+    # inside the U's hull; the hull shortcut of in_collision must not see the hull as the mesh
+    trimesh = pytest.importorskip("trimesh")
+    parts = [trimesh.creation.box(extents=(0.2, 0.2, 0.5), transform=translation([x, 0.0, 0.25])) for x in (-0.2, 0.2)]
+    parts.append(trimesh.creation.box(extents=(0.6, 0.2, 0.1), transform=translation([0.0, 0.0, 0.05])))
+    path = tmp_path / "u.stl"
+    trimesh.util.concatenate(parts).export(path)
+    robot = ur.model("ur5e")
+    s = Scene()
+    s.add_robot(robot, geometry="none")
+    s.add_geometry("link6", Sphere(0.05))
+    q = np.zeros(6)
+    centre = robot.fk(q, "link6")[:3, 3]
+    s.add_obstacle("u", Mesh(path, convex=convex), pose=translation(centre - [0.0, 0.0, 0.35]))
+    assert bool(s.in_collision(q)) == convex
+    if not convex:
+        assert s.distance(q).distance == pytest.approx(0.05, abs=1e-6)
+        assert s.in_collision(q, margin=0.051) and not s.in_collision(q, margin=0.049)

@@ -79,11 +79,17 @@ def test_both_instruction_sets_give_the_same_bits(rng):
     q = rng.uniform(-3, 3, (1000, 6))
     T, J = r.fk(q), r.jacobian(q)
     sol = ur.ik(r, T)
+    from kinematics.collision import Scene
+
+    cell = Scene.from_robot(r)
+    hit, dist = cell.in_collision(q), cell.distance(q).distance
     try:
         c.set_isa("base")
         np.testing.assert_array_equal(r.fk(q), T)
         np.testing.assert_array_equal(r.jacobian(q), J)
         np.testing.assert_array_equal(ur.ik(r, T).q, sol.q)
+        np.testing.assert_array_equal(cell.in_collision(q), hit)  # capsule pairs lane by lane
+        np.testing.assert_array_equal(cell.distance(q).distance, dist)
     finally:
         c.set_isa("avx2")
 
