@@ -390,7 +390,7 @@ bool boxes_meet(const double* Ta, const double* a, const double* Tb, const doubl
 
 // Whether pair k is within margin: two boxes at margin 0 by the separating axis test alone (touching
 // counts, as d <= 0 does), everything else by its distance.
-inline bool pair_within(const Scene& s, const double* P, int64_t k, double margin) {
+bool pair_within(const Scene& s, const double* P, int64_t k, double margin) {
   const int64_t ia = s.pairs[2 * k], ib = s.pairs[2 * k + 1];
   if (margin == 0.0 && s.kinds[ia] == BOX && s.kinds[ib] == BOX)
     return boxes_meet(P + 16 * ia, s.params + 3 * ia, P + 16 * ib, s.params + 3 * ib);

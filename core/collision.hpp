@@ -50,6 +50,8 @@ void least(const Scene& s, int64_t begin, int64_t end, double* d, int64_t* pair,
 void distances_at(const Scene& s, const double* P, int64_t n, double* d, double* W);
 // Whether some pair of s is within margin in the configuration whose world poses are P (g, 16).
 bool any_within_one(const Scene& s, const double* P, double margin);
+// Whether pair k alone is within margin there (its bounding spheres not consulted).
+bool pair_within(const Scene& s, const double* P, int64_t k, double margin);
 void least_at(const Scene& s, const double* P, int64_t n, double* d, int64_t* pair, double* W);
 
 }  // namespace collision

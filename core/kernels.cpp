@@ -177,17 +177,16 @@ void scene_poses_block(const SceneChains& s, const double* q, int64_t nb, int64_
   double* tmp = L + s.nf * POSE_ROWS * ROW;
   double* qpart = tmp + POSE_ROWS * ROW;
   int64_t have = -1;  // the first column of q held in qpart
+  double qmax;        // the largest |q| of those columns (the chain kernel's range check)
   for (int64_t f = 0; f < s.nf; ++f) {
     const int64_t first = s.chain_q[2 * f], count = s.chain_q[2 * f + 1];
-    const double* src = q;
-    if (count != dof) {  // one robot of several: its columns, contiguous
-      if (have != first)
+    const double* src = count != dof ? qpart : q;  // one robot of several: its columns, contiguous
+    if (have != first) {
+      if (count != dof)
         for (int64_t b = 0; b < nb; ++b) std::copy(q + b * dof + first, q + b * dof + first + count, qpart + b * count);
+      first_nonfinite<0>(src, nb, count, qmax);
       have = first;
-      src = qpart;
     }
-    double qmax;
-    first_nonfinite<0>(src, nb, count, qmax);
     double* Lf = L + f * POSE_ROWS * ROW;
     const int64_t up = s.frame_parent[f];
     chain_block<0, false>(src, nb, count, qmax, s.P + s.off[f], S, ColumnStore{up < 0 ? Lf : tmp});
@@ -216,6 +215,13 @@ void scene_poses_block(const SceneChains& s, const double* q, int64_t nb, int64_
     }
   }
 }
+
+void sphere_bounds_within(const double* soa, int64_t nb, const int64_t* pairs, int64_t np, const int64_t* kinds,
+                          const double* bound, double margin, double* near) {
+  sphere_bounds_lanes(soa, nb, pairs, np, kinds, bound, margin, near);
+}
+
+int64_t pose_row_stride() { return ROW; }
 
 void capsule_pairs_within(const double* soa, int64_t nb, const int64_t* pairs, int64_t np, const double* params,
                           const double* bound, double margin, double* acc) {

@@ -34,7 +34,10 @@ struct SceneChains {
   void scene_poses_block(const SceneChains& s, const double* q, int64_t nb, int64_t dof, double* work,      \
                          double* soa, double* out);                                                        \
   void capsule_pairs_within(const double* soa, int64_t nb, const int64_t* pairs, int64_t np,               \
-                            const double* params, const double* bound, double margin, double* acc);
+                            const double* params, const double* bound, double margin, double* acc);        \
+  void sphere_bounds_within(const double* soa, int64_t nb, const int64_t* pairs, int64_t np,               \
+                            const int64_t* kinds, const double* bound, double margin, double* near);       \
+  int64_t pose_row_stride();
 
 namespace fk {
 namespace base {

@@ -300,6 +300,8 @@ void collision_any_q(CF q, CF P, CI64 offsets, CI64 chain_q, CI64 frame_parent, 
   const double *pd = params.data(), *bd = bound.data();
   bool* h = hit.data();
   auto within = use_avx2 ? fk::avx2::capsule_pairs_within : fk::base::capsule_pairs_within;
+  auto bounds = use_avx2 ? fk::avx2::sphere_bounds_within : fk::base::sphere_bounds_within;
+  const int64_t row = fk::base::pose_row_stride();
   per_pose_block(
       ChainArgs{q, P, offsets, chain_q}, ca, threads,
       [&](fk::collision::Scene sc, const double* soa, const double* T, int64_t b0, int64_t nb) {
@@ -308,8 +310,14 @@ void collision_any_q(CF q, CF P, CI64 offsets, CI64 chain_q, CI64 frame_parent, 
         within(soa, nb, lanes.data(), nl, pd, bd, margin, acc);
         sc.pairs = rest.data();
         sc.p = nr;
-        for (int64_t b = 0; b < nb; ++b)
-          h[b0 + b] = acc[b] > 0.5 || (nr > 0 && fk::collision::any_within_one(sc, T + 16 * sc.g * b, margin));
+        std::vector<double> near(nr * row);  // the other pairs' bounding spheres, lane by lane first
+        bounds(soa, nb, rest.data(), nr, kd, bd, margin, near.data());
+        for (int64_t b = 0; b < nb; ++b) {
+          bool any = acc[b] > 0.5;
+          for (int64_t k = 0; k < nr && !any; ++k)
+            any = near[k * row + b] > 0.5 && fk::collision::pair_within(sc, T + 16 * sc.g * b, k, margin);
+          h[b0 + b] = any;
+        }
       },
       nr > 0);
 }

@@ -8,6 +8,7 @@
 #include <cstdint>
 
 #include "chain_kernel.hpp"
+#include "collision.hpp"
 #include "kernels.hpp"
 
 namespace fk {
@@ -128,6 +129,39 @@ inline void capsule_pairs_lanes(const double* SH, int64_t nb, const int64_t* pai
                    qz = (p2z + t * d2z) - (p1z + s * d1z);
       const bool within = (lower <= margin) & (qx * qx + qy * qy + qz * qz <= reach2);
       acc[b] = within ? 1.0 : acc[b];
+    }
+  }
+}
+
+// near[k ROW + b] = 1 where pair k's bounding spheres are within margin in lane b (a half-space:
+// the other shape's centre height less its radius), else 0: collision.cpp's lower_bound, term
+// for term, so a lane skips exactly the pairs the one-configuration code skips.
+inline void sphere_bounds_lanes(const double* SH, int64_t nb, const int64_t* pairs, int64_t np, const int64_t* kinds,
+                                const double* bound, double margin, double* near) {
+  for (int64_t k = 0; k < np; ++k) {
+    int64_t ia = pairs[2 * k], ib = pairs[2 * k + 1];
+    if (kinds[ib] == collision::HALFSPACE) std::swap(ia, ib);
+    const double* A = SH + ia * POSE_ROWS * ROW;
+    const double* B = SH + ib * POSE_ROWS * ROW;
+    double* out = near + k * ROW;
+    if (kinds[ia] == collision::HALFSPACE) {
+      const double bb = bound[ib];
+#pragma GCC ivdep
+      for (int64_t b = 0; b < nb; ++b) {
+        const double gx = B[3 * ROW + b] - A[3 * ROW + b], gy = B[7 * ROW + b] - A[7 * ROW + b],
+                     gz = B[11 * ROW + b] - A[11 * ROW + b];
+        const double lower = (gx * A[2 * ROW + b] + gy * A[6 * ROW + b] + gz * A[10 * ROW + b]) - bb;
+        out[b] = lower <= margin ? 1.0 : 0.0;
+      }
+    } else {
+      const double ba = bound[ia], bb = bound[ib];
+#pragma GCC ivdep
+      for (int64_t b = 0; b < nb; ++b) {
+        const double gx = B[3 * ROW + b] - A[3 * ROW + b], gy = B[7 * ROW + b] - A[7 * ROW + b],
+                     gz = B[11 * ROW + b] - A[11 * ROW + b];
+        const double lower = std::sqrt(gx * gx + gy * gy + gz * gz) - ba - bb;
+        out[b] = lower <= margin ? 1.0 : 0.0;
+      }
     }
   }
 }
