@@ -177,7 +177,7 @@ void scene_poses_block(const SceneChains& s, const double* q, int64_t nb, int64_
   double* tmp = L + s.nf * POSE_ROWS * ROW;
   double* qpart = tmp + POSE_ROWS * ROW;
   int64_t have = -1;  // the first column of q held in qpart
-  double qmax;        // the largest |q| of those columns (the chain kernel's range check)
+  double qmax = 0.0;  // the largest |q| of those columns (the chain kernel's range check)
   for (int64_t f = 0; f < s.nf; ++f) {
     const int64_t first = s.chain_q[2 * f], count = s.chain_q[2 * f + 1];
     const double* src = count != dof ? qpart : q;  // one robot of several: its columns, contiguous
