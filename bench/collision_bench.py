@@ -1,6 +1,6 @@
 """Collision: framekin's Scene against pinocchio + coal on the same geometry, in one run.
 
-- example-robot-data's UR5 with its collision meshes and SRDF: ``in_collision`` a configuration
+- example-robot-data's UR5 with its collision meshes and SRDF: ``in_collision`` and ``distance`` a configuration
   against pinocchio's ``computeCollisions`` (both through coal's meshes);
 - the same UR5 with boxes (each mesh's bounding box in its link frame) instead of meshes:
   framekin's compiled primitives against pinocchio + coal's boxes;
@@ -97,6 +97,8 @@ def run(quick: bool = False) -> None:
             f"  {what}: framekin in_collision {ours / n * 1e6:8.2f} µs   pinocchio+coal computeCollisions "
             f"{theirs / n * 1e6:8.2f} µs   ({theirs / ours:.2f}× faster; same answer on {100 * agree:.1f}%)"
         )
+        if not boxes:
+            _least(scene, model, data, geom, gdata, q[: 20 if quick else 100])
     robot = ur.model("ur5e")
     caps = Scene.from_robot(robot)
     N = 100_000 if quick else 1_000_000
@@ -104,6 +106,26 @@ def run(quick: bool = False) -> None:
     (t,) = best_interleaved([lambda: caps.in_collision(Q)])
     print(f"  UR5e capsules, self-collision, batched N = {N:,}: {N / t / 1e6:.2f} M configurations/s")
     _paths(caps, 50 if quick else 200)
+
+
+def _least(scene, model, data, geom, gdata, q) -> None:
+    """The least distance over the checked pairs: framekin's distance() against pinocchio's
+    computeDistances (every pair) and the least of its results."""
+    import pinocchio as pin
+
+    def pin_least():
+        out = []
+        for qi in q:
+            pin.computeDistances(model, data, geom, gdata, qi)
+            out.append(min(r.min_distance for r in gdata.distanceResults))
+        return out
+
+    ours, theirs = best_interleaved([lambda: scene.distance(q), pin_least])
+    gap = np.max(np.abs(scene.distance(q).distance - np.array(pin_least())))
+    print(
+        f"  meshes: framekin distance {ours / len(q) * 1e6:9.1f} µs   pinocchio+coal computeDistances + min "
+        f"{theirs / len(q) * 1e6:9.1f} µs   ({theirs / ours:.2f}× faster; largest difference {gap:.1e} m)"
+    )
 
 
 def _paths(scene, count: int) -> None:

@@ -10,7 +10,7 @@ import numpy as np
 
 from kinematics.collision.shapes import CollisionError, Mesh
 
-__all__ = ["coal_geometry", "coal_hull", "external_contacts", "external_distances"]
+__all__ = ["coal_geometry", "coal_hull", "external_contacts", "external_distances", "hull_gap_at", "pair_distance_at"]
 
 _cache: dict[int, tuple] = {}  # id(shape) -> (shape, coal geometry)
 
@@ -133,6 +133,57 @@ def external_distances(pk, Tw: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray
             d[c, j] = coal.distance(ga, _placed(coal, Tw[c, a]), gb, _placed(coal, Tw[c, b]), req, res)
             W[c, j, :3], W[c, j, 3:] = res.getNearestPoint1(), res.getNearestPoint2()
     return d, W
+
+
+def pair_distance_at(pk, T: np.ndarray, row: int) -> tuple[float, np.ndarray]:
+    """coal's signed distance of the pair in row ``row`` of ``pk.pairs_list`` at one configuration
+    (``T (g, 4, 4)``, every shape's world pose) and its witness points ``(6,)``.
+
+    Parameters
+    ----------
+    pk : PackedScene
+    T : ndarray, shape (g, 4, 4)
+    row : int
+
+    Returns
+    -------
+    tuple[float, ndarray]
+    """
+    coal = _coal()
+    a, b = pk.pairs_list[row]
+    req = coal.DistanceRequest()
+    req.enable_signed_distance = True
+    res = coal.DistanceResult()
+    d = coal.distance(
+        coal_geometry(pk.shapes[a]), _placed(coal, T[a]), coal_geometry(pk.shapes[b]), _placed(coal, T[b]), req, res
+    )
+    return d, np.concatenate([res.getNearestPoint1(), res.getNearestPoint2()])
+
+
+def hull_gap_at(pk, T: np.ndarray, row: int) -> float | None:
+    """The distance between the convex hulls of the pair in row ``row`` at one configuration (a lower
+    bound of the meshes' distance when positive), or None when neither shape is a non-convex mesh.
+
+    Parameters
+    ----------
+    pk : PackedScene
+    T : ndarray, shape (g, 4, 4)
+    row : int
+
+    Returns
+    -------
+    float or None
+    """
+    a, b = pk.pairs_list[row]
+    ha, hb = coal_hull(pk.shapes[a]), coal_hull(pk.shapes[b])
+    if ha is None and hb is None:
+        return None
+    coal = _coal()
+    ga = ha if ha is not None else coal_geometry(pk.shapes[a])
+    gb = hb if hb is not None else coal_geometry(pk.shapes[b])
+    return coal.distance(
+        ga, _placed(coal, T[a]), gb, _placed(coal, T[b]), coal.DistanceRequest(), coal.DistanceResult()
+    )
 
 
 def external_contacts(pk, Tw: np.ndarray, rows: np.ndarray, margin: float, near=None, any_pair: bool = False):

@@ -53,6 +53,20 @@ class PathCheck:
         return self.ok
 
 
+def _round(pk, qs: np.ndarray, close: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
+    """One advancement round at the configurations ``qs``: every pair's distance (coal pairs that
+    can neither touch nor set the step read +inf) and each configuration's step."""
+    if not len(pk.external_rows):
+        d, _ = _pair_distances(pk, qs, False)
+        with np.errstate(divide="ignore"):
+            return d, np.min(np.where(close > 0, d / close, np.inf), axis=1)
+    from kinematics.collision.least import advance_with_bounds
+    from kinematics.collision.queries import _coal_lower_bounds
+
+    d, Tw, lower = _coal_lower_bounds(pk, qs)
+    return d, advance_with_bounds(d, pk, Tw, lower, close, tol)
+
+
 def check_path(scene, waypoints, tol: float = 1e-4, max_steps: int = 100_000) -> PathCheck:
     """Check the straight joint-space segments between ``waypoints (k, dof)``.
 
@@ -95,14 +109,12 @@ def check_path(scene, waypoints, tol: float = 1e-4, max_steps: int = 100_000) ->
     for _ in range(max_steps):
         if len(todo) == 0:
             break
-        d, _ = _pair_distances(pk, q0[todo] + s[todo, None] * dq[todo], False)
+        d, step = _round(pk, q0[todo] + s[todo, None] * dq[todo], close[todo], tol)
         queries += len(todo)
         k = d.argmin(1)
         dmin = d[np.arange(len(todo)), k]
         touching = dmin < tol
         hit_s[todo[touching]], hit_pair[todo[touching]] = s[todo[touching]], k[touching]
-        with np.errstate(divide="ignore"):
-            step = np.min(np.where(close[todo] > 0, d / close[todo], np.inf), axis=1)
         s[todo] = s[todo] + step
         todo = todo[~touching & (s[todo] < 1.0)]
     else:

@@ -367,14 +367,51 @@ def distance(scene, q) -> DistanceResult:
             c.collision_least_q(*_q_args(pk, flat), d, idx, W, threads() if n >= PARALLEL_FROM else 1)
             idx = np.where(idx >= 0, pk.core_rows[np.maximum(idx, 0)], -1)
     else:
-        D, Wall = _pair_distances(pk, flat, True)
-        if D.shape[1]:
-            idx = D.argmin(1)
-            d = D[np.arange(n), idx]
-            W = Wall[np.arange(n), idx]
-        else:
-            d, idx, W = np.full(n, np.inf), np.full(n, -1), np.full((n, 6), np.nan)
+        d, idx, W = _least_with_coal(c, pk, flat)
     return DistanceResult(d.reshape(lead), idx.reshape(lead), list(pk.names), W.reshape(lead + (2, 3)))
+
+
+def _least_with_coal(c, pk, flat: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`distance` of a scene with coal pairs: the primitives exactly, then the coal pairs in the
+    order of their lower bounds (bounding boxes through the core, else bounding spheres), each only
+    where its bounds cannot rule it out (:mod:`kinematics.collision.least`)."""
+    from kinematics.collision.least import least_with_bounds
+
+    n = len(flat)
+    F = _frames(pk, flat)
+    d, idx, W = np.full(n, np.inf), np.full(n, -1, dtype=np.int64), np.full((n, 6), np.nan)
+    if len(pk.core_rows):
+        D, Wall = _pair_distances(pk, flat, True, external=False, F=F)
+        k = pk.core_rows[D[:, pk.core_rows].argmin(1)]
+        d, idx, W = D[np.arange(n), k], k.astype(np.int64), Wall[np.arange(n), k]
+    if not len(pk.external_rows):  # the numpy path of a primitive scene
+        return d, idx, W
+    Tw = _world(pk, F, n)
+    least_with_bounds(d, idx, W, pk, Tw, _lower(c, pk, F, Tw))
+    return d, idx, W
+
+
+def _lower(c, pk, F: np.ndarray, Tw: np.ndarray) -> np.ndarray:
+    """Lower bounds of the coal pairs' signed distances ``(n, len(pk.external_rows))``: their bounding
+    boxes' distances through the core ``c``, else their bounding spheres'."""
+    n = len(Tw)
+    if c is not None:
+        boxed = bounding_boxes(pk)
+        lower = np.empty((n, len(boxed.pairs)))
+        c.collision_distances(*_args(boxed, F, n), lower, None, threads() if n >= PARALLEL_FROM else 1)
+        return lower
+    a, b = np.asarray([pk.pairs_list[r] for r in pk.external_rows]).T
+    centres = Tw[..., :3, 3]  # (n, g, 3)
+    return np.linalg.norm(centres[:, b] - centres[:, a], axis=-1) - pk.bound[a] - pk.bound[b]
+
+
+def _coal_lower_bounds(pk, flat: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For the path checker: every pair's distance with the core's pairs exact (the coal pairs'
+    columns to be filled), the shapes' world poses and the coal pairs' lower bounds."""
+    F = _frames(pk, flat)
+    d, _ = _pair_distances(pk, flat, False, external=False, F=F)
+    Tw = _world(pk, F, len(flat))
+    return d, Tw, _lower(core(), pk, F, Tw)
 
 
 def collision_free(scene, q, robot=None) -> np.ndarray:

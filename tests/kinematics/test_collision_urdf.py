@@ -92,6 +92,66 @@ def test_minimum_distances_agree_with_coal_through_pinocchio(ur5):
     np.testing.assert_allclose(ours, ref, atol=1e-4)  # the 0.1 mm (measured: 2e-9 m)
 
 
+@pytest.mark.slow
+def test_the_least_distance_skips_only_pairs_that_cannot_win(ur5):
+    # distance() computes a mesh pair only where its box and hull bounds leave it a chance: the
+    # answer must be the bits of computing every pair and taking the least
+    from kinematics.collision.queries import _flat, _pair_distances
+
+    scene = ur5[0]
+    q = np.random.default_rng(4).uniform(-np.pi, np.pi, (40, 6))
+    res = scene.distance(q)
+    D, W = _pair_distances(scene.compiled(), _flat(scene, q)[0], True)
+    k = D.argmin(1)
+    assert (res.distance <= 0).any() and (res.distance > 0).any()  # both kinds of configuration
+    np.testing.assert_array_equal(res.index, k)
+    np.testing.assert_array_equal(res.distance, D[np.arange(40), k])
+    np.testing.assert_array_equal(res.points.reshape(40, 6), W[np.arange(40), k])
+
+
+@pytest.mark.slow
+def test_check_path_with_meshes_skips_nothing_that_matters(ur5, monkeypatch):
+    # a round of the path checker computes a mesh pair only where its bounds say it could touch or
+    # set the step: with the bounds switched off (every pair computed) the steps must be the same
+    # bits and the touching pairs the same; and a dense sweep (2 mrad) along real segments must
+    # find no contact before the one check_path reports
+    import kinematics.collision.least as least
+    import kinematics.collision.queries as queries
+    from kinematics.collision.path import _round
+    from kinematics.collision.queries import _flat
+
+    scene = ur5[0]
+    pk = scene.compiled()
+    rng = np.random.default_rng(5)
+    qs = _flat(scene, rng.uniform(-np.pi, np.pi, (30, 6)))[0]
+    speed = np.abs(rng.uniform(-1, 1, (30, 6))) @ pk.rate.T
+    a, b = np.array(pk.pairs_list).T
+    close = speed[:, a] + speed[:, b]
+    d, step = _round(pk, qs, close, 1e-3)
+    with monkeypatch.context() as m:
+        m.setattr(queries, "_lower", lambda c, pk, F, Tw: np.full((len(Tw), len(pk.external_rows)), -np.inf))
+        m.setattr(least, "hull_gap_at", lambda pk, T, row: None)
+        d_all, step_all = _round(pk, qs, close, 1e-3)
+    np.testing.assert_array_equal(step, step_all)
+    touching = d_all.min(1) < 1e-3
+    assert 0 < touching.sum() < 30
+    np.testing.assert_array_equal(d.argmin(1)[touching], d_all.argmin(1)[touching])
+    known = np.isfinite(d)
+    np.testing.assert_array_equal(d[known], d_all[known])
+    assert np.all(d_all[~known] >= 1e-3)
+    free = [qi for qi in rng.uniform(-np.pi, np.pi, (40, 6)) if not scene.in_collision(qi)]
+    met = 0
+    for k in range(0, 20, 2):
+        w = np.array([free[k], free[k + 1]])
+        r = scene.check_path(w, tol=1e-3)
+        steps = int(np.ceil(np.abs(w[1] - w[0]).max() / 2e-3)) + 1
+        sweep = scene.in_collision(w[0] + np.linspace(0, 1, steps)[:, None] * (w[1] - w[0]))
+        if sweep.any():
+            met += 1
+            assert not r.ok and r.first <= np.argmax(sweep) / (steps - 1) + 1e-9
+    assert met >= 1  # these segments do hit something
+
+
 def test_an_srdf_naming_an_unknown_link_is_refused(ur5, tmp_path):
     *_, urdf, _srdf = ur5
     bad = tmp_path / "bad.srdf"
