@@ -4,6 +4,7 @@
   against pinocchio's ``computeCollisions`` (both through coal's meshes);
 - the same UR5 with boxes (each mesh's bounding box in its link frame) instead of meshes:
   framekin's compiled primitives against pinocchio + coal's boxes;
+- example-robot-data's Panda (meshes, SRDF): ``in_collision`` against ``computeCollisions``;
 - the catalog UR5e as capsules, self-collision: configurations per second, batched;
 - ``check_path`` on random segments: distance queries against a dense 2 mrad sweep.
 """
@@ -99,6 +100,7 @@ def run(quick: bool = False) -> None:
         )
         if not boxes:
             _least(scene, model, data, geom, gdata, q[: 20 if quick else 100])
+    _panda(share, n)
     robot = ur.model("ur5e")
     caps = Scene.from_robot(robot)
     N = 100_000 if quick else 1_000_000
@@ -106,6 +108,33 @@ def run(quick: bool = False) -> None:
     (t,) = best_interleaved([lambda: caps.in_collision(Q)])
     print(f"  UR5e capsules, self-collision, batched N = {N:,}: {N / t / 1e6:.2f} M configurations/s")
     _paths(caps, 50 if quick else 200)
+
+
+def _panda(share: str, n: int) -> None:
+    """example-robot-data's Panda with its collision meshes and SRDF (44 pairs), fingers at 2 cm."""
+    import pinocchio as pin
+
+    from kinematics.collision import Scene
+
+    d = os.path.join(share, "example-robot-data", "robots", "panda_description")
+    urdf, srdf = os.path.join(d, "urdf", "panda.urdf"), os.path.join(d, "srdf", "panda.srdf")
+    scene = Scene.from_urdf(urdf, srdf=srdf, mesh_path=[share])
+    model, data, geom, gdata = _pinocchio(urdf, srdf, share, False)
+    q = np.random.default_rng(2).uniform(-2.5, 2.5, (n, scene.dof))
+    q[:, 7:] = 0.02
+    qp = np.c_[q[:, :7], np.full((n, model.nq - 7), 0.02)]  # pinocchio has both fingers
+
+    def pin_all():
+        for qi in qp:
+            pin.computeCollisions(model, data, geom, gdata, qi, True)
+
+    ours, theirs = best_interleaved([lambda: scene.in_collision(q), pin_all], rounds=5)
+    hit = scene.in_collision(q)
+    agree = np.mean([pin.computeCollisions(model, data, geom, gdata, qi, True) == h for qi, h in zip(qp, hit)])
+    print(
+        f"  Panda meshes ({len(scene.compiled().pairs_list)} pairs): framekin in_collision {ours / n * 1e6:8.2f} µs   "
+        f"pinocchio+coal {theirs / n * 1e6:8.2f} µs   ({theirs / ours:.2f}× faster; same answer on {100 * agree:.1f}%)"
+    )
 
 
 def _least(scene, model, data, geom, gdata, q) -> None:
