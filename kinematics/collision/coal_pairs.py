@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from kinematics.collision.shapes import CollisionError, Mesh
+from kinematics.collision.shapes import CollisionError, Mesh, spans_volume
 
 __all__ = ["coal_geometry", "coal_hull", "external_contacts", "external_distances", "hull_gap_at", "pair_distance_at"]
 
@@ -48,13 +48,8 @@ def coal_geometry(shape):
         g = coal.Halfspace(np.array([0.0, 0.0, 1.0]), 0.0)
     elif isinstance(shape, Mesh):
         g = _load_mesh(coal, shape)
-        if shape.convex:
-            try:
-                g = _convex_hull(coal, g)
-            except Exception as e:  # qhull's own words: flat, too few points
-                raise CollisionError(
-                    f"{shape.path}: convex=True, but its vertices have no 3D convex hull ({e})"
-                ) from None
+        if shape.convex:  # Mesh refuses convex=True for flat vertices when it is made
+            g = _convex_hull(coal, g)
     else:
         raise CollisionError(f"no coal geometry for {shape!r}")
     _cache[key] = (shape, g)  # the shape is kept alive with its id, so the id is never reused
@@ -76,10 +71,9 @@ def coal_hull(shape):
     key = ("hull", id(shape))
     if key not in _hulls:
         coal = _coal()
-        try:
-            hull = _convex_hull(coal, _load_mesh(coal, shape))
-        except Exception:  # a flat or degenerate mesh has no 3D hull: no shortcut, the mesh decides
-            hull = None
+        mesh = _load_mesh(coal, shape)
+        # a flat mesh has no hull with a volume: no shortcut, the mesh itself decides
+        hull = _convex_hull(coal, mesh) if spans_volume(np.asarray(mesh.vertices())) else None
         _hulls[key] = (shape, hull)
     return _hulls[key][1]
 
@@ -93,8 +87,11 @@ def _convex_hull(coal, mesh):
     """qhull's hull of a coal mesh's vertices. (coal's buildConvexRepresentation(False) keeps every
     vertex with the triangles as neighbours: on a non-convex mesh its support search stops at a
     local maximum and GJK reports shapes apart that touch.)"""
+    v = np.asarray(mesh.vertices(), dtype=float)
+    if not spans_volume(v):  # coal's qhull call crashes the process on such points
+        raise CollisionError(f"{len(v)} vertices in one plane or on one line have no convex hull")
     points = coal.StdVec_Vec3s()
-    points.extend(list(np.asarray(mesh.vertices())))
+    points.extend(list(v))
     return coal.Convex.convexHull(points, False, None)
 
 

@@ -212,6 +212,11 @@ class Mesh(Shape):
             v, f = _read_mesh(self.path)
             object.__setattr__(self, "vertices", v * sc)
             object.__setattr__(self, "faces", f)
+        if self.convex and not spans_volume(self.vertices):
+            raise CollisionError(
+                f"Mesh {self.path!r}: convex=True, but its {len(self.vertices)} vertices lie in one plane or on one"
+                " line: they have no convex hull with a volume (use convex=False, or a Box)"
+            )
 
     @property
     def bound(self) -> float:
@@ -220,6 +225,25 @@ class Mesh(Shape):
     def to_dict(self) -> dict[str, Any]:
         sc = self.scale if np.ndim(self.scale) == 0 else list(np.asarray(self.scale, dtype=float))
         return {"type": "mesh", "path": str(self.path), "scale": sc, "convex": self.convex}
+
+
+def spans_volume(vertices) -> bool:
+    """Whether points ``(m, 3)`` span a volume: at least four, not all in one plane or on one line
+    (the thinnest direction at least 1e-6 of the widest). qhull needs that for a 3D hull.
+
+    Parameters
+    ----------
+    vertices : array_like, shape (m, 3)
+
+    Returns
+    -------
+    bool
+    """
+    v = np.asarray(vertices, dtype=float)
+    if len(v) < 4:
+        return False
+    spread = np.linalg.svd(v - v.mean(0), compute_uv=False)
+    return bool(spread[-1] > 1e-6 * spread[0])
 
 
 def _read_mesh(path: str) -> tuple[np.ndarray, np.ndarray]:

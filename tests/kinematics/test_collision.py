@@ -350,3 +350,22 @@ def test_a_ball_in_a_notch_touches_the_hull_only(tmp_path, convex):
     if not convex:
         assert s.distance(q).distance == pytest.approx(0.05, abs=1e-6)
         assert s.in_collision(q, margin=0.051) and not s.in_collision(q, margin=0.049)
+
+
+def test_a_flat_mesh_works_as_triangles_and_is_refused_as_a_hull(tmp_path):
+    # a 1 m square plate (two triangles) 0.2 m under a ball of radius 0.05 on the tool: 0.15 m apart
+    # (worked by hand); as convex=True it has no hull with a volume (coal's qhull would crash on it)
+    trimesh = pytest.importorskip("trimesh")
+    path = tmp_path / "plate.stl"
+    trimesh.Trimesh(vertices=[[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], faces=[[0, 1, 2], [0, 2, 3]]).export(path)
+    robot = ur.model("ur5e")
+    s = Scene()
+    s.add_robot(robot, geometry="none")
+    s.add_geometry("link6", Sphere(0.05))
+    q = np.zeros(6)
+    centre = robot.fk(q, "link6")[:3, 3]
+    s.add_obstacle("plate", Mesh(path), pose=translation(centre - [0.5, 0.5, 0.2]))
+    assert s.distance(q).distance == pytest.approx(0.15, abs=1e-9)
+    assert not s.in_collision(q) and s.in_collision(q, margin=0.16)
+    with pytest.raises(CollisionError, match="plate.stl.*one plane"):
+        Mesh(path, convex=True)
