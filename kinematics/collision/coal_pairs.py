@@ -96,7 +96,9 @@ def _convex_hull(coal, mesh):
 
 
 _hulls: dict[tuple, tuple] = {}  # ("hull", id(shape)) -> (shape, its convex hull in coal)
-HULL_SLACK = 1e-5  # m: a hull test's margin beyond the caller's, so GJK's tolerance never hides a contact
+HULL_SLACK = (
+    1e-5  # m: a hull test's margin beyond the caller's, so GJK's tolerance never hides a contact; its distances too
+)
 
 
 def _placed(coal, T: np.ndarray):

@@ -12,9 +12,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from kinematics.collision.coal_pairs import hull_gap_at, pair_distance_at
+from kinematics.collision.coal_pairs import HULL_SLACK, hull_gap_at, pair_distance_at
 
 __all__ = ["advance_with_bounds", "least_with_bounds"]
+
+# The bounds are trusted only this far: a box distance is rounded (and a mesh's extreme vertex
+# lies on its box, so the two can be equal), and GJK stops within its tolerance of the hulls'
+# distance, from above (HULL_SLACK, as for the hull contact test).
+BOX_SLACK = 1e-9  # m
 
 
 def least_with_bounds(d: np.ndarray, idx: np.ndarray, W: np.ndarray, pk, Tw: np.ndarray, lower: np.ndarray) -> None:
@@ -32,13 +37,14 @@ def least_with_bounds(d: np.ndarray, idx: np.ndarray, W: np.ndarray, pk, Tw: np.
         A lower bound of each coal pair's distance (signed) per configuration.
     """
     rows = pk.external_rows
+    lower = lower - BOX_SLACK
     for c in range(len(Tw)):
         for j in np.argsort(lower[c], kind="stable"):
             bound = lower[c, j]
             if bound > 0.0 and bound >= d[c]:
                 break  # sorted: no later pair can be closer either
             gap = hull_gap_at(pk, Tw[c], rows[j])  # the hulls' distance, a tighter bound (None: no hull)
-            if gap is not None and gap > 0.0 and gap >= d[c]:
+            if gap is not None and gap - HULL_SLACK > 0.0 and gap - HULL_SLACK >= d[c]:
                 continue
             dj, wj = pair_distance_at(pk, Tw[c], rows[j])
             if dj < d[c] or (dj == d[c] and rows[j] < idx[c]):  # ties: the lower row, as argmin does
@@ -72,6 +78,7 @@ def advance_with_bounds(
     """
     rows = pk.external_rows
     d[:, rows] = np.inf
+    lower = lower - BOX_SLACK
     with np.errstate(divide="ignore", invalid="ignore"):
         step = np.min(np.where(close > 0, d / close, np.inf), axis=1, initial=np.inf)
         speed = close[:, rows]
@@ -82,8 +89,10 @@ def advance_with_bounds(
                 continue  # at least tol apart, and it cannot stop the step sooner
             v = speed[c, j]
             gap = hull_gap_at(pk, Tw[c], rows[j])
-            if gap is not None and gap >= tol and (v <= 0 or gap / v >= step[c]):
-                continue
+            if gap is not None:
+                gap -= HULL_SLACK
+                if gap >= tol and (v <= 0 or gap / v >= step[c]):
+                    continue
             dj, _ = pair_distance_at(pk, Tw[c], rows[j])
             d[c, rows[j]] = dj
             if v > 0:
