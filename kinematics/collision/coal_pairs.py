@@ -118,19 +118,12 @@ def external_distances(pk, Tw: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray
     -------
     tuple[ndarray, ndarray]
     """
-    coal = _coal()
     n = len(Tw)
     d = np.empty((n, len(rows)))
     W = np.empty((n, len(rows), 6))
-    req = coal.DistanceRequest()
-    req.enable_signed_distance = True
     for j, row in enumerate(rows):
-        a, b = pk.pairs_list[row]
-        ga, gb = coal_geometry(pk.shapes[a]), coal_geometry(pk.shapes[b])
         for c in range(n):
-            res = coal.DistanceResult()
-            d[c, j] = coal.distance(ga, _placed(coal, Tw[c, a]), gb, _placed(coal, Tw[c, b]), req, res)
-            W[c, j, :3], W[c, j, 3:] = res.getNearestPoint1(), res.getNearestPoint2()
+            d[c, j], W[c, j] = pair_distance_at(pk, Tw[c], row)
     return d, W
 
 

@@ -329,6 +329,16 @@ def test_moving_an_obstacle_through_the_tree_is_seen():
     assert not s.in_collision(np.zeros(6))
 
 
+def _ball_on_the_tool():
+    """A UR5e without geometry but a ball of radius 0.05 on link6; q = 0 and the ball's centre there."""
+    robot = ur.model("ur5e")
+    s = Scene()
+    s.add_robot(robot, geometry="none")
+    s.add_geometry("link6", Sphere(0.05))
+    q = np.zeros(6)
+    return s, q, robot.fk(q, "link6")[:3, 3]
+
+
 @pytest.mark.parametrize("convex", [False, True])
 def test_a_ball_in_a_notch_touches_the_hull_only(tmp_path, convex):
     # a U of three boxes (pillars x in +-[0.1, 0.3], a bar below, y in +-0.1) with a ball of radius
@@ -339,12 +349,7 @@ def test_a_ball_in_a_notch_touches_the_hull_only(tmp_path, convex):
     parts.append(trimesh.creation.box(extents=(0.6, 0.2, 0.1), transform=translation([0.0, 0.0, 0.05])))
     path = tmp_path / "u.stl"
     trimesh.util.concatenate(parts).export(path)
-    robot = ur.model("ur5e")
-    s = Scene()
-    s.add_robot(robot, geometry="none")
-    s.add_geometry("link6", Sphere(0.05))
-    q = np.zeros(6)
-    centre = robot.fk(q, "link6")[:3, 3]
+    s, q, centre = _ball_on_the_tool()
     s.add_obstacle("u", Mesh(path, convex=convex), pose=translation(centre - [0.0, 0.0, 0.35]))
     assert bool(s.in_collision(q)) == convex
     if not convex:
@@ -358,12 +363,7 @@ def test_a_flat_mesh_works_as_triangles_and_is_refused_as_a_hull(tmp_path):
     trimesh = pytest.importorskip("trimesh")
     path = tmp_path / "plate.stl"
     trimesh.Trimesh(vertices=[[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], faces=[[0, 1, 2], [0, 2, 3]]).export(path)
-    robot = ur.model("ur5e")
-    s = Scene()
-    s.add_robot(robot, geometry="none")
-    s.add_geometry("link6", Sphere(0.05))
-    q = np.zeros(6)
-    centre = robot.fk(q, "link6")[:3, 3]
+    s, q, centre = _ball_on_the_tool()
     s.add_obstacle("plate", Mesh(path), pose=translation(centre - [0.5, 0.5, 0.2]))
     assert s.distance(q).distance == pytest.approx(0.15, abs=1e-9)
     assert not s.in_collision(q) and s.in_collision(q, margin=0.16)
