@@ -6,6 +6,8 @@
 #include <limits>
 #include <vector>
 
+#include "rigid.hpp"
+
 namespace fk {
 namespace collision {
 namespace {
@@ -276,12 +278,6 @@ inline void mul_rigid(const double* A, const double* B, double* C) {
   C[15] = 1.0;
 }
 
-inline bool is_identity(const double* A) {
-  for (int k = 0; k < 16; ++k)
-    if (A[k] != (k % 5 == 0 ? 1.0 : 0.0)) return false;
-  return true;
-}
-
 }  // namespace
 
 void world_poses(const Scene& s, int64_t c, double* P, double* L) {
@@ -302,7 +298,7 @@ void world_poses(const Scene& s, int64_t c, double* P, double* L) {
     }
     const double* mount = s.left + 16 * i;
     const double* link = L + 16 * f;
-    if (is_identity(mount)) {
+    if (is_identity_pose(mount)) {
       mul_rigid(link, s.right + 16 * i, P + 16 * i);
     } else {
       mul_rigid(mount, link, tmp);

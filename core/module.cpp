@@ -310,7 +310,8 @@ void collision_any_q(CF q, CF P, CI64 offsets, CI64 chain_q, CI64 frame_parent, 
         within(soa, nb, lanes.data(), nl, pd, bd, margin, acc);
         sc.pairs = rest.data();
         sc.p = nr;
-        std::vector<double> near(nr * row);  // the other pairs' bounding spheres, lane by lane first
+        thread_local std::vector<double> near;  // the other pairs' bounding spheres, lane by lane first
+        near.resize(nr * row);
         bounds(soa, nb, rest.data(), nr, kd, bd, margin, near.data());
         for (int64_t b = 0; b < nb; ++b) {
           bool any = acc[b] > 0.5;

@@ -10,6 +10,7 @@
 #include "chain_kernel.hpp"
 #include "collision.hpp"
 #include "kernels.hpp"
+#include "rigid.hpp"
 
 namespace fk {
 namespace {
@@ -68,12 +69,6 @@ inline void mul_const_rigid_cols(const double* L, const double* A, double* C, in
       }
     }
   }
-}
-
-inline bool is_identity_pose(const double* A) {
-  for (int k = 0; k < 16; ++k)
-    if (A[k] != (k % 5 == 0 ? 1.0 : 0.0)) return false;
-  return true;
 }
 
 // std::clamp(x, 0, 1)'s two selects (std::max(x, 0) is x < 0 ? 0 : x, std::min(y, 1) is 1 < y ? 1 : y)

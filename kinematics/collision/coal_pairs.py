@@ -70,10 +70,9 @@ def coal_hull(shape):
         return None
     key = ("hull", id(shape))
     if key not in _hulls:
-        coal = _coal()
-        mesh = _load_mesh(coal, shape)
+        mesh = coal_geometry(shape)  # the triangles coal already holds (the file is read once)
         # a flat mesh has no hull with a volume: no shortcut, the mesh itself decides
-        hull = _convex_hull(coal, mesh) if spans_volume(np.asarray(mesh.vertices())) else None
+        hull = _convex_hull(_coal(), mesh) if spans_volume(np.asarray(mesh.vertices())) else None
         _hulls[key] = (shape, hull)
     return _hulls[key][1]
 
@@ -96,9 +95,9 @@ def _convex_hull(coal, mesh):
 
 
 _hulls: dict[tuple, tuple] = {}  # ("hull", id(shape)) -> (shape, its convex hull in coal)
-HULL_SLACK = (
-    1e-5  # m: a hull test's margin beyond the caller's, so GJK's tolerance never hides a contact; its distances too
-)
+# m: what a hull test adds to the caller's margin (and a hull distance is trusted to), so that GJK's
+# tolerance never hides a contact
+HULL_SLACK = 1e-5
 
 
 def _placed(coal, T: np.ndarray):
@@ -167,15 +166,42 @@ def hull_gap_at(pk, T: np.ndarray, row: int) -> float | None:
     float or None
     """
     a, b = pk.pairs_list[row]
+    hulls = _hull_pair(pk, a, b)
+    if hulls is None:
+        return None
+    coal = _coal()
+    return coal.distance(
+        hulls[0], _placed(coal, T[a]), hulls[1], _placed(coal, T[b]), coal.DistanceRequest(), coal.DistanceResult()
+    )
+
+
+def _hull_pair(pk, a: int, b: int) -> tuple | None:
+    """The two shapes as coal sees them with each non-convex mesh replaced by its hull, or None
+    when neither has a hull (then the hulls would decide nothing the shapes do not)."""
     ha, hb = coal_hull(pk.shapes[a]), coal_hull(pk.shapes[b])
     if ha is None and hb is None:
         return None
-    coal = _coal()
-    ga = ha if ha is not None else coal_geometry(pk.shapes[a])
-    gb = hb if hb is not None else coal_geometry(pk.shapes[b])
-    return coal.distance(
-        ga, _placed(coal, T[a]), gb, _placed(coal, T[b]), coal.DistanceRequest(), coal.DistanceResult()
-    )
+    return (coal_geometry(pk.shapes[a]) if ha is None else ha, coal_geometry(pk.shapes[b]) if hb is None else hb)
+
+
+def sphere_gaps(pk, Tw: np.ndarray, rows) -> np.ndarray:
+    """The bounding spheres' gaps ``(n, len(rows))`` of the pairs in ``rows`` of ``pk.pairs_list``: a
+    lower bound of each pair's distance (``-inf`` with a half-space, whose bound is infinite).
+
+    Parameters
+    ----------
+    pk : PackedScene
+    Tw : ndarray, shape (n, g, 4, 4)
+        Every shape's world pose in each configuration.
+    rows : array_like of int
+
+    Returns
+    -------
+    ndarray
+    """
+    a, b = np.asarray([pk.pairs_list[r] for r in rows], dtype=np.int64).reshape(-1, 2).T
+    centres = Tw[..., :3, 3]  # (n, g, 3)
+    return np.linalg.norm(centres[:, b] - centres[:, a], axis=-1) - pk.bound[a] - pk.bound[b]
 
 
 def external_contacts(pk, Tw: np.ndarray, rows: np.ndarray, margin: float, near=None, any_pair: bool = False):
@@ -212,24 +238,18 @@ def external_contacts(pk, Tw: np.ndarray, rows: np.ndarray, margin: float, near=
     hull_req = coal.CollisionRequest()
     hull_req.security_margin = float(margin) + HULL_SLACK
     hull_req.enable_contact = False
+    # (a half-space's infinite bound: always near)
+    maybe = ~(sphere_gaps(pk, Tw, rows) > margin) if near is None else near
     for j, row in enumerate(rows):
         a, b = pk.pairs_list[row]
-        if near is not None:
-            cand = near[:, j].copy()
-        else:
-            gap = np.linalg.norm(Tw[:, a, :3, 3] - Tw[:, b, :3, 3], axis=-1) - pk.bound[a] - pk.bound[b]
-            cand = ~(gap > margin)  # (a half-space's infinite bound: always near)
-        if done is not None:
-            cand &= ~done
-        idx = np.flatnonzero(cand)
+        idx = np.flatnonzero(maybe[:, j] if done is None else maybe[:, j] & ~done)
         if len(idx) == 0:
             continue
         ga, gb = coal_geometry(pk.shapes[a]), coal_geometry(pk.shapes[b])
-        ha, hb = coal_hull(pk.shapes[a]), coal_hull(pk.shapes[b])
-        hulls = (ha is not None or hb is not None, ga if ha is None else ha, gb if hb is None else hb)
+        hulls = _hull_pair(pk, a, b)
         for c in idx:
             Pa, Pb = _placed(coal, Tw[c, a]), _placed(coal, Tw[c, b])
-            if hulls[0] and not coal.collide(hulls[1], Pa, hulls[2], Pb, hull_req, coal.CollisionResult()):
+            if hulls is not None and not coal.collide(hulls[0], Pa, hulls[1], Pb, hull_req, coal.CollisionResult()):
                 continue  # the hulls (with a slack) are apart: so are the meshes
             hit[c, j] = coal.collide(ga, Pa, gb, Pb, req, coal.CollisionResult()) > 0
         if done is not None:

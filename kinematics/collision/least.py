@@ -44,8 +44,10 @@ def least_with_bounds(d: np.ndarray, idx: np.ndarray, W: np.ndarray, pk, Tw: np.
             if bound > 0.0 and bound >= d[c]:
                 break  # sorted: no later pair can be closer either
             gap = hull_gap_at(pk, Tw[c], rows[j])  # the hulls' distance, a tighter bound (None: no hull)
-            if gap is not None and gap - HULL_SLACK > 0.0 and gap - HULL_SLACK >= d[c]:
-                continue
+            if gap is not None:
+                gap -= HULL_SLACK
+                if gap > 0.0 and gap >= d[c]:
+                    continue
             dj, wj = pair_distance_at(pk, Tw[c], rows[j])
             if dj < d[c] or (dj == d[c] and rows[j] < idx[c]):  # ties: the lower row, as argmin does
                 d[c], idx[c], W[c] = dj, rows[j], wj

@@ -271,14 +271,14 @@ def _any_contact(pk, flat: np.ndarray, margin: float) -> np.ndarray:
     F = _frames(pk, flat)
     if len(pk.pairs):
         c.collision_any(*_args(pk, F, n), margin, hit, threads() if n >= PARALLEL_FROM else 1)
-    if len(pk.external_rows):  # coal only where the bounding boxes meet, and only until a contact is found
-        from kinematics.collision.coal_pairs import external_contacts
+    # coal only where the bounding boxes meet, and only until a contact is found
+    from kinematics.collision.coal_pairs import external_contacts
 
-        near = _external_candidates(c, pk, F, n, margin)
-        todo = np.flatnonzero(near.any(1) & ~hit)  # world poses only where coal has work
-        if len(todo):
-            Tw = _world(pk, F[:, todo], len(todo))
-            hit[todo] |= external_contacts(pk, Tw, pk.external_rows, margin, near[todo], any_pair=True)
+    near = _external_candidates(c, pk, F, n, margin)
+    todo = np.flatnonzero(near.any(1) & ~hit)  # world poses only where coal has work
+    if len(todo):
+        Tw = _world(pk, F[:, todo], len(todo))
+        hit[todo] |= external_contacts(pk, Tw, pk.external_rows, margin, near[todo], any_pair=True)
     return hit
 
 
@@ -400,9 +400,9 @@ def _lower(c, pk, F: np.ndarray, Tw: np.ndarray) -> np.ndarray:
         lower = np.empty((n, len(boxed.pairs)))
         c.collision_distances(*_args(boxed, F, n), lower, None, threads() if n >= PARALLEL_FROM else 1)
         return lower
-    a, b = np.asarray([pk.pairs_list[r] for r in pk.external_rows]).T
-    centres = Tw[..., :3, 3]  # (n, g, 3)
-    return np.linalg.norm(centres[:, b] - centres[:, a], axis=-1) - pk.bound[a] - pk.bound[b]
+    from kinematics.collision.coal_pairs import sphere_gaps
+
+    return sphere_gaps(pk, Tw, pk.external_rows)
 
 
 def _coal_lower_bounds(pk, flat: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
