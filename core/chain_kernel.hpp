@@ -30,16 +30,15 @@ constexpr int64_t R_COS = 3 * SLOTS, R_SIN = R_COS + 1, R_V = R_COS + 2, R_J = R
 
 inline int64_t chain_work_rows(int64_t dof, bool jacobian) { return R_J + (jacobian ? 6 * dof : 0); }
 
-// The first configuration of q (nb rows of dof values) holding NaN or infinity, or -1; qmax gets
-// the largest |q| (an upper bound of it: the bits of the largest |q| read as a double).
+// The first configuration of q (nb rows of dof values) holding NaN or infinity, or -1.
 template <int W>
-inline int64_t first_nonfinite(const double* q, int64_t nb_dyn, int64_t dof, double& qmax) {
+inline int64_t first_nonfinite(const double* q, int64_t nb_dyn, int64_t dof) {
   const int64_t nb = W > 0 ? W : nb_dyn;
-  // |q|'s bits are below 2^63: a signed maximum is the unsigned one, and AVX2 has a signed 64-bit
-  // compare (an unsigned maximum costs two more operations an element)
+  // the largest |q|'s bits, one vector loop: |q|'s bits are below 2^63, so a signed maximum is
+  // the unsigned one, and AVX2 has a signed 64-bit compare (an unsigned one costs two more
+  // operations an element)
   int64_t worst = 0;
   for (int64_t i = 0; i < nb * dof; ++i) worst = std::max(worst, static_cast<int64_t>(bits_of(q[i]) & ABS_MASK));
-  qmax = double_of(static_cast<uint64_t>(worst));
   if (static_cast<uint64_t>(worst) < INF_BITS) return -1;
   for (int64_t i = 0; i < nb * dof; ++i)
     if ((bits_of(q[i]) & ABS_MASK) >= INF_BITS) return i / dof;
@@ -48,9 +47,9 @@ inline int64_t first_nonfinite(const double* q, int64_t nb_dyn, int64_t dof, dou
 
 // Poses out (nb, 4, 4) and, when WANT_J, Jacobians J (nb, 6, dof) of the configurations q
 // (nb, dof), with scratch S of chain_work_rows(dof, WANT_J) rows of stride RS (1 when W = 1).
-// q is assumed finite, with |q| <= qmax (first_nonfinite is the caller's). Store writes the outputs.
+// q is assumed finite (first_nonfinite is the caller's). Store writes the outputs.
 template <int W, bool WANT_J, class Store>
-inline void chain_block(const double* q, int64_t nb_dyn, int64_t dof, double qmax, const double* P, double* S,
+inline void chain_block(const double* q, int64_t nb_dyn, int64_t dof, const double* P, double* S,
                         Store store) {
   constexpr int64_t RS = W == 1 ? 1 : ROW;
   const int64_t nb = W > 0 ? W : nb_dyn;
@@ -107,14 +106,14 @@ inline void chain_block(const double* q, int64_t nb_dyn, int64_t dof, double qma
     if (revolute) {
       const double h = g[0] * g[1];  // +-1: the sine carries the two slots' signs (exact)
       // T <- T Rz(v) on the two slots of columns 0 and 1, the three rows in one loop (the cosine
-      // and sine read once)
+      // and sine read once; they come from their own pass: the rare lanes sincos_fast cannot
+      // take are mended there before the rotation)
       double *X0 = slot(cols[0], 0), *X1 = slot(cols[0], 1), *X2 = slot(cols[0], 2);
       double *Y0 = slot(cols[1], 0), *Y1 = slot(cols[1], 1), *Y2 = slot(cols[1], 2);
-      // |v| <= |mult| qmax + |off|: only when that bound reaches the polynomial's range does a lane
-      // need the C library (sincos_any picks per lane); otherwise the polynomial feeds the rotation
-      // in the same loop (the same operations, one pass over the block instead of two)
-      auto turn = [&](int64_t b, double c, double sv) {
-        sv = sv * h;
+      sincos_block(v, nb, cs, sn);
+#pragma GCC ivdep
+      for (int64_t b = 0; b < nb; ++b) {
+        const double c = cs[b], sv = sn[b] * h;
         const double x0 = X0[b], y0 = Y0[b], x1 = X1[b], y1 = Y1[b], x2 = X2[b], y2 = Y2[b];
         X0[b] = x0 * c + y0 * sv;
         Y0[b] = y0 * c - x0 * sv;
@@ -122,21 +121,6 @@ inline void chain_block(const double* q, int64_t nb_dyn, int64_t dof, double qma
         Y1[b] = y1 * c - x1 * sv;
         X2[b] = x2 * c + y2 * sv;
         Y2[b] = y2 * c - x2 * sv;
-      };
-      if (std::fabs(mult) * qmax + std::fabs(off) >= 0.5 * SINCOS_BIG) {
-#pragma GCC ivdep
-        for (int64_t b = 0; b < nb; ++b) sincos_poly(v[b], cs[b], sn[b]);
-#pragma GCC ivdep
-        for (int64_t b = 0; b < nb; ++b) sincos_any(v[b], cs[b], sn[b]);
-#pragma GCC ivdep
-        for (int64_t b = 0; b < nb; ++b) turn(b, cs[b], sn[b]);
-      } else {
-#pragma GCC ivdep
-        for (int64_t b = 0; b < nb; ++b) {
-          double c, sv;
-          sincos_poly(v[b], c, sv);
-          turn(b, c, sv);
-        }
       }
     } else {
 #pragma GCC ivdep

@@ -28,26 +28,11 @@ inline double double_of(uint64_t u) {
   return x;
 }
 
-// (cos x, sin x) for |x| < SINCOS_BIG.
-inline void sincos_poly(double x, double& c, double& s) {
-  const double round = 6755399441055744.0;  // 1.5 * 2^52: adding it rounds to an integer
-  const double kr = x * 0.63661977236758134308 + round;
-  const double j = kr - round;
-  const uint64_t n = bits_of(kr);  // the integer j in the low bits of the mantissa
-  // x - j pi/2 as y0 + y1 (fdlibm's medium-range reduction): j pi/2's first two parts have 33
-  // bits, so their products with |j| < 2^20 and the first difference are exact; the rounding of
-  // the second difference is recovered (Knuth's two-sum) and carried in the tail y1 with the
-  // third part, which keeps the result within an ulp where the reduced argument alone lost two.
-  const double t = x - j * 1.57079632673412561417e+00;
-  const double u = j * 6.07710050630396597660e-11;
-  const double a = t - u;
-  const double bb = a - t;
-  const double lo = ((t - (a - bb)) + (-u - bb)) - j * 2.02226624879595063154e-21;
-  const double y0 = a + lo;
-  const double y1 = (a - y0) + lo;
+// cos and sin of x = n pi/2 + y0 + y1 (|y0 + y1| <= pi/4, y1 the tail): musl's (fdlibm's)
+// kernels __sin(y0, y1, 1) and __cos(y0, y1), then the quadrant.
+inline void sincos_reduced(double y0, double y1, uint64_t n, double& c, double& s) {
   const double z = y0 * y0;
   const double w = z * z;
-  // musl's __sin(y0, y1, 1) and __cos(y0, y1)
   const double rs = 8.33333333332248946124e-03 + z * (-1.98412698298579493134e-04 + z * 2.75573137070700676789e-06) +
                     z * w * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10);
   const double v = z * y0;
@@ -57,12 +42,51 @@ inline void sincos_poly(double x, double& c, double& s) {
   const double hz = 0.5 * z;
   const double one_hz = 1.0 - hz;
   const double cs = one_hz + (((1.0 - one_hz) - hz) + (z * rc - y0 * y1));
-  const uint64_t odd = 0 - (n & 1);  // all ones in odd quadrants: sine and cosine swap
-  const uint64_t sb = bits_of(sn), cb = bits_of(cs);
-  const uint64_t s_bits = ((cb & odd) | (sb & ~odd)) ^ ((n & 2) << 62);        // sine < 0 in quadrants 2, 3
-  const uint64_t c_bits = ((sb & odd) | (cb & ~odd)) ^ (((n + 1) & 2) << 62);  // cosine < 0 in 1, 2
-  s = double_of(s_bits);
-  c = double_of(c_bits);
+  const bool odd = (n & 1) != 0;  // odd quadrants swap sine and cosine (a blend a lane)
+  const double s0 = odd ? cs : sn, c0 = odd ? sn : cs;
+  s = double_of(bits_of(s0) ^ ((n & 2) << 62));        // sine < 0 in quadrants 2, 3
+  c = double_of(bits_of(c0) ^ (((n + 1) & 2) << 62));  // cosine < 0 in 1, 2
+}
+
+constexpr double ROUND_INT = 6755399441055744.0;  // 1.5 * 2^52: adding it rounds to an integer
+constexpr double TWO_BY_PI = 0.63661977236758134308;
+constexpr double PIO2_1 = 1.57079632673412561417e+00;  // pi/2's first 33 bits
+
+// (cos x, sin x) for |x| < SINCOS_BIG.
+inline void sincos_poly(double x, double& c, double& s) {
+  const double kr = x * TWO_BY_PI + ROUND_INT;
+  const double j = kr - ROUND_INT;
+  const uint64_t n = bits_of(kr);  // the integer j in the low bits of the mantissa
+  // x - j pi/2 as y0 + y1 (fdlibm's medium-range reduction): j pi/2's first two parts have 33
+  // bits, so their products with |j| < 2^20 and the first difference are exact; the rounding of
+  // the second difference is recovered (Knuth's two-sum) and carried in the tail y1 with the
+  // third part, which keeps the result within an ulp where the reduced argument alone lost two.
+  const double t = x - j * PIO2_1;
+  const double u = j * 6.07710050630396597660e-11;
+  const double a = t - u;
+  const double bb = a - t;
+  const double lo = ((t - (a - bb)) + (-u - bb)) - j * 2.02226624879595063154e-21;
+  const double y0 = a + lo;
+  const double y1 = (a - y0) + lo;
+  sincos_reduced(y0, y1, n, c, s);
+}
+
+// (cos x, sin x) with fdlibm's one-step reduction (pi/2's tail as one double), and whether that
+// step is exact enough to use: |j| <= 64 (|x| below about 100) and x not close to a multiple of
+// pi/2. The step errs by about 1.3e-26 |j| at most; where |y0| >= 1.3e-8 |j| that is below 1e-18
+// of the reduced argument, far under an ulp. Where it is true, the results are those of
+// sincos_poly bit for bit on every value tested (85 million, among them the multiples of pi/2 up
+// to 63,000 and their neighbours), for about two thirds of the work.
+inline bool sincos_fast(double x, double& c, double& s) {
+  const double kr = x * TWO_BY_PI + ROUND_INT;
+  const double j = kr - ROUND_INT;
+  const double t = x - j * PIO2_1;
+  const double w = j * 6.07710050650619224932e-11;  // pi/2 - PIO2_1, rounded
+  const double y0 = t - w;
+  const double y1 = (t - y0) - w;
+  sincos_reduced(y0, y1, bits_of(kr), c, s);
+  const double aj = std::fabs(j);
+  return std::fabs(y0) >= 1.3e-8 * aj && aj <= 64.0;
 }
 
 // (cos x, sin x) for any finite x: the polynomial, or the C library for |x| >= SINCOS_BIG.
@@ -72,6 +96,21 @@ inline void sincos_any(double x, double& c, double& s) {
   } else {
     c = std::cos(x);
     s = std::sin(x);
+  }
+}
+
+// (cos, sin) of n values: sincos_fast where it holds (a vector loop), sincos_any for the rest
+// (a second pass, taken only where some value is near a multiple of pi/2 or large). Every path
+// of the core takes a lane's sine and cosine from here, so a value gets the same bits whatever
+// its neighbours in a block are.
+inline void sincos_block(const double* v, int64_t n, double* c, double* s) {
+  int64_t miss = 0;
+#pragma GCC ivdep
+  for (int64_t b = 0; b < n; ++b) miss += sincos_fast(v[b], c[b], s[b]) ? 0 : 1;
+  if (miss == 0) return;
+  for (int64_t b = 0; b < n; ++b) {
+    double c1, s1;
+    if (!sincos_fast(v[b], c1, s1)) sincos_any(v[b], c[b], s[b]);
   }
 }
 

@@ -113,17 +113,16 @@ int64_t chain_blocks(const double* q, int64_t n, int64_t dof, const double* P, d
   for (int64_t n0 = 0; n0 < n; n0 += BLOCK) {
     const int64_t nb = std::min(BLOCK, n - n0);
     const double* qb = q + n0 * dof;
-    double qmax;
-    const int64_t f = first_nonfinite<0>(qb, nb, dof, qmax);
+    const int64_t f = first_nonfinite<0>(qb, nb, dof);
     if (f >= 0) {
       bad = n0 + f;
       break;
     }
     BlockStore store{out ? out + 16 * n0 : nullptr, want_j ? J + 6 * dof * n0 : nullptr, dof, nt};
     if (want_j)
-      chain_block<0, true>(qb, nb, dof, qmax, P, S, store);
+      chain_block<0, true>(qb, nb, dof, P, S, store);
     else
-      chain_block<0, false>(qb, nb, dof, qmax, P, S, store);
+      chain_block<0, false>(qb, nb, dof, P, S, store);
   }
 #ifdef FK_HAVE_STREAM
   if (nt) _mm_sfence();  // non-temporal stores are weakly ordered
@@ -133,8 +132,7 @@ int64_t chain_blocks(const double* q, int64_t n, int64_t dof, const double* P, d
 }
 
 bool chain_one(const double* q, int64_t dof, const double* P, double* T, double* J) {
-  double qmax;
-  if (first_nonfinite<1>(q, 1, dof, qmax) >= 0) return false;
+  if (first_nonfinite<1>(q, 1, dof) >= 0) return false;
   const int64_t rows = chain_work_rows(dof, J != nullptr);
   double local[R_J + 6 * 16];
   std::vector<double> big;
@@ -145,16 +143,16 @@ bool chain_one(const double* q, int64_t dof, const double* P, double* T, double*
   }
   BlockStore store{T, J, dof, 0};
   if (J != nullptr)
-    chain_block<1, true>(q, 1, dof, qmax, P, S, store);
+    chain_block<1, true>(q, 1, dof, P, S, store);
   else
-    chain_block<1, false>(q, 1, dof, qmax, P, S, store);
+    chain_block<1, false>(q, 1, dof, P, S, store);
   return true;
 }
 
-void sincos_array(const double* v, int64_t n, double* c, double* s) {
-  for (int64_t i = 0; i < n; ++i) sincos_poly(v[i], c[i], s[i]);
-  for (int64_t i = 0; i < n; ++i)
-    if (!(std::fabs(v[i]) < SINCOS_BIG)) c[i] = std::cos(v[i]), s[i] = std::sin(v[i]);
+void sincos_array(const double* v, int64_t n, double* c, double* s) { sincos_block(v, n, c, s); }
+
+void sincos_precise_array(const double* v, int64_t n, double* c, double* s) {
+  for (int64_t i = 0; i < n; ++i) sincos_any(v[i], c[i], s[i]);
 }
 
 void atan2_array(const double* y, const double* x, int64_t n, double* out) {
@@ -177,19 +175,16 @@ void scene_poses_block(const SceneChains& s, const double* q, int64_t nb, int64_
   double* tmp = L + s.nf * POSE_ROWS * ROW;
   double* qpart = tmp + POSE_ROWS * ROW;
   int64_t have = -1;  // the first column of q held in qpart
-  double qmax = 0.0;  // the largest |q| of those columns (the chain kernel's range check)
   for (int64_t f = 0; f < s.nf; ++f) {
     const int64_t first = s.chain_q[2 * f], count = s.chain_q[2 * f + 1];
     const double* src = count != dof ? qpart : q;  // one robot of several: its columns, contiguous
-    if (have != first) {
-      if (count != dof)
-        for (int64_t b = 0; b < nb; ++b) std::copy(q + b * dof + first, q + b * dof + first + count, qpart + b * count);
-      first_nonfinite<0>(src, nb, count, qmax);
+    if (count != dof && have != first) {
+      for (int64_t b = 0; b < nb; ++b) std::copy(q + b * dof + first, q + b * dof + first + count, qpart + b * count);
       have = first;
     }
     double* Lf = L + f * POSE_ROWS * ROW;
     const int64_t up = s.frame_parent[f];
-    chain_block<0, false>(src, nb, count, qmax, s.P + s.off[f], S, ColumnStore{up < 0 ? Lf : tmp});
+    chain_block<0, false>(src, nb, count, s.P + s.off[f], S, ColumnStore{up < 0 ? Lf : tmp});
     if (up >= 0) mul_rigid_cols(L + up * POSE_ROWS * ROW, tmp, Lf, nb);
   }
   for (int64_t i = 0; i < s.g; ++i) {

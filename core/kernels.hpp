@@ -28,6 +28,7 @@ struct SceneChains {
   void ur_ik_serial(const double* rows, const double* T, const double* q6_ref, int64_t n, double tol,      \
                     double* Q, bool* V);                                                                   \
   void sincos_array(const double* v, int64_t n, double* c, double* s);                                     \
+  void sincos_precise_array(const double* v, int64_t n, double* c, double* s);                             \
   void atan2_array(const double* y, const double* x, int64_t n, double* out);                             \
   int64_t scene_work_doubles(const SceneChains& s, int64_t dof);                                           \
   int64_t scene_soa_doubles(int64_t g);                                                                    \

@@ -396,6 +396,12 @@ NB_MODULE(_core, m) {
   m.def("sincos", [](CF v, F c, F s) {
     (use_avx2 ? fk::avx2::sincos_array : fk::base::sincos_array)(v.data(), dim(v, 0), c.data(), s.data());
   });
+  // the three-part reduction alone (fmath.hpp's sincos_poly, the C library from SINCOS_BIG on):
+  // the reference the tests hold the kernels' two-tier sine and cosine to, bit for bit
+  m.def("sincos_precise", [](CF v, F c, F s) {
+    (use_avx2 ? fk::avx2::sincos_precise_array : fk::base::sincos_precise_array)(v.data(), dim(v, 0), c.data(),
+                                                                                   s.data());
+  });
   m.def("atan2", [](CF y, CF x, F out) {
     (use_avx2 ? fk::avx2::atan2_array : fk::base::atan2_array)(y.data(), x.data(), dim(y, 0), out.data());
   });

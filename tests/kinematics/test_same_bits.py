@@ -58,6 +58,26 @@ def test_parallel_batches_give_the_same_bits(rng):
 
 
 @pytest.mark.skipif(core() is None, reason="the compiled core is switched off (FRAMEKIN_BACKEND=numpy)")
+def test_a_joint_value_on_a_quarter_turn_gives_its_bits_in_any_block(rng):
+    """The kernels' sine and cosine take a second pass for values near a multiple of π/2 or large
+    (fmath.hpp's sincos_block). Such a value must give the same pose alone as among random
+    neighbours, and its neighbours the same poses as without it."""
+    r = ur.model("ur5e")
+    q = rng.uniform(-3, 3, (300, 6))
+    special = np.array([0.0, -np.pi / 2, np.pi, 3 * np.pi / 2, np.nextafter(np.pi / 2, 4), 2e4 * np.pi])
+    T_plain = r.fk(q)
+    q2 = q.copy()
+    q2[130, :] = special  # the UR home pose's kind of values, in the second block of 128
+    q2[131, 2] = 1e5 + 0.25  # beyond the polynomial: the C library's sine
+    T = r.fk(q2)
+    np.testing.assert_array_equal(T[130], r.fk(q2[130]))
+    np.testing.assert_array_equal(T[131], r.fk(q2[131]))
+    keep = np.ones(300, bool)
+    keep[[130, 131]] = False
+    np.testing.assert_array_equal(T[keep], T_plain[keep])
+
+
+@pytest.mark.skipif(core() is None, reason="the compiled core is switched off (FRAMEKIN_BACKEND=numpy)")
 @settings(max_examples=40, deadline=None)
 @given(st.integers(0, 2**31 - 1))
 def test_backends_agree_within_1e_15(seed):
