@@ -197,6 +197,7 @@ inline void chain_block(const double* q, int64_t nb_dyn, int64_t dof, const doub
       }
       for (int j = 0; j < 3; ++j) cols[j] = freed[j], g[j] = 1.0;
     }
+    store.between(k, m);  // the store's hook between joints (BlockStore: the next block's prefetch)
   }
   for (int j = 0; j < 3; ++j) {  // the signs into the slots: the pose's columns as they are
     if (g[j] == 1.0) continue;

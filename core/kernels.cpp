@@ -28,6 +28,17 @@ struct BlockStore {
   int64_t dof;
   int nt;
 
+  // The next block's q, brought into the cache a slice after each joint of this block: q is read
+  // once, from memory, and a block's 6 KB asked for at once wait on the cache's miss buffers
+  // (about 3% of a batch at N = 1e6; the hardware prefetcher does not run that far ahead).
+  const char* next = nullptr;
+  int64_t next_bytes = 0;
+  int64_t step = 0;  // bytes a joint, a multiple of 64
+  void between(int64_t k, int64_t) const {
+    const int64_t e = std::min(next_bytes, (k + 1) * step);
+    for (int64_t o = k * step; o < e; o += 64) __builtin_prefetch(next + o, 0, 3);
+  }
+
   void operator()(int64_t nb, const double* const* T, const double* Jrows, int64_t rs) const {
     const bool so = nt & 1, sj = (nt & 2) != 0;
     int64_t b = out == nullptr ? nb : 0;
@@ -119,6 +130,12 @@ int64_t chain_blocks(const double* q, int64_t n, int64_t dof, const double* P, d
       break;
     }
     BlockStore store{out ? out + 16 * n0 : nullptr, want_j ? J + 6 * dof * n0 : nullptr, dof, nt};
+    const int64_t m = static_cast<int64_t>(P[0]);
+    if (n0 + BLOCK < n && m > 0) {
+      store.next = reinterpret_cast<const char*>(qb + BLOCK * dof);
+      store.next_bytes = std::min(BLOCK, n - n0 - BLOCK) * dof * 8;
+      store.step = (store.next_bytes / m + 64) & ~int64_t(63);
+    }
     if (want_j)
       chain_block<0, true>(qb, nb, dof, P, S, store);
     else

@@ -164,6 +164,7 @@ inline void sphere_bounds_lanes(const double* SH, int64_t nb, const int64_t* pai
 // The chain kernel's result into column form (rows of stride ROW).
 struct ColumnStore {
   double* E;
+  void between(int64_t, int64_t) const {}
   void operator()(int64_t nb, const double* const* T, const double*, int64_t) const {
     for (int k = 0; k < POSE_ROWS; ++k) std::copy(T[k], T[k] + nb, E + k * ROW);
   }
