@@ -179,23 +179,44 @@ inline void chain_block(const double* q, int64_t nb_dyn, int64_t dof, const doub
         ng[j] = rec[8 + j] * g[p];
       }
       for (int j = 0; j < 3; ++j) cols[j] = nc[j], g[j] = ng[j];
-    } else {  // any rotation: three new columns in the three free slots
+    } else {  // any rotation: the new columns in free slots, from the old columns R's zeros leave in
+      // (a zero entry's term is +-0, which changes no finite sum but a zero's sign); a column of
+      // R that is +-e_p renames column p, exactly (Rz(phi) after a z joint: the hand of a Panda)
       int freed[3], nf = 0;
       for (int s = 0; s < 6 && nf < 3; ++s)
         if (s != cols[0] && s != cols[1] && s != cols[2]) freed[nf++] = s;
       const double* R = rec + 14;
+      int nc[3];
+      double ng[3];
       for (int j = 0; j < 3; ++j) {
-        const double r0 = R[j] * g[0], r1 = R[3 + j] * g[1], r2 = R[6 + j] * g[2];
+        int which[3], nt = 0;
+        double coef[3];
+        for (int i = 0; i < 3; ++i)
+          if (R[3 * i + j] != 0.0) which[nt] = i, coef[nt++] = R[3 * i + j] * g[i];
+        if (nt == 1 && std::fabs(R[3 * which[0] + j]) == 1.0) {
+          nc[j] = cols[which[0]], ng[j] = coef[0];
+          continue;
+        }
+        nc[j] = freed[j], ng[j] = 1.0;
         for (int r = 0; r < 3; ++r) {
-          const double* X = slot(cols[0], r);
-          const double* Y = slot(cols[1], r);
-          const double* Z = slot(cols[2], r);
+          const double* A = slot(cols[which[0]], r);
+          const double* B = slot(cols[which[nt > 1 ? 1 : 0]], r);
+          const double* C = slot(cols[which[nt > 2 ? 2 : 0]], r);
+          const double a = coef[0], bc = nt > 1 ? coef[1] : 0.0, cc = nt > 2 ? coef[2] : 0.0;
           double* N = slot(freed[j], r);
+          if (nt == 1) {
 #pragma GCC ivdep
-          for (int64_t b = 0; b < nb; ++b) N[b] = (X[b] * r0 + Y[b] * r1) + Z[b] * r2;
+            for (int64_t b = 0; b < nb; ++b) N[b] = A[b] * a;
+          } else if (nt == 2) {
+#pragma GCC ivdep
+            for (int64_t b = 0; b < nb; ++b) N[b] = A[b] * a + B[b] * bc;
+          } else {
+#pragma GCC ivdep
+            for (int64_t b = 0; b < nb; ++b) N[b] = (A[b] * a + B[b] * bc) + C[b] * cc;
+          }
         }
       }
-      for (int j = 0; j < 3; ++j) cols[j] = freed[j], g[j] = 1.0;
+      for (int j = 0; j < 3; ++j) cols[j] = nc[j], g[j] = ng[j];
     }
     store.between(k, m);  // the store's hook between joints (BlockStore: the next block's prefetch)
   }

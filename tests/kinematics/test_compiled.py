@@ -262,6 +262,40 @@ def test_compiled_equals_numpy_for_any_constant_rotation(angle, rng):
         np.testing.assert_allclose(ch.fk_single(qi), _single_numpy(ch, qi), atol=tol)
 
 
+def test_constant_rotations_with_zeros_skip_their_terms_and_keep_the_answer(rng):
+    """A constant rotation about one axis (the Panda's hand: Rz(−45°) after joint 7) renames the
+    column it leaves fixed and builds the other two from two terms each (core/chain_kernel.hpp).
+    Against the numpy path's full 4×4 products, and single calls against their batch rows."""
+    from scipy.spatial.transform import Rotation
+
+    from kinematics.chain import Chain
+
+    def about(axis, a):
+        return Rotation.from_rotvec(a * np.eye(3)[axis]).as_matrix()
+
+    rots = [
+        about(2, -np.pi / 4),
+        about(0, 0.7),
+        about(1, -2.1),
+        about(2, 1.1) @ np.array([[0.0, 0, 1], [1, 0, 0], [0, 1, 0]]),  # a turn after a signed permutation
+        Rotation.from_rotvec([0.3, -0.4, 0.0]).as_matrix(),  # no zero entry
+        about(0, np.pi / 2) @ about(2, 0.4),  # zeros in other places
+        about(1, 0.25),
+    ]
+    m = len(rots)
+    consts = np.tile(np.eye(4), (m + 1, 1, 1))
+    consts[1:, :3, :3] = rots
+    consts[:, :3, 3] = rng.normal(size=(m + 1, 3))
+    revolute = np.array([1, 1, 0, 1, 1, 1, 1], bool)
+    ch = Chain(consts, revolute, np.arange(m), np.ones(m), np.zeros(m), m)
+    q = rng.uniform(-3, 3, (300, m))
+    T, J = ch.fk(q), ch.jacobian(q)
+    np.testing.assert_allclose(T, ch.fk_numpy(q), atol=1e-14)
+    np.testing.assert_allclose(J, ch.jacobian_numpy(q), atol=1e-14)
+    for i in (0, 129, 299):
+        np.testing.assert_array_equal(ch.fk_single(q[i]), T[i])
+
+
 @pytest.mark.parametrize("dof", range(1, 10))
 def test_every_number_of_joints_reads_its_own_angles(dof, rng):
     """Each joint must get its own angle, for every number of joints and batches with partial
