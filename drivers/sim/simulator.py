@@ -41,6 +41,20 @@ _LOG = logging.getLogger("framekin.sim")
 HOME = np.array([0.0, -1.5708, 1.5708, -1.5708, -1.5708, 0.0])
 
 
+CLOCK_NICE = -10  # the clock thread's nice value where it may take one (a controller runs real-time)
+
+
+def _raise_priority() -> None:
+    """Give the calling thread (the clock) nice :data:`CLOCK_NICE`, where this process may (root, or
+    ``RLIMIT_NICE``); otherwise it keeps the normal priority. On a busy machine the packages then go
+    out at their ticks although many clients poll beside it (ur_rtde's receive thread wakes about
+    4,000 times a second)."""
+    try:
+        os.setpriority(os.PRIO_PROCESS, threading.get_native_id(), CLOCK_NICE)
+    except (OSError, AttributeError) as exc:  # not permitted, or not Linux
+        _LOG.debug("clock thread keeps the normal priority (%s)", exc)
+
+
 class RTDESimulator(RtdeService):
     """A simulated UR controller.
 
@@ -253,6 +267,7 @@ class RTDESimulator(RtdeService):
         """Step the controller so that its time keeps up with ``time_scale`` × the wall clock, and
         send the RTDE packages due after each step (:meth:`RtdeService._send_due`); sleep until the
         next step."""
+        _raise_priority()
         ctrl, period = self.controller, self.controller.period
         t_wall0, t_ctrl0 = time.monotonic(), ctrl.t
         spin = 0.0002 if self.time_scale <= 1.0 else 0.0  # package timing matters at real time only

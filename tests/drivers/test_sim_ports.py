@@ -167,3 +167,46 @@ def test_a_program_whose_last_line_has_no_newline_runs(caplog):
         time.sleep(0.3)
     got = [r.getMessage() for r in caplog.records if "received" in r.getMessage()]
     assert any("program first received" in x for x in got) and any("program second received" in x for x in got)
+
+
+def _may_raise_priority() -> bool:
+    """Whether this process may lower a thread's nice value (root with CAP_SYS_NICE, or
+    RLIMIT_NICE), asked of a thread of its own."""
+    import os
+
+    result = []
+
+    def probe():
+        tid = threading.get_native_id()
+        before = os.getpriority(os.PRIO_PROCESS, tid)
+        try:
+            os.setpriority(os.PRIO_PROCESS, tid, before - 1)
+            result.append(True)
+        except OSError:
+            result.append(False)
+
+    t = threading.Thread(target=probe)
+    t.start()
+    t.join()
+    return result[0]
+
+
+def test_the_clock_thread_takes_a_higher_priority_where_allowed():
+    """The clock thread asks for nice CLOCK_NICE: it has it where the process may lower a nice
+    value, and otherwise runs on at the process's own priority (no error)."""
+    import os
+
+    from drivers.sim import simulator
+
+    own = os.getpriority(os.PRIO_PROCESS, 0)
+    allowed = _may_raise_priority()
+    with RTDESimulator("ur5e", host=free_loopback_host(None)) as sim:
+        clock = next(t for t in threading.enumerate() if t.name == "sim-clock")
+        deadline = time.monotonic() + 5
+        want = simulator.CLOCK_NICE if allowed else own
+        while os.getpriority(os.PRIO_PROCESS, clock.native_id) != want and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert os.getpriority(os.PRIO_PROCESS, clock.native_id) == want
+        while sim.controller.t == 0.0 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        assert sim.controller.t > 0  # its time runs
