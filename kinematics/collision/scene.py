@@ -130,7 +130,9 @@ class Scene:
         mounted = MountedRobot(robot, prefix, parent, self.dof)
         self.robots.append(mounted)
         if geometry == "auto":
-            shapes, allowed = _robot_geometry(robot)
+            from kinematics.collision.ur_capsules import robot_geometry
+
+            shapes, allowed = robot_geometry(robot)
             for frame, local, shape in shapes:
                 self.add_geometry(prefix + frame, shape, local)
             for a, b in allowed:
@@ -309,6 +311,25 @@ class Scene:
         return p is not None and self.body(p) == parent_body
 
     # ------------------------------------------------------------ queries
+    def preload(self) -> int:
+        """Load now what the first query would: each mesh's and cylinder's coal geometry and each
+        non-convex mesh's convex hull (pinocchio does it when it builds its geometry model). The
+        first query then costs what the next ones do. Needs coal where the scene has them.
+
+        Returns
+        -------
+        int
+            How many shapes were loaded or already held.
+        """
+        from kinematics.collision.coal_pairs import coal_geometry, coal_hull
+        from kinematics.collision.shapes import Cylinder, Mesh
+
+        held = [g.shape for g in self.geometry if isinstance(g.shape, (Mesh, Cylinder))]
+        for shape in held:
+            coal_geometry(shape)
+            coal_hull(shape)
+        return len(held)
+
     def in_collision(self, q, margin: float = 0.0) -> np.ndarray:
         """Whether any checked pair is within ``margin`` (touching or overlapping at 0): bool ``(...)``.
 
@@ -482,12 +503,3 @@ class Scene:
             f"Scene(root={self.root!r}, robots={[r.prefix or r.robot.name for r in self.robots]}, "
             f"shapes={len(self.geometry)}, checked pairs={len(self.active_pairs())})"
         )
-
-
-def _robot_geometry(robot) -> tuple[list[tuple[str, np.ndarray, Shape]], list[tuple[str, str]]]:
-    """A robot's own collision shapes and the pairs of them allowed to touch (catalog UR arms)."""
-    if getattr(robot, "dh", None) is not None and getattr(robot, "model_name", None):
-        from kinematics.collision.ur_capsules import UR_ALLOWED, ur_capsules
-
-        return ur_capsules(robot), UR_ALLOWED
-    return [], []

@@ -19,7 +19,7 @@ import numpy as np
 from frames.transforms import align_z, translation
 from kinematics.collision.shapes import Capsule, Shape
 
-__all__ = ["UR_ALLOWED", "ur_capsules", "ur_radii"]
+__all__ = ["UR_ALLOWED", "robot_geometry", "ur_capsules", "ur_radii"]
 
 # The base column and the upper arm meet at the shoulder by construction (UR's SRDF disables
 # base_link against upper_arm_link for the same reason); joint-adjacent links are allowed anyway.
@@ -76,3 +76,22 @@ def ur_capsules(robot) -> list[tuple[str, np.ndarray, Shape]]:
     # the shoulder housing: along joint 2's axis (link1's z), centred on it
     out.append(("link1", np.eye(4), Capsule(big, 2.0 * big)))
     return out
+
+
+def robot_geometry(robot) -> tuple[list[tuple[str, np.ndarray, Shape]], list[tuple[str, str]]]:
+    """A robot's own collision shapes and the pairs of them allowed to touch: the capsules of a
+    catalog UR arm (``Scene.add_robot(geometry="auto")``); none for other robots (a URDF's
+    collision elements come through ``Scene.from_urdf``).
+
+    Parameters
+    ----------
+    robot : Robot
+
+    Returns
+    -------
+    tuple[list, list]
+        ``(frame, pose, shape)`` triples and ``(frame, frame)`` pairs.
+    """
+    if getattr(robot, "dh", None) is not None and getattr(robot, "model_name", None):
+        return ur_capsules(robot), UR_ALLOWED
+    return [], []

@@ -169,3 +169,28 @@ def test_a_urdf_rooted_at_world_mounts_into_world(ur5):
     cell = FrameTree("world")
     cell.attach(robot, parent="world")
     assert cell.parent("base_link") == "world" and len(cell) == len(robot.tree)
+
+
+def test_preload_loads_every_mesh_so_that_queries_read_no_file(ur5, monkeypatch, rng):
+    """After Scene.preload() a query loads nothing: file reads and hull builds are switched off and
+    the answers are those of a fresh scene that loads as it goes (and pinocchio's)."""
+    from kinematics.collision import coal_pairs
+
+    scene0, model, geom, urdf, srdf = ur5
+    fresh = Scene.from_urdf(urdf, srdf=srdf, mesh_path=[_share()])  # its own shape objects: nothing held yet
+    meshes = sum(type(g.shape).__name__ == "Mesh" for g in fresh.geometry)
+    assert meshes > 0
+    assert not any(id(g.shape) in coal_pairs._cache for g in fresh.geometry if type(g.shape).__name__ == "Mesh")
+    assert fresh.preload() == meshes
+    q = rng.uniform(-np.pi, np.pi, (40, 6))
+    want = scene0.in_collision(q)
+
+    def no_read(*a, **k):
+        raise AssertionError("a query read a mesh after preload()")
+
+    monkeypatch.setattr(coal_pairs, "_load_mesh", no_read)
+    monkeypatch.setattr(coal_pairs, "_convex_hull", no_read)
+    np.testing.assert_array_equal(fresh.in_collision(q), want)
+    data, gdata = model.createData(), geom.createData()
+    assert [bool(_pin_pairs(model, data, geom, gdata, qi)) for qi in q[:10]] == list(want[:10])
+    assert fresh.preload() == meshes  # held already: nothing is loaded again
