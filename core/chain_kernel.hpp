@@ -13,6 +13,7 @@
 #pragma once
 #include <algorithm>
 #include <cstdint>
+#include <type_traits>
 
 #include "fmath.hpp"
 
@@ -103,25 +104,70 @@ inline void chain_block(const double* q, int64_t nb_dyn, int64_t dof, const doub
         }
       }
     }
+    // T <- T C's translation, from the columns after the joint's motion: terms with a zero
+    // translation entry are left out (DH constants have one or two): x*0 is +-0, which adds
+    // nothing to a finite sum but the sign of a zero, so the values are those of all three terms.
+    // (The joint moves neither the signs g nor the slots, so the terms are known before it.)
+    int nz = 0, which[3];
+    double tz[3];
+    for (int j = 0; j < 3; ++j)
+      if (rec[11 + j] != 0.0) which[nz] = j, tz[nz++] = rec[11 + j] * g[j];
+    double *O0 = slot(6, 0), *O1 = slot(6, 1), *O2 = slot(6, 2);
+    bool moved = false;  // the translation done in the rotation's loop
     if (revolute) {
       const double h = g[0] * g[1];  // +-1: the sine carries the two slots' signs (exact)
       // T <- T Rz(v) on the two slots of columns 0 and 1, the three rows in one loop (the cosine
       // and sine read once; they come from their own pass: the rare lanes sincos_fast cannot
-      // take are mended there before the rotation)
+      // take are mended there before the rotation), and with one or two translation terms, the
+      // translation in the same loop from the new columns still in registers
       double *X0 = slot(cols[0], 0), *X1 = slot(cols[0], 1), *X2 = slot(cols[0], 2);
       double *Y0 = slot(cols[1], 0), *Y1 = slot(cols[1], 1), *Y2 = slot(cols[1], 2);
+      const double *Z0 = slot(cols[2], 0), *Z1 = slot(cols[2], 1), *Z2 = slot(cols[2], 2);
       sincos_block(v, nb, cs, sn);
+      auto rotate = [&](auto nzc, auto wa, auto wb) {
+        constexpr int NZ = decltype(nzc)::value, WA = decltype(wa)::value, WB = decltype(wb)::value;
+        const double ta = NZ > 0 ? tz[0] : 0.0, tb = NZ > 1 ? tz[1] : 0.0;
 #pragma GCC ivdep
-      for (int64_t b = 0; b < nb; ++b) {
-        const double c = cs[b], sv = sn[b] * h;
-        const double x0 = X0[b], y0 = Y0[b], x1 = X1[b], y1 = Y1[b], x2 = X2[b], y2 = Y2[b];
-        X0[b] = x0 * c + y0 * sv;
-        Y0[b] = y0 * c - x0 * sv;
-        X1[b] = x1 * c + y1 * sv;
-        Y1[b] = y1 * c - x1 * sv;
-        X2[b] = x2 * c + y2 * sv;
-        Y2[b] = y2 * c - x2 * sv;
-      }
+        for (int64_t b = 0; b < nb; ++b) {
+          const double c = cs[b], sv = sn[b] * h;
+          const double x0 = X0[b], y0 = Y0[b], x1 = X1[b], y1 = Y1[b], x2 = X2[b], y2 = Y2[b];
+          const double nx0 = x0 * c + y0 * sv, ny0 = y0 * c - x0 * sv;
+          const double nx1 = x1 * c + y1 * sv, ny1 = y1 * c - x1 * sv;
+          const double nx2 = x2 * c + y2 * sv, ny2 = y2 * c - x2 * sv;
+          X0[b] = nx0, Y0[b] = ny0, X1[b] = nx1, Y1[b] = ny1, X2[b] = nx2, Y2[b] = ny2;
+          if constexpr (NZ > 0) {
+            auto pick = [&](auto w, double nx, double ny, const double* Z) {
+              constexpr int WC = decltype(w)::value;
+              if constexpr (WC == 0) return nx;
+              else if constexpr (WC == 1) return ny;
+              else return Z[b];
+            };
+            const double a0 = pick(wa, nx0, ny0, Z0), a1 = pick(wa, nx1, ny1, Z1), a2 = pick(wa, nx2, ny2, Z2);
+            if constexpr (NZ == 1) {
+              O0[b] = O0[b] + a0 * ta;
+              O1[b] = O1[b] + a1 * ta;
+              O2[b] = O2[b] + a2 * ta;
+            } else {
+              const double b0 = pick(wb, nx0, ny0, Z0), b1 = pick(wb, nx1, ny1, Z1), b2 = pick(wb, nx2, ny2, Z2);
+              O0[b] = O0[b] + (a0 * ta + b0 * tb);
+              O1[b] = O1[b] + (a1 * ta + b1 * tb);
+              O2[b] = O2[b] + (a2 * ta + b2 * tb);
+            }
+          }
+        }
+      };
+      using I0 = std::integral_constant<int, 0>;
+      using I1 = std::integral_constant<int, 1>;
+      using I2 = std::integral_constant<int, 2>;
+      moved = nz < 3;
+      if (nz == 0) rotate(I0{}, I0{}, I0{});
+      else if (nz == 1 && which[0] == 0) rotate(I1{}, I0{}, I0{});
+      else if (nz == 1 && which[0] == 1) rotate(I1{}, I1{}, I0{});
+      else if (nz == 1) rotate(I1{}, I2{}, I0{});
+      else if (nz == 2 && which[0] == 0 && which[1] == 1) rotate(I2{}, I0{}, I1{});
+      else if (nz == 2 && which[0] == 0) rotate(I2{}, I0{}, I2{});
+      else if (nz == 2) rotate(I2{}, I1{}, I2{});
+      else rotate(I0{}, I0{}, I0{});
     } else {
 #pragma GCC ivdep
       for (int64_t b = 0; b < nb; ++b) v[b] = v[b] * g[2];
@@ -132,15 +178,8 @@ inline void chain_block(const double* q, int64_t nb_dyn, int64_t dof, const doub
         for (int64_t b = 0; b < nb; ++b) O[b] = O[b] + Z[b] * v[b];
       }
     }
-    // T <- T C: the translation from the old columns, then the rotation. Terms with a zero
-    // translation entry are left out (DH constants have one or two): x*0 is +-0, which adds
-    // nothing to a finite sum but the sign of a zero, so the values are those of all three terms.
-    int nz = 0, which[3];
-    double tz[3];
-    for (int j = 0; j < 3; ++j)
-      if (rec[11 + j] != 0.0) which[nz] = j, tz[nz++] = rec[11 + j] * g[j];
-    double *O0 = slot(6, 0), *O1 = slot(6, 1), *O2 = slot(6, 2);  // the three rows in one loop
-    if (nz == 1) {
+    if (moved) {
+    } else if (nz == 1) {
       const double *A0 = slot(cols[which[0]], 0), *A1 = slot(cols[which[0]], 1), *A2 = slot(cols[which[0]], 2);
       const double ta = tz[0];
 #pragma GCC ivdep
