@@ -228,19 +228,19 @@ inline void chain_block(const double* q, int64_t nb_dyn, int64_t dof, const doub
       int nc[3];
       double ng[3];
       for (int j = 0; j < 3; ++j) {
-        int which[3], nt = 0;
+        int from[3], nt = 0;  // the old columns with a term
         double coef[3];
         for (int i = 0; i < 3; ++i)
-          if (R[3 * i + j] != 0.0) which[nt] = i, coef[nt++] = R[3 * i + j] * g[i];
-        if (nt == 1 && std::fabs(R[3 * which[0] + j]) == 1.0) {
-          nc[j] = cols[which[0]], ng[j] = coef[0];
+          if (R[3 * i + j] != 0.0) from[nt] = i, coef[nt++] = R[3 * i + j] * g[i];
+        if (nt == 1 && std::fabs(R[3 * from[0] + j]) == 1.0) {
+          nc[j] = cols[from[0]], ng[j] = coef[0];
           continue;
         }
         nc[j] = freed[j], ng[j] = 1.0;
         for (int r = 0; r < 3; ++r) {
-          const double* A = slot(cols[which[0]], r);
-          const double* B = slot(cols[which[nt > 1 ? 1 : 0]], r);
-          const double* C = slot(cols[which[nt > 2 ? 2 : 0]], r);
+          const double* A = slot(cols[from[0]], r);
+          const double* B = slot(cols[from[nt > 1 ? 1 : 0]], r);
+          const double* C = slot(cols[from[nt > 2 ? 2 : 0]], r);
           const double a = coef[0], bc = nt > 1 ? coef[1] : 0.0, cc = nt > 2 ? coef[2] : 0.0;
           double* N = slot(freed[j], r);
           if (nt == 1) {

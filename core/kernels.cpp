@@ -29,8 +29,9 @@ struct BlockStore {
   int nt;
 
   // The next block's q, brought into the cache a slice after each joint of this block: q is read
-  // once, from memory, and a block's 6 KB asked for at once wait on the cache's miss buffers
-  // (about 3% of a batch at N = 1e6; the hardware prefetcher does not run that far ahead).
+  // once, from memory, and the first pass over a block (first_nonfinite) had waited on it. A
+  // slice a joint saved about 3% of a batch at N = 1e6; the whole 6 KB asked for at the block's
+  // start saved nothing measurable.
   const char* next = nullptr;
   int64_t next_bytes = 0;
   int64_t step = 0;  // bytes a joint, a multiple of 64
