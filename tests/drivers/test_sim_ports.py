@@ -210,3 +210,42 @@ def test_the_clock_thread_takes_a_higher_priority_where_allowed():
         while sim.controller.t == 0.0 and time.monotonic() < deadline:
             time.sleep(0.01)
         assert sim.controller.t > 0  # its time runs
+
+
+def test_every_package_is_one_instant_of_the_controller_while_the_arm_moves():
+    """Each RTDE data package is one snapshot: its TCP pose is the FK of its joints (exactly, the
+    same model) and its timestamp is that of the same step, on every package read while the arm
+    turns all six joints. (ur_rtde's file recorder samples fields in a thread of its own, so its
+    rows can mix two packages: the sim-recording tutorial allows for that; the packages may not.)"""
+    import struct
+
+    import numpy as np
+
+    from drivers import rtde_protocol as rp
+    from drivers.rtde_protocol import MessageType as MT
+    from drivers.sim.motion import JointSpeed
+    from frames.rotations import matrix_to_pose
+    from kinematics import ur
+
+    host = free_loopback_host(None)
+    with RTDESimulator("ur5e", host=host) as sim:
+        sim.controller.start(JointSpeed(np.array([0.3, -0.2, 0.25, 0.4, -0.3, 0.5]), 2.0))
+        with socket.create_connection((host, 30004), timeout=5) as s:
+            s.sendall(rp.pack(MT.REQUEST_PROTOCOL_VERSION, struct.pack(">H", 2)))
+            rp.read_message(s)
+            recipe = b"timestamp,actual_q,actual_TCP_pose"
+            s.sendall(rp.pack(MT.CONTROL_PACKAGE_SETUP_OUTPUTS, struct.pack(">d", 500.0) + recipe))
+            rp.read_message(s)
+            s.sendall(rp.pack(MT.CONTROL_PACKAGE_START))
+            rp.read_message(s)
+            rows = []
+            while len(rows) < 300:
+                kind, body = rp.read_message(s)
+                if kind == MT.DATA_PACKAGE:
+                    rows.append(struct.unpack(">13d", body[1 : 1 + 13 * 8]))
+    rows = np.array(rows)
+    q, pose = rows[:, 1:7], rows[:, 7:13]
+    assert np.ptp(q, axis=0).min() > 0.01  # every joint moved while the packages were read
+    fk = matrix_to_pose(ur.model("ur5e").fk(q))
+    np.testing.assert_allclose(pose[:, :3], fk[:, :3], atol=1e-12)
+    assert np.all(np.diff(rows[:, 0]) > 0)
