@@ -160,14 +160,13 @@ inline void chain_block(const double* q, int64_t nb_dyn, int64_t dof, const doub
       using I1 = std::integral_constant<int, 1>;
       using I2 = std::integral_constant<int, 2>;
       moved = nz < 3;
-      if (nz == 0) rotate(I0{}, I0{}, I0{});
+      if (nz == 0 || nz == 3) rotate(I0{}, I0{}, I0{});  // three terms: the translation's own loop below
       else if (nz == 1 && which[0] == 0) rotate(I1{}, I0{}, I0{});
       else if (nz == 1 && which[0] == 1) rotate(I1{}, I1{}, I0{});
       else if (nz == 1) rotate(I1{}, I2{}, I0{});
       else if (nz == 2 && which[0] == 0 && which[1] == 1) rotate(I2{}, I0{}, I1{});
       else if (nz == 2 && which[0] == 0) rotate(I2{}, I0{}, I2{});
-      else if (nz == 2) rotate(I2{}, I1{}, I2{});
-      else rotate(I0{}, I0{}, I0{});
+      else rotate(I2{}, I1{}, I2{});
     } else {
 #pragma GCC ivdep
       for (int64_t b = 0; b < nb; ++b) v[b] = v[b] * g[2];
@@ -178,35 +177,36 @@ inline void chain_block(const double* q, int64_t nb_dyn, int64_t dof, const doub
         for (int64_t b = 0; b < nb; ++b) O[b] = O[b] + Z[b] * v[b];
       }
     }
-    if (moved) {
-    } else if (nz == 1) {
-      const double *A0 = slot(cols[which[0]], 0), *A1 = slot(cols[which[0]], 1), *A2 = slot(cols[which[0]], 2);
-      const double ta = tz[0];
+    if (!moved) {  // a prismatic joint, or three terms
+      if (nz == 1) {
+        const double *A0 = slot(cols[which[0]], 0), *A1 = slot(cols[which[0]], 1), *A2 = slot(cols[which[0]], 2);
+        const double ta = tz[0];
 #pragma GCC ivdep
-      for (int64_t b = 0; b < nb; ++b) {
-        O0[b] = O0[b] + A0[b] * ta;
-        O1[b] = O1[b] + A1[b] * ta;
-        O2[b] = O2[b] + A2[b] * ta;
-      }
-    } else if (nz == 2) {
-      const double *A0 = slot(cols[which[0]], 0), *A1 = slot(cols[which[0]], 1), *A2 = slot(cols[which[0]], 2);
-      const double *B0 = slot(cols[which[1]], 0), *B1 = slot(cols[which[1]], 1), *B2 = slot(cols[which[1]], 2);
-      const double ta = tz[0], tb = tz[1];
+        for (int64_t b = 0; b < nb; ++b) {
+          O0[b] = O0[b] + A0[b] * ta;
+          O1[b] = O1[b] + A1[b] * ta;
+          O2[b] = O2[b] + A2[b] * ta;
+        }
+      } else if (nz == 2) {
+        const double *A0 = slot(cols[which[0]], 0), *A1 = slot(cols[which[0]], 1), *A2 = slot(cols[which[0]], 2);
+        const double *B0 = slot(cols[which[1]], 0), *B1 = slot(cols[which[1]], 1), *B2 = slot(cols[which[1]], 2);
+        const double ta = tz[0], tb = tz[1];
 #pragma GCC ivdep
-      for (int64_t b = 0; b < nb; ++b) {
-        O0[b] = O0[b] + (A0[b] * ta + B0[b] * tb);
-        O1[b] = O1[b] + (A1[b] * ta + B1[b] * tb);
-        O2[b] = O2[b] + (A2[b] * ta + B2[b] * tb);
-      }
-    } else if (nz == 3) {
-      for (int r = 0; r < 3; ++r) {
-        double* O = slot(6, r);
-        const double* A = slot(cols[0], r);
-        const double* B = slot(cols[1], r);
-        const double* C = slot(cols[2], r);
-        const double ta = tz[0], tb = tz[1], tc = tz[2];
+        for (int64_t b = 0; b < nb; ++b) {
+          O0[b] = O0[b] + (A0[b] * ta + B0[b] * tb);
+          O1[b] = O1[b] + (A1[b] * ta + B1[b] * tb);
+          O2[b] = O2[b] + (A2[b] * ta + B2[b] * tb);
+        }
+      } else if (nz == 3) {
+        for (int r = 0; r < 3; ++r) {
+          double* O = slot(6, r);
+          const double* A = slot(cols[0], r);
+          const double* B = slot(cols[1], r);
+          const double* C = slot(cols[2], r);
+          const double ta = tz[0], tb = tz[1], tc = tz[2];
 #pragma GCC ivdep
-        for (int64_t b = 0; b < nb; ++b) O[b] = O[b] + ((A[b] * ta + B[b] * tb) + C[b] * tc);
+          for (int64_t b = 0; b < nb; ++b) O[b] = O[b] + ((A[b] * ta + B[b] * tb) + C[b] * tc);
+        }
       }
     }
     if (rec[4] > 0.5) {  // a signed permutation: column j of R is sigma_j e_{p_j}

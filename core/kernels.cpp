@@ -121,6 +121,7 @@ double* aligned_scratch(int64_t doubles) {
 int64_t chain_blocks(const double* q, int64_t n, int64_t dof, const double* P, double* out, double* J, int nt) {
   const bool want_j = J != nullptr;
   double* S = aligned_scratch(chain_work_rows(dof, want_j) * ROW);
+  const int64_t m = static_cast<int64_t>(P[0]);  // joints: the prefetch's slices
   int64_t bad = -1;
   for (int64_t n0 = 0; n0 < n; n0 += BLOCK) {
     const int64_t nb = std::min(BLOCK, n - n0);
@@ -131,7 +132,6 @@ int64_t chain_blocks(const double* q, int64_t n, int64_t dof, const double* P, d
       break;
     }
     BlockStore store{out ? out + 16 * n0 : nullptr, want_j ? J + 6 * dof * n0 : nullptr, dof, nt};
-    const int64_t m = static_cast<int64_t>(P[0]);
     if (n0 + BLOCK < n && m > 0) {
       store.next = reinterpret_cast<const char*>(qb + BLOCK * dof);
       store.next_bytes = std::min(BLOCK, n - n0 - BLOCK) * dof * 8;

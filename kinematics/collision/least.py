@@ -14,12 +14,29 @@ import numpy as np
 
 from kinematics.collision.coal_pairs import HULL_SLACK, hull_gap_at, pair_distance_at
 
-__all__ = ["advance_with_bounds", "least_with_bounds"]
+__all__ = ["advance_with_bounds", "advancement_steps", "least_with_bounds"]
 
 # The bounds are trusted only this far: a box distance is rounded (and a mesh's extreme vertex
 # lies on its box, so the two can be equal), and GJK stops within its tolerance of the hulls'
 # distance, from above (HULL_SLACK, as for the hull contact test).
 BOX_SLACK = 1e-9  # m
+
+
+def advancement_steps(d: np.ndarray, close: np.ndarray) -> np.ndarray:
+    """The path checker's safe step per configuration: ``min_k d_k / close_k`` over the pairs that
+    can close (``close_k > 0``), +inf where none can.
+
+    Parameters
+    ----------
+    d, close : ndarray, shape (n, p)
+        Each pair's distance, and how fast it can close per unit of the path parameter.
+
+    Returns
+    -------
+    ndarray, shape (n,)
+    """
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.min(np.where(close > 0, d / close, np.inf), axis=1, initial=np.inf)
 
 
 def least_with_bounds(d: np.ndarray, idx: np.ndarray, W: np.ndarray, pk, Tw: np.ndarray, lower: np.ndarray) -> None:
@@ -81,9 +98,9 @@ def advance_with_bounds(
     rows = pk.external_rows
     d[:, rows] = np.inf
     lower = lower - BOX_SLACK
+    step = advancement_steps(d, close)
+    speed = close[:, rows]
     with np.errstate(divide="ignore", invalid="ignore"):
-        step = np.min(np.where(close > 0, d / close, np.inf), axis=1, initial=np.inf)
-        speed = close[:, rows]
         ratio = np.where(speed > 0, lower / speed, np.inf)
     for c in range(len(Tw)):
         for j in np.argsort(ratio[c], kind="stable"):

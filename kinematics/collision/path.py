@@ -56,11 +56,11 @@ class PathCheck:
 def _round(pk, qs: np.ndarray, close: np.ndarray, tol: float) -> tuple[np.ndarray, np.ndarray]:
     """One advancement round at the configurations ``qs``: every pair's distance (coal pairs that
     can neither touch nor set the step read +inf) and each configuration's step."""
+    from kinematics.collision.least import advance_with_bounds, advancement_steps
+
     if not len(pk.external_rows):
         d, _ = _pair_distances(pk, qs, False)
-        with np.errstate(divide="ignore"):
-            return d, np.min(np.where(close > 0, d / close, np.inf), axis=1)
-    from kinematics.collision.least import advance_with_bounds
+        return d, advancement_steps(d, close)
     from kinematics.collision.queries import _coal_lower_bounds
 
     d, Tw, lower = _coal_lower_bounds(pk, qs)
