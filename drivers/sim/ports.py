@@ -1,23 +1,19 @@
 """The simulated controller's text ports: the dashboard server (29999) and the script ports (30001–30003).
 
-Each function serves one accepted connection until the client closes it or ``stop`` is set; what
-a client sends wrong raises (and ends only that connection, see ``RTDESimulator._guard``).
-Connections wait on ``poll`` (``select()`` cannot take descriptors of 1024 and more), keep their
-own bounded buffers and parse what arrives once: a line at a time, never the whole buffer again.
+Each is a session of :class:`~drivers.sim.event_loop.EventLoop`: ``feed`` takes the bytes as
+they come, keeps the unfinished line in a bounded buffer and looks at each complete line once
+(never the whole buffer again); what a client sends wrong raises, which ends only its connection.
 """
 
 from __future__ import annotations
 
 import logging
 import re
-import select
-import socket
-import threading
 
 from drivers.sim.dashboard import WELCOME, dashboard_reply
 from drivers.sim.urscript import ControlScript
 
-__all__ = ["serve_dashboard", "serve_script", "run_program"]
+__all__ = ["DashboardSession", "ScriptSession", "run_program"]
 
 _LOG = logging.getLogger("framekin.sim")
 _HEADER = re.compile(r"def\s+(\w+)\s*\(\s*\)\s*:\s*")  # a program's first line (at column 0)
@@ -26,51 +22,57 @@ _MAX_LINE = 65536
 _MAX_SCRIPT = 4_000_000
 
 
-def readable(conn: socket.socket):
-    """A function ``wait(seconds) -> bool``: whether ``conn`` has data (or was closed) within the time."""
-    p = select.poll()
-    p.register(conn, select.POLLIN | select.POLLPRI)
-    return lambda seconds: bool(p.poll(max(0.0, seconds * 1000.0)))  # ms; Python rounds up
+class _Lines:
+    """Complete lines out of the bytes as they come; the unfinished one kept, at most ``_MAX_LINE``."""
+
+    def __init__(self, what: str) -> None:
+        self.what = what
+        self.partial = b""
+
+    def split(self, data: bytes) -> list[bytes]:
+        *lines, self.partial = (self.partial + data).split(b"\n") if self.partial else data.split(b"\n")
+        if len(self.partial) > _MAX_LINE:  # only the unfinished line counts
+            raise ValueError(f"a {self.what} line longer than {_MAX_LINE} bytes")
+        return lines
 
 
-def _chunks(conn: socket.socket, stop: threading.Event):
-    """What the client sends, as it comes; ends when it closes the connection or ``stop`` is set."""
-    wait = readable(conn)
-    while not stop.is_set():
-        if not wait(1.0):  # stop() shuts every connection down: that wakes it at once
-            continue
-        chunk = conn.recv(65536)
-        if not chunk:
-            return
-        yield chunk
-
-
-def serve_dashboard(conn: socket.socket, ctrl, stop: threading.Event, peer: str = "?") -> None:
-    """One dashboard client: the welcome line, then a reply line to every command line.
+class DashboardSession:
+    """One dashboard client: the welcome line, then a reply line to every command line (pipelined
+    commands answered in order, whatever their total).
 
     Parameters
     ----------
-    conn : socket.socket
+    conn : drivers.sim.event_loop.Connection
     ctrl : Controller
-    stop : threading.Event
-    peer : str, optional
     """
-    conn.sendall((WELCOME + "\n").encode())
-    buf = b""
-    for chunk in _chunks(conn, stop):
-        *lines, buf = (buf + chunk).split(b"\n")  # pipelined commands: each complete line answered
-        for line in lines:
+
+    def __init__(self, conn, ctrl) -> None:
+        self.conn, self.ctrl = conn, ctrl
+        self.lines = _Lines("dashboard")
+
+    def opened(self) -> None:
+        self.conn.reply((WELCOME + "\n").encode())
+
+    def feed(self, data: bytes) -> None:
+        if self.conn.closing:  # after quit: nothing more is read
+            return
+        out = []
+        for line in self.lines.split(data):
             text = line.decode("utf-8", "replace")
-            reply, close = dashboard_reply(ctrl, text)
-            _LOG.debug("%s: dashboard %r -> %r", peer, text.strip(), reply)
-            conn.sendall((reply + "\n").encode())
+            reply, close = dashboard_reply(self.ctrl, text)
+            _LOG.debug("%s: dashboard %r -> %r", self.conn.peer, text.strip(), reply)
+            out.append(reply + "\n")
             if close:
-                return
-        if len(buf) > _MAX_LINE:  # only the unfinished line counts
-            raise ValueError(f"a dashboard line longer than {_MAX_LINE} bytes")
+                self.conn.closing = True
+                break
+        if out:
+            self.conn.reply("".join(out).encode())
+
+    def closed(self) -> None:
+        pass
 
 
-def serve_script(conn: socket.socket, peer: str, ctrl, stop: threading.Event) -> None:
+class ScriptSession:
     """One script client: every complete ``def name(): ... end`` program it sends is run.
 
     Lines are looked at once each as they complete: outside a program only a ``def`` line counts,
@@ -78,37 +80,43 @@ def serve_script(conn: socket.socket, peer: str, ctrl, stop: threading.Event) ->
 
     Parameters
     ----------
-    conn : socket.socket
-    peer : str
+    conn : drivers.sim.event_loop.Connection
     ctrl : Controller
-    stop : threading.Event
     """
-    partial = b""
-    name: str | None = None
-    body: list[str] = []
-    size = 0
-    for chunk in _chunks(conn, stop):
-        *lines, partial = (partial + chunk).split(b"\n")
-        if len(partial) > _MAX_LINE:
-            raise ValueError(f"a script line longer than {_MAX_LINE} bytes")
-        for raw in lines:
+
+    def __init__(self, conn, ctrl) -> None:
+        self.conn, self.ctrl = conn, ctrl
+        self.lines = _Lines("script")
+        self.name: str | None = None
+        self.body: list[str] = []
+        self.size = 0
+
+    def opened(self) -> None:
+        pass
+
+    def feed(self, data: bytes) -> None:
+        for raw in self.lines.split(data):
             line = raw.decode("utf-8", "replace").rstrip("\r")
-            if name is None:
+            if self.name is None:
                 m = _HEADER.fullmatch(line)
                 if m is not None:
-                    name, body, size = m.group(1), [line], len(line)
+                    self.name, self.body, self.size = m.group(1), [line], len(line)
                 continue
-            body.append(line)
-            size += len(line) + 1
-            if size > _MAX_SCRIPT:
+            self.body.append(line)
+            self.size += len(line) + 1
+            if self.size > _MAX_SCRIPT:
                 raise ValueError(f"a script larger than {_MAX_SCRIPT} bytes")
             if _END.fullmatch(line):
-                run_program(ctrl, name, "\n".join(body), peer)
-                name = None
-        if name is not None and _END.fullmatch(partial.decode("utf-8", "replace").rstrip("\r")):
+                run_program(self.ctrl, self.name, "\n".join(self.body), self.conn.peer)
+                self.name = None
+        partial = self.lines.partial
+        if self.name is not None and _END.fullmatch(partial.decode("utf-8", "replace").rstrip("\r")):
             # a program's last line need not end in a newline: a client may send "...\nend" and wait
-            run_program(ctrl, name, "\n".join([*body, "end"]), peer)
-            name, partial = None, b""
+            run_program(self.ctrl, self.name, "\n".join([*self.body, "end"]), self.conn.peer)
+            self.name, self.lines.partial = None, b""
+
+    def closed(self) -> None:
+        pass
 
 
 _INT32_MIN, _INT32_MAX = -(2**31), 2**31 - 1

@@ -1,20 +1,17 @@
 """The simulated controller's RTDE server (port 30004): recipes, input packages, and the stream.
 
-Each connection has a thread that reads what its client sends (protocol version, recipes, start
-and pause, input packages). The data packages of every streaming client are sent by the
-controller's clock thread right after it steps (:meth:`RtdeService._send_due`): one snapshot of
-the controller per tick, one package per distinct recipe, written to each client without
-blocking (a client that stops reading misses packages; it never holds up the others). So the
-package period stays the controller's whatever the number of clients, and a package always
-carries the newest controller time.
+Each connection is an :class:`RtdeClient` session of the simulator's event loop, which parses the
+messages its client sends (protocol version, recipes, start and pause, input packages) as they
+arrive. The data packages of every streaming client are sent by the controller's clock thread
+right after it steps (:meth:`RtdeService._send_due`): one snapshot of the controller per tick, one
+package per distinct recipe, written to each client without blocking (a client that stops reading
+misses packages; it never holds up the others). So the package period stays the controller's
+whatever the number of clients, and a package always carries the newest controller time.
 """
 
 from __future__ import annotations
 
-import contextlib
 import logging
-import os
-import socket
 import struct
 import threading
 import time
@@ -22,27 +19,27 @@ from typing import Any
 
 from drivers import rtde_protocol as rp
 from drivers.rtde_protocol import MessageType as MT
-from drivers.sim.ports import readable
+from drivers.sim.event_loop import Connection
 
 __all__ = ["RtdeClient", "RtdeService"]
 
 _LOG = logging.getLogger("framekin.sim")
-_MAX_PENDING = 1 << 20  # bytes a client may fall behind before it is dropped
 
 
 class RtdeClient:
-    """One RTDE connection: its recipes, its stream's schedule, and the one writer of its socket.
+    """One RTDE connection: its recipes, its stream's schedule, and the messages it sends, framed
+    as they arrive (a message is at most 65,535 bytes: its size field's range).
 
     Parameters
     ----------
-    conn : socket.socket
-    peer : str
+    conn : Connection
+    service : RtdeService
+        Who handles its messages.
     """
 
-    def __init__(self, conn: socket.socket, peer: str) -> None:
-        self.conn, self.peer = conn, peer
-        self.lock = threading.Lock()  # replies and data packages never interleave on the wire
-        self.pending = b""  # the unsent tail of a package (a partial non-blocking write)
+    def __init__(self, conn: Connection, service: RtdeService) -> None:
+        self.conn, self.peer, self.service = conn, conn.peer, service
+        self.buf = bytearray()
         self.recipe: list[str] = []
         self.inputs: dict[int, tuple[list[str], list[str]]] = {}
         self.period = 1 / 125.0
@@ -51,16 +48,35 @@ class RtdeClient:
         self.sent = 0
         self.skipped = 0
 
+    def opened(self) -> None:
+        self.service._clients.add(self)
+
+    def feed(self, data: bytes) -> None:
+        buf = self.buf
+        buf += data
+        while len(buf) >= 3:
+            size, kind = struct.unpack_from(">HB", buf)
+            if size < 3:
+                raise ValueError(f"RTDE message with impossible size {size}")
+            if len(buf) < size:
+                return
+            body = bytes(buf[3:size])
+            del buf[:size]
+            if not self.service.silent:
+                self.service._handle(self, kind, body)
+
+    def closed(self) -> None:
+        self.streaming = False
+        self.service._release(self)
+
     def reply(self, data: bytes) -> None:
-        """A control reply: blocking, after whatever part of a package is still unsent.
+        """A control reply, after whatever part of a package is still unsent (never blocks).
 
         Parameters
         ----------
         data : bytes
         """
-        with self.lock:
-            self.conn.sendall(self.pending + data)
-            self.pending = b""
+        self.conn.reply(data)
 
     def push(self, data: bytes) -> bool:
         """A data package, without blocking; False where the client is behind (the package is skipped).
@@ -73,29 +89,7 @@ class RtdeClient:
         -------
         bool
         """
-        with self.lock:
-            fd = self.conn.fileno()
-            if fd < 0:
-                return False
-            if self.pending:
-                self.pending = self.pending[_write(fd, self.pending) :]
-                if self.pending:
-                    if len(self.pending) > _MAX_PENDING:
-                        raise OSError(f"{self.peer}: stopped reading its RTDE stream")
-                    return False
-            n = _write(fd, data)
-            if n < len(data):
-                self.pending = data[n:]
-            return True
-
-
-def _write(fd: int, data: bytes) -> int:
-    # The socket's descriptor is non-blocking (Python's timeouts are built on that): a full buffer
-    # writes nothing and returns at once.
-    try:
-        return os.write(fd, data)
-    except BlockingIOError:
-        return 0
+        return self.conn.push(data)
 
 
 class RtdeService:
@@ -124,23 +118,20 @@ class RtdeService:
     def _values(self, t: float) -> dict:  # the simulator's
         raise NotImplementedError
 
-    def _serve_rtde(self, conn: socket.socket, peer: str) -> None:
-        """One RTDE client's messages until it closes (its data packages: :meth:`_send_due`)."""
-        client = RtdeClient(conn, peer)
-        self._clients.add(client)
-        wait = readable(conn)
-        try:
-            while not self._stop.is_set():
-                if not wait(1.0):  # an idle client costs a wake-up a second (stop() shuts it down)
-                    continue
-                msg = rp.read_message(conn)
-                if msg is None:
-                    return
-                if not self.silent:
-                    self._handle(client, *msg)
-        finally:
-            client.streaming = False
-            self._clients.discard(client)
+    def _release(self, client: RtdeClient) -> None:
+        """A connection ended: its input fields are free again; a control client gone stops the
+        program and the arm, as the controller's RTDE watchdog does."""
+        self._clients.discard(client)
+        owned = [n for n, c in self._owners.items() if c is client]
+        for name in owned:
+            del self._owners[name]
+        if "input_int_register_0" in owned or "input_int_register_24" in owned:
+            ctrl = self.controller
+            with ctrl.lock:
+                if ctrl.program_running:
+                    _LOG.info("%s: the control client disconnected: the program stops, the arm too", client.peer)
+                    ctrl.stop_motion(10.0)
+                    ctrl.stop_program("its control client disconnected")
 
     def _handle(self, client: RtdeClient, kind: int, body: bytes) -> None:
         if kind == MT.DATA_PACKAGE:
@@ -223,8 +214,7 @@ class RtdeService:
     @staticmethod
     def _drop(c: RtdeClient) -> None:
         c.streaming = False
-        with contextlib.suppress(OSError):
-            c.conn.shutdown(socket.SHUT_RDWR)  # its reader thread sees the end and closes it
+        c.conn.shutdown()  # the event loop sees the end and releases it
 
     # ------------------------------------------------------------ inputs
     def _input_setup(self, client: RtdeClient, body: bytes) -> bytes:
@@ -233,14 +223,14 @@ class RtdeService:
         types = [rp.INPUTS.get(n, "NOT_FOUND") for n in names]
         for i, n in enumerate(names):
             owner = self._owners.get(n)
-            if owner is not None and owner is not client.conn:
+            if owner is not None and owner is not client:
                 types[i] = "IN_USE"
         inputs = client.inputs
         rid = len(inputs) + 1
         if all(t not in ("IN_USE", "NOT_FOUND") for t in types):
             inputs[rid] = (names, types)
             for n in names:
-                self._owners[n] = client.conn
+                self._owners[n] = client
         else:
             inputs[rid] = ([], [])  # refused: its packages are ignored, as the controller does
             bad = [f"{n} ({t})" for n, t in zip(names, types, strict=True) if t in ("IN_USE", "NOT_FOUND")]

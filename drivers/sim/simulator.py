@@ -17,7 +17,6 @@ package, or never answer).
 
 from __future__ import annotations
 
-import contextlib
 import logging
 import os
 import socket
@@ -25,11 +24,13 @@ import sys
 import threading
 import time
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
 from drivers.sim.controller import Controller
-from drivers.sim.ports import serve_dashboard, serve_script
+from drivers.sim.event_loop import EventLoop
+from drivers.sim.ports import DashboardSession, ScriptSession
 from drivers.sim.rtde_service import RtdeClient, RtdeService
 from drivers.sim.startup import CONTROLLER_PORTS, free_loopback_host, load_trajectory, warm_up_kernels
 from frames.rotations import matrix_to_pose
@@ -153,17 +154,25 @@ class RTDESimulator(RtdeService):
         self._rng = np.random.default_rng(seed)
         self._socks: list[socket.socket] = []
         self._sock: socket.socket | None = None  # the RTDE listener
-        self._threads: list[threading.Thread] = []  # the listeners and the clock
-        self._live: set[threading.Thread] = set()  # one per open connection, gone when it closes
-        self._conns: set[socket.socket] = set()
-        self._owners: dict[str, socket.socket] = {}  # input field -> the connection whose recipe holds it
+        self._threads: list[threading.Thread] = []  # the event loop and the clock
+        self._stop = threading.Event()
+        self._loop = EventLoop(self._stop)  # every port's connections, one thread
+        self._owners: dict[str, RtdeClient] = {}  # input field -> the connection whose recipe holds it
         self._clients: set[RtdeClient] = set()  # the RTDE connections (streaming or not)
         self._plans: dict = {}  # recipe -> its packing (RtdeService._plan)
         self._warned: set = set()
-        self._stop = threading.Event()
         self._t0 = time.monotonic()
         self.packages_sent = 0
-        self.connections = 0
+
+    @property
+    def connections(self) -> int:
+        """How many connections were accepted since the start (every port)."""
+        return self._loop.accepted
+
+    @property
+    def open_connections(self) -> int:
+        """How many connections are open now (every port)."""
+        return len(self._loop.open)
 
     # ------------------------------------------------------------ the arm
     def joints_at(self, t: float) -> np.ndarray:
@@ -203,39 +212,37 @@ class RTDESimulator(RtdeService):
         took = warm_up_kernels(self.robot)  # compile or load every kernel now, before any client waits
         if took > 1.0:
             _LOG.info("kernels ready in %.1f s (compiled on a first run, loaded from the cache after)", took)
-        servers = [(self.port, self._serve_rtde)]
+        ctrl = self.controller
+        servers: list[tuple[int, Any]] = [(self.port, lambda conn: RtdeClient(conn, self))]
         if self.port != 0:  # a full controller; port 0 is the bare RTDE server of protocol tests
-            servers += [(29999, self._serve_dashboard)] + [(p, self._serve_script) for p in (30001, 30002, 30003)]
+            servers.append((29999, lambda conn: DashboardSession(conn, ctrl)))
+            servers += [(p, lambda conn: ScriptSession(conn, ctrl)) for p in (30001, 30002, 30003)]
         try:
-            for port, handler in servers:
+            for port, make_session in servers:
                 s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
                 s.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
                 s.bind((self.host, port))
                 s.listen(socket.SOMAXCONN)  # many idle clients must not queue behind each other
-                s.settimeout(0.1)
                 self._socks.append(s)
-                th = threading.Thread(target=self._accept_loop, args=(s, handler), name=f"sim-{port}", daemon=True)
-                self._threads.append(th)
+                self._loop.listen(s, make_session)
         except OSError as exc:
             for s in self._socks:
                 s.close()
             raise OSError(f"simulated controller: cannot listen on {self.host}:{port} ({exc})") from exc
         self._sock = self._socks[0]
         self._t0 = time.monotonic()
-        clock = threading.Thread(target=self._clock, name="sim-clock", daemon=True)
-        self._threads.append(clock)
+        self._threads = [
+            threading.Thread(target=self._loop.run, name="sim-io", daemon=True),
+            threading.Thread(target=self._clock, name="sim-clock", daemon=True),
+        ]
         for th in self._threads:
             th.start()
         return self
 
     def stop(self) -> None:
-        """Close every connection and join every thread."""
+        """Close every connection (the event loop does, as it ends) and join the threads."""
         self._stop.set()
-        for c in list(self._conns):
-            with contextlib.suppress(OSError):
-                c.shutdown(socket.SHUT_RDWR)
-            c.close()
-        for th in self._threads + list(self._live):
+        for th in self._threads:
             th.join(timeout=5)
         for s in self._socks:
             s.close()
@@ -294,57 +301,6 @@ class RTDESimulator(RtdeService):
             time.sleep(max(0.0, wake - now - spin))
             while time.monotonic() < wake:  # the last 0.2 ms at real time: sleep() overshoots by that much
                 time.sleep(0)
-
-    def _accept_loop(self, sock: socket.socket, handler) -> None:
-        while not self._stop.is_set():
-            try:
-                conn, _ = sock.accept()
-            except (TimeoutError, OSError):
-                continue
-            self.connections += 1
-            _LOG.debug("port %d: connection %d accepted", sock.getsockname()[1], self.connections)
-            # Reads wait for select, so this bounds only a half-sent message or a client that stops
-            # reading what it asked for: either ends that connection, never a thread for good.
-            conn.settimeout(10.0)
-            conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-            self._conns.add(conn)
-            th = threading.Thread(target=self._guard, args=(conn, handler), name="sim-conn", daemon=True)
-            self._live.add(th)
-            th.start()
-
-    def _guard(self, conn: socket.socket, handler) -> None:
-        """Run one connection's handler; whatever the client does, only this connection ends."""
-        try:
-            peer = "{}:{}".format(*conn.getpeername()[:2])
-        except OSError:
-            peer = "?"
-        try:
-            handler(conn, peer)
-        except OSError as exc:
-            _LOG.debug("%s: connection ended (%s)", peer, exc)
-        except Exception as exc:  # a malformed client message: one line, this client only
-            _LOG.warning("%s: closed, bad client message (%s: %s)", peer, type(exc).__name__, exc)
-        finally:
-            owned = [n for n, c in self._owners.items() if c is conn]
-            for name in owned:
-                del self._owners[name]
-            ctrl = self.controller
-            if "input_int_register_0" in owned or "input_int_register_24" in owned:
-                with ctrl.lock:  # the client commanding the control script is gone: as the RTDE watchdog does
-                    if ctrl.program_running:
-                        _LOG.info("%s: the control client disconnected: the program stops, the arm too", peer)
-                        ctrl.stop_motion(10.0)
-                        ctrl.stop_program("its control client disconnected")
-            with contextlib.suppress(OSError):
-                conn.close()
-            self._conns.discard(conn)
-            self._live.discard(threading.current_thread())  # a finished connection keeps nothing
-
-    def _serve_dashboard(self, conn: socket.socket, peer: str) -> None:
-        serve_dashboard(conn, self.controller, self._stop, peer)
-
-    def _serve_script(self, conn: socket.socket, peer: str) -> None:
-        serve_script(conn, peer, self.controller, self._stop)
 
 
 def _serve_in_child(kwargs: dict, ready, parent_pid: int) -> None:

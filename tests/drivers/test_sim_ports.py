@@ -69,9 +69,9 @@ def test_connections_that_close_leave_nothing_behind():
         for _ in range(8000):
             socket.create_connection((host, 29999)).close()
         deadline = time.monotonic() + 20
-        while (sim.connections < 8300 or sim._live or sim._conns) and time.monotonic() < deadline:
+        while (sim.connections < 8300 or sim.open_connections) and time.monotonic() < deadline:
             time.sleep(0.05)
-        assert not sim._live and not sim._conns  # every finished connection released
+        assert sim.open_connections == 0  # every finished connection released
         grown = _rss_mib() - before
         assert grown < 6.0, f"{grown:.1f} MiB more after 8,000 connect/close cycles"
         assert sim.connections == 8300
