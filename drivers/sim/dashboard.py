@@ -18,6 +18,30 @@ _MODES = {POWER_OFF: "POWER_OFF", 4: "POWER_ON", IDLE: "IDLE", RUNNING: "RUNNING
 _SAFETY = {NORMAL: "NORMAL", PROTECTIVE_STOP: "PROTECTIVE_STOP"}
 
 
+# The queries' answers, each computed only when asked (a client may pipeline thousands).
+_QUERIES = {
+    "polyscopeversion": lambda c, v: v,
+    "robotmode": lambda c, v: f"Robotmode: {_MODES.get(c.robot_mode, c.robot_mode)}",
+    "safetymode": lambda c, v: f"Safetymode: {_SAFETY.get(c.safety_mode, c.safety_mode)}",
+    "safetystatus": lambda c, v: f"Safetystatus: {_SAFETY.get(c.safety_mode, c.safety_mode)}",
+    "running": lambda c, v: f"Program running: {'true' if c.program_running else 'false'}",
+    "programstate": lambda c, v: f"{'PLAYING' if c.program_running else 'STOPPED'} {c.program_name}",
+    "is in remote control": lambda c, v: "true",
+    "get serial number": lambda c, v: f"20235500{sum(map(ord, c.robot.model_name)):04d}",
+    "get robot model": lambda c, v: c.robot.model_name.upper().rstrip("E"),
+    "get loaded program": lambda c, v: f"Loaded program: {c.program_name}",
+    "isprogramsaved": lambda c, v: f"true {c.program_name}",
+    "close popup": lambda c, v: "closing popup",
+    "close safety popup": lambda c, v: "closing safety popup",
+    "restart safety": lambda c, v: "Restarting safety",
+    "get operational mode": lambda c, v: "NONE",
+    "clear operational mode": lambda c, v: (
+        "No longer controlling the operational mode. Current operational mode: 'AUTOMATIC'."
+    ),
+    "version": lambda c, v: v,
+}
+
+
 def dashboard_reply(ctrl, line: str, version: str = POLYSCOPE_VERSION) -> tuple[str, bool]:
     """The server's answer to one command line, and whether it closes the connection.
 
@@ -36,28 +60,9 @@ def dashboard_reply(ctrl, line: str, version: str = POLYSCOPE_VERSION) -> tuple[
     cmd = line.strip()
     low = cmd.lower()
     with ctrl.lock:
-        fixed = {
-            "polyscopeversion": version,
-            "robotmode": f"Robotmode: {_MODES.get(ctrl.robot_mode, ctrl.robot_mode)}",
-            "safetymode": f"Safetymode: {_SAFETY.get(ctrl.safety_mode, ctrl.safety_mode)}",
-            "safetystatus": f"Safetystatus: {_SAFETY.get(ctrl.safety_mode, ctrl.safety_mode)}",
-            "running": f"Program running: {'true' if ctrl.program_running else 'false'}",
-            "programstate": f"{'PLAYING' if ctrl.program_running else 'STOPPED'} {ctrl.program_name}",
-            "is in remote control": "true",
-            "get serial number": f"20235500{sum(map(ord, ctrl.robot.model_name)):04d}",
-            "get robot model": ctrl.robot.model_name.upper().rstrip("E"),
-            "get loaded program": f"Loaded program: {ctrl.program_name}",
-            "isprogramsaved": f"true {ctrl.program_name}",
-            "close popup": "closing popup",
-            "close safety popup": "closing safety popup",
-            "restart safety": "Restarting safety",
-            "get operational mode": "NONE",
-            "clear operational mode": "No longer controlling the operational mode. "
-            "Current operational mode: 'AUTOMATIC'.",
-            "version": version,
-        }
-        if low in fixed:
-            return fixed[low], False
+        query = _QUERIES.get(low)
+        if query is not None:
+            return query(ctrl, version), False
         if low == "power on":
             ctrl.power_on()
             return "Powering on", False

@@ -36,6 +36,7 @@ MAX_PENDING = 1 << 22
 _READ_PAUSE = 1 << 18  # unsent answers beyond which a client's next commands wait
 _ACCEPTS_PER_EVENT = 64  # a connect storm on one port leaves the others served
 _RETRY_ACCEPT = 0.5  # s: a listener paused when the process is out of descriptors
+_RECV = 4096  # bytes read a turn: a flood of commands is served in slices, the clock between them
 
 
 class Connection:
@@ -57,6 +58,7 @@ class Connection:
         self.pending = b""
         self.closing = False  # close once the pending bytes are sent (the dashboard's quit)
         self.session: Any = None
+        self.loop: EventLoop | None = None
         self.events = 0  # what the selector watches for
 
     def reply(self, data: bytes) -> None:
@@ -112,6 +114,11 @@ class Connection:
         except BlockingIOError:
             return 0
 
+    def pause(self) -> None:
+        """Between two commands of one read: let the clock thread run where it is due."""
+        if self.loop is not None:
+            self.loop.pause_if_due()
+
     def shutdown(self) -> None:
         """End the connection from any thread: the loop sees the end and releases it."""
         with contextlib.suppress(OSError):
@@ -134,6 +141,11 @@ class EventLoop:
         self.accepted = 0
         self._listeners: dict[socket.socket, Callable[[Connection], Any]] = {}
         self._paused: dict[socket.socket, float] = {}  # listener -> when to accept again
+        # The clock thread's handshake: when it next wants to run, and a count of its ticks. Python
+        # locks are not fair, so a loop that answers a flood of commands under the controller's
+        # lock could re-take it (and the interpreter's) tick after tick; it pauses instead.
+        self.clock_due = float("inf")
+        self.ticks = 0
 
     def listen(self, sock: socket.socket, make_session: Callable[[Connection], Any]) -> None:
         """Serve a listening socket: each connection gets ``make_session(connection)``.
@@ -156,12 +168,22 @@ class EventLoop:
                         self._accept(key.fileobj)  # type: ignore[arg-type]
                     else:
                         self._serve(key.data, mask)
+                    self.pause_if_due()
                 if self._paused:
                     self._resume_listeners()
         finally:
             for conn in list(self.open):
                 self._close(conn)
             self.selector.close()
+
+    def pause_if_due(self) -> None:
+        """Where the clock thread is due, pause until it has stepped and sent its packages (at most
+        2 ms); sessions call it between the commands of one read, the loop between events."""
+        if time.monotonic() < self.clock_due:
+            return
+        seen, end = self.ticks, time.monotonic() + 0.002
+        while self.ticks == seen and time.monotonic() < end:
+            time.sleep(0.00005)
 
     # ------------------------------------------------------------ accept
     def _accept(self, listener: socket.socket) -> None:
@@ -182,6 +204,7 @@ class EventLoop:
             sock.setblocking(False)
             sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
             conn = Connection(sock, f"{addr[0]}:{addr[1]}", port)
+            conn.loop = self
             self.open.add(conn)
             conn.session = make_session(conn)
             conn.events = selectors.EVENT_READ
@@ -201,7 +224,7 @@ class EventLoop:
             self._guarded(conn, conn.flush)
         if mask & selectors.EVENT_READ and conn in self.open:
             try:
-                data = conn.sock.recv(65536)
+                data = conn.sock.recv(_RECV)
             except BlockingIOError:
                 return
             except OSError as exc:

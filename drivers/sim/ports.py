@@ -58,6 +58,7 @@ class DashboardSession:
             return
         out = []
         for line in self.lines.split(data):
+            self.conn.pause()
             text = line.decode("utf-8", "replace")
             reply, close = dashboard_reply(self.ctrl, text)
             _LOG.debug("%s: dashboard %r -> %r", self.conn.peer, text.strip(), reply)
@@ -96,6 +97,7 @@ class ScriptSession:
 
     def feed(self, data: bytes) -> None:
         for raw in self.lines.split(data):
+            self.conn.pause()
             line = raw.decode("utf-8", "replace").rstrip("\r")
             if self.name is None:
                 m = _HEADER.fullmatch(line)

@@ -62,6 +62,7 @@ class RtdeClient:
                 return
             body = bytes(buf[3:size])
             del buf[:size]
+            self.conn.pause()
             if not self.service.silent:
                 self.service._handle(self, kind, body)
 

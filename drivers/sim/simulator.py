@@ -275,7 +275,7 @@ class RTDESimulator(RtdeService):
         send the RTDE packages due after each step (:meth:`RtdeService._send_due`); sleep until the
         next step."""
         _raise_priority()
-        ctrl, period = self.controller, self.controller.period
+        ctrl, period, loop = self.controller, self.controller.period, self._loop
         t_wall0, t_ctrl0 = time.monotonic(), ctrl.t
         spin = 0.0002 if self.time_scale <= 1.0 else 0.0  # package timing matters at real time only
         while not self._stop.is_set():
@@ -298,6 +298,8 @@ class RTDESimulator(RtdeService):
             now = time.monotonic()
             next_step = t_wall0 + (ctrl.t + 0.5 * period - t_ctrl0) / self.time_scale
             wake = max(min(next_step, now + 0.002), now + 0.0005)  # a faster clock steps in small batches
+            loop.ticks += 1
+            loop.clock_due = wake  # a busy event loop pauses for the next tick (EventLoop.pause_if_due)
             time.sleep(max(0.0, wake - now - spin))
             while time.monotonic() < wake:  # the last 0.2 ms at real time: sleep() overshoots by that much
                 time.sleep(0)

@@ -5,11 +5,13 @@ outside: threads, replies, wall-clock times."""
 
 from __future__ import annotations
 
+import contextlib
 import socket
 import struct
 import threading
 import time
 
+import numpy as np
 import pytest
 
 from drivers import rtde_protocol as rp
@@ -105,3 +107,64 @@ def test_rtde_messages_split_at_every_byte_are_framed_whole():
         assert rp.read_message(s) == (MT.REQUEST_PROTOCOL_VERSION, b"\x01")
         kind, body = rp.read_message(s)
         assert kind == MT.GET_URCONTROL_VERSION and struct.unpack(">IIII", body) == (5, 15, 0, 0)
+
+
+def _flood(host: str, port: int, stop: threading.Event) -> None:
+    """Send commands to ``port`` as fast as the simulator takes them (and read what it answers)."""
+    s = socket.create_connection((host, port), timeout=10)
+    if port == 29999:
+        msg = b"robotmode\n" * 5000
+    elif port == 30002:
+        msg = b"def p():\n  textmsg(1)\nend\n" * 2000  # a program each 27 bytes, each run and logged
+    else:
+        s.sendall(rp.pack(MT.CONTROL_PACKAGE_SETUP_INPUTS, b"speed_slider_mask,speed_slider_fraction"))
+        rp.read_message(s)
+        msg = rp.pack(MT.DATA_PACKAGE, b"\x01" + struct.pack(">Id", 1, 0.5)) * 4000
+
+    def drain():
+        with contextlib.suppress(OSError):
+            while s.recv(65536):
+                pass
+
+    threading.Thread(target=drain, daemon=True).start()
+    with contextlib.suppress(OSError):
+        while not stop.is_set():
+            s.sendall(msg)
+    s.close()
+
+
+@pytest.mark.slow
+@pytest.mark.realtime
+@pytest.mark.parametrize("port", [29999, 30002, 30004])
+def test_a_client_flooding_one_port_leaves_the_clock_and_the_dashboard_on_time(port):
+    """Measured: the RTDE package period at another client's socket (kernel receive stamps) and
+    the dashboard's answer time while one client sends commands as fast as they go. Before the
+    event loop paused for the clock, a program flood on 30002 spaced the packages 136 ms apart."""
+    from bench.sim_bench import _measure
+    from drivers.sim.simulator import SimulatorProcess
+
+    host = free_loopback_host()
+    with SimulatorProcess(model="ur5e", host=host):
+        stop = threading.Event()
+        flooder = threading.Thread(target=_flood, args=(host, port, stop), daemon=True)
+        flooder.start()
+        time.sleep(0.5)
+        waits: list[float] = []
+
+        def ask_often():
+            for _ in range(10):
+                t0 = time.monotonic()
+                assert _ask(host, "robotmode") == "Robotmode: RUNNING"
+                waits.append(time.monotonic() - t0)
+                time.sleep(0.2)
+
+        asker = threading.Thread(target=ask_often)
+        asker.start()
+        at_socket, _, steps = _measure(host, 3.0)
+        asker.join()
+        stop.set()
+        flooder.join(timeout=10)
+    assert len(waits) == 10 and max(waits) < 0.5, f"the dashboard took {max(waits):.2f} s"
+    p99 = float(np.percentile(at_socket, 99))
+    assert p99 < 5.0, f"package period p99 {p99:.2f} ms while port {port} was flooded"
+    assert np.median(steps) == pytest.approx(0.002, abs=1e-9)  # one controller tick a package
