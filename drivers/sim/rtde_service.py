@@ -70,28 +70,6 @@ class RtdeClient:
         self.streaming = False
         self.service._release(self)
 
-    def reply(self, data: bytes) -> None:
-        """A control reply, after whatever part of a package is still unsent (never blocks).
-
-        Parameters
-        ----------
-        data : bytes
-        """
-        self.conn.reply(data)
-
-    def push(self, data: bytes) -> bool:
-        """A data package, without blocking; False where the client is behind (the package is skipped).
-
-        Parameters
-        ----------
-        data : bytes
-
-        Returns
-        -------
-        bool
-        """
-        return self.conn.push(data)
-
 
 class RtdeService:
     """The RTDE half of :class:`~drivers.sim.simulator.RTDESimulator` (a mixin: the simulator holds
@@ -138,9 +116,9 @@ class RtdeService:
         if kind == MT.DATA_PACKAGE:
             self._apply_input(client.inputs, body, client.peer)
         elif kind == MT.REQUEST_PROTOCOL_VERSION:
-            client.reply(rp.pack(MT.REQUEST_PROTOCOL_VERSION, b"\x01"))
+            client.conn.reply(rp.pack(MT.REQUEST_PROTOCOL_VERSION, b"\x01"))
         elif kind == MT.GET_URCONTROL_VERSION:
-            client.reply(rp.pack(MT.GET_URCONTROL_VERSION, struct.pack(">IIII", *self.controller_version)))
+            client.conn.reply(rp.pack(MT.GET_URCONTROL_VERSION, struct.pack(">IIII", *self.controller_version)))
         elif kind == MT.CONTROL_PACKAGE_SETUP_OUTPUTS:
             if len(body) < 8:
                 raise ValueError(f"output setup of {len(body)} bytes, expected a frequency and names")
@@ -149,22 +127,22 @@ class RtdeService:
             if not (0 < freq <= self.max_frequency):  # the controller refuses such a recipe
                 _LOG.info("%s: refused output frequency %g Hz (1..%g)", client.peer, freq, self.max_frequency)
                 client.recipe = []
-                client.reply(rp.pack(MT.CONTROL_PACKAGE_SETUP_OUTPUTS, b"\x00"))
+                client.conn.reply(rp.pack(MT.CONTROL_PACKAGE_SETUP_OUTPUTS, b"\x00"))
                 return
             client.recipe, client.period = recipe, 1.0 / freq
             types = [rp.OUTPUTS.get(n, "NOT_FOUND") for n in recipe]
             _LOG.debug("%s: RTDE outputs at %g Hz: %s", client.peer, freq, ", ".join(recipe))
-            client.reply(rp.pack(MT.CONTROL_PACKAGE_SETUP_OUTPUTS, b"\x01" + ",".join(types).encode()))
+            client.conn.reply(rp.pack(MT.CONTROL_PACKAGE_SETUP_OUTPUTS, b"\x01" + ",".join(types).encode()))
         elif kind == MT.CONTROL_PACKAGE_SETUP_INPUTS:
-            client.reply(rp.pack(MT.CONTROL_PACKAGE_SETUP_INPUTS, self._input_setup(client, body)))
+            client.conn.reply(rp.pack(MT.CONTROL_PACKAGE_SETUP_INPUTS, self._input_setup(client, body)))
         elif kind == MT.CONTROL_PACKAGE_START:
             ok = bool(client.recipe) and all(n in rp.OUTPUTS for n in client.recipe)
-            client.reply(rp.pack(MT.CONTROL_PACKAGE_START, b"\x01" if ok or client.inputs else b"\x00"))
+            client.conn.reply(rp.pack(MT.CONTROL_PACKAGE_START, b"\x01" if ok or client.inputs else b"\x00"))
             client.next_t = time.monotonic()
             client.streaming = ok  # after the reply: the first package follows it on the wire
         elif kind == MT.CONTROL_PACKAGE_PAUSE:
             client.streaming = False
-            client.reply(rp.pack(MT.CONTROL_PACKAGE_PAUSE, b"\x01"))
+            client.conn.reply(rp.pack(MT.CONTROL_PACKAGE_PAUSE, b"\x01"))
 
     # ------------------------------------------------------------ the stream
     def _send_due(self, now: float) -> None:
@@ -196,7 +174,7 @@ class RtdeService:
             c.streaming = False  # keep the socket open, send nothing more
             return
         if self.malformed_after is not None and c.sent == self.malformed_after:
-            c.push(struct.pack(">HB", 3 + 5, MT.DATA_PACKAGE) + b"\x01\xff\xff\xff\xff")
+            c.conn.push(struct.pack(">HB", 3 + 5, MT.DATA_PACKAGE) + b"\x01\xff\xff\xff\xff")
             c.sent += 1
             return
         key = tuple(c.recipe)
@@ -206,7 +184,7 @@ class RtdeService:
         if self._log is not None:  # before sending: a kill between the two then never hides a sent one
             self._log.write(f"{t_pkg!r}\n")
             self._log.flush()
-        if c.push(data):
+        if c.conn.push(data):
             c.sent += 1
             self.packages_sent += 1
         else:

@@ -13,20 +13,12 @@ import time
 
 import numpy as np
 import pytest
+from sim_clients import ask_dashboard
 
 from drivers import rtde_protocol as rp
 from drivers.rtde_protocol import MessageType as MT
 from drivers.sim.event_loop import MAX_PENDING
 from drivers.sim.simulator import RTDESimulator, free_loopback_host
-
-
-def _ask(host, command, timeout=5.0):
-    with socket.create_connection((host, 29999), timeout=timeout) as s:
-        f = s.makefile("rw")
-        f.readline()
-        f.write(command + "\n")
-        f.flush()
-        return f.readline().strip()
 
 
 @pytest.mark.slow
@@ -43,7 +35,7 @@ def test_one_thread_serves_every_connection_of_every_port():
                 time.sleep(0.02)
             assert sim.open_connections == 300
             assert threading.active_count() == before  # no thread per connection
-            assert _ask(host, "robotmode") == "Robotmode: RUNNING"
+            assert ask_dashboard(host, "robotmode") == "Robotmode: RUNNING"
         finally:
             for s in idle:
                 s.close()
@@ -66,7 +58,7 @@ def test_a_client_that_never_reads_its_answers_is_held_back_and_the_others_are_s
                 sent += greedy.send(line)
             except BlockingIOError:
                 t0 = time.monotonic()
-                assert _ask(host, "robotmode") == "Robotmode: RUNNING"
+                assert ask_dashboard(host, "robotmode") == "Robotmode: RUNNING"
                 worst = max(worst, time.monotonic() - t0)
                 time.sleep(0.01)
         assert worst < 0.5, f"another client waited {worst:.2f} s"
@@ -154,7 +146,7 @@ def test_a_client_flooding_one_port_leaves_the_clock_and_the_dashboard_on_time(p
         def ask_often():
             for _ in range(10):
                 t0 = time.monotonic()
-                assert _ask(host, "robotmode") == "Robotmode: RUNNING"
+                assert ask_dashboard(host, "robotmode") == "Robotmode: RUNNING"
                 waits.append(time.monotonic() - t0)
                 time.sleep(0.2)
 

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from sim_clients import ask_dashboard
 
 from drivers.rtde_protocol import MessageType as MT
 from drivers.rtde_protocol import pack, read_message
@@ -18,17 +19,8 @@ from drivers.sim.simulator import HOME, RTDESimulator, SimulatorProcess, free_lo
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def _ask(host, command):
-    with socket.create_connection((host, 29999), timeout=5) as s:
-        f = s.makefile("rw")
-        f.readline()
-        f.write(command + "\n")
-        f.flush()
-        return f.readline().strip()
-
-
 def _serving(host):
-    return _ask(host, "robotmode")
+    return ask_dashboard(host, "robotmode")
 
 
 @pytest.mark.slow
@@ -83,7 +75,7 @@ def test_a_client_killed_mid_move_and_a_second_client():
         p.kill()  # mid-command: the socket closes under the move
         p.wait(10)
         end = time.monotonic() + 10  # the simulator notices, stops the program and the arm
-        while _ask(host, "running") != "Program running: false":
+        while ask_dashboard(host, "running") != "Program running: false":
             assert time.monotonic() < end
             time.sleep(0.02)
         r = rtde_receive.RTDEReceiveInterface(host)

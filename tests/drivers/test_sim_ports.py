@@ -11,17 +11,9 @@ import threading
 import time
 
 import pytest
+from sim_clients import ask_dashboard
 
 from drivers.sim.simulator import RTDESimulator, free_loopback_host
-
-
-def _ask(host, command, timeout=5.0):
-    with socket.create_connection((host, 29999), timeout=timeout) as s:
-        f = s.makefile("rw")
-        f.readline()
-        f.write(command + "\n")
-        f.flush()
-        return f.readline().strip()
 
 
 def _rss_mib() -> float:
@@ -47,7 +39,7 @@ def test_a_new_client_is_answered_past_1100_idle_connections():
         idle = [socket.create_connection((host, 29999), timeout=5) for _ in range(1100)]
         try:
             t0 = time.monotonic()
-            assert _ask(host, "robotmode") == "Robotmode: RUNNING"  # its descriptor is past 1024
+            assert ask_dashboard(host, "robotmode") == "Robotmode: RUNNING"  # its descriptor is past 1024
             assert time.monotonic() - t0 < 2.0
             c0, w0 = sim.controller.t, time.monotonic()
             time.sleep(1.0)
@@ -75,7 +67,7 @@ def test_connections_that_close_leave_nothing_behind():
         grown = _rss_mib() - before
         assert grown < 6.0, f"{grown:.1f} MiB more after 8,000 connect/close cycles"
         assert sim.connections == 8300
-        assert _ask(host, "robotmode") == "Robotmode: RUNNING"
+        assert ask_dashboard(host, "robotmode") == "Robotmode: RUNNING"
 
 
 @pytest.mark.slow
@@ -104,7 +96,7 @@ def test_unterminated_program_text_does_not_stall_the_dashboard(caplog):
             s.sendall(line)
             if k % 300 == 0:
                 t0 = time.monotonic()
-                assert _ask(host, "robotmode") == "Robotmode: RUNNING"
+                assert ask_dashboard(host, "robotmode") == "Robotmode: RUNNING"
                 worst = max(worst, time.monotonic() - t0)
         s.sendall(b"  if True:\n    textmsg(1)\n  end\nend\n")  # the nested end is indented; the last is not
         time.sleep(0.5)
@@ -131,7 +123,7 @@ def _run_sim(env_extra: dict, args: list[str]) -> str:
         deadline = time.monotonic() + 60
         while True:
             try:
-                assert _ask(host, "robotmode", timeout=2) == "Robotmode: RUNNING"
+                assert ask_dashboard(host, "robotmode", timeout=2) == "Robotmode: RUNNING"
                 break
             except OSError:
                 if time.monotonic() > deadline or p.poll() is not None:
