@@ -6,7 +6,8 @@ take) with a session: an object whose ``feed(data)`` parses what arrives, once, 
 write ever blocks the loop: what the socket does not take waits in the connection's buffer and goes
 out when the socket is writable; a client that sends commands without reading their answers is not
 read from until it has read them (TCP's own flow control, as a blocking server gives), and one over
-:data:`MAX_PENDING` behind is dropped. A finished connection is unregistered and forgotten at once.
+:data:`MAX_PENDING` behind, or one that reads none of its answers for :data:`STALL_TIMEOUT`, is
+dropped. A finished connection is unregistered and forgotten at once.
 
 The session protocol::
 
@@ -26,7 +27,7 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-__all__ = ["Connection", "EventLoop", "MAX_PENDING"]
+__all__ = ["Connection", "EventLoop", "MAX_PENDING", "STALL_TIMEOUT"]
 
 _LOG = logging.getLogger("framekin.sim")
 # Bytes of answers a client may leave unread before it is dropped: reading stops at _READ_PAUSE,
@@ -37,6 +38,7 @@ _READ_PAUSE = 1 << 18  # unsent answers beyond which a client's next commands wa
 _ACCEPTS_PER_EVENT = 64  # a connect storm on one port leaves the others served
 _RETRY_ACCEPT = 0.5  # s: a listener paused when the process is out of descriptors
 _RECV = 4096  # bytes read a turn: a flood of commands is served in slices, the clock between them
+STALL_TIMEOUT = 10.0  # s: a client whose answers wait this long without a byte read is dropped
 
 
 class Connection:
@@ -60,6 +62,7 @@ class Connection:
         self.session: Any = None
         self.loop: EventLoop | None = None
         self.events = 0  # what the selector watches for
+        self.stuck_since: float | None = None  # since when unsent bytes have not moved
 
     def reply(self, data: bytes) -> None:
         """Send ``data`` after whatever is still unsent, without blocking (the rest waits).
@@ -110,9 +113,14 @@ class Connection:
 
     def _write(self, data: bytes) -> int:
         try:
-            return self.sock.send(data)
+            n = self.sock.send(data)
         except BlockingIOError:
-            return 0
+            n = 0
+        if n == len(data):
+            self.stuck_since = None
+        elif n or self.stuck_since is None:  # bytes left over: the wait starts (again) now
+            self.stuck_since = time.monotonic()
+        return n
 
     def pause(self) -> None:
         """Between two commands of one read: let the clock thread run where it is due."""
@@ -146,6 +154,9 @@ class EventLoop:
         # lock could re-take it (and the interpreter's) tick after tick; it pauses instead.
         self.clock_due = float("inf")
         self.ticks = 0
+        self.stall_timeout = STALL_TIMEOUT
+        self._behind: set[Connection] = set()  # connections whose answers wait for the socket
+        self._next_scan = 0.0
 
     def listen(self, sock: socket.socket, make_session: Callable[[Connection], Any]) -> None:
         """Serve a listening socket: each connection gets ``make_session(connection)``.
@@ -171,6 +182,8 @@ class EventLoop:
                     self.pause_if_due()
                 if self._paused:
                     self._resume_listeners()
+                if self._behind and time.monotonic() >= self._next_scan:
+                    self._drop_stalled()
         finally:
             for conn in list(self.open):
                 self._close(conn)
@@ -218,6 +231,17 @@ class EventLoop:
                 del self._paused[listener]
                 self.selector.register(listener, selectors.EVENT_READ, None)
 
+    def _drop_stalled(self) -> None:
+        """End the connections that have read none of their answers for ``stall_timeout`` (a
+        blocking server's send timeout): each holds up to a few hundred KiB here."""
+        now = time.monotonic()
+        self._next_scan = now + min(1.0, self.stall_timeout / 4)
+        for conn in list(self._behind):
+            since = conn.stuck_since
+            if since is not None and now - since > self.stall_timeout:
+                _LOG.info("%s: closed, read none of its answers for %g s", conn.peer, self.stall_timeout)
+                self._close(conn)
+
     # ------------------------------------------------------------ serve
     def _serve(self, conn: Connection, mask: int) -> None:
         if mask & selectors.EVENT_WRITE:
@@ -262,11 +286,16 @@ class EventLoop:
         if want != conn.events:
             conn.events = want
             self.selector.modify(conn.sock, want, conn)
+            if pending:
+                self._behind.add(conn)
+            else:
+                self._behind.discard(conn)
 
     def _close(self, conn: Connection) -> None:
         if conn not in self.open:
             return
         self.open.discard(conn)
+        self._behind.discard(conn)
         with contextlib.suppress(KeyError, ValueError):
             self.selector.unregister(conn.sock)
         try:

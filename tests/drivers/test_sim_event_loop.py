@@ -160,3 +160,23 @@ def test_a_client_flooding_one_port_leaves_the_clock_and_the_dashboard_on_time(p
     p99 = float(np.percentile(at_socket, 99))
     assert p99 < 5.0, f"package period p99 {p99:.2f} ms while port {port} was flooded"
     assert np.median(steps) == pytest.approx(0.002, abs=1e-9)  # one controller tick a package
+
+
+@pytest.mark.slow
+def test_a_client_that_reads_none_of_its_answers_for_the_stall_timeout_is_dropped(caplog):
+    import logging
+
+    caplog.set_level(logging.INFO, logger="framekin.sim")
+    host = free_loopback_host()
+    with RTDESimulator("ur5e", host=host) as sim, socket.create_connection((host, 29999)) as greedy:
+        sim._loop.stall_timeout = 1.0
+        greedy.setblocking(False)
+        with contextlib.suppress(BlockingIOError):
+            for _ in range(2000):  # until the simulator stops reading it
+                greedy.send(b"robotmode\n" * 1000)
+        deadline = time.monotonic() + 10
+        while sim.open_connections and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert sim.open_connections == 0
+        assert ask_dashboard(host, "robotmode") == "Robotmode: RUNNING"
+    assert any("read none of its answers for 1 s" in r.getMessage() for r in caplog.records)
