@@ -134,6 +134,29 @@ def pack(kind: int, payload: bytes = b"") -> bytes:
     return struct.pack(">HB", 3 + len(payload), kind) + payload
 
 
+def unpack_header(buf) -> tuple[int, int]:
+    """A message's size (header included) and type, from its first three bytes.
+
+    Parameters
+    ----------
+    buf : bytes or bytearray
+        At least 3 bytes.
+
+    Returns
+    -------
+    (int, int)
+
+    Raises
+    ------
+    ValueError
+        A size under 3 (the header's own).
+    """
+    size, kind = struct.unpack_from(">HB", buf)
+    if size < 3:
+        raise ValueError(f"RTDE message with impossible size {size}")
+    return size, kind
+
+
 def read_message(sock) -> tuple[int, bytes] | None:
     """Read one whole message; ``None`` when the peer closed the connection.
 
@@ -148,9 +171,7 @@ def read_message(sock) -> tuple[int, bytes] | None:
     head = _read_exact(sock, 3)
     if head is None:
         return None
-    size, kind = struct.unpack(">HB", head)
-    if size < 3:
-        raise ValueError(f"RTDE message with impossible size {size}")
+    size, kind = unpack_header(head)
     body = _read_exact(sock, size - 3)
     if body is None:
         return None

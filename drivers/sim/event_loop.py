@@ -31,8 +31,9 @@ __all__ = ["Connection", "EventLoop", "MAX_PENDING", "STALL_TIMEOUT"]
 
 _LOG = logging.getLogger("framekin.sim")
 # Bytes of answers a client may leave unread before it is dropped: reading stops at _READ_PAUSE,
-# and one 64 KiB read of one-byte dashboard commands can add 1.7 MB of answers, so a client that
-# reads at all is never dropped.
+# and one _RECV read of one-byte dashboard commands adds at most ~110 KB of answers, so a client
+# the flow control holds never comes near it; it guards against a session that answers without
+# reading.
 MAX_PENDING = 1 << 22
 _READ_PAUSE = 1 << 18  # unsent answers beyond which a client's next commands wait
 _ACCEPTS_PER_EVENT = 64  # a connect storm on one port leaves the others served
@@ -52,15 +53,16 @@ class Connection:
     peer : str
     port : int
         The controller port it came in on.
+    loop : EventLoop
+        The loop serving it (its sessions pause for the clock through it).
     """
 
-    def __init__(self, sock: socket.socket, peer: str, port: int) -> None:
-        self.sock, self.peer, self.port = sock, peer, port
+    def __init__(self, sock: socket.socket, peer: str, port: int, loop: EventLoop) -> None:
+        self.sock, self.peer, self.port, self.loop = sock, peer, port, loop
         self.lock = threading.Lock()
         self.pending = b""
         self.closing = False  # close once the pending bytes are sent (the dashboard's quit)
         self.session: Any = None
-        self.loop: EventLoop | None = None
         self.events = 0  # what the selector watches for
         self.stuck_since: float | None = None  # since when unsent bytes have not moved
 
@@ -124,8 +126,7 @@ class Connection:
 
     def pause(self) -> None:
         """Between two commands of one read: let the clock thread run where it is due."""
-        if self.loop is not None:
-            self.loop.pause_if_due()
+        self.loop.pause_if_due()
 
     def shutdown(self) -> None:
         """End the connection from any thread: the loop sees the end and releases it."""
@@ -216,8 +217,7 @@ class EventLoop:
             _LOG.debug("port %d: connection %d accepted", port, self.accepted)
             sock.setblocking(False)
             sock.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-            conn = Connection(sock, f"{addr[0]}:{addr[1]}", port)
-            conn.loop = self
+            conn = Connection(sock, f"{addr[0]}:{addr[1]}", port, self)
             self.open.add(conn)
             conn.session = make_session(conn)
             conn.events = selectors.EVENT_READ

@@ -55,9 +55,7 @@ class RtdeClient:
         buf = self.buf
         buf += data
         while len(buf) >= 3:
-            size, kind = struct.unpack_from(">HB", buf)
-            if size < 3:
-                raise ValueError(f"RTDE message with impossible size {size}")
+            size, kind = rp.unpack_header(buf)
             if len(buf) < size:
                 return
             body = bytes(buf[3:size])
